@@ -1,0 +1,1 @@
+"""Capture datasets: readers of real releases (SBU) and the embedded synthetic generator."""

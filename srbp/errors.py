@@ -1,0 +1,31 @@
+"""Errors raised for bad input: each names the file (and line or frame) and what is wrong."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class SrbpError(Exception):
+    """Base class for every error the package raises on purpose."""
+
+
+class CaptureError(SrbpError):
+    """A capture file (or folder) cannot be read as the format requires.
+
+    The message always starts with ``<path>[:<line>]: `` so that a user can open the spot.
+    """
+
+    def __init__(self, path: str | Path, message: str, line: int | None = None) -> None:
+        self.path = str(path)
+        self.line = line
+        self.reason = message
+        where = f"{self.path}:{line}" if line is not None else self.path
+        super().__init__(f"{where}: {message}")
+
+
+class TopologyError(SrbpError):
+    """A skeleton topology (built in or from a YAML file) is inconsistent."""
+
+
+class ConfigError(SrbpError):
+    """The configuration names something that does not exist or does not fit."""

@@ -1,0 +1,1 @@
+"""Input/output helpers: atomic Parquet writing, schema metadata."""
