@@ -69,6 +69,12 @@ class Capture:
         ``(T,)`` int32 frame numbers as recorded in the source (strictly increasing).
     fps:
         frames per second of the source numbering (``time_s = (source_frame - first) / fps``).
+    persons:
+        person ids on the person axis (default ``A, B, ...``).
+    participants:
+        who plays each person (e.g. SBU ``("s01", "s02")``), if known.
+    checksum:
+        SHA-256 of the source bytes (or of the generated positions for synthetic data).
     repairs:
         human-readable notes of repairs applied while reading (e.g. frame-number gaps).
     """
@@ -82,6 +88,8 @@ class Capture:
     fps: float
     source: str = ""
     persons: tuple[str, ...] = ()
+    participants: tuple[str, ...] = ()
+    checksum: str = ""
     repairs: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -178,7 +186,19 @@ def write_frames(
         "topology": topology.to_dict(),
         "topology_digest": topology.digest,
         "fps": sorted({c.fps for c in caps}),
-        "sources": sorted({c.source for c in caps}),
+        "sequences": [
+            {
+                "sequence_id": c.sequence_id,
+                "label": c.label,
+                "n_frames": c.n_frames,
+                "n_persons": c.n_persons,
+                "participants": list(c.participants),
+                "source": c.source,
+                "checksum": c.checksum,
+                "repairs": list(c.repairs),
+            }
+            for c in caps
+        ],
         **(extra_meta or {}),
     }
     table = with_metadata(table, meta, FRAME_COLUMNS)

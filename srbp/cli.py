@@ -1,0 +1,146 @@
+"""The ``srbp`` command: every stage of the pipeline, runnable by hand or from Snakemake.
+
+Errors the package raises on purpose (bad input, bad configuration) are printed as one line
+naming the file and what is wrong, with exit status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import logging
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from srbp import __version__
+from srbp.errors import SrbpError
+
+log = logging.getLogger("srbp")
+
+#: Modules that add their own subcommands through ``register(subparsers)`` and ``run(args)``.
+STAGE_MODULES = (
+    "srbp.features.command",
+    "srbp.dtw.command",
+    "srbp.evaluate.command",
+    "srbp.report.command",
+)
+
+
+def _dataset_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--dataset", required=True, help="dataset name (e.g. sbu, synthetic)")
+    p.add_argument(
+        "--spec",
+        default="{}",
+        help="JSON of the dataset's config entry (kind, root, generator settings, folds)",
+    )
+
+
+def _spec(args: argparse.Namespace):
+    from srbp.datasets.registry import DatasetSpec
+
+    return DatasetSpec.from_dict(args.dataset, json.loads(args.spec))
+
+
+def _cmd_ingest(args: argparse.Namespace) -> int:
+    from srbp.ingest import ingest_group
+
+    summary = ingest_group(_spec(args), args.group, args.out, topology=args.topology)
+    if args.summary:
+        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.summary).write_text(json.dumps(summary, indent=2) + "\n")
+    print(json.dumps(summary))
+    return 0
+
+
+def _cmd_index(args: argparse.Namespace) -> int:
+    from srbp.ingest import build_index
+
+    n = build_index(args.frames, _spec(args).fold_map(), args.out)
+    log.info("index of %s: %d sequences -> %s", args.dataset, n, args.out)
+    return 0
+
+
+def _cmd_groups(args: argparse.Namespace) -> int:
+    for g in _spec(args).groups():
+        print(g)
+    return 0
+
+
+def _cmd_topology(args: argparse.Namespace) -> int:
+    import yaml
+
+    from srbp.topology import load
+
+    print(yaml.safe_dump(load(args.name).to_dict(), sort_keys=False), end="")
+    return 0
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Callable]]:
+    """The argument parser and a map from subcommand name to its handler."""
+    parser = argparse.ArgumentParser(
+        prog="srbp",
+        description="SRBP motion pipeline: ingest captures, extract features, DTW, evaluate.",
+    )
+    parser.add_argument("--version", action="version", version=f"srbp {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    handlers: dict[str, Callable] = {}
+
+    p = sub.add_parser("ingest", help="read one capture group and write its frames Parquet file")
+    _dataset_args(p)
+    p.add_argument("--group", required=True, help="capture group (an SBU set folder)")
+    p.add_argument("--out", required=True, help="frames Parquet file to write")
+    p.add_argument("--topology", default="kinect15", help="topology name or YAML file")
+    p.add_argument("--summary", help="also write the job summary (JSON) here")
+    handlers["ingest"] = _cmd_ingest
+
+    p = sub.add_parser("index", help="write a dataset's sequence index from its frames files")
+    _dataset_args(p)
+    p.add_argument("--frames", nargs="+", required=True, help="frames Parquet files")
+    p.add_argument("--out", required=True, help="index Parquet file to write")
+    handlers["index"] = _cmd_index
+
+    p = sub.add_parser("groups", help="list a dataset's capture groups")
+    _dataset_args(p)
+    handlers["groups"] = _cmd_groups
+
+    p = sub.add_parser("topology", help="print a topology (built-in name or YAML file)")
+    p.add_argument("name", nargs="?", default="kinect15")
+    handlers["topology"] = _cmd_topology
+
+    for modname in STAGE_MODULES:
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name and modname.startswith(exc.name):
+                continue  # stage not present in this build
+            raise
+        before = set(sub.choices)
+        mod.register(sub)
+        for name in set(sub.choices) - before:
+            handlers[name] = mod.run
+    return parser, handlers
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser, handlers = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    if not args.command:
+        parser.print_help()
+        return 1
+    try:
+        return int(handlers[args.command](args) or 0)
+    except SrbpError as exc:
+        print(f"srbp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

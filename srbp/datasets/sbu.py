@@ -1,0 +1,233 @@
+"""Reader of the SBU Kinect Interaction dataset (v2.0 skeleton release, clean and noisy).
+
+Layout of a release folder: ``<set>/<class>/<seq>/skeleton_pos.txt`` with sets named ``sAAsBB``
+(participant AA is person A, BB is person B), class folders ``01``..``08`` and sequence folders
+``001``, ``002``, ... Each file is comma-separated, one line per frame, 91 values: the frame
+number, then 15 joints x (x, y, z) of person A, then the same of person B, with x, y in [0, 1]
+and z in [0, 7.8125]. The release converts back to millimetres (Y up, Z depth) with
+``X = 1280 - 2560 x``, ``Y = 960 - 1920 y``, ``Z = z * 10000 / 7.8125``; this reader returns
+metres. Sampling rate: 15 fps.
+
+Bad input raises :class:`srbp.errors.CaptureError` naming the file and line. The one repair
+made (logged and recorded on the capture) is a gap in frame numbers: the frames are kept with
+their recorded numbers, so ``time_s`` keeps the true timing. An exact duplicate of the previous
+line is dropped as a repair too; a repeated frame number with different values is an error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import math
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from srbp.datasets.classes import SBU_CLASSES
+from srbp.errors import CaptureError, ConfigError
+from srbp.frames import Capture
+
+log = logging.getLogger(__name__)
+
+FPS = 15.0
+N_JOINTS = 15
+N_PERSONS = 2
+N_VALUES = 1 + N_PERSONS * N_JOINTS * 3
+FILE_NAME = "skeleton_pos.txt"
+SET_PATTERN = re.compile(r"^s(\d\d)s(\d\d)$")
+
+#: The release's joint order (HEAD, NECK, TORSO, LEFT_SHOULDER, ...) in kinect15 names.
+JOINTS = (
+    "head", "neck", "torso", "l_shoulder", "l_elbow", "l_hand", "r_shoulder", "r_elbow",
+    "r_hand", "l_hip", "l_knee", "l_foot", "r_hip", "r_knee", "r_foot",
+)  # fmt: skip
+
+#: Official 5-fold cross-validation by set (the release's README).
+OFFICIAL_FOLDS: dict[int, tuple[str, ...]] = {
+    1: ("s01s02", "s03s04", "s05s02", "s06s04"),
+    2: ("s02s03", "s02s07", "s03s05", "s05s03"),
+    3: ("s01s03", "s01s07", "s07s01", "s07s03"),
+    4: ("s02s01", "s02s06", "s03s02", "s03s06"),
+    5: ("s04s02", "s04s03", "s04s06", "s06s02", "s06s03"),
+}
+
+#: Class folder name -> class name.
+CLASS_FOLDERS: dict[str, str] = {f"{k + 1:02d}": name for k, name in enumerate(SBU_CLASSES)}
+
+
+def fold_of_set() -> dict[str, int]:
+    """Set name -> official fold (1..5)."""
+    return {s: f for f, sets in OFFICIAL_FOLDS.items() for s in sets}
+
+
+def participants(set_name: str) -> tuple[str, str]:
+    """``"s01s02" -> ("s01", "s02")``: the participants playing persons A and B."""
+    m = SET_PATTERN.match(set_name)
+    if not m:
+        raise ConfigError(f"{set_name}: not an SBU set name (expected sAAsBB)")
+    return f"s{m.group(1)}", f"s{m.group(2)}"
+
+
+def to_metres(raw: np.ndarray) -> np.ndarray:
+    """Normalised release coordinates ``(..., 3)`` to metres (X right, Y up, Z depth)."""
+    out = np.empty(raw.shape, dtype=np.float64)
+    out[..., 0] = (1280.0 - 2560.0 * raw[..., 0]) / 1000.0
+    out[..., 1] = (960.0 - 1920.0 * raw[..., 1]) / 1000.0
+    out[..., 2] = (raw[..., 2] * 10000.0 / 7.8125) / 1000.0
+    return out
+
+
+def _parse_values(path: Path, lineno: int, line: str) -> list[float]:
+    parts = line.split(",")
+    if len(parts) != N_VALUES:
+        raise CaptureError(path, f"expected {N_VALUES} comma-separated values, found {len(parts)}",
+                           line=lineno)
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        for col, p in enumerate(parts, start=1):
+            try:
+                float(p)
+            except ValueError:
+                raise CaptureError(
+                    path, f"value {col} is not a number: {p.strip()!r}", line=lineno
+                ) from None
+        raise
+    for col, v in enumerate(values, start=1):
+        if not math.isfinite(v):
+            raise CaptureError(path, f"value {col} is not finite ({v})", line=lineno)
+    if values[0] != int(values[0]):
+        raise CaptureError(path, f"frame number {values[0]} is not an integer", line=lineno)
+    return values
+
+
+def read_file(path: Path) -> tuple[np.ndarray, np.ndarray, str, list[str]]:
+    """Parse one ``skeleton_pos.txt``.
+
+    Returns ``(frames, positions, sha256, repairs)``: recorded frame numbers ``(T,)`` int32,
+    positions ``(T, 2, 15, 3)`` float32 metres, the file's SHA-256 and the repairs made.
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CaptureError(path, f"cannot read file: {exc.strerror or exc}") from exc
+    try:
+        text = data.decode("ascii")
+    except UnicodeDecodeError as exc:
+        raise CaptureError(path, f"not a text file (byte {exc.start} is not ASCII)") from exc
+    lines = text.splitlines()
+    while lines and not lines[-1].strip():
+        lines.pop()
+    if not lines:
+        raise CaptureError(path, "file is empty (no frames)")
+    rows: list[list[float]] = []
+    numbers: list[int] = []
+    repairs: list[str] = []
+    last = len(lines)
+    for lineno, line in enumerate(lines, start=1):
+        if not line.strip():
+            raise CaptureError(path, "blank line inside the data", line=lineno)
+        try:
+            values = _parse_values(path, lineno, line)
+        except CaptureError as exc:
+            if lineno == last and not text.endswith(("\n", "\r")):
+                raise CaptureError(
+                    path, f"truncated last line (no line end): {exc.reason}", line=lineno
+                ) from None
+            raise
+        number = int(values[0])
+        if numbers:
+            prev = numbers[-1]
+            if number == prev:
+                if values[1:] == rows[-1]:
+                    repairs.append(f"line {lineno}: exact duplicate of frame {number} dropped")
+                    continue
+                raise CaptureError(
+                    path, f"frame number {number} repeats with different values", line=lineno
+                )
+            if number < prev:
+                raise CaptureError(
+                    path, f"frame number {number} goes back (previous {prev})", line=lineno
+                )
+            if number > prev + 1:
+                repairs.append(
+                    f"line {lineno}: frame numbers skip from {prev} to {number} "
+                    f"({number - prev - 1} missing); kept with recorded times"
+                )
+        numbers.append(number)
+        rows.append(values[1:])
+    raw = np.asarray(rows, dtype=np.float64).reshape(len(rows), N_PERSONS, N_JOINTS, 3)
+    pos = to_metres(raw).astype(np.float32)
+    return np.asarray(numbers, np.int32), pos, hashlib.sha256(data).hexdigest(), repairs
+
+
+def iter_sequence_dirs(set_dir: Path) -> Iterator[tuple[str, Path]]:
+    """Yield ``(class_folder, sequence_dir)`` of a set folder in sorted order, checking layout."""
+    if not set_dir.is_dir():
+        raise CaptureError(set_dir, "not a folder")
+    found = False
+    for class_dir in sorted(set_dir.iterdir()):
+        if class_dir.name.startswith("."):
+            continue
+        if not class_dir.is_dir():
+            raise CaptureError(class_dir, "unexpected file in a set folder (expected class folders)")
+        if class_dir.name not in CLASS_FOLDERS:
+            raise CaptureError(
+                class_dir,
+                f"unknown class folder {class_dir.name!r} (expected one of "
+                f"{', '.join(CLASS_FOLDERS)})",
+            )
+        for seq_dir in sorted(class_dir.iterdir()):
+            if seq_dir.name.startswith("."):
+                continue
+            if not seq_dir.is_dir():
+                raise CaptureError(seq_dir, "unexpected file in a class folder")
+            if not (seq_dir / FILE_NAME).exists():
+                raise CaptureError(seq_dir, f"sequence folder has no {FILE_NAME}")
+            found = True
+            yield class_dir.name, seq_dir
+    if not found:
+        raise CaptureError(set_dir, "set folder holds no sequences")
+
+
+def group_files(set_dir: Path) -> list[Path]:
+    """Every ``skeleton_pos.txt`` of a set folder (the inputs of its ingest job)."""
+    return sorted(set_dir.glob(f"*/*/{FILE_NAME}"))
+
+
+def read_group(set_dir: str | Path, dataset: str = "sbu") -> list[Capture]:
+    """Read every sequence of one set folder into :class:`Capture` objects (metres, Y up)."""
+    set_dir = Path(set_dir)
+    group = set_dir.name
+    pa_, pb = participants(group) if SET_PATTERN.match(group) else ("A", "B")
+    captures = []
+    for class_folder, seq_dir in iter_sequence_dirs(set_dir):
+        path = seq_dir / FILE_NAME
+        frames, pos, digest, repairs = read_file(path)
+        for r in repairs:
+            log.warning("%s: repaired: %s", path, r)
+        cap = Capture(
+            sequence_id=f"{dataset}/{group}/{class_folder}/{seq_dir.name}",
+            dataset=dataset,
+            group=group,
+            label=CLASS_FOLDERS[class_folder],
+            positions=pos,
+            source_frames=frames,
+            fps=FPS,
+            source=str(path),
+            participants=(pa_, pb),
+            checksum=digest,
+            repairs=repairs,
+        )
+        captures.append(cap)
+    return captures
+
+
+def list_groups(root: str | Path) -> list[str]:
+    """Set folders (``sAAsBB``) of a release folder, sorted."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: SBU release folder does not exist")
+    return sorted(p.name for p in root.iterdir() if p.is_dir() and SET_PATTERN.match(p.name))

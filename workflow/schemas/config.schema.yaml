@@ -1,0 +1,78 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: configuration of the srbp workflow
+type: object
+properties:
+  results:
+    type: string
+    description: output folder
+    default: results
+  threads:
+    type: integer
+    minimum: 1
+    default: 2
+    description: threads of each heavy job (features, DTW)
+  dask_scheduler:
+    type: [string, "null"]
+    default: null
+    description: address of a distributed scheduler; null = local scheduler per job
+  datasets:
+    type: object
+    description: dataset name -> settings
+    additionalProperties:
+      type: object
+      properties:
+        kind:
+          type: string
+          enum: [sbu, synthetic]
+        enabled:
+          type: boolean
+          default: true
+        root:
+          type: [string, "null"]
+          description: release folder (kind sbu)
+        seed:
+          type: integer
+        n_participants:
+          type: integer
+          minimum: 2
+        n_sets:
+          type: [integer, "null"]
+          minimum: 1
+        sequences_per_class:
+          type: integer
+          minimum: 1
+        noise_m:
+          type: number
+          minimum: 0
+        folds:
+          type: object
+          description: group -> fold, overriding or extending the dataset's own split
+          additionalProperties:
+            type: integer
+            minimum: 1
+      additionalProperties: false
+  features:
+    type: object
+    description: feature-set name -> definition
+    minProperties: 1
+    propertyNames:
+      pattern: "^[A-Za-z0-9_]+$"
+    additionalProperties:
+      type: object
+      required: [kind]
+      properties:
+        kind:
+          type: string
+          enum: [rp, jd, srbp]
+        level:
+          type: string
+          enum: [limb, body]
+        pairs:
+          type: string
+          enum: [inter, intra, all]
+        step:
+          type: number
+          exclusiveMinimum: 0
+          description: feature-point spacing along bones, metres
+      additionalProperties: false
+required: [datasets, features]
