@@ -1,0 +1,267 @@
+"""On-disk DTW matrices and feature-sequence loading.
+
+Matrix dataset format
+---------------------
+A matrix is a *directory* of Parquet files (zstd), each in long form with the columns
+
+* ``query_id`` (string), ``reference_id`` (string): sequence ids;
+* ``distance`` (float64): DTW distance in feature units (see :mod:`srbp.dtw.kernel`).
+
+**Both halves are stored**: every unordered pair appears as ``(a, b)`` and ``(b, a)`` with the
+same distance, and every sequence has its diagonal row ``(a, a, 0.0)``, so "all distances from
+``a``" is a plain filter on ``query_id`` and a pivot gives the full symmetric matrix.  Each file
+holds one tile (or a reused part of an earlier matrix) and is written atomically.  Every file's
+Arrow schema carries, under the key ``b"srbp"``, JSON with ``feature_set``, ``params_digest``,
+``dtw_code_version``, ``window`` (null = no band) and the tile shape.  ``_manifest.json``
+(ignored by Parquet readers because of the leading underscore) is written last and lists the
+sequence ids in matrix order, the metadata and the part files; it marks the matrix complete.
+
+Reading without loading everything: ``duckdb.sql("select * from read_parquet('DIR/*.parquet')
+where query_id = 'x'")``, ``polars.scan_parquet('DIR/*.parquet')``,
+``pandas.read_parquet('DIR', filters=[('query_id', '==', 'x')])``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
+
+log = logging.getLogger(__name__)
+
+MANIFEST = "_manifest.json"
+FORMAT = "srbp-dtw-matrix/1"
+SCHEMA = pa.schema(
+    [
+        ("query_id", pa.string()),
+        ("reference_id", pa.string()),
+        ("distance", pa.float64()),
+    ]
+)
+COLUMN_DOCS = {
+    "query_id": "sequence id (row of the matrix)",
+    "reference_id": "sequence id (column of the matrix)",
+    "distance": "multivariate DTW distance, sqrt of min cumulative squared Euclidean cost "
+    "(feature units)",
+}
+
+
+# --------------------------------------------------------------------------- matrix files
+def tile_table(
+    q_ids: Sequence[str],
+    r_ids: Sequence[str],
+    D: np.ndarray,
+    both_orientations: bool,
+) -> pa.Table:
+    """Long-form table of a (len(q_ids), len(r_ids)) block ``D``.
+
+    With ``both_orientations`` the transposed rows ``(r, q)`` are appended (for a block off the
+    diagonal of the symmetric matrix).
+    """
+    q = np.asarray(q_ids, dtype=object)
+    r = np.asarray(r_ids, dtype=object)
+    qcol = np.repeat(q, len(r))
+    rcol = np.tile(r, len(q))
+    dist = np.ascontiguousarray(D, dtype=np.float64).ravel()
+    if both_orientations:
+        qcol = np.concatenate([qcol, np.repeat(r, len(q))])
+        rcol = np.concatenate([rcol, np.tile(q, len(r))])
+        dist = np.concatenate([dist, np.ascontiguousarray(D.T).ravel()])
+    return pa.table(
+        [pa.array(qcol, pa.string()), pa.array(rcol, pa.string()), pa.array(dist)],
+        schema=SCHEMA,
+    )
+
+
+def write_part(table: pa.Table, path: Path, meta: dict[str, Any]) -> Path:
+    """Write one part file atomically with ``meta`` in the schema metadata."""
+    return write_atomic(with_metadata(table, meta, COLUMN_DOCS), path, row_group_size=1 << 17)
+
+
+def part_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``srbp`` JSON metadata of one part file."""
+    raw = (pq.read_schema(path).metadata or {}).get(METADATA_KEY)
+    return json.loads(raw) if raw else {}
+
+
+def write_manifest(directory: Path, manifest: dict[str, Any]) -> None:
+    """Write ``_manifest.json`` atomically (tmp + os.replace)."""
+    fd, tmp = tempfile.mkstemp(prefix=".manifest.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(manifest, fh, indent=1, sort_keys=True)
+        os.replace(tmp, directory / MANIFEST)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_manifest(path: str | Path) -> dict[str, Any]:
+    """The manifest of a complete matrix dataset (``FileNotFoundError`` if incomplete)."""
+    p = Path(path) / MANIFEST
+    if not p.exists():
+        raise FileNotFoundError(f"{path}: no {MANIFEST}: not a complete DTW matrix dataset")
+    return json.loads(p.read_text())
+
+
+def part_files(path: str | Path) -> list[Path]:
+    """The Parquet part files of a matrix dataset, sorted by name."""
+    return sorted(Path(path).glob("*.parquet"))
+
+
+def read_long(path: str | Path) -> pd.DataFrame:
+    """All rows of a matrix dataset as a DataFrame ``query_id, reference_id, distance``
+    (both orientations of every pair plus the zero diagonal, see the module docstring)."""
+    files = part_files(path)
+    if not files:
+        raise FileNotFoundError(f"{path}: no Parquet part files")
+    tables = [pq.read_table(f, schema=SCHEMA) for f in files]
+    return pa.concat_tables(tables).to_pandas()
+
+
+def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
+    """The full matrix of a dataset: ``(ids, D)`` with D (N, N) float64 symmetric, D[i, j]
+    the distance between ``ids[i]`` and ``ids[j]``.
+
+    Ids are in manifest order (sorted by id for matrices written by this package).  Reads one
+    part file at a time; raises ``ValueError`` if an entry is missing.
+    """
+    try:
+        ids = list(read_manifest(path)["ids"])
+    except FileNotFoundError:
+        ids = None
+    files = part_files(path)
+    if ids is None:
+        seen: set[str] = set()
+        for f in files:
+            col = pq.read_table(f, columns=["query_id"]).column(0)
+            seen.update(pc.unique(col).to_pylist())
+        ids = sorted(seen)
+    index = pd.Index(ids)
+    D = np.full((len(ids), len(ids)), np.nan)
+    for f in files:
+        t = pq.read_table(f, schema=SCHEMA)
+        qi = index.get_indexer(t.column("query_id").to_numpy(zero_copy_only=False))
+        ri = index.get_indexer(t.column("reference_id").to_numpy(zero_copy_only=False))
+        keep = (qi >= 0) & (ri >= 0)
+        D[qi[keep], ri[keep]] = t.column("distance").to_numpy()[keep]
+    if np.isnan(D).any():
+        i, j = np.argwhere(np.isnan(D))[0]
+        raise ValueError(f"{path}: incomplete matrix, no distance for ({ids[i]!r}, {ids[j]!r})")
+    return ids, D
+
+
+def filter_part(path: Path, keep_ids: Iterable[str]) -> pa.Table:
+    """Rows of one part file whose two ids are both in ``keep_ids``."""
+    t = pq.read_table(path, schema=SCHEMA)
+    ids = pa.array(sorted(set(keep_ids)), pa.string())
+    mask = pc.and_(
+        pc.is_in(t["query_id"], value_set=ids), pc.is_in(t["reference_id"], value_set=ids)
+    )
+    return t.filter(mask)
+
+
+# --------------------------------------------------------------------------- feature files
+def feature_metadata(paths: Sequence[str | Path]) -> dict[str, Any]:
+    """``feature_set`` and ``params_digest`` shared by feature files (``ValueError`` if they
+    differ or are missing)."""
+    if not paths:
+        raise ValueError("no feature files given")
+    found = None
+    for p in paths:
+        raw = (pq.read_schema(p).metadata or {}).get(METADATA_KEY)
+        meta = json.loads(raw) if raw else {}
+        key = {k: meta.get(k) for k in ("feature_set", "params_digest")}
+        if None in key.values():
+            raise ValueError(f"{p}: schema metadata lacks feature_set / params_digest")
+        if found is not None and key != found:
+            raise ValueError(f"{p}: feature set {key} differs from {found} of {paths[0]}")
+        found = key
+    assert found is not None
+    return found
+
+
+def _fill_nan(x: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """Linear interpolation of non-finite values per column over ``frames``; values before the
+    first / after the last finite one take the nearest finite value."""
+    out = x.copy()
+    for k in range(x.shape[1]):
+        col = x[:, k]
+        ok = np.isfinite(col)
+        if not ok.all():
+            out[:, k] = np.interp(frames, frames[ok], col[ok])
+    return out
+
+
+def load_feature_sequences(
+    paths: Sequence[str | Path],
+) -> tuple[list[str], list[np.ndarray], dict[str, str]]:
+    """Read feature Parquet files of one feature set into DTW input sequences.
+
+    Each file has ``sequence_id`` (string or dictionary<string>), ``frame`` (int, 0-based) and
+    one float64 column per feature (in file order; all files must have the same columns).
+
+    Returns ``(ids, seqs, excluded)``: ids sorted; ``seqs[i]`` (T_i, K) float64 ordered by frame,
+    where non-finite values are linearly interpolated over the frame number (edge gaps take the
+    nearest valid frame's value); ``excluded`` maps the id of every sequence with no valid
+    frame (a frame with all features finite) to the reason, also logged as a warning.
+    """
+    feature_cols: list[str] | None = None
+    parts: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for p in paths:
+        t = pq.read_table(p)
+        cols = [c for c in t.column_names if c not in ("sequence_id", "frame")]
+        if "sequence_id" not in t.column_names or "frame" not in t.column_names:
+            raise ValueError(f"{p}: needs columns sequence_id and frame")
+        if feature_cols is None:
+            feature_cols = cols
+        elif cols != feature_cols:
+            raise ValueError(f"{p}: feature columns differ from those of {paths[0]}")
+        sid = t.column("sequence_id")
+        if pa.types.is_dictionary(sid.type):
+            sid = sid.cast(pa.string())
+        sid = np.asarray(sid.to_numpy(zero_copy_only=False), dtype=object)
+        frame = t.column("frame").to_numpy().astype(np.int64)
+        X = (
+            np.column_stack(
+                [t.column(c).to_numpy(zero_copy_only=False).astype(np.float64) for c in cols]
+            )
+            if cols
+            else np.zeros((len(frame), 0))
+        )
+        uniq, inverse = np.unique(sid.astype(str), return_inverse=True)
+        for u, name in enumerate(uniq):
+            rows = np.flatnonzero(inverse == u)
+            if name in parts:
+                raise ValueError(f"{p}: sequence {name!r} also appears in another file")
+            f = frame[rows]
+            order = np.argsort(f, kind="stable")
+            f = f[order]
+            if len(f) > 1 and (np.diff(f) == 0).any():
+                raise ValueError(f"{p}: sequence {name!r} has duplicate frame numbers")
+            parts[name] = (f, X[rows[order]])
+    ids: list[str] = []
+    seqs: list[np.ndarray] = []
+    excluded: dict[str, str] = {}
+    for name in sorted(parts):
+        f, X = parts[name]
+        valid = np.isfinite(X).all(axis=1)
+        if not valid.any():
+            excluded[name] = f"no valid frame (all {len(f)} frames have NaN features)"
+            log.warning("DTW: excluding sequence %s: %s", name, excluded[name])
+            continue
+        ids.append(name)
+        seqs.append(_fill_nan(X, f.astype(np.float64)) if not valid.all() else X)
+    return ids, seqs, excluded

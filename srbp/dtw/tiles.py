@@ -1,0 +1,375 @@
+"""Tiled, incremental DTW matrices on Dask, written to a Parquet dataset as tiles complete.
+
+The N sequences (sorted by id) are cut into blocks of ``tile_size``; each tile (block I x
+block J, I <= J) is one Dask task that computes its distances with the single-thread kernel and
+writes its part file atomically, so memory is bounded by the tile size, not by N.  Tiles are
+built in ``<out>.partial/`` (an interrupted run resumes there: a tile whose file exists is not
+recomputed) and the directory is moved to ``<out>`` when the manifest is written.
+
+Incremental reuse: with ``previous`` (a complete matrix dataset) whose ``feature_set``,
+``params_digest``, ``dtw_code_version`` and ``window`` equal the current ones, distances among
+sequence ids present in both are copied, and only pairs involving a new id are computed
+(k new ids on N kept ones: ``k * N + k * (k - 1) / 2`` DTW evaluations).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import dask
+import numpy as np
+from dask.callbacks import Callback
+from threadpoolctl import threadpool_limits
+
+from srbp.dtw.kernel import DTW_CODE_VERSION
+from srbp.dtw.matrix import DTWStats, Packed, compute_pairs, pack, validate_window
+from srbp.dtw.store import (
+    FORMAT,
+    filter_part,
+    part_files,
+    read_manifest,
+    tile_table,
+    write_manifest,
+    write_part,
+)
+
+
+@dataclass(frozen=True)
+class MatrixKey:
+    """What stored distances are keyed by (besides the sequence ids)."""
+
+    feature_set: str
+    params_digest: str
+    window: int | None = None
+    dtw_code_version: str = DTW_CODE_VERSION
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-able form, as stored in the schema metadata."""
+        return {
+            "feature_set": self.feature_set,
+            "params_digest": self.params_digest,
+            "window": self.window,
+            "dtw_code_version": self.dtw_code_version,
+        }
+
+
+@dataclass
+class MatrixResult:
+    """Outcome of :func:`compute_matrix_dataset`."""
+
+    path: Path
+    ids: list[str]
+    evaluations: int = 0
+    pairs_computed: int = 0
+    pairs_reused: int = 0
+    tiles_total: int = 0
+    tiles_resumed: int = 0
+    cells: int = 0
+    exact_cells: int = 0
+    seconds: float = 0.0
+    reuse_note: str = ""
+    tile_seconds: list[float] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class _Tile:
+    rows: np.ndarray  # indices into the id list
+    cols: np.ndarray
+    symmetric: bool  # rows is cols (a diagonal tile)
+
+    def n_pairs(self) -> int:
+        n = len(self.rows)
+        return n * (n - 1) // 2 if self.symmetric else n * len(self.cols)
+
+
+def _chunks(idx: np.ndarray, size: int) -> list[np.ndarray]:
+    return [idx[s : s + size] for s in range(0, len(idx), size)]
+
+
+def plan_tiles(n_old: int, n_new: int, tile_size: int) -> list[_Tile]:
+    """Tiles covering all pairs that involve a new sequence.
+
+    Indices ``0..n_old-1`` are reused (their mutual distances are known), ``n_old..`` are new.
+    """
+    old = _chunks(np.arange(n_old), tile_size)
+    new = _chunks(np.arange(n_old, n_old + n_new), tile_size)
+    tiles = []
+    for a, wa in enumerate(new):
+        for wb in new[a:]:
+            tiles.append(_Tile(wa, wb, wb is wa))
+        for oj in old:
+            tiles.append(_Tile(wa, oj, False))
+    return tiles
+
+
+def _tile_name(key: MatrixKey, q_ids: Sequence[str], r_ids: Sequence[str]) -> str:
+    h = hashlib.sha256(json.dumps([key.as_dict(), list(q_ids), list(r_ids)]).encode())
+    return f"tile-{h.hexdigest()[:20]}.parquet"
+
+
+def compute_tile(
+    q_data: tuple[np.ndarray, np.ndarray, list[str]],
+    r_data: tuple[np.ndarray, np.ndarray, list[str]] | None,
+    window: int | None,
+    meta: dict[str, Any],
+    path: str,
+    n_jobs: int = 1,
+    limit_blas: bool = True,
+) -> dict[str, Any]:
+    """Compute one tile and write its part file atomically; returns its work counts.
+
+    ``q_data`` / ``r_data`` are ``(frames (F, d), offsets (n + 1,), ids)``; ``r_data=None``
+    means a diagonal tile (all pairs within ``q_data``).  Runs in a Dask worker.
+    """
+    t0 = time.perf_counter()
+    q = pack_from(q_data)
+    symmetric = r_data is None
+    r = q if symmetric else pack_from(r_data)
+    stats = DTWStats()
+    D = compute_pairs(q, r, symmetric, window, n_jobs=n_jobs, stats=stats, limit_blas=limit_blas)
+    r_ids = q_data[2] if symmetric else r_data[2]
+    table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric)
+    shape = {"rows": len(q_data[2]), "cols": len(r_ids), "diagonal": symmetric}
+    tile_meta = {**meta, "tile": shape}
+    write_part(table, Path(path), tile_meta)
+    return {
+        "path": path,
+        "evaluations": stats.evaluations,
+        "cells": stats.cells,
+        "exact_cells": stats.exact_cells,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def pack_from(data: tuple[np.ndarray, np.ndarray, list[str]]) -> Packed:
+    """Rebuild a :class:`~srbp.dtw.matrix.Packed` from ``(frames, offsets, ids)``."""
+    return Packed(data[0], data[1])
+
+
+def _block_data(packed: Packed, sel: np.ndarray, ids: Sequence[str]):
+    lengths = packed.lengths()[sel]
+    offsets = np.zeros(len(sel) + 1, dtype=np.int64)
+    np.cumsum(lengths, out=offsets[1:])
+    frames = np.concatenate([packed.frames[packed.offsets[s] : packed.offsets[s + 1]] for s in sel])
+    return frames, offsets, [ids[s] for s in sel]
+
+
+def _reusable(previous: Path | None, key: MatrixKey, ids: Sequence[str]) -> tuple[list[str], str]:
+    """Ids whose mutual distances can be taken from ``previous``, and why (not)."""
+    if previous is None:
+        return [], "no previous matrix"
+    try:
+        man = read_manifest(previous)
+    except FileNotFoundError as e:
+        return [], f"previous matrix unusable: {e}"
+    if man.get("key") != key.as_dict():
+        return [], f"previous matrix has a different key {man.get('key')} (now {key.as_dict()})"
+    cur = set(ids)
+    keep = [i for i in man["ids"] if i in cur]
+    return keep, f"reusing {len(keep)} of {len(man['ids'])} stored sequences"
+
+
+class _Progress:
+    """Prints tiles done / total and pairs per second to stderr."""
+
+    def __init__(self, total_tiles: int, total_pairs: int, enabled: bool) -> None:
+        self.total_tiles, self.total_pairs, self.enabled = total_tiles, total_pairs, enabled
+        self.tiles = self.pairs = 0
+        self.t0 = time.perf_counter()
+
+    def done(self, pairs: int) -> None:
+        self.tiles += 1
+        self.pairs += pairs
+        if self.enabled:
+            rate = self.pairs / max(time.perf_counter() - self.t0, 1e-9)
+            print(
+                f"dtw: tiles {self.tiles}/{self.total_tiles}, pairs {self.pairs}/"
+                f"{self.total_pairs}, {rate:,.0f} pairs/s",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
+class _TileCallback(Callback):
+    def __init__(self, on_tile: Callable[[dict[str, Any]], None]) -> None:
+        super().__init__()
+        self.on_tile = on_tile
+
+    def _posttask(self, key, result, dsk, state, id) -> None:
+        name = key[0] if isinstance(key, tuple) else key
+        if isinstance(name, str) and name.startswith("dtw-tile-"):
+            self.on_tile(result)
+
+
+def compute_matrix_dataset(
+    ids: Sequence[str],
+    seqs: Sequence[np.ndarray],
+    out: str | Path,
+    key: MatrixKey,
+    tile_size: int = 256,
+    n_jobs: int = 1,
+    scheduler: Any = None,
+    previous: str | Path | None = None,
+    progress: bool = True,
+) -> MatrixResult:
+    """Compute (or complete) the DTW matrix of ``seqs`` into the dataset directory ``out``.
+
+    Parameters
+    ----------
+    ids, seqs : unique sequence ids and their (T_i, d) float64 arrays (no NaN).
+    out : target directory (replaced when complete; see :mod:`srbp.dtw.store`).
+    key : feature set, parameter digest and window the distances are keyed by.
+    tile_size : sequences per tile side; memory per task ~ tile_size^2 distances plus the frames
+        of two tiles.
+    n_jobs : threads of the local threaded scheduler (ignored with ``scheduler``).
+    scheduler : ``None`` for the local threaded scheduler, a ``distributed`` scheduler address
+        (str) or a ``distributed.Client``.
+    previous : an earlier complete dataset whose distances are reused when keyed the same.
+    progress : print progress to stderr.
+    """
+    t_start = time.perf_counter()
+    window = validate_window(key.window) or None
+    if tile_size < 1:
+        raise ValueError(f"tile_size must be >= 1, got {tile_size}")
+    if len(set(ids)) != len(ids) or len(ids) != len(seqs):
+        raise ValueError("ids must be unique and match seqs one to one")
+    out = Path(out)
+    staging = out.with_name(out.name + ".partial")
+    staging.mkdir(parents=True, exist_ok=True)
+    meta = {"kind": "dtw_distance_matrix", **key.as_dict(), "layout": "long, both halves"}
+
+    prev_path = Path(previous) if previous is not None else None
+    reuse_ids, note = _reusable(prev_path, key, ids)
+    reuse_set = set(reuse_ids)
+    order = sorted(reuse_set) + sorted(i for i in ids if i not in reuse_set)
+    pos = {s: k for k, s in enumerate(ids)}
+    packed = pack([seqs[pos[s]] for s in order])
+    result = MatrixResult(path=out, ids=sorted(ids), reuse_note=note)
+
+    parts: list[str] = []
+    if reuse_ids:
+        assert prev_path is not None
+        man = read_manifest(prev_path)
+        dropped = set(man["ids"]) - reuse_set
+        for f in part_files(prev_path):
+            name = (
+                "reused-"
+                + hashlib.sha256(json.dumps([f.name, sorted(dropped)]).encode()).hexdigest()[:20]
+                + ".parquet"
+            )
+            target = staging / name
+            if not target.exists():
+                if dropped:
+                    t = filter_part(f, reuse_set)
+                    write_part(t, target, {**meta, "reused_from": str(f)})
+                else:
+                    tmp = staging / f".{name}.tmp"
+                    shutil.copyfile(f, tmp)
+                    os.replace(tmp, target)
+            parts.append(name)
+        n = len(reuse_ids)
+        result.pairs_reused = n * (n - 1) // 2
+
+    tiles = plan_tiles(len(reuse_ids), len(order) - len(reuse_ids), tile_size)
+    result.tiles_total = len(tiles)
+    blocks: dict[tuple[int, int], Any] = {}
+
+    def block(sel: np.ndarray) -> Any:
+        k = (int(sel[0]), len(sel))
+        if k not in blocks:
+            data = _block_data(packed, sel, order)
+            name = "dtw-data-" + dask.base.tokenize(data)
+            blocks[k] = dask.delayed(data, name=name, traverse=False)
+        return blocks[k]
+
+    todo = []
+    for t in tiles:
+        name = _tile_name(key, [order[i] for i in t.rows], [order[i] for i in t.cols])
+        parts.append(name)
+        if (staging / name).exists():
+            result.tiles_resumed += 1
+            continue
+        todo.append((t, name))
+    total_pairs = sum(t.n_pairs() for t, _ in todo)
+    prog = _Progress(len(todo), total_pairs, progress)
+    if progress:
+        print(
+            f"dtw: {len(ids)} sequences, {note}; {len(todo)} tiles to compute "
+            f"({result.tiles_resumed} resumed), {total_pairs} pairs",
+            file=sys.stderr,
+        )
+
+    def on_tile(res: dict[str, Any]) -> None:
+        result.evaluations += res["evaluations"]
+        result.cells += res["cells"]
+        result.exact_cells += res["exact_cells"]
+        result.tile_seconds.append(res["seconds"])
+        prog.done(res["evaluations"])
+
+    if todo:
+        distributed = scheduler is not None
+        inner = 1 if distributed else max(1, n_jobs // len(todo))
+        tasks = [
+            dask.delayed(compute_tile, pure=False)(
+                block(t.rows), None if t.symmetric else block(t.cols), window, meta,
+                str(staging / name), inner, distributed, dask_key_name=f"dtw-tile-{k}",
+            )
+            for k, (t, name) in enumerate(todo)
+        ]  # fmt: skip
+        if distributed:
+            _run_distributed(tasks, scheduler, on_tile)
+        else:
+            with threadpool_limits(limits=1, user_api="blas"), _TileCallback(on_tile):
+                dask.compute(*tasks, scheduler="threads", num_workers=min(n_jobs, len(todo)))
+    result.pairs_computed = total_pairs
+
+    write_manifest(
+        staging,
+        {
+            "format": FORMAT,
+            "key": key.as_dict(),
+            "ids": sorted(ids),
+            "parts": sorted(parts),
+            "layout": "long, both halves, zero diagonal",
+        },
+    )
+    for f in staging.glob("*.parquet"):  # stale parts of another plan
+        if f.name not in set(parts):
+            f.unlink()
+    _swap_into_place(staging, out)
+    result.seconds = time.perf_counter() - t_start
+    return result
+
+
+def _run_distributed(tasks: list, scheduler: Any, on_tile: Callable[[dict], None]) -> None:
+    from distributed import Client, as_completed
+
+    own = isinstance(scheduler, str)
+    client = Client(scheduler) if own else scheduler
+    try:
+        futures = client.compute(tasks)
+        for fut in as_completed(futures):
+            on_tile(fut.result())
+    finally:
+        if own:
+            client.close()
+
+
+def _swap_into_place(staging: Path, out: Path) -> None:
+    """Move the finished staging directory to ``out`` (replacing an older one)."""
+    if out.exists():
+        old = out.with_name(f"{out.name}.old-{os.getpid()}")
+        os.replace(out, old)
+        os.replace(staging, out)
+        shutil.rmtree(old)
+    else:
+        os.replace(staging, out)
