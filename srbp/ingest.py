@@ -32,7 +32,9 @@ INDEX_COLUMNS: dict[str, str] = {
 }
 
 
-def ingest_group(spec: DatasetSpec, group: str, out: str | Path, topology: str = "kinect15") -> dict:
+def ingest_group(
+    spec: DatasetSpec, group: str, out: str | Path, topology: str = "kinect15"
+) -> dict:
     """Read (or generate) one capture group and write its frames file atomically.
 
     Returns a summary dict (sequences, frames, repairs, seconds). Raises

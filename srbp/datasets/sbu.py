@@ -172,7 +172,7 @@ def iter_sequence_dirs(set_dir: Path) -> Iterator[tuple[str, Path]]:
         if class_dir.name.startswith("."):
             continue
         if not class_dir.is_dir():
-            raise CaptureError(class_dir, "unexpected file in a set folder (expected class folders)")
+            raise CaptureError(class_dir, "unexpected file in a set folder (expected folders)")
         if class_dir.name not in CLASS_FOLDERS:
             raise CaptureError(
                 class_dir,

@@ -61,8 +61,17 @@ def code_digest(*parts):
     return h.hexdigest()[:16]
 
 
-INGEST_CODE = code_digest("datasets/*.py", "frames.py", "ingest.py", "io/*.py", "topology.py",
-                          "topologies/*.yaml")
+_INGEST_COMMON = ("datasets/classes.py", "datasets/registry.py", "frames.py", "ingest.py",
+                  "io/*.py", "topology.py", "topologies/*.yaml")
+#: dataset kind -> digest of the code that reads (or generates) and writes its frames
+INGEST_CODE = {
+    "sbu": code_digest(*_INGEST_COMMON, "datasets/sbu.py"),
+    "synthetic": code_digest(*_INGEST_COMMON, "datasets/synthetic*.py"),
+}
+
+
+def ingest_code(wildcards):
+    return INGEST_CODE[DATASETS[wildcards.dataset].kind]
 
 
 def dataset_spec_json(wildcards):

@@ -8,7 +8,7 @@ rule ingest:
         f"{RESULTS}/frames/{{dataset}}/{{group}}.parquet",
     params:
         spec=dataset_spec_json,
-        code=INGEST_CODE,
+        code=ingest_code,
     log:
         f"{RESULTS}/logs/ingest/{{dataset}}/{{group}}.log",
     benchmark:
@@ -27,7 +27,7 @@ rule index:
         f"{RESULTS}/index/{{dataset}}.parquet",
     params:
         spec=dataset_spec_json,
-        code=INGEST_CODE,
+        code=ingest_code,
     log:
         f"{RESULTS}/logs/index/{{dataset}}.log",
     conda:

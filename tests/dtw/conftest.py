@@ -1,0 +1,58 @@
+"""Sequence generators for the DTW tests (deterministic, seeded)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from srbp.io.parquet import with_metadata, write_atomic
+
+
+def white(rng: np.random.Generator, n: int, d: int, lo: int, hi: int) -> list[np.ndarray]:
+    """``n`` sequences of i.i.d. normal frames, lengths uniform in [lo, hi]."""
+    return [rng.normal(size=(int(t), d)) for t in rng.integers(lo, hi + 1, size=n)]
+
+
+def walks(
+    rng: np.random.Generator, n: int, d: int, lo: int = 10, hi: int = 46, offset: float = 1.0
+) -> list[np.ndarray]:
+    """Feature-like sequences: smooth random walks (integrated noise, smoothed) around a
+    per-dimension offset, like joint distances in metres (offset ~1, motion ~0.1)."""
+    base = offset * (1.0 + 0.3 * rng.random(d))
+    out = []
+    for t in rng.integers(lo, hi + 1, size=n):
+        steps = rng.normal(scale=0.02, size=(int(t) + 4, d))
+        kernel = np.ones(5) / 5.0
+        smooth = np.stack([np.convolve(steps[:, k], kernel, "valid") for k in range(d)], 1)
+        out.append(base + 0.1 * rng.normal(size=d) + np.cumsum(smooth, axis=0))
+    return out
+
+
+def write_features(
+    path: Path,
+    seqs: dict[str, np.ndarray],
+    feature_set: str = "jd",
+    digest: str = "d1",
+    dictionary: bool = False,
+    shuffle_frames: bool = False,
+) -> Path:
+    """Write sequences in the feature Parquet format (sequence_id, frame, f0..f{K-1})."""
+    ids, frames, rows = [], [], []
+    for sid, x in seqs.items():
+        f = np.arange(len(x), dtype=np.int32)
+        if shuffle_frames:
+            f = f[::-1]
+        ids += [sid] * len(x)
+        frames.append(f)
+        rows.append(x[f])
+    X = np.concatenate(rows)
+    sid_arr = pa.array(ids, pa.string())
+    if dictionary:
+        sid_arr = sid_arr.dictionary_encode()
+    cols = {"sequence_id": sid_arr, "frame": pa.array(np.concatenate(frames), pa.int32())}
+    for k in range(X.shape[1]):
+        cols[f"f{k}"] = pa.array(X[:, k], pa.float64())
+    table = with_metadata(pa.table(cols), {"feature_set": feature_set, "params_digest": digest})
+    return write_atomic(table, path)

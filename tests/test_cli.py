@@ -1,0 +1,70 @@
+"""The ``srbp`` command: help, ingest of one real set, and clean failures on bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import duckdb
+import polars as pl
+import pyarrow.parquet as pq
+
+from srbp.io.parquet import column_descriptions, read_metadata
+
+SRBP = [sys.executable, "-m", "srbp.cli"]
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([*SRBP, *args], capture_output=True, text=True)
+
+
+def test_help_lists_subcommands() -> None:
+    out = _run("--help")
+    assert out.returncode == 0
+    for cmd in ("ingest", "index", "groups", "topology"):
+        assert cmd in out.stdout
+
+
+def test_ingest_one_real_set(tmp_path: Path, sbu_root: Path) -> None:
+    out = tmp_path / "frames" / "s01s02.parquet"
+    spec = json.dumps({"root": str(sbu_root)})
+    res = _run("ingest", "--dataset", "sbu", "--spec", spec, "--group", "s01s02",
+               "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["sequences"] == 15
+    meta = read_metadata(out)
+    assert meta["kind"] == "frames" and meta["topology"]["name"] == "kinect15"
+    assert meta["units"]["x"] == "m"
+    assert "metres" in column_descriptions(out)["x"]
+    table = pq.read_table(out)
+    assert table.num_rows == summary["frames"] * 2 * 15
+    df = pl.read_parquet(out)
+    assert df["person"].unique().sort().to_list() == ["A", "B"]
+    query = f"select count(distinct sequence_id) from read_parquet('{out}')"
+    assert duckdb.sql(query).fetchall() == [(15,)]
+    index = tmp_path / "index.parquet"
+    res = _run("index", "--dataset", "sbu", "--spec", spec, "--frames", str(out), "--out",
+               str(index))
+    assert res.returncode == 0, res.stderr
+    idx = pq.read_table(index).to_pandas()
+    assert len(idx) == 15 and set(idx["fold"]) == {1}
+
+
+def test_bad_input_exits_2_names_file_and_line_and_writes_nothing(
+    tmp_path: Path, mini_release: Path
+) -> None:
+    bad = mini_release / "s01s02" / "04" / "001" / "skeleton_pos.txt"
+    lines = bad.read_text().splitlines()
+    lines[2] = lines[2].replace(",", ";", 3)
+    bad.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out" / "s01s02.parquet"
+    res = _run("ingest", "--dataset", "sbu", "--spec", json.dumps({"root": str(mini_release)}),
+               "--group", "s01s02", "--out", str(out))
+    assert res.returncode == 2
+    assert f"{bad}:3: expected 91 comma-separated values" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not out.exists()
+    assert not out.parent.exists() or not any(out.parent.iterdir())  # no temporary left over

@@ -1,0 +1,44 @@
+"""The ingest stage as a real Snakemake run on copies of real SBU sets."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from tests.workflow.conftest import Workflow
+
+
+def test_bad_group_keeps_others_then_new_group_adds_only_its_jobs(
+    workflow: Workflow, mini_release: Path, sbu_root: Path
+) -> None:
+    workflow.configure(datasets={"sbu": {"root": str(mini_release)}})
+    bad = mini_release / "s01s03" / "05" / "001" / "skeleton_pos.txt"
+    good_text = bad.read_text()
+    bad.write_text(good_text.replace(",", ",x", 1))
+
+    res = workflow.run("ingest_all", "--keep-going", check=False)
+    assert res.returncode != 0
+    frames = workflow.path("results/frames/sbu")
+    assert sorted(p.name for p in frames.iterdir()) == ["s01s02.parquet", "s02s01.parquet"]
+    log = workflow.path("results/logs/ingest/sbu/s01s03.log").read_text()
+    assert f"{bad}:1: value 2 is not a number: 'x" in log
+    assert not workflow.path("results/index/sbu.parquet").exists()
+
+    bad.write_text(good_text)
+    assert workflow.dry_run_jobs("ingest_all") == {"ingest": 1, "index": 1, "ingest_all": 1}
+    workflow.run("ingest_all")
+    assert workflow.dry_run_jobs("ingest_all") == {}
+    index = pq.read_table(workflow.path("results/index/sbu.parquet")).to_pandas()
+    assert sorted(index["group"].unique()) == ["s01s02", "s01s03", "s02s01"]
+
+    shutil.copytree(sbu_root / "s03s04", mini_release / "s03s04")
+    assert workflow.dry_run_jobs("ingest_all") == {"ingest": 1, "index": 1, "ingest_all": 1}
+    before = {p: p.stat().st_mtime_ns for p in frames.iterdir()}
+    workflow.run("ingest_all")
+    assert all(p.stat().st_mtime_ns == t for p, t in before.items())
+    index = pq.read_table(workflow.path("results/index/sbu.parquet")).to_pandas()
+    n_new = len(list((sbu_root / "s03s04").glob("*/*/skeleton_pos.txt")))
+    assert (index["group"] == "s03s04").sum() == n_new
+    assert set(index.loc[index["group"] == "s03s04", "fold"]) == {1}
