@@ -19,11 +19,16 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from srbp.dtw.kernel import cancellation_kappa, dtw_pairs_block
+from srbp.errors import SrbpError
 
 #: Frames per block on the query side and on the reference side of one BLAS product
 #: (the product block is at most ``BLOCK_Q_FRAMES * BLOCK_R_FRAMES * 8`` bytes = 16 MiB).
 BLOCK_Q_FRAMES = 512
 BLOCK_R_FRAMES = 4096
+
+
+class DTWInputError(SrbpError, ValueError):
+    """Bad DTW input (NaN, empty or mis-shaped sequence, bad window); names the sequence."""
 
 
 @dataclass
@@ -74,7 +79,7 @@ def validate_window(window: int | None) -> int:
     if window is None:
         return 0
     if isinstance(window, bool) or int(window) != window or window < 1:
-        raise ValueError(f"window must be None or an integer >= 1 (frames), got {window!r}")
+        raise DTWInputError(f"window must be None or an integer >= 1 (frames), got {window!r}")
     return int(window)
 
 
@@ -90,14 +95,14 @@ def pack(seqs: Sequence[np.ndarray], dim: int | None = None, what: str = "sequen
         if a.ndim == 1:
             a = a[:, None]
         if a.ndim != 2 or a.shape[0] == 0:
-            raise ValueError(f"{what} {idx}: expected a non-empty (T, d) array, got {a.shape}")
+            raise DTWInputError(f"{what} {idx}: expected a non-empty (T, d) array, got {a.shape}")
         if dim is None:
             dim = a.shape[1]
         if a.shape[1] != dim:
-            raise ValueError(f"{what} {idx}: dimension {a.shape[1]} != {dim}")
+            raise DTWInputError(f"{what} {idx}: dimension {a.shape[1]} != {dim}")
         if not np.isfinite(a).all():
             kind = "NaN" if np.isnan(a).any() else "infinite values"
-            raise ValueError(f"{what} {idx} contains {kind}")
+            raise DTWInputError(f"{what} {idx} contains {kind}")
         arrays.append(a)
     lengths = np.array([a.shape[0] for a in arrays], dtype=np.int64)
     offsets = np.zeros(len(arrays) + 1, dtype=np.int64)
@@ -155,7 +160,7 @@ def compute_pairs(
     if q.n == 0 or r.n == 0:
         return out
     if q.dim != r.dim:
-        raise ValueError(f"query dimension {q.dim} != reference dimension {r.dim}")
+        raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
     all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])

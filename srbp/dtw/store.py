@@ -37,6 +37,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from srbp.dtw.matrix import DTWInputError
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
 
 log = logging.getLogger(__name__)
@@ -178,16 +179,16 @@ def feature_metadata(paths: Sequence[str | Path]) -> dict[str, Any]:
     """``feature_set`` and ``params_digest`` shared by feature files (``ValueError`` if they
     differ or are missing)."""
     if not paths:
-        raise ValueError("no feature files given")
+        raise DTWInputError("no feature files given")
     found = None
     for p in paths:
         raw = (pq.read_schema(p).metadata or {}).get(METADATA_KEY)
         meta = json.loads(raw) if raw else {}
         key = {k: meta.get(k) for k in ("feature_set", "params_digest")}
         if None in key.values():
-            raise ValueError(f"{p}: schema metadata lacks feature_set / params_digest")
+            raise DTWInputError(f"{p}: schema metadata lacks feature_set / params_digest")
         if found is not None and key != found:
-            raise ValueError(f"{p}: feature set {key} differs from {found} of {paths[0]}")
+            raise DTWInputError(f"{p}: feature set {key} differs from {found} of {paths[0]}")
         found = key
     assert found is not None
     return found
@@ -224,11 +225,11 @@ def load_feature_sequences(
         t = pq.read_table(p)
         cols = [c for c in t.column_names if c not in ("sequence_id", "frame")]
         if "sequence_id" not in t.column_names or "frame" not in t.column_names:
-            raise ValueError(f"{p}: needs columns sequence_id and frame")
+            raise DTWInputError(f"{p}: needs columns sequence_id and frame")
         if feature_cols is None:
             feature_cols = cols
         elif cols != feature_cols:
-            raise ValueError(f"{p}: feature columns differ from those of {paths[0]}")
+            raise DTWInputError(f"{p}: feature columns differ from those of {paths[0]}")
         sid = t.column("sequence_id")
         if pa.types.is_dictionary(sid.type):
             sid = sid.cast(pa.string())
@@ -245,12 +246,12 @@ def load_feature_sequences(
         for u, name in enumerate(uniq):
             rows = np.flatnonzero(inverse == u)
             if name in parts:
-                raise ValueError(f"{p}: sequence {name!r} also appears in another file")
+                raise DTWInputError(f"{p}: sequence {name!r} also appears in another file")
             f = frame[rows]
             order = np.argsort(f, kind="stable")
             f = f[order]
             if len(f) > 1 and (np.diff(f) == 0).any():
-                raise ValueError(f"{p}: sequence {name!r} has duplicate frame numbers")
+                raise DTWInputError(f"{p}: sequence {name!r} has duplicate frame numbers")
             parts[name] = (f, X[rows[order]])
     ids: list[str] = []
     seqs: list[np.ndarray] = []

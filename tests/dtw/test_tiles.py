@@ -1,0 +1,170 @@
+"""Tiled computation (threads and distributed), incremental reuse, resume and the CLI hook."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from srbp.dtw import distance_matrix
+from srbp.dtw.command import register, run
+from srbp.dtw.store import read_matrix
+from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset, plan_tiles
+from tests.dtw.conftest import walks, write_features
+
+KEY = MatrixKey("jd", "p1", None)
+
+
+@pytest.fixture(scope="module")
+def data() -> tuple[list[str], list[np.ndarray]]:
+    rng = np.random.default_rng(9)
+    seqs = walks(rng, 30, 5, 5, 20)
+    return [f"s{i:02d}" for i in range(30)], seqs
+
+
+def pairs(n: int) -> int:
+    return n * (n - 1) // 2
+
+
+@pytest.mark.parametrize(("n_old", "n_new", "size"), [(0, 10, 3), (7, 5, 2), (9, 1, 4)])
+def test_plan_covers_each_new_pair_once(n_old: int, n_new: int, size: int) -> None:
+    seen: list[tuple[int, int]] = []
+    for t in plan_tiles(n_old, n_new, size):
+        for i in t.rows:
+            for j in t.cols:
+                if t.symmetric and i >= j:
+                    continue
+                seen.append((min(i, j), max(i, j)))
+    n = n_old + n_new
+    expect = {(i, j) for i in range(n) for j in range(i + 1, n) if j >= n_old}
+    assert len(seen) == len(set(seen)) and set(seen) == expect
+
+
+def test_tiled_equals_in_memory(tmp_path: Path, data) -> None:
+    ids, seqs = data
+    res = compute_matrix_dataset(ids, seqs, tmp_path / "m", KEY, tile_size=7, n_jobs=2)
+    got_ids, D = read_matrix(tmp_path / "m")
+    assert got_ids == ids
+    assert res.evaluations == pairs(30)
+    assert res.tiles_total == 5 * 6 // 2  # 5 blocks (7,7,7,7,2)
+    assert np.allclose(D, distance_matrix(seqs), rtol=1e-12, atol=0)
+
+
+def test_incremental_computes_only_new_pairs(tmp_path: Path, data) -> None:
+    ids, seqs = data
+    n, k = 22, 8
+    first = compute_matrix_dataset(ids[:n], seqs[:n], tmp_path / "a", KEY, tile_size=6)
+    assert first.evaluations == pairs(n)
+    res = compute_matrix_dataset(
+        ids, seqs, tmp_path / "b", KEY, tile_size=6, previous=tmp_path / "a"
+    )
+    assert res.evaluations == k * n + pairs(k)  # the k x (N + k) new distances, once each
+    assert res.pairs_reused == pairs(n)
+    _, D = read_matrix(tmp_path / "b")
+    assert np.allclose(D, distance_matrix(seqs), rtol=1e-12, atol=0)
+
+    # in place (previous == out), with one old id dropped and one new id added
+    keep = ids[1:]
+    res2 = compute_matrix_dataset(
+        keep, seqs[1:], tmp_path / "b", KEY, tile_size=6, previous=tmp_path / "b"
+    )
+    assert res2.evaluations == 0
+    got, D2 = read_matrix(tmp_path / "b")
+    assert got == keep
+    assert np.allclose(D2, distance_matrix(seqs[1:]), rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize(
+    "other",
+    [
+        MatrixKey("jd", "p2", None),  # feature parameters changed
+        MatrixKey("jd", "p1", 3),  # window changed
+        MatrixKey("jd", "p1", None, dtw_code_version="older"),  # kernel changed
+    ],
+)
+def test_no_reuse_under_another_key(tmp_path: Path, data, other: MatrixKey) -> None:
+    ids, seqs = data
+    compute_matrix_dataset(ids[:20], seqs[:20], tmp_path / "a", other, tile_size=8)
+    res = compute_matrix_dataset(
+        ids[:25], seqs[:25], tmp_path / "b", KEY, tile_size=8, previous=tmp_path / "a"
+    )
+    assert res.evaluations == pairs(25) and res.pairs_reused == 0
+    assert "different key" in res.reuse_note
+
+
+def test_resume_skips_finished_tiles(tmp_path: Path, data) -> None:
+    ids, seqs = data
+    out = tmp_path / "m"
+    compute_matrix_dataset(ids, seqs, out, KEY, tile_size=10)
+    # simulate an interrupted run: staging dir holding two finished tiles, no manifest
+    staging = tmp_path / "m.partial"
+    staging.mkdir()
+    finished = sorted(out.glob("tile-*.parquet"))[:2]
+    for f in finished:
+        (staging / f.name).write_bytes(f.read_bytes())
+    res = compute_matrix_dataset(ids, seqs, out, KEY, tile_size=10)
+    assert res.tiles_resumed == 2 and res.tiles_total == 6
+    _, D = read_matrix(out)
+    assert np.allclose(D, distance_matrix(seqs), rtol=1e-12, atol=0)
+    assert res.evaluations < pairs(30)
+
+
+def test_distributed_local_cluster(tmp_path: Path, data) -> None:
+    distributed = pytest.importorskip("distributed")
+    ids, seqs = data
+    ids, seqs = ids[:16], seqs[:16]
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        res = compute_matrix_dataset(
+            ids, seqs, tmp_path / "m", KEY, tile_size=5, scheduler=cluster.scheduler_address
+        )
+        workers = client.run(lambda: __import__("os").getpid())
+    assert len(set(workers.values())) == 2
+    assert res.evaluations == pairs(16)
+    _, D = read_matrix(tmp_path / "m")
+    assert np.allclose(D, distance_matrix(seqs), rtol=1e-12, atol=0)
+
+
+def test_cli_hook(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rng = np.random.default_rng(2)
+    seqs = walks(rng, 9, 4, 5, 15)
+    nan_seq = np.full((3, 4), np.nan)
+    f1 = write_features(tmp_path / "g1.parquet", {f"a{i}": s for i, s in enumerate(seqs[:5])})
+    f2 = write_features(
+        tmp_path / "g2.parquet", {**{f"b{i}": s for i, s in enumerate(seqs[5:])}, "bad": nan_seq}
+    )
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers(dest="command"))
+    out = tmp_path / "dtw"
+    argv = ["dtw", "--features", str(f1), str(f2), "--out", str(out), "--window", "3"]
+    argv += ["--threads", "2", "--tile-size", "4", "--summary", str(tmp_path / "s.json")]
+    assert run(parser.parse_args(argv)) == 0
+    captured = capsys.readouterr()
+    assert "tiles 6/6" in captured.err and "pairs/s" in captured.err
+    summary = json.loads((tmp_path / "s.json").read_text())
+    assert summary["excluded"].keys() == {"bad"} and summary["sequences"] == 9
+    assert summary["evaluations"] == pairs(9) and summary["window"] == 3
+    ids, D = read_matrix(out)
+    assert ids == [f"a{i}" for i in range(5)] + [f"b{i}" for i in range(4)]
+    assert np.allclose(D, distance_matrix(seqs, window=3), rtol=1e-12, atol=0)
+    # second run with --previous and the same features: nothing recomputed
+    argv2 = ["dtw", "--features", str(f1), str(f2), "--out", str(out), "--window", "3"]
+    assert run(parser.parse_args([*argv2, "--previous", str(out), "--quiet"])) == 0
+    assert json.loads(capsys.readouterr().out)["evaluations"] == 0
+
+
+def test_cli_main_dispatches_dtw(tmp_path: Path) -> None:
+    from srbp import cli
+
+    f = write_features(tmp_path / "g.parquet", {"x": np.zeros((3, 2)), "y": np.ones((4, 2))})
+    code = cli.main(["dtw", "--features", str(f), "--out", str(tmp_path / "m"), "--quiet"])
+    assert code == 0
+    ids, D = read_matrix(tmp_path / "m")
+    assert ids == ["x", "y"] and D[0, 1] == pytest.approx(np.sqrt(8.0))  # 4 frames x 2 dims
