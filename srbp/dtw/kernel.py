@@ -165,7 +165,11 @@ def dtw_pairs_block(
             gi = fi - qf0
             ni = q_norm[fi]
             lo, hi = _band(i, ta, tb, window)
-            cur[: tb + 1] = inf
+            # the next row reads this one at columns lo .. hi + 2 only (the band moves by at
+            # most one column per row): only the two cells bordering the band need resetting
+            cur[lo] = inf
+            if hi + 2 <= tb:
+                cur[hi + 2] = inf
             for j in range(lo, hi + 1):
                 fj = rs + j
                 s_norm = ni + r_norm[fj]
@@ -184,6 +188,5 @@ def dtw_pairs_block(
                 cur[j + 1] = c + best
             n_cells += hi - lo + 1
             prev, cur = cur, prev
-            prev[0] = inf
         out[p] = np.sqrt(prev[tb])
     return pair_q.shape[0], n_cells, n_exact

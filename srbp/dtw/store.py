@@ -71,19 +71,22 @@ def tile_table(
     With ``both_orientations`` the transposed rows ``(r, q)`` are appended (for a block off the
     diagonal of the symmetric matrix).
     """
-    q = np.asarray(q_ids, dtype=object)
-    r = np.asarray(r_ids, dtype=object)
-    qcol = np.repeat(q, len(r))
-    rcol = np.tile(r, len(q))
+    nq, nr = len(q_ids), len(r_ids)
+    ids = pa.array(list(q_ids) + list(r_ids), pa.string())
+    qi = np.repeat(np.arange(nq, dtype=np.int32), nr)
+    ri = np.tile(np.arange(nq, nq + nr, dtype=np.int32), nq)
     dist = np.ascontiguousarray(D, dtype=np.float64).ravel()
     if both_orientations:
-        qcol = np.concatenate([qcol, np.repeat(r, len(q))])
-        rcol = np.concatenate([rcol, np.tile(q, len(r))])
+        qi, ri = (
+            np.concatenate([qi, ri.reshape(nq, nr).T.ravel()]),
+            np.concatenate([ri, qi.reshape(nq, nr).T.ravel()]),
+        )
         dist = np.concatenate([dist, np.ascontiguousarray(D.T).ravel()])
-    return pa.table(
-        [pa.array(qcol, pa.string()), pa.array(rcol, pa.string()), pa.array(dist)],
-        schema=SCHEMA,
-    )
+
+    def col(idx: np.ndarray) -> pa.Array:
+        return pa.DictionaryArray.from_arrays(pa.array(idx), ids).cast(pa.string())
+
+    return pa.table([col(qi), col(ri), pa.array(dist)], schema=SCHEMA)
 
 
 def write_part(table: pa.Table, path: Path, meta: dict[str, Any]) -> Path:
