@@ -24,10 +24,12 @@ byte-identical positions (with the same NumPy version).
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, fields
 from functools import cache
 from itertools import islice
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -160,16 +162,16 @@ def _n_sets(cfg: SyntheticConfig) -> int:
 
 
 @cache
-def _sets(n_participants: int, n_sets: int) -> dict[str, tuple[str, str]]:
-    """Group name -> (participant A, participant B), in the fixed pair order."""
+def _sets(n_participants: int, n_sets: int) -> Mapping[str, tuple[str, str]]:
+    """Group name -> (participant A, participant B), in the fixed pair order (read-only)."""
     out = {}
     for a, b in islice(_pair_order(n_participants), n_sets):
         pa, pb = participant_id(a), participant_id(b)
         out[pa + pb] = (pa, pb)
-    return out
+    return MappingProxyType(out)
 
 
-def _selected_sets(cfg: SyntheticConfig) -> dict[str, tuple[str, str]]:
+def _selected_sets(cfg: SyntheticConfig) -> Mapping[str, tuple[str, str]]:
     return _sets(cfg.n_participants, _n_sets(cfg))
 
 
@@ -241,7 +243,7 @@ def _draw(cfg: SyntheticConfig, group: str, topology: Topology) -> _Draws:
     for c, seconds in enumerate(sm.CLASS_SECONDS):
         for r in range(cfg.sequences_per_class):
             rng = _rng("sequence", cfg.seed, group, c, r)
-            t = round(seconds * cfg.fps * np.exp(0.2 * rng.standard_normal()))
+            t = round(seconds * cfg.fps * math.exp(0.2 * float(rng.standard_normal())))
             t = min(max(t, cfg.min_frames), cfg.max_frames)
             classes.append(c)
             lengths.append(t)
@@ -377,9 +379,8 @@ def generate_group(group: str, cfg: SyntheticConfig) -> list[Capture]:
     world = _place(body, motion, draws, lateral_sway, topology)
     world = np.where(actor_b[:, None, None, None, None], world[:, ::-1], world)  # roles -> A, B
     captures = []
-    repeats: dict[int, int] = {}
     for i, (c, t) in enumerate(zip(draws.classes, draws.n_frames, strict=True)):
-        r = repeats[c] = repeats.get(c, -1) + 1
+        r = i % cfg.sequences_per_class
         pos = world[i, :, :t].transpose(1, 0, 2, 3) + cfg.noise_m * draws.noise[i]
         pos = pos.astype(np.float32)
         captures.append(
