@@ -1,0 +1,252 @@
+"""Classifiers on DTW distances, run fold by fold under the protocol of :mod:`.protocol`.
+
+``svm_linear``
+    Paper, Section 5: the representation of a sequence is its vector of DTW distances to the
+    training sequences of the fold, standardised with the training mean/std per column (one
+    block per matrix, blocks concatenated); one binary linear SVM per class (LIBSVM through
+    ``sklearn.svm.SVC(kernel="linear", C=C)``), one-vs-all; predicted class = highest
+    decision value.
+``nn1``
+    1-nearest neighbour on the DTW distance to the training sequences; ties go to the
+    smallest training sequence id. With several matrices the distance is
+    ``sum_m D_m / sigma_m`` (``sigma_m`` = median training-training distance of matrix m).
+    Decision value of class k = minus the distance to the nearest training sequence of k.
+``svm_rbf_dtw``
+    SVC on the precomputed kernel ``exp(-sum_m (D_m / sigma_m)^2)`` (one matrix:
+    ``exp(-(d / sigma)^2)``), ``sigma_m`` = median of the off-diagonal training-training
+    distances; one-vs-all and argmax as for ``svm_linear``.
+
+Argmax ties between classes go to the first class in sorted class order. ``C`` is either fixed
+or chosen per outer fold by leave-one-training-fold-out inner cross-validation over a grid
+(highest mean inner-fold accuracy; ties to the smallest C).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from sklearn.svm import SVC
+
+from srbp.errors import ConfigError
+from srbp.evaluate.protocol import (
+    AccuracySummary,
+    DistanceScaler,
+    Problem,
+    Split,
+    combined_distance,
+    fold_splits,
+    inner_splits,
+    summarise_accuracy,
+    training_widths,
+)
+
+log = logging.getLogger(__name__)
+
+#: Classifier names accepted by :func:`cross_validate`.
+CLASSIFIERS: tuple[str, ...] = ("svm_linear", "nn1", "svm_rbf_dtw")
+#: Classifiers that take a ``C``.
+USES_C: frozenset[str] = frozenset({"svm_linear", "svm_rbf_dtw"})
+
+
+class OneVsAllSVC:
+    """One binary ``SVC`` per class (class k against the rest); predict = argmax decision.
+
+    ``kernel`` is ``"linear"`` (``X`` = feature rows) or ``"precomputed"`` (``X`` = kernel
+    rows against the training sequences). A class with no training example gets decision
+    ``-inf``; a class holding every training example gets ``+inf``.
+    """
+
+    def __init__(self, n_classes: int, kernel: str = "linear", C: float = 1.0) -> None:
+        self.n_classes = n_classes
+        self.kernel = kernel
+        self.C = float(C)
+        self.models: list[SVC | float] = []
+
+    def fit(self, X: np.ndarray, y: np.ndarray) -> OneVsAllSVC:
+        """Fit on ``X`` (n, d) or kernel (n, n) and class codes ``y`` (n,) in 0..K-1."""
+        self.models = []
+        for k in range(self.n_classes):
+            yk = (y == k).astype(np.int64)
+            if yk.min() == yk.max():
+                self.models.append(np.inf if yk[0] == 1 else -np.inf)
+                continue
+            self.models.append(SVC(kernel=self.kernel, C=self.C).fit(X, yk))
+        return self
+
+    def decision_function(self, X: np.ndarray) -> np.ndarray:
+        """(n, K) float64 decision values; column k > 0 means "class k" for its binary SVM."""
+        out = np.empty((X.shape[0], self.n_classes))
+        for k, m in enumerate(self.models):
+            out[:, k] = m if isinstance(m, float) else m.decision_function(X)
+        return out
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """(n,) int64 class codes: argmax of the decision values (first class on ties)."""
+        return np.argmax(self.decision_function(X), axis=1)
+
+
+@dataclass
+class Prepared:
+    """Inputs of one classifier for one split, computed from training statistics only.
+
+    ``Xtr`` / ``Xte``: features (svm_linear), kernel rows (svm_rbf_dtw) or distances to the
+    training sequences (nn1). ``record``: every fitted statistic and the indices it saw.
+    """
+
+    name: str
+    split: Split
+    Xtr: np.ndarray
+    Xte: np.ndarray
+    record: dict[str, Any]
+
+
+def prepare(name: str, matrices: Sequence[np.ndarray], split: Split) -> Prepared:
+    """Representation of the training and test sequences of ``split`` for classifier ``name``."""
+    tr, te = split.train, split.test
+    if name == "svm_linear":
+        scaler = DistanceScaler.fit(matrices, tr)
+        rec = {"scaler_fitted_on": scaler.fitted_on,
+               "scaler_mean_of_means": [float(m.mean()) for m in scaler.means]}
+        return Prepared(name, split, scaler.transform(matrices, tr),
+                        scaler.transform(matrices, te), rec)
+    if name == "svm_rbf_dtw":
+        widths = training_widths(matrices, tr)
+
+        def kern(rows: np.ndarray) -> np.ndarray:
+            sq = np.zeros((len(rows), len(tr)))
+            for D, w in zip(matrices, widths, strict=True):
+                sq += (D[np.ix_(rows, tr)] / w) ** 2
+            return np.exp(-sq)
+
+        rec = {"sigma": widths, "sigma_fitted_on": tr}
+        return Prepared(name, split, kern(tr), kern(te), rec)
+    if name == "nn1":
+        widths = training_widths(matrices, tr) if len(matrices) > 1 else [1.0]
+        rec = {"widths": widths, "widths_fitted_on": tr}
+        return Prepared(name, split, np.empty((len(tr), 0)),
+                        combined_distance(matrices, widths, te, tr), rec)
+    raise ConfigError(f"unknown classifier {name!r}; choose from {', '.join(CLASSIFIERS)}")
+
+
+def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Fit on the training rows and score the test rows.
+
+    ``codes`` (N,) class codes of every sequence; only ``codes[split.train]`` is read.
+    Returns ``(decision (n_test, K) float64, predicted codes (n_test,) int64)``.
+    """
+    ytr = codes[prep.split.train]
+    if prep.name == "nn1":
+        dist = prep.Xte
+        nearest = np.argmin(dist, axis=1)  # training indices are sorted by id: first = smallest
+        pred = ytr[nearest]
+        dec = np.full((dist.shape[0], n_classes), -np.inf)
+        for k in range(n_classes):
+            m = ytr == k
+            if m.any():
+                dec[:, k] = -dist[:, m].min(axis=1)
+        return dec, pred
+    kernel = "linear" if prep.name == "svm_linear" else "precomputed"
+    model = OneVsAllSVC(n_classes, kernel=kernel, C=1.0 if C is None else C).fit(prep.Xtr, ytr)
+    prep.record["svm_fitted_on"] = prep.split.train
+    dec = model.decision_function(prep.Xte)
+    return dec, np.argmax(dec, axis=1)
+
+
+@dataclass
+class FoldResult:
+    """Outcome of one outer fold: test indices, predictions, decision values, C, records."""
+
+    fold: int
+    test: np.ndarray
+    predicted: np.ndarray
+    decision: np.ndarray
+    C: float | None
+    record: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class CVResult:
+    """Every outer fold of one classifier on one problem, and the accuracy summary."""
+
+    classifier: str
+    folds: list[FoldResult]
+    summary: AccuracySummary
+    parameters: dict[str, Any]
+
+    def tested(self) -> np.ndarray:
+        """Indices of all tested sequences, in fold order."""
+        return np.concatenate([f.test for f in self.folds])
+
+
+def select_c(name: str, problem: Problem, train: np.ndarray, grid: Sequence[float]
+             ) -> tuple[float, dict[str, Any]]:
+    """Choose C by leave-one-training-fold-out CV inside ``train`` (global indices).
+
+    Returns the chosen C and a record: ``scores`` (C -> mean inner-fold accuracy),
+    ``per_fold`` (C -> {inner fold: accuracy}), ``inner`` (the inner splits' index sets).
+    """
+    if not grid:
+        raise ConfigError("inner-CV C selection needs a non-empty --C-grid")
+    codes = problem.label_codes()
+    K = len(problem.classes)
+    grid = sorted(float(c) for c in grid)
+    per_fold: dict[float, dict[int, float]] = {c: {} for c in grid}
+    inner = []
+    for sp in inner_splits(problem.folds, train):
+        prep = prepare(name, problem.matrices, sp)
+        inner.append({"fold": sp.fold, "train": sp.train, "test": sp.test,
+                      "record": prep.record})
+        for c in grid:
+            _, pred = decide(prep, codes, K, c)
+            per_fold[c][sp.fold] = float(np.mean(pred == codes[sp.test]))
+    scores = {c: float(np.mean(list(v.values()))) for c, v in per_fold.items()}
+    best = max(scores.values())
+    chosen = min(c for c, s in scores.items() if s == best)
+    return chosen, {"scores": scores, "per_fold": per_fold, "inner": inner}
+
+
+def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
+             C_grid: Sequence[float] | None = None, C_select: str = "fixed") -> FoldResult:
+    """Fit classifier ``name`` on ``split.train`` and predict ``split.test``."""
+    record: dict[str, Any] = {}
+    if name in USES_C and C_select == "inner_cv":
+        C, record["inner_cv"] = select_c(name, problem, split.train, C_grid or [])
+    elif name not in USES_C:
+        C = None
+    elif C_select != "fixed":
+        raise ConfigError(f"C selection {C_select!r}: use 'fixed' or 'inner_cv'")
+    prep = prepare(name, problem.matrices, split)
+    dec, pred = decide(prep, problem.label_codes(), len(problem.classes), C)
+    record.update(prep.record)
+    return FoldResult(split.fold, split.test, pred, dec, C, record)
+
+
+def cross_validate(problem: Problem, name: str, C: float = 1.0,
+                   C_grid: Sequence[float] | None = None, C_select: str = "fixed") -> CVResult:
+    """Run classifier ``name`` over every outer fold of ``problem`` (see module docstring)."""
+    if name not in CLASSIFIERS:
+        raise ConfigError(f"unknown classifier {name!r}; choose from {', '.join(CLASSIFIERS)}")
+    results = []
+    for sp in fold_splits(problem.folds, problem.ids):
+        fr = run_fold(name, problem, sp, C=C, C_grid=C_grid, C_select=C_select)
+        log.info("%s fold %d: C=%s accuracy %.4f (%d test)", name, sp.fold, fr.C,
+                 float(np.mean(fr.predicted == problem.label_codes()[sp.test])), len(sp.test))
+        results.append(fr)
+    tested = np.concatenate([f.test for f in results])
+    classes = np.array(problem.classes, dtype=object)
+    pred = classes[np.concatenate([f.predicted for f in results])]
+    folds = np.concatenate([np.full(len(f.test), f.fold) for f in results])
+    summary = summarise_accuracy(folds, problem.labels[tested], pred)
+    params: dict[str, Any] = {"classifier": name}
+    if name in USES_C:
+        params["C_select"] = C_select
+        if C_select == "fixed":
+            params["C"] = float(C)
+        else:
+            params["C_grid"] = sorted(float(c) for c in (C_grid or []))
+    return CVResult(name, results, summary, params)

@@ -1,0 +1,252 @@
+"""``srbp evaluate``: cross-validated classification and retrieval of one representation.
+
+Outputs a predictions Parquet file (one row per tested sequence and classifier) and a metrics
+JSON file (per classifier: per-fold accuracy, mean of per-fold accuracies, pooled accuracy,
+C per fold; retrieval mAP and P@k; every parameter). Accuracies are fractions in 0..1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from srbp.errors import ConfigError
+from srbp.evaluate.classifiers import CLASSIFIERS, USES_C, CVResult, cross_validate
+from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
+from srbp.evaluate.retrieval import DEFAULT_KS, evaluate_retrieval
+from srbp.io.parquet import with_metadata, write_atomic
+
+log = logging.getLogger(__name__)
+
+PREDICTION_DOCS: dict[str, str] = {
+    "sequence_id": "tested sequence",
+    "dataset": "dataset name",
+    "fold": "outer fold the sequence was tested in (1..k)",
+    "representation": "representation name (one or more DTW matrices joined)",
+    "classifier": "svm_linear | nn1 | svm_rbf_dtw",
+    "C": "SVM C used for this fold (null for nn1)",
+    "true_label": "class of the sequence",
+    "predicted_label": "predicted class",
+}
+
+
+def read_matrix_long(path: str | Path) -> tuple[list[str], np.ndarray]:
+    """Minimal reader of a long-form matrix (``query_id, reference_id, distance``).
+
+    Missing (i, j) entries are taken from (j, i); a missing diagonal is 0. Fallback for when
+    :mod:`srbp.dtw.store` is not installed.
+    """
+    t = pq.read_table(path, columns=["query_id", "reference_id", "distance"]).to_pandas()
+    ids = sorted(set(t["query_id"].astype(str)) | set(t["reference_id"].astype(str)))
+    pos = {s: i for i, s in enumerate(ids)}
+    D = np.full((len(ids), len(ids)), np.nan)
+    qi = t["query_id"].astype(str).map(pos).to_numpy()
+    ri = t["reference_id"].astype(str).map(pos).to_numpy()
+    D[qi, ri] = t["distance"].to_numpy(dtype=np.float64)
+    D = np.where(np.isnan(D), D.T, D)
+    np.fill_diagonal(D, np.where(np.isnan(np.diag(D)), 0.0, np.diag(D)))
+    return ids, D
+
+
+def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
+    """``(ids, D)`` through :func:`srbp.dtw.store.read_matrix`, else the long-form fallback."""
+    try:
+        from srbp.dtw.store import read_matrix as store_read
+    except ModuleNotFoundError:
+        return read_matrix_long(path)
+    ids, D = store_read(path)
+    return [str(s) for s in ids], np.asarray(D, dtype=np.float64)
+
+
+def predictions_table(problem: Problem, representation: str, results: Sequence[CVResult]
+                      ) -> pa.Table:
+    """Arrow table of every tested sequence for every classifier (see PREDICTION_DOCS)."""
+    classes = np.array(problem.classes, dtype=object)
+    frames = []
+    for res in results:
+        for fr in res.folds:
+            df = pd.DataFrame({
+                "sequence_id": [problem.ids[i] for i in fr.test],
+                "dataset": problem.dataset,
+                "fold": np.full(len(fr.test), fr.fold, dtype=np.int32),
+                "representation": representation,
+                "classifier": res.classifier,
+                "C": pd.array([fr.C] * len(fr.test), dtype="Float64"),
+                "true_label": problem.labels[fr.test].astype(str),
+                "predicted_label": classes[fr.predicted].astype(str),
+            })
+            for k, c in enumerate(problem.classes):
+                df[f"decision_{c}"] = fr.decision[:, k].astype(np.float64)
+            frames.append(df)
+    df = pd.concat(frames, ignore_index=True)
+    return pa.Table.from_pandas(df, preserve_index=False)
+
+
+def _finite(x: Any) -> Any:
+    """JSON-safe: NaN / inf -> None, numpy scalars -> Python, recursively."""
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    return x
+
+
+def write_json_atomic(obj: Any, path: str | Path) -> Path:
+    """Write ``obj`` as indented JSON via a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(_finite(obj), fh, indent=2, sort_keys=False)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def classifier_metrics(res: CVResult) -> dict[str, Any]:
+    """JSON block of one classifier: accuracies (fractions), C and sigma per fold, inner CV."""
+    s = res.summary
+    out: dict[str, Any] = {
+        "accuracy_per_fold": {str(f): a for f, a in s.per_fold.items()},
+        "n_test_per_fold": {str(f): n for f, n in s.n_test.items()},
+        "n_correct_per_fold": {str(f): n for f, n in s.n_correct.items()},
+        "accuracy_mean_of_folds": s.mean_of_folds,
+        "accuracy_std_of_folds": s.std_of_folds,
+        "accuracy_pooled": s.pooled,
+        "parameters": res.parameters,
+    }
+    if res.classifier in USES_C:
+        out["C_per_fold"] = {str(f.fold): f.C for f in res.folds}
+    if res.classifier == "svm_rbf_dtw":
+        out["sigma_per_fold"] = {str(f.fold): f.record["sigma"] for f in res.folds}
+    inner = {str(f.fold): {str(c): v for c, v in f.record["inner_cv"]["scores"].items()}
+             for f in res.folds if "inner_cv" in f.record}
+    if inner:
+        out["inner_cv_mean_accuracy"] = inner
+    return out
+
+
+def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
+             C: float = 1.0, C_grid: Sequence[float] | None = None, C_select: str = "fixed",
+             ks: Sequence[int] = DEFAULT_KS) -> tuple[list[CVResult], dict[str, Any]]:
+    """Run every classifier and the retrieval; return results and the metrics dictionary."""
+    t0 = time.perf_counter()
+    results = [cross_validate(problem, c, C=C, C_grid=C_grid, C_select=C_select)
+               for c in classifiers]
+    retrieval = evaluate_retrieval(problem, ks=ks)
+    no_fold = [problem.ids[i] for i in np.flatnonzero(problem.folds == NO_FOLD)]
+    metrics: dict[str, Any] = {
+        "kind": "evaluate_metrics",
+        "representation": representation,
+        "dataset": problem.dataset,
+        "classes": list(problem.classes),
+        "n_sequences": problem.n,
+        "n_tested": int(np.sum(problem.folds != NO_FOLD)),
+        "sequences_without_fold": no_fold,
+        "parameters": {
+            "classifiers": list(classifiers),
+            "C_select": C_select,
+            "C": float(C) if C_select == "fixed" else None,
+            "C_grid": sorted(float(c) for c in C_grid) if C_grid else None,
+            "n_matrices": len(problem.matrices),
+            "folds": "given per sequence; test fold f, train = other folds; null fold: unused",
+            "accuracy_mean": "mean of per-fold accuracies (accuracy_pooled: all folds pooled)",
+            "svm_linear": "distances to training sequences, train mean/std standardised per "
+                          "matrix, concatenated; one-vs-all SVC(kernel='linear'); argmax",
+            "svm_rbf_dtw": "SVC on exp(-sum_m (d_m/sigma_m)^2), sigma_m = median off-diagonal "
+                           "training-training distance; one-vs-all; argmax",
+            "nn1": "1-NN on sum_m d_m/sigma_m (single matrix: raw d); ties by sequence id",
+            "retrieval_ks": list(ks),
+        },
+        "classifiers": {r.classifier: classifier_metrics(r) for r in results},
+        "retrieval": retrieval.as_dict(),
+        "seconds": round(time.perf_counter() - t0, 3),
+    }
+    return results, metrics
+
+
+def _tag(text: str) -> tuple[str, Any]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    k, v = text.split("=", 1)
+    try:
+        return k, json.loads(v)
+    except json.JSONDecodeError:
+        return k, v
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``evaluate`` subcommand."""
+    p = subparsers.add_parser(
+        "evaluate", help="cross-validated classification + retrieval of one representation")
+    p.add_argument("--index", required=True, help="dataset index Parquet file")
+    p.add_argument("--matrix", nargs="+", required=True,
+                   help="DTW matrix file(s); several are joined into ONE representation")
+    p.add_argument("--name", required=True, help="representation name (e.g. jd, srbp_paper)")
+    p.add_argument("--classifiers", nargs="+", default=["svm_linear"], choices=CLASSIFIERS)
+    p.add_argument("--C", type=float, default=1.0, help="fixed SVM C (default 1.0)")
+    p.add_argument("--C-grid", dest="C_grid", type=float, nargs="+",
+                   help="candidate C values for --C-select inner_cv")
+    p.add_argument("--C-select", dest="C_select", choices=("fixed", "inner_cv"), default=None,
+                   help="fixed (use --C) or inner_cv (leave-one-training-fold-out over "
+                        "--C-grid); default: inner_cv when --C-grid is given, else fixed")
+    p.add_argument("--k", dest="ks", type=int, nargs="+", default=list(DEFAULT_KS),
+                   help="retrieval precision cut-offs (default 1 5 10)")
+    p.add_argument("--step", type=float, help="feature-point sampling step (m), for sweeps")
+    p.add_argument("--tag", type=_tag, action="append", default=[],
+                   help="extra KEY=VALUE (JSON value) stored in the metrics file")
+    p.add_argument("--out-predictions", required=True, help="predictions Parquet to write")
+    p.add_argument("--out-metrics", required=True, help="metrics JSON to write")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute ``srbp evaluate``."""
+    C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
+    if C_select == "inner_cv" and not args.C_grid:
+        raise ConfigError("--C-select inner_cv needs --C-grid")
+    index = pq.read_table(args.index).to_pandas()
+    mats = [read_matrix(p) for p in args.matrix]
+    problem = make_problem(index, mats)
+    results, metrics = evaluate(problem, args.name, args.classifiers, C=args.C,
+                                C_grid=args.C_grid, C_select=C_select, ks=args.ks)
+    metrics["index"] = str(args.index)
+    metrics["matrices"] = [str(p) for p in args.matrix]
+    metrics["step"] = args.step
+    metrics["tags"] = dict(args.tag)
+    table = predictions_table(problem, args.name, results)
+    docs = dict(PREDICTION_DOCS)
+    docs.update({f"decision_{c}": f"one-vs-all decision value of class {c} (nn1: minus the "
+                 "distance to the nearest training sequence of the class)"
+                 for c in problem.classes})
+    table = with_metadata(table, {"kind": "predictions", "representation": args.name,
+                                  "dataset": problem.dataset, "classes": list(problem.classes),
+                                  "classifiers": list(args.classifiers), "C_select": C_select,
+                                  "matrices": metrics["matrices"]}, docs)
+    write_atomic(table, args.out_predictions)
+    write_json_atomic(metrics, args.out_metrics)
+    for name, block in metrics["classifiers"].items():
+        log.info("%s %s: mean of folds %.4f, pooled %.4f", args.name, name,
+                 block["accuracy_mean_of_folds"], block["accuracy_pooled"])
+    log.info("%s retrieval: mAP %.4f", args.name, metrics["retrieval"]["mAP"])
+    return 0

@@ -1,0 +1,299 @@
+"""The cross-validation protocol: aligned inputs, fold splits and training-only statistics.
+
+Everything here works on an in-memory :class:`Problem`: the dataset index (labels, capture
+groups, folds) aligned with one or more symmetric DTW distance matrices over the same
+sequences. Rows and columns are ordered by ``sequence_id``, so "the first of equals" is always
+"the smallest sequence id" (deterministic tie breaking).
+
+Leakage rule: every statistic fitted for test fold ``f`` (standardisation means and standard
+deviations, RBF kernel widths, the SVM itself, the inner-CV choice of ``C``) is computed from
+rows of the training sequences only, and from distances among training sequences only. Each
+fitted object records the sequence indices it saw (``fitted_on``) so tests can check it.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from srbp.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+#: Fold code of a sequence without a fold (never tested, never used for training).
+NO_FOLD = -1
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Index and distance matrices aligned on one order of sequences (sorted by id).
+
+    ``ids`` (N,) sequence ids; ``labels`` (N,) class names (str); ``groups`` (N,) capture
+    groups (str, ``""`` when unknown); ``folds`` (N,) int64 fold 1..k or :data:`NO_FOLD`;
+    ``matrices`` M arrays (N, N) float64 DTW distances (same units as the features' DTW);
+    ``classes`` sorted class names (the column order of every decision matrix);
+    ``dataset`` the index's dataset name.
+    """
+
+    ids: tuple[str, ...]
+    labels: np.ndarray
+    groups: np.ndarray
+    folds: np.ndarray
+    matrices: tuple[np.ndarray, ...]
+    classes: tuple[str, ...]
+    dataset: str = ""
+
+    @property
+    def n(self) -> int:
+        """Number of sequences N."""
+        return len(self.ids)
+
+    def label_codes(self) -> np.ndarray:
+        """(N,) int64 position of each label in :attr:`classes`."""
+        lookup = {c: i for i, c in enumerate(self.classes)}
+        return np.array([lookup[lab] for lab in self.labels], dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class Split:
+    """One train/test split: ``train`` and ``test`` are sorted int64 indices into a Problem."""
+
+    fold: int
+    train: np.ndarray
+    test: np.ndarray
+
+
+def align_matrix(ids: Sequence[str], D: np.ndarray, order: Sequence[str]) -> np.ndarray:
+    """``D`` (n, n) over ``ids`` re-ordered to ``order`` (every id of ``order`` must be there).
+
+    Raises :class:`ConfigError` when the matrix misses sequences, is not square, not finite
+    or not symmetric (relative tolerance 1e-9).
+    """
+    D = np.asarray(D, dtype=np.float64)
+    if D.ndim != 2 or D.shape[0] != D.shape[1] or D.shape[0] != len(ids):
+        raise ConfigError(f"distance matrix of shape {D.shape} for {len(ids)} ids")
+    pos = {s: i for i, s in enumerate(ids)}
+    missing = [s for s in order if s not in pos]
+    if missing:
+        raise ConfigError(
+            f"distance matrix lacks {len(missing)} sequences of the index, e.g. {missing[:3]}"
+        )
+    take = np.array([pos[s] for s in order], dtype=np.int64)
+    out = D[np.ix_(take, take)]
+    if not np.all(np.isfinite(out)):
+        raise ConfigError("distance matrix has non-finite entries")
+    if not np.allclose(out, out.T, rtol=1e-9, atol=0.0):
+        raise ConfigError("distance matrix is not symmetric")
+    return out
+
+
+def make_problem(
+    index: pd.DataFrame,
+    matrices: Sequence[tuple[Sequence[str], np.ndarray]],
+) -> Problem:
+    """Build a :class:`Problem` from the dataset index and ``(ids, D)`` matrices.
+
+    ``index`` needs ``sequence_id, label, group, fold`` (``dataset`` optional); null folds
+    become :data:`NO_FOLD`. Matrix ids not in the index are dropped (logged).
+    """
+    need = {"sequence_id", "label", "group", "fold"}
+    if not need <= set(index.columns):
+        raise ConfigError(f"index lacks columns {sorted(need - set(index.columns))}")
+    if not matrices:
+        raise ConfigError("no distance matrix given")
+    idx = index.sort_values("sequence_id", kind="stable").reset_index(drop=True)
+    if idx["sequence_id"].duplicated().any():
+        raise ConfigError("index has duplicate sequence ids")
+    order = [str(s) for s in idx["sequence_id"]]
+    aligned = []
+    for ids, D in matrices:
+        extra = set(map(str, ids)) - set(order)
+        if extra:
+            log.info("matrix has %d sequences not in the index; dropped", len(extra))
+        aligned.append(align_matrix([str(s) for s in ids], D, order))
+    folds = idx["fold"].astype("Int64").fillna(NO_FOLD).to_numpy(dtype=np.int64)
+    datasets = sorted({str(d) for d in idx["dataset"].dropna()}) if "dataset" in idx else []
+    labels = idx["label"].astype(str).to_numpy(dtype=object)
+    return Problem(
+        ids=tuple(order),
+        labels=labels,
+        groups=idx["group"].fillna("").astype(str).to_numpy(dtype=object),
+        folds=folds,
+        matrices=tuple(aligned),
+        classes=tuple(sorted(set(labels))),
+        dataset="+".join(datasets),
+    )
+
+
+def subset(problem: Problem, keep: np.ndarray) -> Problem:
+    """The problem restricted to sequence indices ``keep`` (sorted int64)."""
+    keep = np.asarray(keep, dtype=np.int64)
+    return Problem(
+        ids=tuple(problem.ids[i] for i in keep),
+        labels=problem.labels[keep],
+        groups=problem.groups[keep],
+        folds=problem.folds[keep],
+        matrices=tuple(D[np.ix_(keep, keep)] for D in problem.matrices),
+        classes=problem.classes,
+        dataset=problem.dataset,
+    )
+
+
+def fold_splits(folds: np.ndarray, ids: Sequence[str] | None = None) -> list[Split]:
+    """Outer splits: for each fold ``f`` (ascending), test = fold ``f``, train = other folds.
+
+    Sequences with :data:`NO_FOLD` are in neither set (logged when there are any).
+    """
+    folds = np.asarray(folds, dtype=np.int64)
+    unfolded = np.flatnonzero(folds == NO_FOLD)
+    if len(unfolded):
+        named = [ids[i] for i in unfolded[:5]] if ids is not None else list(unfolded[:5])
+        log.warning(
+            "%d sequences have no fold: never tested, not used for training (e.g. %s)",
+            len(unfolded), named,
+        )
+    values = sorted(int(f) for f in set(folds.tolist()) if f != NO_FOLD)
+    if len(values) < 2:
+        raise ConfigError(f"cross-validation needs at least 2 folds, found {values}")
+    return [
+        Split(
+            fold=f,
+            train=np.flatnonzero((folds != f) & (folds != NO_FOLD)),
+            test=np.flatnonzero(folds == f),
+        )
+        for f in values
+    ]
+
+
+def inner_splits(folds: np.ndarray, train: np.ndarray) -> list[Split]:
+    """Leave-one-training-fold-out splits of ``train`` (indices stay global).
+
+    Only the folds of the ``train`` sequences are looked at; raises when fewer than 2.
+    """
+    train = np.asarray(train, dtype=np.int64)
+    tf = np.asarray(folds, dtype=np.int64)[train]
+    values = sorted(set(tf.tolist()))
+    if len(values) < 2:
+        raise ConfigError(f"inner cross-validation needs at least 2 training folds, got {values}")
+    return [Split(fold=g, train=train[tf != g], test=train[tf == g]) for g in values]
+
+
+@dataclass
+class DistanceScaler:
+    """Standardiser of distance-space representations, fitted on training sequences.
+
+    The representation of sequence ``i`` is, per matrix ``m``, the row ``D_m[i, train]``
+    (distances to the training sequences); each column is standardised with the mean and
+    standard deviation (``ddof=0``) over the training rows; zero-std columns get std 1. The
+    per-matrix blocks are concatenated: ``(n_rows, M * n_train)``.
+    """
+
+    train: np.ndarray
+    means: list[np.ndarray] = field(default_factory=list)
+    stds: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def fitted_on(self) -> np.ndarray:
+        """Sequence indices whose distances the statistics were computed from (= train)."""
+        return self.train
+
+    @classmethod
+    def fit(cls, matrices: Sequence[np.ndarray], train: np.ndarray) -> DistanceScaler:
+        """Fit on the training-by-training blocks ``D_m[train][:, train]`` only."""
+        train = np.asarray(train, dtype=np.int64)
+        scaler = cls(train=train)
+        for D in matrices:
+            block = D[np.ix_(train, train)]
+            mean = block.mean(axis=0)
+            std = block.std(axis=0)
+            std[std == 0.0] = 1.0
+            scaler.means.append(mean)
+            scaler.stds.append(std)
+        return scaler
+
+    def transform(self, matrices: Sequence[np.ndarray], rows: np.ndarray) -> np.ndarray:
+        """(len(rows), M * n_train) standardised distances of ``rows`` to the training set."""
+        rows = np.asarray(rows, dtype=np.int64)
+        blocks = [
+            (D[np.ix_(rows, self.train)] - mu) / sd
+            for D, mu, sd in zip(matrices, self.means, self.stds, strict=True)
+        ]
+        return np.hstack(blocks)
+
+
+def median_offdiagonal(D: np.ndarray, rows: np.ndarray) -> float:
+    """Median of ``D[rows][:, rows]`` over the off-diagonal pairs ``i < j`` (1.0 if none or 0)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    block = D[np.ix_(rows, rows)]
+    iu = np.triu_indices(len(rows), k=1)
+    if len(iu[0]) == 0:
+        return 1.0
+    med = float(np.median(block[iu]))
+    return med if med > 0.0 else 1.0
+
+
+def training_widths(matrices: Sequence[np.ndarray], train: np.ndarray) -> list[float]:
+    """Per matrix, the median training-training distance (kernel width sigma, distance units)."""
+    return [median_offdiagonal(D, train) for D in matrices]
+
+
+def combined_distance(
+    matrices: Sequence[np.ndarray], widths: Sequence[float], rows: np.ndarray, cols: np.ndarray
+) -> np.ndarray:
+    """(len(rows), len(cols)) sum over matrices of ``D_m / width_m`` (one matrix: ``D / w``)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    cols = np.asarray(cols, dtype=np.int64)
+    out = np.zeros((len(rows), len(cols)))
+    for D, w in zip(matrices, widths, strict=True):
+        out += D[np.ix_(rows, cols)] / w
+    return out
+
+
+@dataclass(frozen=True)
+class AccuracySummary:
+    """Per-fold accuracies (fraction 0..1), their mean (the headline), std and pooled accuracy.
+
+    ``pooled`` = all correct / all tested, over the union of the test folds.
+    """
+
+    per_fold: dict[int, float]
+    n_test: dict[int, int]
+    n_correct: dict[int, int]
+    mean_of_folds: float
+    std_of_folds: float
+    pooled: float
+
+
+def accuracy(true: Sequence, pred: Sequence) -> float:
+    """Fraction of equal entries (NaN for empty input)."""
+    t = np.asarray(true, dtype=object)
+    p = np.asarray(pred, dtype=object)
+    if t.shape != p.shape:
+        raise ValueError(f"true {t.shape} and predicted {p.shape} differ in shape")
+    return float(np.mean(t == p)) if len(t) else float("nan")
+
+
+def summarise_accuracy(folds: Sequence[int], true: Sequence, pred: Sequence) -> AccuracySummary:
+    """Accuracy per fold, mean of per-fold accuracies, their std (ddof=0), pooled accuracy."""
+    f = np.asarray(folds, dtype=np.int64)
+    t = np.asarray(true, dtype=object)
+    p = np.asarray(pred, dtype=object)
+    per, n_test, n_ok = {}, {}, {}
+    for g in sorted(set(f.tolist())):
+        m = f == g
+        n_test[g] = int(m.sum())
+        n_ok[g] = int((t[m] == p[m]).sum())
+        per[g] = n_ok[g] / n_test[g]
+    vals = np.array(list(per.values()))
+    return AccuracySummary(
+        per_fold=per,
+        n_test=n_test,
+        n_correct=n_ok,
+        mean_of_folds=float(vals.mean()) if len(vals) else float("nan"),
+        std_of_folds=float(vals.std()) if len(vals) else float("nan"),
+        pooled=accuracy(t, p),
+    )

@@ -1,0 +1,111 @@
+"""Retrieval on DTW distances: mean average precision and precision at k.
+
+Each sequence queries every sequence of the *other* capture groups (never its own group, so
+never itself); candidates are ranked by distance ascending, equal distances by sequence id
+ascending; a candidate is relevant when it has the query's label. No labels or folds are used
+to build the ranking. With several matrices the distance is ``sum_m D_m / median_m`` where
+``median_m`` is the median off-diagonal distance of matrix m over all sequences (a label-free
+rescaling, so no matrix dominates by its units).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from srbp.evaluate.protocol import Problem, median_offdiagonal
+
+#: Default cut-offs of precision at k.
+DEFAULT_KS: tuple[int, ...] = (1, 5, 10)
+
+
+def average_precision(relevant: Sequence[bool]) -> float:
+    """AP of one ranked list: mean over the relevant ranks r of (relevant in top r) / r.
+
+    ``relevant`` (n,) bool in rank order. NaN when nothing is relevant.
+    """
+    rel = np.asarray(relevant, dtype=bool)
+    if not rel.any():
+        return float("nan")
+    hits = np.cumsum(rel)
+    ranks = np.arange(1, len(rel) + 1)
+    return float(np.mean(hits[rel] / ranks[rel]))
+
+
+def precision_at_k(relevant: Sequence[bool], k: int) -> float:
+    """Relevant fraction of the top ``k`` (divided by ``k`` even when fewer are ranked)."""
+    if k < 1:
+        raise ValueError(f"k must be >= 1, got {k}")
+    rel = np.asarray(relevant, dtype=bool)
+    return float(rel[:k].sum() / k)
+
+
+def rank_candidates(dist: np.ndarray, cand_ids: Sequence[str]) -> np.ndarray:
+    """Order of candidates: distance ascending, then id ascending. Returns positions."""
+    return np.lexsort((np.asarray(cand_ids, dtype=object).astype(str), dist))
+
+
+@dataclass(frozen=True)
+class RetrievalResult:
+    """Per-query table and the means over queries that have at least one relevant candidate."""
+
+    per_query: pd.DataFrame
+    mean_ap: float
+    precision: dict[int, float]
+    n_queries: int
+    n_without_relevant: int
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary: ``mAP``, ``P@k``, counts and the rules used."""
+        out = {"mAP": self.mean_ap}
+        out.update({f"P@{k}": v for k, v in self.precision.items()})
+        out.update({
+            "n_queries": self.n_queries,
+            "n_queries_without_relevant": self.n_without_relevant,
+            "candidates": "all sequences of other capture groups",
+            "ranking": "distance ascending, ties by sequence id",
+            "relevant": "same label",
+        })
+        return out
+
+
+def retrieval_distance(matrices: Sequence[np.ndarray]) -> np.ndarray:
+    """(N, N) distance used for ranking: the matrix itself, or the median-scaled sum."""
+    if len(matrices) == 1:
+        return matrices[0]
+    everyone = np.arange(matrices[0].shape[0])
+    return sum(D / median_offdiagonal(D, everyone) for D in matrices)
+
+
+def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> RetrievalResult:
+    """Retrieval over every sequence of ``problem`` (all folds, also those without a fold)."""
+    D = retrieval_distance(problem.matrices)
+    ids = np.array(problem.ids, dtype=object)
+    groups = problem.groups
+    rows = []
+    for q in range(problem.n):
+        # a sequence without a group ("") only excludes itself
+        same = (groups == groups[q]) if groups[q] != "" else (np.arange(problem.n) == q)
+        same[q] = True
+        cand = np.flatnonzero(~same)
+        order = cand[rank_candidates(D[q, cand], ids[cand])]
+        rel = problem.labels[order] == problem.labels[q]
+        row = {"sequence_id": ids[q], "label": problem.labels[q], "group": groups[q],
+               "n_candidates": len(order), "n_relevant": int(rel.sum()),
+               "ap": average_precision(rel),
+               "top1": ids[order[0]] if len(order) else None}
+        row.update({f"p@{k}": precision_at_k(rel, k) for k in ks})
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    ok = table["n_relevant"] > 0
+    return RetrievalResult(
+        per_query=table,
+        mean_ap=float(table.loc[ok, "ap"].mean()) if ok.any() else float("nan"),
+        precision={k: float(table.loc[ok, f"p@{k}"].mean()) if ok.any() else float("nan")
+                   for k in ks},
+        n_queries=int(ok.sum()),
+        n_without_relevant=int((~ok).sum()),
+    )

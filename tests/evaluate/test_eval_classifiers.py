@@ -1,0 +1,135 @@
+"""One-vs-all SVMs, 1-NN tie breaking, RBF width, inner-CV choice of C, end-to-end CV."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.svm import SVC
+
+from srbp.errors import ConfigError
+from srbp.evaluate.classifiers import (
+    CLASSIFIERS,
+    OneVsAllSVC,
+    cross_validate,
+    decide,
+    prepare,
+    run_fold,
+    select_c,
+)
+from srbp.evaluate.protocol import DistanceScaler, Split, fold_splits, make_problem
+
+
+def test_one_vs_all_is_one_binary_svc_per_class_and_argmax():
+    rng = np.random.default_rng(0)
+    X = np.vstack([rng.normal(size=(8, 2)) + off for off in ([0, 0], [4, 0], [0, 4])])
+    y = np.repeat([0, 1, 2], 8)
+    model = OneVsAllSVC(3, kernel="linear", C=0.5).fit(X, y)
+    dec = model.decision_function(X)
+    assert dec.shape == (24, 3)
+    for k in range(3):
+        ref = SVC(kernel="linear", C=0.5).fit(X, (y == k).astype(int)).decision_function(X)
+        np.testing.assert_allclose(dec[:, k], ref)
+    np.testing.assert_array_equal(model.predict(X), np.argmax(dec, axis=1))
+    assert (model.predict(X) == y).mean() > 0.9
+
+
+def test_argmax_ties_go_to_first_class_and_missing_class_never_wins():
+    model = OneVsAllSVC(3)
+    model.models = [0.25, 0.25, -1.0]  # constant decisions stand in for fitted SVMs
+    assert model.predict(np.zeros((2, 1))).tolist() == [0, 0]
+    X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    m = OneVsAllSVC(3).fit(X, np.array([0, 0, 1, 1]))  # class 2 has no training example
+    assert np.all(m.decision_function(X)[:, 2] == -np.inf)
+    assert set(m.predict(X).tolist()) <= {0, 1}
+
+
+def _two_train_one_test(d_b: float, d_a: float):
+    """Test sequence 't' at distance d_a from train 'a' (class y) and d_b from 'b' (class x)."""
+    import pandas as pd
+
+    index = pd.DataFrame({"sequence_id": ["a", "b", "t"], "label": ["y", "x", "x"],
+                          "group": ["g1", "g2", "g3"], "fold": [1, 2, 3], "dataset": "d"})
+    D = np.array([[0.0, 5.0, d_a], [5.0, 0.0, d_b], [d_a, d_b, 0.0]])
+    return make_problem(index, [(["a", "b", "t"], D)])
+
+
+def test_nn1_ties_by_sequence_id_and_decisions():
+    p = _two_train_one_test(d_b=2.0, d_a=2.0)  # equidistant: 'a' (smaller id) wins
+    split = Split(fold=3, train=np.array([0, 1]), test=np.array([2]))
+    fr = run_fold("nn1", p, split)
+    assert p.classes[fr.predicted[0]] == "y"
+    np.testing.assert_allclose(fr.decision, [[-2.0, -2.0]])  # columns x, y
+    p = _two_train_one_test(d_b=1.0, d_a=2.0)
+    fr = run_fold("nn1", p, split)
+    assert p.classes[fr.predicted[0]] == "x"
+    np.testing.assert_allclose(fr.decision, [[-1.0, -2.0]])
+    assert fr.C is None
+
+
+def test_svm_linear_features_are_train_standardised_distances(toy):
+    split = fold_splits(toy.folds)[1]
+    prep = prepare("svm_linear", toy.matrices, split)
+    D = toy.matrices[0]
+    block = D[np.ix_(split.train, split.train)]
+    mu, sd = block.mean(0), block.std(0)
+    np.testing.assert_allclose(prep.Xtr, (block - mu) / sd)
+    np.testing.assert_allclose(prep.Xte, (D[np.ix_(split.test, split.train)] - mu) / sd)
+    sc = DistanceScaler.fit(toy.matrices, split.train)
+    np.testing.assert_allclose(sc.means[0], mu)
+
+
+def test_rbf_sigma_is_median_training_distance(toy):
+    split = fold_splits(toy.folds)[0]
+    prep = prepare("svm_rbf_dtw", toy.matrices, split)
+    block = toy.matrices[0][np.ix_(split.train, split.train)]
+    sigma = np.median(block[np.triu_indices(len(split.train), 1)])
+    assert prep.record["sigma"] == [pytest.approx(sigma)]
+    np.testing.assert_allclose(prep.Xtr, np.exp(-(block / sigma) ** 2))
+    np.testing.assert_allclose(np.diag(prep.Xtr), 1.0)
+
+
+def test_select_c_uses_training_folds_only_and_is_reproducible(toy):
+    split = fold_splits(toy.folds)[2]
+    grid = [10.0, 0.001, 1.0]
+    C, rec = select_c("svm_linear", toy, split.train, grid)
+    assert C in grid
+    assert sorted(rec["scores"]) == sorted(grid)
+    assert sorted(f["fold"] for f in rec["inner"]) == sorted(
+        set(toy.folds[split.train].tolist()))
+    for f in rec["inner"]:
+        assert not set(f["test"].tolist()) & set(split.test.tolist())
+    best = max(rec["scores"].values())
+    assert rec["scores"][C] == best
+    assert min(c for c, s in rec["scores"].items() if s == best) == C
+    # the inner accuracy of each C is recomputable by hand from the inner splits
+    codes = toy.label_codes()
+    f0 = rec["inner"][0]
+    prep = prepare("svm_linear", toy.matrices, Split(f0["fold"], f0["train"], f0["test"]))
+    _, pred = decide(prep, codes, len(toy.classes), 1.0)
+    assert rec["per_fold"][1.0][f0["fold"]] == pytest.approx(np.mean(pred == codes[f0["test"]]))
+    with pytest.raises(ConfigError):
+        select_c("svm_linear", toy, split.train, [])
+
+
+@pytest.mark.parametrize("name", CLASSIFIERS)
+def test_cross_validate_separable_clusters_are_perfect(make_clustered, make_problem_from, name):
+    index, D = make_clustered(n_groups=5, spread=20.0, seed=2)
+    res = cross_validate(make_problem_from(index, D), name, C=1.0)
+    assert res.summary.mean_of_folds == 1.0
+    assert res.summary.pooled == 1.0
+    assert sorted(res.summary.per_fold) == [1, 2, 3, 4, 5]
+
+
+def test_cross_validate_hard_problem_is_between_chance_and_perfect(toy):
+    res = cross_validate(toy, "svm_linear", C_grid=[0.01, 1.0], C_select="inner_cv")
+    assert 1 / 3 < res.summary.mean_of_folds < 1.0
+    assert res.parameters == {"classifier": "svm_linear", "C_select": "inner_cv",
+                              "C_grid": [0.01, 1.0]}
+    assert all(f.C in (0.01, 1.0) for f in res.folds)
+    tested = res.tested()
+    assert len(tested) == len(set(tested.tolist())) == toy.n - 1  # one sequence has no fold
+
+
+def test_unknown_classifier_is_a_config_error(toy):
+    with pytest.raises(ConfigError):
+        cross_validate(toy, "svm_poly")

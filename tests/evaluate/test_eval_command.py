@@ -1,0 +1,120 @@
+"""``srbp evaluate`` end to end on files: matrices in long form, predictions and metrics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import duckdb
+import numpy as np
+import pandas as pd
+import polars as pl
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from srbp.evaluate import command
+from srbp.io.parquet import read_metadata
+
+
+def write_long_matrix(ids: list[str], D: np.ndarray, folder: Path) -> Path:
+    """A matrix dataset: one part file, both halves and the zero diagonal."""
+    folder.mkdir(parents=True)
+    q, r = np.meshgrid(np.arange(len(ids)), np.arange(len(ids)), indexing="ij")
+    t = pa.table({"query_id": np.array(ids, dtype=object)[q.ravel()],
+                  "reference_id": np.array(ids, dtype=object)[r.ravel()],
+                  "distance": D.ravel()})
+    pq.write_table(t, folder / "part-0000.parquet")
+    return folder
+
+
+def _run(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="command")
+    command.register(sub)
+    return command.run(parser.parse_args(argv))
+
+
+@pytest.fixture
+def files(tmp_path, make_clustered):
+    index, D1 = make_clustered(n_groups=10, spread=1.5, seed=0)
+    _, D2 = make_clustered(n_groups=10, spread=1.5, seed=1)
+    index.loc[3, "fold"] = None
+    index["fold"] = index["fold"].astype("Int32")
+    pq.write_table(pa.Table.from_pandas(index, preserve_index=False), tmp_path / "index.parquet")
+    ids = list(index["sequence_id"])
+    perm = np.random.default_rng(5).permutation(len(ids))  # stored order != index order
+    m1 = write_long_matrix([ids[i] for i in perm], D1[np.ix_(perm, perm)], tmp_path / "m1")
+    m2 = write_long_matrix(ids, D2, tmp_path / "m2")
+    return tmp_path, index, m1, m2
+
+
+def test_long_matrix_fallback_reader(files):
+    _tmp, index, m1, _ = files
+    ids, D = command.read_matrix_long(m1)
+    assert ids == sorted(index["sequence_id"])
+    np.testing.assert_allclose(D, D.T)
+    ids2, D2 = command.read_matrix(m1)
+    assert ids2 == ids
+    np.testing.assert_allclose(D2, D)
+
+
+def test_evaluate_cli_writes_predictions_and_metrics(files):
+    tmp, index, m1, m2 = files
+    pred, met = tmp / "out" / "pred.parquet", tmp / "out" / "metrics.json"
+    rc = _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1), str(m2),
+               "--name", "a+b", "--classifiers", "svm_linear", "nn1", "svm_rbf_dtw",
+               "--C-grid", "0.1", "1", "10", "--C-select", "inner_cv", "--step", "0.09",
+               "--tag", "feature_sets=[\"a\", \"b\"]",
+               "--out-predictions", str(pred), "--out-metrics", str(met)])
+    assert rc == 0
+    df = pd.read_parquet(pred)
+    classes = sorted(index["label"].unique())
+    assert list(df.columns) == ["sequence_id", "dataset", "fold", "representation", "classifier",
+                                "C", "true_label", "predicted_label",
+                                *[f"decision_{c}" for c in classes]]
+    n_tested = int(index["fold"].notna().sum())
+    assert len(df) == 3 * n_tested
+    assert df["fold"].dtype == np.int32
+    assert df.loc[df.classifier == "nn1", "C"].isna().all()
+    assert df.loc[df.classifier != "nn1", "C"].isin([0.1, 1.0, 10.0]).all()
+    assert index.loc[3, "sequence_id"] not in set(df["sequence_id"])
+    # predicted label = argmax of the decision columns for the SVMs
+    svm = df[df.classifier != "nn1"]
+    dec = svm[[f"decision_{c}" for c in classes]].to_numpy()
+    assert (np.array(classes)[dec.argmax(1)] == svm["predicted_label"]).all()
+    assert read_metadata(pred)["representation"] == "a+b"
+    assert pl.read_parquet(pred).height == len(df)
+    n = duckdb.sql(f"select count(distinct sequence_id) from read_parquet('{pred}')").fetchall()[0]
+    assert n[0] == n_tested
+
+    m = json.loads(met.read_text())
+    assert m["representation"] == "a+b" and m["dataset"] == "toy" and m["step"] == 0.09
+    assert m["tags"] == {"feature_sets": ["a", "b"]}
+    assert m["sequences_without_fold"] == [index.loc[3, "sequence_id"]]
+    assert m["parameters"]["C_select"] == "inner_cv" and m["parameters"]["n_matrices"] == 2
+    for name in ("svm_linear", "nn1", "svm_rbf_dtw"):
+        block = m["classifiers"][name]
+        assert set(block["accuracy_per_fold"]) == {"1", "2", "3", "4", "5"}
+        sub = df[df.classifier == name]
+        per_fold = sub.groupby("fold").apply(
+            lambda g: (g.true_label == g.predicted_label).mean(), include_groups=False)
+        assert block["accuracy_mean_of_folds"] == pytest.approx(per_fold.mean())
+        assert block["accuracy_pooled"] == pytest.approx(
+            (sub.true_label == sub.predicted_label).mean())
+    assert set(m["classifiers"]["svm_linear"]["C_per_fold"]) == {"1", "2", "3", "4", "5"}
+    assert len(m["classifiers"]["svm_rbf_dtw"]["sigma_per_fold"]["1"]) == 2
+    assert 0 < m["retrieval"]["mAP"] <= 1
+
+
+def test_evaluate_cli_fixed_c_default(files):
+    tmp, _, m1, _ = files
+    met = tmp / "m.json"
+    assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1),
+                 "--name", "a", "--out-predictions", str(tmp / "p.parquet"),
+                 "--out-metrics", str(met)]) == 0
+    m = json.loads(met.read_text())
+    assert list(m["classifiers"]) == ["svm_linear"]
+    assert m["parameters"]["C_select"] == "fixed" and m["parameters"]["C"] == 1.0
+    assert set(m["classifiers"]["svm_linear"]["C_per_fold"].values()) == {1.0}
