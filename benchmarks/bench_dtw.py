@@ -5,7 +5,9 @@
    the real Joint Distance features replace the synthetic d = 435 set (the report says which).
    Times ``srbp.dtw.distance_matrix(n_jobs=THREADS)`` (best of 2 after a warm-up) against
    ``dtaidistance.dtw_ndim.distance_matrix_fast(parallel=True)`` with OMP_NUM_THREADS=THREADS
-   (one run), checks the largest relative difference and prints the speed-up.
+   (one run), checks the largest relative difference and prints the speed-up.  A stress set
+   (d = 435, offset x100, every sequence also present with 1e-7 noise) measures the cost of
+   the exact recomputation of cancellation-prone cells.
 2. Scale: N = 250, 500, 1000, 2000 synthetic sequences (d = 36, lengths 10-46) through the tiled
    Dask path (``compute_matrix_dataset``, tile 256, threaded scheduler, THREADS threads) into a
    scratch directory: seconds, pairs/s, peak RSS above the baseline (psutil, sampled every 10 ms)
@@ -159,12 +161,14 @@ def scale_run(sizes: list[int], threads: int, tile: int) -> list[dict]:
             "seconds": dt,
             "pairs_per_s": res.evaluations / dt,
             "peak_rss_mib_above_baseline": mem.mib,
+            "peak_rss_mib": mem.peak / 2**20,
             "disk_mib": disk / 2**20,
         }
         out.append(rec)
         say(
             f"  N={n:<5} tiles {rec['tiles']:<4} {dt:7.2f} s  {rec['pairs_per_s']:>10,.0f} pairs/s"
-            f"  peak RSS +{mem.mib:6.1f} MiB  on disk {rec['disk_mib']:.1f} MiB"
+            f"  peak RSS {rec['peak_rss_mib']:6.0f} MiB (+{mem.mib:5.1f})"
+            f"  on disk {rec['disk_mib']:.1f} MiB"
         )
     if len(out) > 1:
         x = np.log([r["n"] for r in out])
@@ -198,6 +202,10 @@ def main() -> int:
         sbu.append(compare(walks(rng, n_sbu, 435), "synthetic walks (no real JD found)",
                            args.threads))  # fmt: skip
     sbu.append(compare(walks(rng, n_sbu, 36), "synthetic walks", args.threads))
+    stress = walks(rng, n_sbu // 2, 435)
+    stress = [s * 100.0 for s in stress]
+    stress += [s + 1e-7 * rng.normal(size=s.shape) for s in stress]
+    sbu.append(compare(stress, "near-duplicate stress (exact path)", args.threads))
     say(f"2. tiled path (tile {args.tile_size}, threaded scheduler), d=36, lengths 10-46")
     scale = scale_run(sizes, args.threads, args.tile_size)
     report = {
