@@ -66,7 +66,7 @@ _INGEST_COMMON = ("datasets/classes.py", "datasets/registry.py", "frames.py", "i
 #: dataset kind -> digest of the code that reads (or generates) and writes its frames
 INGEST_CODE = {
     "sbu": code_digest(*_INGEST_COMMON, "datasets/sbu.py"),
-    "synthetic": code_digest(*_INGEST_COMMON, "datasets/synthetic*.py"),
+    "synthetic": code_digest(*_INGEST_COMMON, "datasets/synthetic*.py", "datasets/sbu.py"),
 }
 
 

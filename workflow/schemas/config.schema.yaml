@@ -44,6 +44,16 @@ properties:
         noise_m:
           type: number
           minimum: 0
+          description: joint noise (standard deviation per coordinate), metres
+        fps:
+          type: number
+          exclusiveMinimum: 0
+        min_frames:
+          type: integer
+          minimum: 2
+        max_frames:
+          type: integer
+          minimum: 2
         folds:
           type: object
           description: group -> fold, overriding or extending the dataset's own split
