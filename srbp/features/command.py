@@ -1,0 +1,120 @@
+"""The ``srbp features`` subcommand: one feature set of one capture group.
+
+    srbp features --frames results/frames/sbu/s01s02.parquet \\
+        --out results/features/sbu/srbp_limb/s01s02.parquet --name srbp_limb \\
+        --spec '{"kind": "srbp", "level": "limb", "pairs": "inter", "step": 0.09}' --threads 2
+
+``--spec`` may be replaced by ``--kind`` (plus ``--step/--level/--pairs`` for srbp). Heavy
+modules are imported in :func:`run` only, so registering the subcommand costs nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from srbp.errors import ConfigError
+
+NAME = "features"
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``features`` subcommand to an ``argparse`` subparsers object."""
+    p = subparsers.add_parser(
+        NAME,
+        help="compute one feature set (rp, jd, srbp) of one frames file",
+        description="Compute one feature set for every sequence of a frames Parquet file and "
+        "write a features Parquet file (atomically).",
+    )
+    p.add_argument("--frames", required=True, help="frames Parquet file of one capture group")
+    p.add_argument("--out", required=True, help="features Parquet file to write")
+    p.add_argument("--name", help="feature-set name stored in the metadata (default: the kind)")
+    p.add_argument("--spec", help='feature-set JSON, e.g. \'{"kind": "srbp", "step": 0.09}\'')
+    p.add_argument("--kind", choices=("rp", "jd", "srbp"), help="feature kind (without --spec)")
+    p.add_argument("--step", type=float, help="srbp: feature-point spacing, metres (0.09)")
+    p.add_argument("--level", choices=("limb", "body"), help="srbp: part level (limb)")
+    p.add_argument("--pairs", choices=("inter", "intra", "all"), help="srbp: pairs (inter)")
+    p.add_argument("--threads", type=int, default=1, help="Dask workers in this job (1)")
+    p.add_argument(
+        "--scheduler",
+        help="threads | processes | synchronous | a distributed address (tcp://host:8786); "
+        "default: local threads",
+    )
+    p.add_argument("--topology", help="topology name or YAML (default: the frames file's)")
+    p.add_argument("--summary", help="also write the run summary (JSON) here")
+    p.set_defaults(func=run)
+    return p
+
+
+def spec_from_args(args: argparse.Namespace) -> dict:
+    """The feature-set dict from ``--spec`` or ``--kind/--step/--level/--pairs``."""
+    extra = {k: getattr(args, k) for k in ("step", "level", "pairs") if getattr(args, k, None)}
+    if args.spec:
+        if args.kind:
+            raise ConfigError("give either --spec or --kind, not both")
+        try:
+            spec = json.loads(args.spec)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"--spec is not valid JSON: {exc}") from None
+        if not isinstance(spec, dict):
+            raise ConfigError("--spec must be a JSON object")
+        return {**spec, **extra}
+    if not args.kind:
+        raise ConfigError("give --spec JSON or --kind")
+    return {"kind": args.kind, **extra}
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand; returns the exit status (errors raise :class:`SrbpError`)."""
+    import logging
+    from pathlib import Path
+
+    from srbp.features.extract import extract_group
+    from srbp.features.featuresets import FeatureSpec
+
+    if not logging.getLogger().handlers:
+        logging.basicConfig(
+            level=logging.INFO,
+            stream=sys.stderr,
+            format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        )
+    spec = FeatureSpec.from_dict(spec_from_args(args))
+    topology = None
+    if args.topology:
+        from srbp.topology import load
+
+        topology = load(args.topology)
+    if not Path(args.frames).is_file():
+        raise ConfigError(f"{args.frames}: no such frames file")
+    result = extract_group(
+        args.frames,
+        args.out,
+        args.name or spec.kind,
+        spec,
+        threads=args.threads,
+        scheduler=args.scheduler,
+        topology=topology,
+    )
+    if args.summary:
+        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.summary).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m srbp.features.command ...``) until the CLI wires it."""
+    from srbp.errors import SrbpError
+
+    parser = argparse.ArgumentParser(prog="srbp")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except SrbpError as exc:
+        print(f"srbp {NAME}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
