@@ -342,8 +342,9 @@ def compute_matrix_dataset(
             "layout": "long, both halves, zero diagonal",
         },
     )
+    wanted = set(parts)
     for f in staging.glob("*.parquet"):  # stale parts of another plan
-        if f.name not in set(parts):
+        if f.name not in wanted:
             f.unlink()
     _swap_into_place(staging, out)
     result.seconds = time.perf_counter() - t_start
