@@ -1,0 +1,92 @@
+"""PNG figures (matplotlib, Agg backend): confusion matrices, Figure 2, Figure 3.
+
+Every function writes one PNG at a stable path and returns it; nothing is shown on screen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.patches import Rectangle
+
+#: The paper's best Figure-2 point: (sampling step in metres, accuracy in %).
+PAPER_FIG2_POINT: tuple[float, float] = (0.09, 92.17)
+
+
+def _save(fig: plt.Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_confusion(cm: np.ndarray, classes: Sequence[str], title: str, path: str | Path
+                   ) -> Path:
+    """Confusion matrix (K, K) counts, rows true class, columns predicted; cells annotated."""
+    K = len(classes)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.7 * K, 1.0 + 0.6 * K))
+    row = cm.sum(axis=1, keepdims=True)
+    frac = np.divide(cm, row, out=np.zeros_like(cm, dtype=float), where=row > 0)
+    ax.imshow(frac, cmap="Blues", vmin=0, vmax=1)
+    for i in range(K):
+        for j in range(K):
+            ax.text(j, i, str(int(cm[i, j])), ha="center", va="center",
+                    color="white" if frac[i, j] > 0.5 else "black", fontsize=8)
+    ax.set_xticks(range(K), classes, rotation=45, ha="right", fontsize=8)
+    ax.set_yticks(range(K), classes, fontsize=8)
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("true")
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)
+
+
+def plot_sweep(points: pd.DataFrame, path: str | Path,
+               paper_point: tuple[float, float] | None = PAPER_FIG2_POINT) -> Path:
+    """Figure 2: accuracy (%) against sampling step (m), one line per (dataset, series).
+
+    ``points`` needs ``step``, ``accuracy_pct`` and ``series`` columns.
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for name, g in points.sort_values("step").groupby("series", sort=True):
+        ax.plot(g["step"], g["accuracy_pct"], marker="o", label=str(name))
+    if paper_point is not None:
+        ax.scatter([paper_point[0]], [paper_point[1]], marker="*", s=160, color="red",
+                   zorder=5, label=f"paper: {paper_point[1]:.2f}% at {paper_point[0]:g} m")
+    ax.set_xlabel("feature-point sampling step (m)")
+    ax.set_ylabel("accuracy (%), mean of folds")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Accuracy vs sampling resolution", fontsize=10)
+    return _save(fig, path)
+
+
+def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
+                    path: str | Path) -> Path:
+    """Similarity matrix (already ordered by class) with red squares around class blocks."""
+    lab = list(map(str, labels_in_order))
+    n = len(lab)
+    fig, ax = plt.subplots(figsize=(5.5, 5.0))
+    im = ax.imshow(S, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    start = 0
+    ticks, names = [], []
+    for i in range(1, n + 1):
+        if i == n or lab[i] != lab[start]:
+            ax.add_patch(Rectangle((start - 0.5, start - 0.5), i - start, i - start,
+                                   fill=False, edgecolor="red", linewidth=1.2))
+            ticks.append((start + i - 1) / 2)
+            names.append(lab[start])
+            start = i
+    ax.set_xticks(ticks, names, rotation=45, ha="right", fontsize=7)
+    ax.set_yticks(ticks, names, fontsize=7)
+    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)

@@ -1,0 +1,139 @@
+"""Similarity matrices of Figure 3: representative poses and whole sequences.
+
+Similarity of two items at distance ``d`` is ``exp(-d^2 / m^2)`` with ``m`` the median of the
+off-diagonal distances (``i < j``) of the matrix; items are ordered by class, then sequence id.
+The summary number is the ratio of the mean within-class similarity to the mean between-class
+similarity, both over off-diagonal pairs only (the diagonal, always 1, is left out).
+
+Representative pose of a sequence (``pose_choice``):
+
+``middle``
+    the temporal middle frame: among the frames whose features are all finite, the one at
+    position ``(n - 1) // 2`` in frame order.
+``max_total``
+    the frame whose sum of the selected feature columns is largest (for SRBP inter features:
+    the frame of strongest interaction); ties go to the earliest frame. Non-finite frames are
+    skipped.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from srbp.datasets.classes import SBU_CLASSES
+
+log = logging.getLogger(__name__)
+
+POSE_CHOICES: tuple[str, ...] = ("middle", "max_total")
+
+
+def class_order(labels: Sequence[str]) -> list[str]:
+    """Class names in SBU release order when they are all SBU classes, else sorted."""
+    present = set(map(str, labels))
+    if present <= set(SBU_CLASSES):
+        return [c for c in SBU_CLASSES if c in present]
+    return sorted(present)
+
+
+def order_by_class(ids: Sequence[str], labels: Sequence[str]) -> np.ndarray:
+    """Positions sorting items by (class in :func:`class_order`, sequence id)."""
+    rank = {c: i for i, c in enumerate(class_order(labels))}
+    keys = [(rank[str(lab)], str(s)) for s, lab in zip(ids, labels, strict=True)]
+    return np.array(sorted(range(len(keys)), key=keys.__getitem__), dtype=np.int64)
+
+
+def median_scale(D: np.ndarray) -> float:
+    """Median off-diagonal (``i < j``) entry of ``D`` (1.0 when there is none or it is 0)."""
+    iu = np.triu_indices(D.shape[0], k=1)
+    if len(iu[0]) == 0:
+        return 1.0
+    m = float(np.median(D[iu]))
+    return m if m > 0 else 1.0
+
+
+def similarity_from_distances(D: np.ndarray) -> np.ndarray:
+    """(N, N) similarity ``exp(-D^2 / median^2)`` of a symmetric distance matrix ``D``."""
+    D = np.asarray(D, dtype=np.float64)
+    return np.exp(-(D / median_scale(D)) ** 2)
+
+
+def euclidean_distances(X: np.ndarray) -> np.ndarray:
+    """(N, N) Euclidean distances between the rows of ``X`` (N, d)."""
+    sq = np.sum(X * X, axis=1)
+    d2 = sq[:, None] + sq[None, :] - 2.0 * (X @ X.T)
+    np.maximum(d2, 0.0, out=d2)
+    np.fill_diagonal(d2, 0.0)
+    return np.sqrt(d2)
+
+
+@dataclass(frozen=True)
+class BlockRatio:
+    """Mean within-class and between-class off-diagonal similarity, and their ratio."""
+
+    mean_within: float
+    mean_between: float
+    ratio: float
+
+
+def within_between_ratio(S: np.ndarray, labels: Sequence[str]) -> BlockRatio:
+    """Ratio of the mean within-class to the mean between-class similarity (off-diagonal)."""
+    lab = np.asarray(labels, dtype=object)
+    same = lab[:, None] == lab[None, :]
+    off = ~np.eye(len(lab), dtype=bool)
+    w = S[same & off]
+    b = S[~same]
+    mw = float(w.mean()) if w.size else float("nan")
+    mb = float(b.mean()) if b.size else float("nan")
+    ratio = mw / mb if b.size and mb > 0 else float("nan")
+    return BlockRatio(mw, mb, ratio)
+
+
+def representative_poses(
+    path: str | Path,
+    choice: str = "middle",
+    column_pattern: str | None = None,
+) -> tuple[list[str], np.ndarray, list[str]]:
+    """One pose per sequence from a feature Parquet file.
+
+    The file has ``sequence_id``, ``frame`` and float64 feature columns (rows of a sequence
+    contiguous, ordered by frame). ``column_pattern`` (regex, ``re.search``) selects the
+    columns used (default: all features). Returns ``(ids, X (n, d) float64, columns)``;
+    sequences without a finite frame are dropped (logged).
+    """
+    if choice not in POSE_CHOICES:
+        raise ValueError(f"pose choice {choice!r}: one of {POSE_CHOICES}")
+    schema = pq.read_schema(path)
+    feats = [n for n in schema.names if n not in ("sequence_id", "frame")]
+    if column_pattern:
+        feats = [n for n in feats if re.search(column_pattern, n)]
+    if not feats:
+        raise ValueError(f"{path}: no feature columns match {column_pattern!r}")
+    table = pq.read_table(path, columns=["sequence_id", *feats])
+    sid = table.column("sequence_id").to_numpy(zero_copy_only=False).astype(str)
+    X = np.column_stack([table.column(n).to_numpy(zero_copy_only=False).astype(np.float64)
+                         for n in feats])
+    starts = np.flatnonzero(np.r_[True, sid[1:] != sid[:-1]])
+    ends = np.r_[starts[1:], len(sid)]
+    ids, poses = [], []
+    for s, e in zip(starts, ends, strict=True):
+        block = X[s:e]
+        ok = np.flatnonzero(np.all(np.isfinite(block), axis=1))
+        if len(ok) == 0:
+            log.warning("%s: sequence %s has no finite frame; left out", path, sid[s])
+            continue
+        if choice == "middle":
+            pick = ok[(len(ok) - 1) // 2]
+        else:
+            pick = ok[int(np.argmax(block[ok].sum(axis=1)))]
+        ids.append(str(sid[s]))
+        poses.append(block[pick])
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"{path}: rows of a sequence are not contiguous")
+    return ids, np.vstack(poses), feats

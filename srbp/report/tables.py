@@ -1,0 +1,285 @@
+"""Table 1 (ours beside the paper's), confusion counts, stage timings and the summary skeleton.
+
+All accuracies in the tables are percentages; "ours" is the mean of the per-fold accuracies
+(the pooled accuracy over all test folds is given beside it). "gap" is ours minus the paper's.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+log = logging.getLogger(__name__)
+
+#: Table 1 of the paper: row -> set -> accuracy (%).
+PAPER_TABLE1: dict[str, dict[str, float]] = {
+    "JD": {"Set 1": 88.89, "Set 2": 89.75},
+    "SRBP only": {"Set 1": 92.17, "Set 2": 91.19},
+    "JD and SRBP": {"Set 1": 93.90, "Set 2": 95.08},
+}
+#: The paper's wording of its rows.
+PAPER_ROW_TITLES: dict[str, str] = {
+    "JD": "Joint distance (JD) [Yun et al. 2012]",
+    "SRBP only": "Our method (SRBP only)",
+    "JD and SRBP": "Our method (JD and SRBP)",
+}
+#: Representation name -> paper row (a parameter of the report).
+DEFAULT_ROW_MAP: dict[str, str] = {
+    "jd": "JD",
+    "srbp_paper": "SRBP only",
+    "jd+srbp_paper": "JD and SRBP",
+}
+#: Dataset name -> paper set (a parameter of the report).
+DEFAULT_SET_MAP: dict[str, str] = {"sbu": "Set 1", "sbu_noisy": "Set 2"}
+
+RETRIEVAL_KEYS: tuple[str, ...] = ("mAP", "P@1", "P@5", "P@10")
+
+
+def load_metrics(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
+    """Metrics dictionaries written by ``srbp evaluate`` (each gets ``_path``)."""
+    out = []
+    for p in paths:
+        m = json.loads(Path(p).read_text())
+        m["_path"] = str(p)
+        out.append(m)
+    return out
+
+
+def _pct(x: float | None) -> float:
+    return float("nan") if x is None else 100.0 * float(x)
+
+
+def table1_frame(
+    metrics: Sequence[Mapping[str, Any]],
+    row_map: Mapping[str, str] | None = None,
+    set_map: Mapping[str, str] | None = None,
+) -> pd.DataFrame:
+    """Long table: one row per (representation, dataset, classifier), accuracies in %.
+
+    Columns: ``representation, paper_row, dataset, paper_set, classifier, C_select,
+    accuracy_pct`` (mean of folds), ``accuracy_std_pct, accuracy_pooled_pct, paper_pct,
+    gap_pct, n_tested, fold_<f>_pct ..., mAP, P@1, P@5, P@10, step, metrics_file``.
+    Ordered: paper rows in paper order, then other representations by name.
+    """
+    row_map = DEFAULT_ROW_MAP if row_map is None else row_map
+    set_map = DEFAULT_SET_MAP if set_map is None else set_map
+    rows = []
+    for m in metrics:
+        rep, ds = m["representation"], m["dataset"]
+        prow, pset = row_map.get(rep), set_map.get(ds)
+        paper = PAPER_TABLE1.get(prow or "", {}).get(pset or "")
+        for clf, block in m["classifiers"].items():
+            acc = _pct(block["accuracy_mean_of_folds"])
+            row = {
+                "representation": rep, "paper_row": prow, "dataset": ds, "paper_set": pset,
+                "classifier": clf,
+                "C_select": block.get("parameters", {}).get("C_select"),
+                "accuracy_pct": acc,
+                "accuracy_std_pct": _pct(block.get("accuracy_std_of_folds")),
+                "accuracy_pooled_pct": _pct(block["accuracy_pooled"]),
+                "paper_pct": paper if paper is not None else float("nan"),
+                "gap_pct": acc - paper if paper is not None else float("nan"),
+                "n_tested": sum(block["n_test_per_fold"].values()),
+            }
+            for f, a in sorted(block["accuracy_per_fold"].items(), key=lambda kv: int(kv[0])):
+                row[f"fold_{f}_pct"] = _pct(a)
+            ret = m.get("retrieval") or {}
+            row.update({k: ret.get(k) for k in RETRIEVAL_KEYS})
+            row["step"] = m.get("step")
+            row["metrics_file"] = m.get("_path")
+            rows.append(row)
+    df = pd.DataFrame(rows)
+    if df.empty:
+        return df
+    prow_rank = {r: i for i, r in enumerate(PAPER_TABLE1)}
+    set_rank = {d: i for i, d in enumerate(set_map)}
+    df["_r"] = df["paper_row"].map(lambda r: prow_rank.get(r, len(prow_rank)))
+    df["_d"] = df["dataset"].map(lambda d: set_rank.get(d, len(set_rank)))
+    df = df.sort_values(["_r", "representation", "_d", "dataset", "classifier"], kind="stable")
+    dup = df.duplicated(["representation", "dataset", "classifier"], keep="last")
+    if dup.any():
+        log.warning("%d duplicate (representation, dataset, classifier) rows; kept the last",
+                    int(dup.sum()))
+        df = df[~dup]
+    return df.drop(columns=["_r", "_d"]).reset_index(drop=True)
+
+
+def _fmt(x: Any, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    if isinstance(x, float):
+        return f"{x:.{digits}f}"
+    return str(x)
+
+
+def _md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(_fmt(v) for v in r) + " |" for r in rows]
+    return out
+
+
+def _dataset_title(ds: str, pset: str | None) -> str:
+    return f"{pset} ({ds})" if pset else ds
+
+
+def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear") -> str:
+    """Markdown of Table 1 for ``classifier``, then per-fold details and other classifiers."""
+    lines = [f"# Table 1 — recognition accuracy (%), classifier `{classifier}`", "",
+             "Ours = mean of the per-fold accuracies; gap = ours − paper.", ""]
+    main = df[df["classifier"] == classifier]
+    if main.empty:
+        return "\n".join([*lines, f"No results for classifier `{classifier}`.", ""])
+    datasets = list(dict.fromkeys(main["dataset"]))
+    sets = {d: main.loc[main["dataset"] == d, "paper_set"].iloc[0] for d in datasets}
+    header = ["Method", "representation"]
+    for d in datasets:
+        t = _dataset_title(d, sets[d])
+        header += [f"{t}: ours", f"{t}: paper", f"{t}: gap"]
+    body = []
+    for rep in dict.fromkeys(main["representation"]):
+        sub = main[main["representation"] == rep]
+        prow = sub["paper_row"].iloc[0]
+        title = "(extra)" if pd.isna(prow) else PAPER_ROW_TITLES.get(prow, prow)
+        row: list[Any] = [title, rep]
+        for d in datasets:
+            r = sub[sub["dataset"] == d]
+            row += ([r["accuracy_pct"].iloc[0], r["paper_pct"].iloc[0], r["gap_pct"].iloc[0]]
+                    if len(r) else [None, None, None])
+        body.append(row)
+    lines += _md_table(header, body)
+    fold_cols = sorted((c for c in df.columns if c.startswith("fold_")),
+                       key=lambda c: int(c.split("_")[1]))
+    for d in datasets:
+        lines += ["", f"## Per fold — {_dataset_title(d, sets[d])}, `{classifier}`", ""]
+        sub = main[main["dataset"] == d]
+        hdr = ["representation", *[c.removesuffix("_pct").replace("_", " ") for c in fold_cols],
+               "mean", "std", "pooled", "n", *RETRIEVAL_KEYS]
+        lines += _md_table(hdr, [[r["representation"], *[r[c] for c in fold_cols],
+                                  r["accuracy_pct"], r["accuracy_std_pct"],
+                                  r["accuracy_pooled_pct"], r["n_tested"],
+                                  *[_fmt(r[k], 3) for k in RETRIEVAL_KEYS]]
+                                 for _, r in sub.iterrows()])
+    others = df[df["classifier"] != classifier]
+    if not others.empty:
+        lines += ["", "## Other classifiers (mean of folds / pooled, %)", ""]
+        lines += _md_table(["representation", "dataset", "classifier", "mean", "pooled",
+                            "paper", "gap"],
+                           [[r["representation"], r["dataset"], r["classifier"],
+                             r["accuracy_pct"], r["accuracy_pooled_pct"], r["paper_pct"],
+                             r["gap_pct"]] for _, r in others.iterrows()])
+    lines += ["", "Retrieval (mAP, P@k, fractions) queries sequences of other capture groups "
+              "only; it does not depend on the classifier.", ""]
+    return "\n".join(lines)
+
+
+def confusion_matrix(true: Sequence[str], pred: Sequence[str], classes: Sequence[str]
+                     ) -> np.ndarray:
+    """(K, K) int64 counts: row = true class, column = predicted class, in ``classes`` order.
+
+    Labels outside ``classes`` raise ``ValueError``.
+    """
+    pos = {c: i for i, c in enumerate(classes)}
+    cm = np.zeros((len(classes), len(classes)), dtype=np.int64)
+    for t, p in zip(true, pred, strict=True):
+        if t not in pos or p not in pos:
+            raise ValueError(f"label {t!r} or {p!r} not among the classes")
+        cm[pos[t], pos[p]] += 1
+    return cm
+
+
+def read_benchmarks(folder: str | Path) -> pd.DataFrame:
+    """Snakemake benchmark TSVs under ``folder`` (recursive): one row per file.
+
+    Columns: ``stage`` (first folder below ``folder``, or ``-``), ``job`` (relative path
+    without ``.tsv``), ``seconds`` (mean of column ``s`` over repeats), ``max_rss_mb`` (when
+    present).
+    """
+    folder = Path(folder)
+    rows = []
+    for p in sorted(folder.rglob("*.tsv")):
+        t = pd.read_csv(p, sep="\t")
+        if "s" not in t.columns:
+            log.warning("%s: no column 's'; skipped", p)
+            continue
+        rel = p.relative_to(folder)
+        rows.append({
+            "stage": rel.parts[0] if len(rel.parts) > 1 else "-",
+            "job": str(rel.with_suffix("")),
+            "seconds": float(pd.to_numeric(t["s"], errors="coerce").mean()),
+            "max_rss_mb": (float(pd.to_numeric(t["max_rss"], errors="coerce").max())
+                           if "max_rss" in t.columns else float("nan")),
+        })
+    return pd.DataFrame(rows, columns=["stage", "job", "seconds", "max_rss_mb"])
+
+
+def stage_timings(bench: pd.DataFrame) -> pd.DataFrame:
+    """Per stage: number of jobs, total and maximum seconds, maximum RSS (MB)."""
+    if bench.empty:
+        return pd.DataFrame(columns=["stage", "jobs", "total_s", "max_s", "max_rss_mb"])
+    g = bench.groupby("stage", sort=True)
+    return pd.DataFrame({
+        "jobs": g.size(), "total_s": g["seconds"].sum(), "max_s": g["seconds"].max(),
+        "max_rss_mb": g["max_rss_mb"].max(),
+    }).reset_index()
+
+
+def summary_markdown(
+    metrics: Sequence[Mapping[str, Any]],
+    table1: pd.DataFrame,
+    classifier: str,
+    timings: pd.DataFrame | None = None,
+    notes: str | None = None,
+    outputs: Sequence[str] = (),
+) -> str:
+    """The summary skeleton: what ran, on which data, parameters, timings, paper vs ours.
+
+    Only numbers are generated; explanations come from ``notes`` (the lead's markdown),
+    else a placeholder is left.
+    """
+    lines = ["# SRBP reproduction — summary", "", "## What was run", ""]
+    lines += _md_table(
+        ["representation", "dataset", "sequences", "tested", "classifiers", "C", "matrices"],
+        [[m["representation"], m["dataset"], m["n_sequences"], m["n_tested"],
+          ", ".join(m["classifiers"]), _c_text(m["parameters"]),
+          ", ".join(Path(p).name for p in m.get("matrices", []))] for m in metrics])
+    no_fold = sorted({s for m in metrics for s in m.get("sequences_without_fold", [])})
+    lines += ["", f"Sequences without a fold (never tested or trained on): {len(no_fold)}."]
+    if metrics:
+        lines += ["", "## Protocol parameters", "",
+                  "Shared by every run (per-run values are in the table above):", ""]
+        first = metrics[0]["parameters"]
+        for k, v in first.items():
+            if all(m["parameters"].get(k) == v for m in metrics):
+                lines.append(f"- `{k}`: {v}")
+    lines += ["", f"## Paper vs ours (classifier `{classifier}`, accuracy %)", ""]
+    main = table1[table1["classifier"] == classifier] if not table1.empty else table1
+    lines += _md_table(
+        ["paper row", "representation", "dataset", "paper set", "paper", "ours (mean)",
+         "ours (pooled)", "gap"],
+        [[r["paper_row"], r["representation"], r["dataset"], r["paper_set"], r["paper_pct"],
+          r["accuracy_pct"], r["accuracy_pooled_pct"], r["gap_pct"]]
+         for _, r in main.iterrows()])
+    lines += ["", "## Stage timings (Snakemake benchmarks)", ""]
+    if timings is None or timings.empty:
+        lines.append("No benchmark folder given.")
+    else:
+        lines += _md_table(["stage", "jobs", "total s", "max s", "max RSS MB"],
+                           timings[["stage", "jobs", "total_s", "max_s", "max_rss_mb"]]
+                           .itertuples(index=False))
+    if outputs:
+        lines += ["", "## Files", ""] + [f"- `{o}`" for o in outputs]
+    lines += ["", "## Notes", "", notes.strip() if notes else "_(to be written by the lead)_", ""]
+    return "\n".join(lines)
+
+
+def _c_text(params: Mapping[str, Any]) -> str:
+    if params.get("C_select") == "inner_cv":
+        return f"inner CV over {params.get('C_grid')}"
+    return f"fixed {params.get('C')}"
