@@ -6,21 +6,94 @@ Example::
         --threads 2 --tile-size 256 [--window 5] [--previous results/dtw/sbu/jd] \\
         [--scheduler tcp://host:8786] [--summary results/dtw/sbu/jd.json]
 
+Several feature sets are joined frame by frame (one block each) when ``--features`` is given
+more than once, e.g. the paper's pose representation RP + SRBP limb::
+
+    srbp dtw --features results/features/sbu/rp/*.parquet \\
+             --features results/features/sbu/srbp_limb/*.parquet --out results/dtw/sbu/srbp_paper
+
+``--cache DIR`` keeps a copy (hard links) of the finished matrix in ``DIR`` and reuses it on
+the next run: Snakemake deletes a job's declared outputs before it runs, so the reusable copy
+must live outside them.
+
 Also runnable as ``python -m srbp.dtw.command ...``.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import logging
+import os
+import shutil
 import sys
 from pathlib import Path
 
-from srbp.dtw.store import feature_metadata, load_feature_sequences
-from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
+import numpy as np
+
+# The heavy modules (numba kernels, dask) are imported inside the functions that use them, so
+# that building the ``srbp`` parser stays fast for every other subcommand.
 
 log = logging.getLogger(__name__)
+
+
+def load_blocks(
+    blocks: list[list[Path]], scales: list[float] | None = None
+) -> tuple[list[str], list[np.ndarray], dict[str, str], str, str]:
+    """Load one or more feature sets and join them frame by frame.
+
+    Returns ``(ids, seqs, excluded, feature_set, params_digest)``: the ids present in every
+    block (sorted), their ``(T_i, K_1 + K_2 + ...)`` float64 sequences (block ``b`` multiplied by
+    ``scales[b]``), the excluded ids with reasons, the joined name (``"rp+srbp_limb"``) and a
+    digest of the blocks' digests and scales.
+    """
+    from srbp.dtw.matrix import DTWInputError
+    from srbp.dtw.store import feature_metadata, load_feature_sequences
+
+    scales = list(scales) if scales else [1.0] * len(blocks)
+    if len(scales) != len(blocks):
+        raise DTWInputError(f"{len(scales)} --scales for {len(blocks)} --features blocks")
+    loaded = []
+    metas = []
+    excluded: dict[str, str] = {}
+    for block in blocks:
+        metas.append(feature_metadata(block))
+        ids, seqs, exc = load_feature_sequences(block)
+        excluded.update({k: f"{metas[-1]['feature_set']}: {v}" for k, v in exc.items()})
+        loaded.append(dict(zip(ids, seqs, strict=True)))
+    common = sorted(set.intersection(*(set(d) for d in loaded)))
+    for d, meta in zip(loaded, metas, strict=True):
+        for sid in sorted(set(d) - set(common)):
+            excluded.setdefault(sid, f"missing from another feature set than {meta['feature_set']}")
+    seqs = []
+    for sid in common:
+        parts = [d[sid] for d in loaded]
+        lengths = {len(x) for x in parts}
+        if len(lengths) != 1:
+            raise DTWInputError(f"sequence {sid!r}: feature sets have different frame counts")
+        parts = [x * s if s != 1.0 else x for x, s in zip(parts, scales, strict=True)]
+        seqs.append(parts[0] if len(parts) == 1 else np.hstack(parts))
+    names = [m["feature_set"] for m in metas]
+    if len(blocks) == 1 and scales == [1.0]:
+        digest = metas[0]["params_digest"]
+    else:
+        blob = json.dumps([[m["params_digest"] for m in metas], scales]).encode()
+        digest = hashlib.sha256(blob).hexdigest()[:16]
+    return common, seqs, excluded, "+".join(names), digest
+
+
+def refresh_cache(matrix: Path, cache: Path) -> None:
+    """Make ``cache`` a hard-linked copy of the finished matrix folder ``matrix``."""
+    tmp = cache.with_name(f"{cache.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copytree(matrix, tmp, copy_function=os.link)
+    old = cache.with_name(f"{cache.name}.old-{os.getpid()}")
+    if cache.exists():
+        os.replace(cache, old)
+    os.replace(tmp, cache)
+    shutil.rmtree(old, ignore_errors=True)
 
 
 def _positive(text: str) -> int:
@@ -35,10 +108,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--features",
         nargs="+",
+        action="append",
         required=True,
         type=Path,
-        help="feature Parquet files of ONE feature set (one per capture group)",
+        help="feature Parquet files of one feature set (one per capture group); repeat the "
+        "option to join several feature sets frame by frame",
     )
+    p.add_argument(
+        "--scales",
+        nargs="+",
+        type=float,
+        default=None,
+        help="one factor per --features block, multiplying its values before DTW (default 1)",
+    )
+    p.add_argument("--name", default=None, help="name of the (joined) representation")
     p.add_argument("--out", required=True, type=Path, help="matrix dataset directory to write")
     p.add_argument(
         "--window",
@@ -55,6 +138,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         help="earlier matrix dataset whose distances are reused when keyed the same",
+    )
+    p.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="folder keeping a reusable copy of the matrix across runs (implies --previous)",
     )
     p.add_argument("--summary", type=Path, default=None, help="also write a JSON summary here")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -73,10 +162,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Load the features, compute (or complete) the matrix, print a JSON summary; exit code."""
-    paths = [Path(p) for p in args.features]
-    meta = feature_metadata(paths)
-    ids, seqs, excluded = load_feature_sequences(paths)
-    key = MatrixKey(meta["feature_set"], meta["params_digest"], args.window)
+    from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
+
+    blocks = [[Path(p) for p in block] for block in args.features]
+    ids, seqs, excluded, feature_set, digest = load_blocks(blocks, args.scales)
+    key = MatrixKey(args.name or feature_set, digest, args.window)
+    previous = args.previous
+    if args.cache is not None and previous is None and args.cache.exists():
+        previous = args.cache
     res = compute_matrix_dataset(
         ids,
         seqs,
@@ -85,9 +178,11 @@ def run(args: argparse.Namespace) -> int:
         tile_size=args.tile_size,
         n_jobs=args.threads,
         scheduler=args.scheduler,
-        previous=args.previous,
+        previous=previous,
         progress=not args.quiet,
     )
+    if args.cache is not None:
+        refresh_cache(res.path, args.cache)
     summary = {
         "out": str(res.path),
         **key.as_dict(),
