@@ -47,3 +47,27 @@ features:
     level: body
     pairs: inter
     step: 0.09
+
+# What DTW compares: representation name -> feature sets joined frame by frame (optional
+# `scales`: one factor per feature set, multiplying its values; default 1).
+representations:
+  jd:
+    features: [jd]
+  srbp_paper:            # the paper's pose representation: RP + SRBP limb (Section 4.2.4)
+    features: [rp, srbp_limb]
+  srbp_limb:
+    features: [srbp_limb]
+  srbp_body:
+    features: [srbp_body]
+  rp:
+    features: [rp]
+
+dtw:
+  window: null           # Sakoe-Chiba window in frames (dtaidistance convention); null = none
+  tile_size: 256         # sequences per side of a tile (one Dask task each)
+
+# Parameter sweeps; each value is its own set of jobs, so adding one runs only the new work.
+sweeps:
+  # sampling resolution of SRBP limb (metres), evaluated as the paper's representation
+  # (RP + SRBP limb at that step): Figure 2
+  step: [0.03, 0.05, 0.07, 0.09, 0.11, 0.13, 0.15]

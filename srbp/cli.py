@@ -19,13 +19,14 @@ from srbp.errors import SrbpError
 
 log = logging.getLogger("srbp")
 
-#: Modules that add their own subcommands through ``register(subparsers)`` and ``run(args)``.
-STAGE_MODULES = (
-    "srbp.features.command",
-    "srbp.dtw.command",
-    "srbp.evaluate.command",
-    "srbp.report.command",
-)
+#: Subcommands whose modules add themselves through ``register(subparsers)`` and ``run(args)``;
+#: a module is imported only when its subcommand runs, so every command starts fast.
+STAGES: dict[str, tuple[str, str]] = {
+    "features": ("srbp.features.command", "compute one feature set (rp, jd, srbp) of a group"),
+    "dtw": ("srbp.dtw.command", "DTW distance matrix of a representation"),
+    "evaluate": ("srbp.evaluate.command", "cross-subject classification and retrieval"),
+    "report": ("srbp.report.command", "tables, figures and summary of the study"),
+}
 
 
 def _dataset_args(p: argparse.ArgumentParser) -> None:
@@ -77,8 +78,14 @@ def _cmd_topology(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Callable]]:
-    """The argument parser and a map from subcommand name to its handler."""
+def build_parser(
+    command: str | None = None,
+) -> tuple[argparse.ArgumentParser, dict[str, Callable]]:
+    """The argument parser and a map from subcommand name to its handler.
+
+    Only the stage module of ``command`` is imported; the other stages get a placeholder
+    parser that carries their help line.
+    """
     parser = argparse.ArgumentParser(
         prog="srbp",
         description="SRBP motion pipeline: ingest captures, extract features, DTW, evaluate.",
@@ -110,22 +117,24 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Callable]]:
     p.add_argument("name", nargs="?", default="kinect15")
     handlers["topology"] = _cmd_topology
 
-    for modname in STAGE_MODULES:
-        try:
-            mod = importlib.import_module(modname)
-        except ModuleNotFoundError as exc:
-            if exc.name and modname.startswith(exc.name):
-                continue  # stage not present in this build
-            raise
-        before = set(sub.choices)
+    for name, (modname, help_line) in STAGES.items():
+        if name != command:
+            sub.add_parser(name, help=help_line)
+            continue
+        mod = importlib.import_module(modname)
         mod.register(sub)
-        for name in set(sub.choices) - before:
-            handlers[name] = mod.run
+        handlers[name] = mod.run
     return parser, handlers
 
 
+def _command_of(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is not an option)."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser, handlers = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser, handlers = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,

@@ -68,3 +68,20 @@ def test_bad_input_exits_2_names_file_and_line_and_writes_nothing(
     assert "Traceback" not in res.stderr
     assert not out.exists()
     assert not out.parent.exists() or not any(out.parent.iterdir())  # no temporary left over
+
+
+def test_parser_imports_no_heavy_module() -> None:
+    """Every job starts a process: building the parser must not pull in the numeric stack."""
+    code = (
+        "import sys; from srbp.cli import build_parser; build_parser('ingest'); "
+        "heavy = [m for m in ('sklearn', 'dask', 'numba', 'scipy', 'matplotlib') "
+        "if m in sys.modules]; print(','.join(heavy))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+def test_stage_help_lists_its_options() -> None:
+    for stage, option in (("features", "--frames"), ("dtw", "--features")):
+        out = _run(stage, "--help")
+        assert out.returncode == 0 and option in out.stdout

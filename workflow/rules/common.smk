@@ -74,6 +74,62 @@ def ingest_code(wildcards):
     return INGEST_CODE[DATASETS[wildcards.dataset].kind]
 
 
+# ---------------------------------------------------------------- features and representations
+def _step_name(step):
+    """0.09 -> '9cm', 0.075 -> '7p5cm' (a wildcard-safe sweep suffix)."""
+    return f"{step * 100:g}cm".replace(".", "p")
+
+
+def _features_and_representations():
+    """Configured feature sets and representations, plus those the step sweep needs.
+
+    A sweep point whose feature set equals a configured one reuses it (no duplicate jobs).
+    """
+    features = {k: dict(v) for k, v in config["features"].items()}
+    reps = {k: dict(v) for k, v in config["representations"].items()}
+    by_spec = {json.dumps(v, sort_keys=True): k for k, v in features.items()}
+    base = dict(features.get("srbp_limb", {"kind": "srbp", "level": "limb", "pairs": "inter"}))
+    sweep = {}
+    for step in config.get("sweeps", {}).get("step", []):
+        spec = {**base, "step": float(step)}
+        key = json.dumps(spec, sort_keys=True)
+        fname = by_spec.get(key)
+        if fname is None:
+            fname = f"srbp_limb_{_step_name(step)}"
+            features[fname] = spec
+            by_spec[key] = fname
+        rep_feats = ["rp", fname] if "rp" in features else [fname]
+        rname = next((k for k, v in reps.items() if v["features"] == rep_feats
+                      and not v.get("scales")), None)
+        if rname is None:
+            rname = f"srbp_paper_{_step_name(step)}"
+            reps[rname] = {"features": rep_feats}
+        sweep[float(step)] = rname
+    for rname, rep in reps.items():
+        for f in rep["features"]:
+            if f not in features:
+                raise ValueError(f"representation {rname!r} names unknown feature set {f!r}")
+    return features, reps, sweep
+
+
+FEATURES, REPRESENTATIONS, STEP_SWEEP = _features_and_representations()
+_FEATURE_COMMON = ("features/__init__.py", "features/_names.py", "features/extract.py",
+                   "features/featuresets.py", "frames.py", "io/*.py", "topology.py")
+_FEATURE_KIND_FILES = {"rp": ("features/rp.py",), "jd": ("features/jd.py",),
+                       "srbp": ("features/points.py", "features/relations.py")}
+FEATURE_CODE = {kind: code_digest(*_FEATURE_COMMON, *files)
+                for kind, files in _FEATURE_KIND_FILES.items()}
+DTW_CODE = code_digest("dtw/*.py")
+
+
+def feature_files(dataset, fset):
+    return expand(f"{RESULTS}/features/{dataset}/{fset}/{{group}}.parquet", group=GROUPS[dataset])
+
+
+def scheduler_arg():
+    return f"--scheduler {config['dask_scheduler']}" if config.get("dask_scheduler") else ""
+
+
 def dataset_spec_json(wildcards):
     entry = dict(config["datasets"][wildcards.dataset])
     return json.dumps(entry, sort_keys=True)
@@ -87,4 +143,6 @@ def all_outputs():
     out = []
     for name in DATASETS:
         out.append(f"{RESULTS}/index/{name}.parquet")
+        for rep in REPRESENTATIONS:
+            out.append(f"{RESULTS}/dtw/{name}/{rep}")
     return out

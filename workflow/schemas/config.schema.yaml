@@ -85,4 +85,49 @@ properties:
           exclusiveMinimum: 0
           description: feature-point spacing along bones, metres
       additionalProperties: false
-required: [datasets, features]
+  representations:
+    type: object
+    description: representation name -> feature sets joined frame by frame before DTW
+    minProperties: 1
+    propertyNames:
+      pattern: "^[A-Za-z0-9_]+$"
+    additionalProperties:
+      type: object
+      required: [features]
+      properties:
+        features:
+          type: array
+          minItems: 1
+          items:
+            type: string
+        scales:
+          type: array
+          items:
+            type: number
+            exclusiveMinimum: 0
+      additionalProperties: false
+  dtw:
+    type: object
+    default: {}
+    properties:
+      window:
+        type: [integer, "null"]
+        minimum: 1
+        default: null
+      tile_size:
+        type: integer
+        minimum: 1
+        default: 256
+    additionalProperties: false
+  sweeps:
+    type: object
+    default: {}
+    properties:
+      step:
+        type: array
+        items:
+          type: number
+          exclusiveMinimum: 0
+        default: []
+    additionalProperties: false
+required: [datasets, features, representations]
