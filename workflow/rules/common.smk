@@ -126,6 +126,25 @@ def feature_files(dataset, fset):
     return expand(f"{RESULTS}/features/{dataset}/{fset}/{{group}}.parquet", group=GROUPS[dataset])
 
 
+def dtw_inputs(wildcards):
+    return {
+        f"block{k}": feature_files(wildcards.dataset, fset)
+        for k, fset in enumerate(REPRESENTATIONS[wildcards.rep]["features"])
+    }
+
+
+def dtw_feature_args(wildcards, input):
+    return " ".join(
+        "--features " + " ".join(input[f"block{k}"])
+        for k in range(len(REPRESENTATIONS[wildcards.rep]["features"]))
+    )
+
+
+def dtw_scales(wildcards):
+    scales = REPRESENTATIONS[wildcards.rep].get("scales")
+    return "--scales " + " ".join(str(s) for s in scales) if scales else ""
+
+
 def scheduler_arg():
     return f"--scheduler {config['dask_scheduler']}" if config.get("dask_scheduler") else ""
 
