@@ -11,6 +11,7 @@ Every output has a stable name under ``--out`` (suitable for ``snakemake --repor
 from __future__ import annotations
 
 import argparse
+import glob
 import json
 import logging
 import os
@@ -114,6 +115,17 @@ def sweep_points(metrics: Sequence[Mapping[str, Any]], classifier: str) -> pd.Da
     return pd.DataFrame(rows).sort_values(["series", "step"]).reset_index(drop=True)
 
 
+def expand_paths(spec: str) -> list[str]:
+    """Comma-separated paths or glob patterns (one feature file per capture group), sorted."""
+    out: list[str] = []
+    for part in spec.split(","):
+        hits = sorted(glob.glob(part)) if glob.has_magic(part) else [part]
+        if not hits:
+            raise ConfigError(f"no file matches {part!r}")
+        out += hits
+    return out
+
+
 def _labels_of(index: pd.DataFrame, ids: Sequence[str]) -> np.ndarray:
     lab = index.set_index("sequence_id")["label"].astype(str)
     missing = [s for s in ids if s not in lab.index]
@@ -143,9 +155,15 @@ def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Ma
 
     rows = []
     for name, path in features.items():
-        ids, X, cols = similarity.representative_poses(path, pose_choice,
-                                                       pose_columns.get(name))
-        D = similarity.euclidean_distances(X)
+        ids, X, cols = [], [], None
+        for one in expand_paths(path):
+            i, x, cols = similarity.representative_poses(one, pose_choice,
+                                                         pose_columns.get(name))
+            ids += i
+            X.append(x)
+        if len(set(ids)) != len(ids):
+            raise ConfigError(f"--fig3-features {name}: a sequence is in several files")
+        D = similarity.euclidean_distances(np.vstack(X))
         rows.append(_figure3_one(name, "pose", ids, D, _labels_of(index, ids), out,
                                  {"pose_choice": pose_choice, "n_features": len(cols),
                                   "source": str(path)}))
@@ -183,7 +201,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="confusion matrices for every representation, not only the paper rows")
     p.add_argument("--index", help="dataset index Parquet (labels for Figure 3)")
     p.add_argument("--fig3-features", nargs="*", default=[], metavar="NAME=PARQUET",
-                   help="per-frame feature files for pose-level Figure 3 (e.g. jd=..)")
+                   help="per-frame feature files for pose-level Figure 3; PARQUET may be "
+                        "comma-separated paths or a quoted glob (one file per group)")
     p.add_argument("--fig3-matrices", nargs="*", default=[], metavar="NAME=MATRIX",
                    help="DTW matrices for sequence-level Figure 3")
     p.add_argument("--pose-choice", choices=similarity.POSE_CHOICES, default="middle",

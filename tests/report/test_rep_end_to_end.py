@@ -101,7 +101,13 @@ def report_dir(tmp_path_factory) -> tuple[Path, Path]:
     tmp = tmp_path_factory.mktemp("e2e")
     index, seqs = make_sequences()
     pq.write_table(pa.Table.from_pandas(index, preserve_index=False), tmp / "index.parquet")
-    feats = {n: write_features(seqs, s, tmp / f"{n}.parquet") for n, s in FEATURE_SETS.items()}
+    feats = {n: str(write_features(seqs, s, tmp / f"{n}.parquet"))
+             for n, s in FEATURE_SETS.items()}
+    # one feature file per capture group, as the features stage writes them: pass a glob
+    for g in sorted(index["group"].unique()):
+        write_features({k: v for k, v in seqs.items() if k.startswith(g)}, FEATURE_SETS["jd"],
+                       tmp / f"jdgroup_{g}.parquet")
+    feats["jd"] = str(tmp / "jdgroup_*.parquet")
     mats = {n: write_matrix(seqs, s, tmp / f"{n}.dtw") for n, s in FEATURE_SETS.items()}
     reps = {"jd": [mats["jd"]], "srbp_paper": [mats["srbp_limb"]],
             "jd+srbp_paper": [mats["jd"], mats["srbp_limb"]], "srbp_body": [mats["srbp_body"]]}
