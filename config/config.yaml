@@ -66,8 +66,28 @@ dtw:
   window: null           # Sakoe-Chiba window in frames (dtaidistance convention); null = none
   tile_size: 256         # sequences per side of a tile (one Dask task each)
 
+# Cross-subject evaluation (5 folds: train on four, test on the fifth). Nothing is fitted on
+# the test fold: scalers, kernel widths and C see the training folds only.
+evaluation:
+  classifiers: [svm_linear, nn1, svm_rbf_dtw]
+  # C of the SVMs: chosen per fold by inner leave-one-training-fold-out CV from this grid
+  C_grid: [0.01, 0.1, 1, 10, 100]
+  # representations joined in distance space (their standardised DTW-distance vectors)
+  combinations:
+    jd+srbp_paper: [jd, srbp_paper]
+  # the rows of Table 1 (and the sweeps of C and window)
+  main: [jd, srbp_paper, jd+srbp_paper]
+
 # Parameter sweeps; each value is its own set of jobs, so adding one runs only the new work.
 sweeps:
   # sampling resolution of SRBP limb (metres), evaluated as the paper's representation
   # (RP + SRBP limb at that step): Figure 2
   step: [0.03, 0.05, 0.07, 0.09, 0.11, 0.13, 0.15]
+  # fixed SVM C values (instead of the inner-CV choice), for the main representations
+  C: [0.1, 1, 10]
+  # Sakoe-Chiba DTW windows (frames), for the main representations
+  window: [3, 6]
+
+# Report: which dataset's sequences Figure 3 shows (null = sbu when configured, else synthetic)
+report:
+  figure3_dataset: null

@@ -135,8 +135,12 @@ class Topology:
 
     @property
     def digest(self) -> str:
-        """Short content hash: two topologies with the same content share it."""
-        blob = json.dumps(self.to_dict(), sort_keys=True).encode()
+        """Short content hash: two topologies with the same content share it.
+
+        Order matters (joint order is the array layout, limb order the column order), so the
+        hash is taken over :meth:`to_dict` as it is, not with sorted keys.
+        """
+        blob = json.dumps(self.to_dict()).encode()
         return hashlib.sha256(blob).hexdigest()[:12]
 
 

@@ -67,3 +67,12 @@ def test_deterministic_bytes(tmp_path: Path) -> None:
     a = write_frames(_captures(), tmp_path / "a.parquet", topo)
     b = write_frames(_captures(), tmp_path / "b.parquet", topo)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_topology_in_metadata_keeps_limb_order(tmp_path: Path) -> None:
+    """Limb order is column order of SRBP limb features: metadata must not reorder it."""
+    topo = load("kinect15")
+    path = write_frames(_captures(), tmp_path / "g1.parquet", topo)
+    stored = read_metadata(path)["topology"]
+    assert list(stored["limbs"]) == list(topo.limb_names)
+    assert list(stored["joints"]) == list(topo.joints)

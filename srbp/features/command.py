@@ -4,6 +4,12 @@
         --out results/features/sbu/srbp_limb/s01s02.parquet --name srbp_limb \\
         --spec '{"kind": "srbp", "level": "limb", "pairs": "inter", "step": 0.09}' --threads 2
 
+Several groups in one process: ``--frames F1 F2 ... --out O1 O2 ...`` (pairwise). With
+``--cache DIR`` a group whose frames file, feature set and ``--cache-key`` are unchanged is
+served from the cache (a hard link) instead of being recomputed: the workflow runs one job per
+feature set over all groups (a process per group would cost more than the features), and a new
+capture group then costs only its own features.
+
 ``--spec`` may be replaced by ``--kind`` (plus ``--step/--level/--pairs`` for srbp). Heavy
 modules are imported in :func:`run` only, so registering the subcommand costs nothing.
 """
@@ -11,8 +17,13 @@ modules are imported in :func:`run` only, so registering the subcommand costs no
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
+import logging
+import os
+import shutil
 import sys
+from pathlib import Path
 
 from srbp.errors import ConfigError
 
@@ -27,8 +38,13 @@ def register(subparsers) -> argparse.ArgumentParser:
         description="Compute one feature set for every sequence of a frames Parquet file and "
         "write a features Parquet file (atomically).",
     )
-    p.add_argument("--frames", required=True, help="frames Parquet file of one capture group")
-    p.add_argument("--out", required=True, help="features Parquet file to write")
+    p.add_argument("--frames", required=True, nargs="+",
+                   help="frames Parquet file(s), one per capture group")
+    p.add_argument("--out", required=True, nargs="+",
+                   help="features Parquet file(s) to write, one per --frames file")
+    p.add_argument("--cache", help="folder of reusable results (see the module docstring)")
+    p.add_argument("--cache-key", default="",
+                   help="extra text of the cache key (e.g. a digest of the code)")
     p.add_argument("--name", help="feature-set name stored in the metadata (default: the kind)")
     p.add_argument("--spec", help='feature-set JSON, e.g. \'{"kind": "srbp", "step": 0.09}\'')
     p.add_argument("--kind", choices=("rp", "jd", "srbp"), help="feature kind (without --spec)")
@@ -67,9 +83,6 @@ def spec_from_args(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit status (errors raise :class:`SrbpError`)."""
-    import logging
-    from pathlib import Path
-
     from srbp.features.extract import extract_group
     from srbp.features.featuresets import FeatureSpec
 
@@ -85,21 +98,57 @@ def run(args: argparse.Namespace) -> int:
         from srbp.topology import load
 
         topology = load(args.topology)
-    if not Path(args.frames).is_file():
-        raise ConfigError(f"{args.frames}: no such frames file")
-    result = extract_group(
-        args.frames,
-        args.out,
-        args.name or spec.kind,
-        spec,
-        threads=args.threads,
-        scheduler=args.scheduler,
-        topology=topology,
-    )
+    if len(args.frames) != len(args.out):
+        raise ConfigError(f"{len(args.frames)} --frames files but {len(args.out)} --out files")
+    for frames in args.frames:
+        if not Path(frames).is_file():
+            raise ConfigError(f"{frames}: no such frames file")
+    name = args.name or spec.kind
+    summaries = []
+    for k, (frames, out) in enumerate(zip(args.frames, args.out, strict=True), start=1):
+        cached = _cache_entry(args, frames, out, name, spec) if args.cache else None
+        if cached is not None and cached.exists():
+            _link(cached, Path(out))
+            logging.getLogger(__name__).info("[%d/%d] %s: reused %s", k, len(args.out), out,
+                                             cached)
+            summaries.append({"out": out, "reused": str(cached)})
+            continue
+        result = extract_group(
+            frames, out, name, spec, threads=args.threads, scheduler=args.scheduler,
+            topology=topology,
+        )
+        if cached is not None:
+            for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
+                old.unlink()
+            _link(Path(out), cached)
+        summaries.append(result.to_dict())
     if args.summary:
         Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.summary).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        body = summaries[0] if len(summaries) == 1 else summaries
+        Path(args.summary).write_text(json.dumps(body, indent=2) + "\n")
     return 0
+
+
+def _cache_entry(args: argparse.Namespace, frames: str, out: str, name: str, spec) -> Path:
+    """Cache file of one group: keyed by the frames file's bytes, the set and ``--cache-key``."""
+    from srbp.features.featuresets import params_digest
+
+    h = hashlib.sha256(Path(frames).read_bytes())
+    h.update(json.dumps([name, params_digest(spec), args.cache_key, args.topology]).encode())
+    return Path(args.cache) / f"{Path(out).stem}.{h.hexdigest()[:20]}.parquet"
+
+
+def _link(src, dst) -> None:
+    """Hard-link ``src`` to ``dst`` (atomically replacing it); copy across file systems."""
+    dst = Path(dst)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dst.with_name(f".{dst.name}.link-{os.getpid()}")
+    tmp.unlink(missing_ok=True)
+    try:
+        os.link(src, tmp)
+    except OSError:
+        shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
 
 
 def main(argv: list[str] | None = None) -> int:

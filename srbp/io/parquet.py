@@ -37,7 +37,7 @@ def with_metadata(
             fmeta[b"description"] = docs[f.name].encode()
         fields.append(f.with_metadata(fmeta) if fmeta else f)
     full = {"package_version": __version__, **meta}
-    schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(full, sort_keys=True).encode()})
+    schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(full).encode()})
     return table.cast(schema)
 
 

@@ -49,6 +49,8 @@ wildcard_constraints:
     dataset="[A-Za-z0-9_]+",
     group="[A-Za-z0-9_.-]+",
     fset="[A-Za-z0-9_]+",
+    matrix=r"[A-Za-z0-9_]+(\.w[0-9]+)?",
+    evaluation=r"[A-Za-z0-9_+]+(\.[A-Za-z0-9.]+)?",
 
 
 def code_digest(*parts):
@@ -122,27 +124,147 @@ FEATURE_CODE = {kind: code_digest(*_FEATURE_COMMON, *files)
 DTW_CODE = code_digest("dtw/*.py")
 
 
-def feature_files(dataset, fset):
-    return expand(f"{RESULTS}/features/{dataset}/{fset}/{{group}}.parquet", group=GROUPS[dataset])
+def feature_dir(dataset, fset):
+    """Folder of a feature set's per-group files (the output of one features job)."""
+    return f"{RESULTS}/features/{dataset}/{fset}"
+
+
+# ---------------------------------------------------------------- DTW matrices
+DTW_WINDOW = config["dtw"].get("window")
+
+
+def matrix_name(rep, window=None):
+    """Folder name of a matrix: the representation, plus `.w<window>` off the default window."""
+    return rep if window in (None, DTW_WINDOW) else f"{rep}.w{window}"
+
+
+def split_matrix(name):
+    """`jd.w6` -> ('jd', 6); `jd` -> ('jd', the configured default window)."""
+    rep, _, window = name.partition(".w")
+    return rep, int(window) if window else DTW_WINDOW
 
 
 def dtw_inputs(wildcards):
+    rep, _ = split_matrix(wildcards.matrix)
     return {
-        f"block{k}": feature_files(wildcards.dataset, fset)
-        for k, fset in enumerate(REPRESENTATIONS[wildcards.rep]["features"])
+        f"block{k}": feature_dir(wildcards.dataset, fset)
+        for k, fset in enumerate(REPRESENTATIONS[rep]["features"])
     }
 
 
 def dtw_feature_args(wildcards, input):
+    rep, _ = split_matrix(wildcards.matrix)
     return " ".join(
-        "--features " + " ".join(input[f"block{k}"])
-        for k in range(len(REPRESENTATIONS[wildcards.rep]["features"]))
+        f"--features {input[f'block{k}']}/*.parquet"
+        for k in range(len(REPRESENTATIONS[rep]["features"]))
     )
 
 
-def dtw_scales(wildcards):
-    scales = REPRESENTATIONS[wildcards.rep].get("scales")
-    return "--scales " + " ".join(str(s) for s in scales) if scales else ""
+def dtw_options(wildcards):
+    rep, window = split_matrix(wildcards.matrix)
+    scales = REPRESENTATIONS[rep].get("scales")
+    opts = f"--name {rep}"
+    if scales:
+        opts += " --scales " + " ".join(str(s) for s in scales)
+    if window:
+        opts += f" --window {window}"
+    return opts
+
+
+# ---------------------------------------------------------------- evaluations
+def _evaluations():
+    """Evaluation name -> what it evaluates.
+
+    `reps`: representations joined in distance space; `window`: DTW window; `C`: fixed C
+    (None = inner-CV choice from the grid); `step`: the sampling step of a step-sweep point.
+    """
+    ev = {rep: {"reps": [rep]} for rep in REPRESENTATIONS}
+    for name, reps in config["evaluation"].get("combinations", {}).items():
+        for rep in reps:
+            if rep not in REPRESENTATIONS:
+                raise ValueError(f"combination {name!r} names unknown representation {rep!r}")
+        ev[name] = {"reps": list(reps)}
+    for step, rep in STEP_SWEEP.items():
+        ev[rep]["step"] = step
+    for name in config["evaluation"]["main"]:
+        if name not in ev:
+            raise ValueError(f"evaluation.main names unknown representation {name!r}")
+    for name in config["evaluation"]["main"]:
+        for c in config["sweeps"].get("C", []):
+            ev[f"{name}.C{c:g}"] = {"reps": ev[name]["reps"], "C": float(c), "sweep": "C"}
+        for w in config["sweeps"].get("window", []):
+            if w != DTW_WINDOW:
+                ev[f"{name}.w{w}"] = {"reps": ev[name]["reps"], "window": int(w),
+                                      "sweep": "window"}
+    return ev
+
+
+EVALUATIONS = _evaluations()
+EVAL_CODE = code_digest("evaluate/*.py")
+REPORT_CODE = code_digest("report/*.py")
+
+
+def eval_inputs(wildcards):
+    ev = EVALUATIONS[wildcards.evaluation]
+    return {
+        "index": f"{RESULTS}/index/{wildcards.dataset}.parquet",
+        "matrices": [
+            f"{RESULTS}/dtw/{wildcards.dataset}/{matrix_name(rep, ev.get('window'))}"
+            for rep in ev["reps"]
+        ],
+    }
+
+
+def eval_options(wildcards):
+    ev = EVALUATIONS[wildcards.evaluation]
+    cfg = config["evaluation"]
+    opts = "--classifiers " + " ".join(cfg["classifiers"])
+    if ev.get("C") is not None:
+        opts += f" --C {ev['C']} --C-select fixed"
+    else:
+        opts += " --C-grid " + " ".join(str(c) for c in cfg["C_grid"]) + " --C-select inner_cv"
+    if ev.get("step") is not None:
+        opts += f" --step {ev['step']}"
+    if ev.get("window") is not None:
+        opts += f" --tag window={ev['window']}"
+    return opts
+
+
+def eval_file(dataset, evaluation, kind):
+    name = {"metrics": "metrics.json", "predictions": "predictions.parquet"}[kind]
+    return f"{RESULTS}/eval/{dataset}/{evaluation}/{name}"
+
+
+# ---------------------------------------------------------------- report
+def report_inputs(wildcards=None):
+    table = [e for e, v in EVALUATIONS.items() if "sweep" not in v]
+    return {
+        "metrics": [eval_file(d, e, "metrics") for d in DATASETS for e in table],
+        "predictions": [eval_file(d, e, "predictions") for d in DATASETS for e in table],
+        "sweep": [eval_file(d, r, "metrics")
+                  for d in DATASETS for r in STEP_SWEEP.values()],
+        "fig3_index": f"{RESULTS}/index/{FIGURE3_DATASET}.parquet",
+        "fig3_matrices": [f"{RESULTS}/dtw/{FIGURE3_DATASET}/{r}" for r in FIGURE3_REPS],
+        "fig3_features": [feature_dir(FIGURE3_DATASET, fs) for r in FIGURE3_REPS
+                          for fs in REPRESENTATIONS[r]["features"]],
+    }
+
+
+FIGURE3_DATASET = config.get("report", {}).get("figure3_dataset") or (
+    "sbu" if "sbu" in DATASETS else next(iter(DATASETS))
+)
+FIGURE3_REPS = [r for r in ("jd", "srbp_body", "srbp_limb") if r in REPRESENTATIONS]
+
+
+def figure3_args(wildcards, input):
+    d = FIGURE3_DATASET
+    feats = " ".join(
+        f"{r}=" + ",".join(f"'{feature_dir(d, fs)}/*.parquet'"
+                           for fs in REPRESENTATIONS[r]["features"])
+        for r in FIGURE3_REPS
+    )
+    mats = " ".join(f"{r}={RESULTS}/dtw/{d}/{r}" for r in FIGURE3_REPS)
+    return f"--index {input.fig3_index} --fig3-features {feats} --fig3-matrices {mats}"
 
 
 def scheduler_arg():
@@ -159,9 +281,8 @@ def frames_files(dataset):
 
 
 def all_outputs():
-    out = []
+    out = [f"{RESULTS}/report/summary.md"]
     for name in DATASETS:
         out.append(f"{RESULTS}/index/{name}.parquet")
-        for rep in REPRESENTATIONS:
-            out.append(f"{RESULTS}/dtw/{name}/{rep}")
+        out += [eval_file(name, e, "metrics") for e in EVALUATIONS]
     return out

@@ -6,23 +6,22 @@ rule dtw:
     input:
         unpack(dtw_inputs),
     output:
-        directory(f"{RESULTS}/dtw/{{dataset}}/{{rep}}"),
+        directory(f"{RESULTS}/dtw/{{dataset}}/{{matrix}}"),
     params:
         features=dtw_feature_args,
-        scales=dtw_scales,
-        window=f"--window {config['dtw']['window']}" if config["dtw"].get("window") else "",
+        options=dtw_options,
         tile=config["dtw"]["tile_size"],
-        cache=lambda wc: f"{RESULTS}/cache/dtw/{wc.dataset}/{wc.rep}",
+        cache=lambda wc: f"{RESULTS}/cache/dtw/{wc.dataset}/{wc.matrix}",
         scheduler=scheduler_arg(),
         code=DTW_CODE,
     threads: config["threads"]
     log:
-        f"{RESULTS}/logs/dtw/{{dataset}}/{{rep}}.log",
+        f"{RESULTS}/logs/dtw/{{dataset}}/{{matrix}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/dtw/{{dataset}}/{{rep}}.tsv"
+        f"{RESULTS}/benchmarks/dtw/{{dataset}}/{{matrix}}.tsv"
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp dtw {params.features} {params.scales} --name {wildcards.rep} --out {output} "
-        "--cache {params.cache} {params.window} --tile-size {params.tile} "
+        "srbp dtw {params.features} {params.options} --out {output} "
+        "--cache {params.cache} --tile-size {params.tile} "
         "--threads {threads} {params.scheduler} > {log} 2>&1"

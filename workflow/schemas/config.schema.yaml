@@ -119,6 +119,38 @@ properties:
         minimum: 1
         default: 256
     additionalProperties: false
+  evaluation:
+    type: object
+    properties:
+      classifiers:
+        type: array
+        minItems: 1
+        items:
+          type: string
+          enum: [svm_linear, nn1, svm_rbf_dtw]
+      C_grid:
+        type: array
+        minItems: 1
+        items:
+          type: number
+          exclusiveMinimum: 0
+      combinations:
+        type: object
+        default: {}
+        propertyNames:
+          pattern: "^[A-Za-z0-9_+]+$"
+        additionalProperties:
+          type: array
+          minItems: 2
+          items:
+            type: string
+      main:
+        type: array
+        minItems: 1
+        items:
+          type: string
+    required: [classifiers, C_grid, main]
+    additionalProperties: false
   sweeps:
     type: object
     default: {}
@@ -129,5 +161,25 @@ properties:
           type: number
           exclusiveMinimum: 0
         default: []
+      C:
+        type: array
+        items:
+          type: number
+          exclusiveMinimum: 0
+        default: []
+      window:
+        type: array
+        items:
+          type: integer
+          minimum: 1
+        default: []
     additionalProperties: false
-required: [datasets, features, representations]
+  report:
+    type: object
+    default: {}
+    properties:
+      figure3_dataset:
+        type: [string, "null"]
+        default: null
+    additionalProperties: false
+required: [datasets, features, representations, evaluation]

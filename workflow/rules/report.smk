@@ -1,0 +1,36 @@
+# Report: Table 1, confusion matrices, Figure 2 (step sweep), Figure 3 (similarity), summary.
+
+
+rule report:
+    input:
+        **report_inputs(),
+    output:
+        summary=report(
+            f"{RESULTS}/report/summary.md",
+            caption="../report/summary.rst",
+            category="Summary",
+        ),
+        table=report(
+            f"{RESULTS}/report/table1.csv",
+            caption="../report/table1.rst",
+            category="Table 1",
+        ),
+        figure2=report(
+            f"{RESULTS}/report/figure2_accuracy_vs_step.png",
+            caption="../report/figure2.rst",
+            category="Figure 2",
+        ),
+    params:
+        figure3=figure3_args,
+        notes="workflow/report/notes.md",
+        benchmarks=f"{RESULTS}/benchmarks",
+        out=f"{RESULTS}/report",
+        code=REPORT_CODE,
+    log:
+        f"{RESULTS}/logs/report/report.log",
+    conda:
+        "../envs/srbp.yaml"
+    shell:
+        "srbp report --metrics {input.metrics} --predictions {input.predictions} "
+        "--sweep-metrics {input.sweep} {params.figure3} --benchmarks {params.benchmarks} "
+        "--notes {params.notes} --out {params.out} > {log} 2>&1"
