@@ -149,6 +149,9 @@ def main(argv: list[str] | None = None) -> int:
     except SrbpError as exc:
         print(f"srbp {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a missing or unreadable file named on the command line
+        print(f"srbp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -109,7 +109,9 @@ def sweep_points(metrics: Sequence[Mapping[str, Any]], classifier: str) -> pd.Da
         if block is None:
             raise ConfigError(f"{m.get('_path')}: no results for classifier {classifier}")
         rows.append({"dataset": m["dataset"], "representation": m["representation"],
-                     "series": f"{m['dataset']} / {m['representation']}", "step": float(step),
+                     "series": f"{m['dataset']} / "
+                               f"{(m.get('tags') or {}).get('series', m['representation'])}",
+                     "step": float(step),
                      "accuracy_pct": 100.0 * block["accuracy_mean_of_folds"],
                      "pooled_pct": 100.0 * block["accuracy_pooled"]})
     return pd.DataFrame(rows).sort_values(["series", "step"]).reset_index(drop=True)

@@ -4,6 +4,7 @@
 import hashlib
 import json
 import logging
+import os
 from pathlib import Path
 
 from srbp.datasets.registry import DatasetSpec
@@ -200,6 +201,8 @@ def _evaluations():
 
 
 EVALUATIONS = _evaluations()
+#: name of the Figure 2 line (the step sweep evaluates the paper's representation)
+STEP_SERIES = "srbp_paper"
 EVAL_CODE = code_digest("evaluate/*.py")
 REPORT_CODE = code_digest("report/*.py")
 
@@ -224,7 +227,7 @@ def eval_options(wildcards):
     else:
         opts += " --C-grid " + " ".join(str(c) for c in cfg["C_grid"]) + " --C-select inner_cv"
     if ev.get("step") is not None:
-        opts += f" --step {ev['step']}"
+        opts += f" --step {ev['step']} --tag series={STEP_SERIES}"
     if ev.get("window") is not None:
         opts += f" --tag window={ev['window']}"
     return opts

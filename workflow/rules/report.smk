@@ -4,6 +4,7 @@
 rule report:
     input:
         **report_inputs(),
+        notes=str(REPO / "workflow" / "report" / "notes.md"),
     output:
         summary=report(
             f"{RESULTS}/report/summary.md",
@@ -22,9 +23,8 @@ rule report:
         ),
     params:
         figure3=figure3_args,
-        notes="workflow/report/notes.md",
         benchmarks=f"{RESULTS}/benchmarks",
-        out=f"{RESULTS}/report",
+        out=lambda wc, output: os.path.dirname(output.summary),
         code=REPORT_CODE,
     log:
         f"{RESULTS}/logs/report/report.log",
@@ -33,4 +33,4 @@ rule report:
     shell:
         "srbp report --metrics {input.metrics} --predictions {input.predictions} "
         "--sweep-metrics {input.sweep} {params.figure3} --benchmarks {params.benchmarks} "
-        "--notes {params.notes} --out {params.out} > {log} 2>&1"
+        "--notes {input.notes} --out {params.out} > {log} 2>&1"
