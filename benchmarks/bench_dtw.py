@@ -8,7 +8,8 @@
    (one run), checks the largest relative difference and prints the speed-up.  A stress set
    (d = 435, offset x100, every sequence also present with 1e-7 noise) measures the cost of
    the exact recomputation of cancellation-prone cells.
-2. Scale: N = 250, 500, 1000, 2000 synthetic sequences (d = 36, lengths 10-46) through the tiled
+2. Scale: N = 250, 500, 1000, 2000 sequences of the synthetic dataset (their SRBP limb inter
+   features, d = 36, step 0.09 m; lengths 10-46) through the tiled
    Dask path (``compute_matrix_dataset``, tile 256, threaded scheduler, THREADS threads) into a
    scratch directory: seconds, pairs/s, peak RSS above the baseline (psutil, sampled every 10 ms)
    and the growth exponent of time in N.
@@ -34,7 +35,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "benchmarks" / "results"
-REAL_JD = REPO / "results" / "features" / "sbu" / "jd"
+FEATURES = REPO / "results" / "features" / "sbu"
 
 
 def _threads_arg() -> int:
@@ -136,9 +137,28 @@ def compare(seqs: list[np.ndarray], label: str, threads: int) -> dict:
     return rec
 
 
+def synthetic_pool(n: int, threads: int) -> list[np.ndarray]:
+    """SRBP limb inter features (36 dims, step 0.09 m) of ``n`` synthetic-dataset sequences."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from srbp.datasets import synthetic
+    from srbp.features import srbp
+    from srbp.topology import load
+
+    per_set = 8 * 3  # 8 classes x 3 repeats
+    cfg = synthetic.SyntheticConfig(n_participants=12, n_sets=-(-n // per_set),
+                                    sequences_per_class=3)
+    caps = [c for g in synthetic.groups(cfg) for c in synthetic.generate_group(g, cfg)][:n]
+    topo = load("kinect15")
+    with ThreadPoolExecutor(threads) as ex:
+        return list(ex.map(lambda c: srbp(c.positions.astype(np.float64), topo)[0], caps))
+
+
 def scale_run(sizes: list[int], threads: int, tile: int) -> list[dict]:
-    rng = np.random.default_rng(2024)
-    pool = walks(rng, max(sizes), 36)
+    t0 = time.perf_counter()
+    pool = synthetic_pool(max(sizes), threads)
+    say(f"  features: SRBP limb (36 dims) of {len(pool)} synthetic-dataset sequences "
+        f"({time.perf_counter() - t0:.1f} s to extract)")
     out = []
     for n in sizes:
         work = Path(tempfile.mkdtemp(prefix="srbp-bench-dtw-"))
@@ -185,6 +205,9 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="smaller run")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--tile-size", type=int, default=256)
+    ap.add_argument("--features-root", type=Path, default=FEATURES,
+                    help="folder with the real SBU feature sets jd/ and srbp_limb/ (from a "
+                    "workflow run); synthetic walks stand in where absent")
     args = ap.parse_args()
     n_sbu = 141 if args.quick else 282
     sizes = [250, 500] if args.quick else [250, 500, 1000, 2000]
@@ -193,15 +216,15 @@ def main() -> int:
     say("1. SBU-shaped distance matrix, ours vs dtaidistance.distance_matrix_fast(parallel=True)")
     rng = np.random.default_rng(282)
     sbu: list[dict] = []
-    real = sorted(REAL_JD.glob("*.parquet"))
-    if real:
-        _, seqs, excluded = load_feature_sequences(real)
-        label = f"real SBU JD ({len(real)} files, {len(excluded)} excluded)"
-        sbu.append(compare(seqs[:n_sbu], label, args.threads))
-    else:
-        sbu.append(compare(walks(rng, n_sbu, 435), "synthetic walks (no real JD found)",
-                           args.threads))  # fmt: skip
-    sbu.append(compare(walks(rng, n_sbu, 36), "synthetic walks", args.threads))
+    for fset, d in (("jd", 435), ("srbp_limb", 36)):
+        real = sorted((args.features_root / fset).glob("*.parquet"))
+        if real:
+            _, seqs, excluded = load_feature_sequences(real)
+            label = f"real SBU {fset} ({len(real)} files, {len(excluded)} excluded)"
+            sbu.append(compare(seqs[:n_sbu], label, args.threads))
+        else:
+            sbu.append(compare(walks(rng, n_sbu, d), f"synthetic walks (no real {fset} found)",
+                               args.threads))  # fmt: skip
     stress = walks(rng, n_sbu // 2, 435)
     stress = [s * 100.0 for s in stress]
     stress += [s + 1e-7 * rng.normal(size=s.shape) for s in stress]

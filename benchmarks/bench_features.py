@@ -11,9 +11,10 @@ Measures, on the frames Parquet files of the SBU groups (written once to a tempo
   and the ratio SRBP-limb / floor (target <= 1.3);
 - the speed-up of srbp_limb with 2 Dask workers, threaded and process schedulers (target >= 1.7);
 - peak RSS of the process;
-- whole-SBU wall time of the 4 default feature sets: in one process with 2 threads, and as one
-  ``srbp features`` subprocess per (group, feature set) run 2 at a time, as Snakemake -j2 does
-  (full mode only; target < 30 s on 2 cores).
+- whole-SBU wall time of the 4 default feature sets (target < 30 s on 2 cores): in one process
+  with 2 threads; as the workflow runs them (one ``srbp features`` process per feature set over
+  all groups, 2 threads each); and, for comparison, as one process per (group, feature set) run
+  2 at a time (full mode only), the granularity the workflow does not use.
 
 Writes ``benchmarks/results/features.json`` (``features-quick.json`` with ``--quick``).
 """
@@ -63,19 +64,31 @@ def write_group_frames(out: Path, groups: list[str]) -> list[Path]:
 
 
 def time_extract(frames: list[Path], out: Path, name: str, threads: int, scheduler=None) -> float:
-    from srbp.features.extract import extract_group
+    """Seconds to extract one feature set of all ``frames`` groups in one call (one Dask graph
+    over all groups' sequences, as a workflow job does)."""
+    from srbp.features.extract import extract_groups
 
     t0 = time.perf_counter()
-    for p in frames:
-        extract_group(
-            p,
-            out / f"{name}-{p.name}",
-            name,
-            FEATURE_SETS[name],
-            threads,
-            scheduler,
-            progress=lambda _msg: None,
-        )
+    extract_groups(
+        [(p, out / f"{name}-{p.name}") for p in frames],
+        name,
+        FEATURE_SETS[name],
+        threads,
+        scheduler,
+        progress=lambda _msg: None,
+    )
+    return time.perf_counter() - t0
+
+
+def workflow_jobs(frames: list[Path], out: Path, threads: int = 2) -> float:
+    """Wall seconds of the workflow's granularity: one ``srbp features`` process per feature
+    set over all groups, ``threads`` Dask threads each, one after the other."""
+    t0 = time.perf_counter()
+    for name, spec in FEATURE_SETS.items():
+        cmd = [sys.executable, "-m", "srbp.cli", "features", "--frames", *map(str, frames),
+               "--out", *(str(out / f"wf-{name}-{p.name}") for p in frames), "--name", name,
+               "--spec", json.dumps(spec), "--threads", str(threads)]
+        subprocess.run(cmd, check=True, capture_output=True)
     return time.perf_counter() - t0
 
 
@@ -178,6 +191,7 @@ def main() -> int:
             time_extract(frames, tmp, name, 2)
         res["all_sets_in_process_2threads_s"] = time.perf_counter() - t0
         res["peak_rss_mb"] = peak_rss_mb()
+        res["all_sets_workflow_jobs_s"] = workflow_jobs(frames, tmp)
         if not args.quick:
             res["all_sets_subprocess_jobs_j2_s"] = subprocess_jobs(frames, tmp)
             res["subprocess_jobs"] = len(frames) * len(FEATURE_SETS)

@@ -39,8 +39,8 @@ def _snakemake_run(sbu: Path, cores: int) -> float:
         cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
         cfg["datasets"] = {"sbu": {"root": str(sbu)}}
         (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg))
-        cmd = ["snakemake", "-s", str(REPO / "Snakefile"), "--directory", str(work),
-               "--cores", str(cores), "--quiet", "ingest_all"]
+        cmd = ["snakemake", "ingest_all", "-s", str(REPO / "Snakefile"), "--directory",
+               str(work), "--cores", str(cores), "--quiet"]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
         return time.perf_counter() - t0

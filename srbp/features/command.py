@@ -83,7 +83,7 @@ def spec_from_args(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit status (errors raise :class:`SrbpError`)."""
-    from srbp.features.extract import extract_group
+    from srbp.features.extract import extract_groups
     from srbp.features.featuresets import FeatureSpec
 
     if not logging.getLogger().handlers:
@@ -104,24 +104,30 @@ def run(args: argparse.Namespace) -> int:
         if not Path(frames).is_file():
             raise ConfigError(f"{frames}: no such frames file")
     name = args.name or spec.kind
-    summaries = []
-    for k, (frames, out) in enumerate(zip(args.frames, args.out, strict=True), start=1):
+    log = logging.getLogger(__name__)
+    summaries: list[dict] = []
+    todo: list[tuple[str, str, Path | None]] = []
+    for frames, out in zip(args.frames, args.out, strict=True):
         cached = _cache_entry(args, frames, out, name, spec) if args.cache else None
         if cached is not None and cached.exists():
             _link(cached, Path(out))
-            logging.getLogger(__name__).info("[%d/%d] %s: reused %s", k, len(args.out), out,
-                                             cached)
-            summaries.append({"out": out, "reused": str(cached)})
-            continue
-        result = extract_group(
-            frames, out, name, spec, threads=args.threads, scheduler=args.scheduler,
-            topology=topology,
+            log.info("%s: reused %s", out, cached)
+            summaries.append({"path": out, "reused": str(cached)})
+        else:
+            todo.append((frames, out, cached))
+    if todo:
+        results = extract_groups(
+            [(f, o) for f, o, _ in todo], name, spec, threads=args.threads,
+            scheduler=args.scheduler, topology=topology,
         )
-        if cached is not None:
-            for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
-                old.unlink()
-            _link(Path(out), cached)
-        summaries.append(result.to_dict())
+        for (_, out, cached), result in zip(todo, results, strict=True):
+            if cached is not None:
+                for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
+                    old.unlink()
+                _link(Path(out), cached)
+            summaries.append(result.to_dict())
+    log.info("features %s: %d group(s) computed, %d reused", name, len(todo),
+             len(summaries) - len(todo))
     if args.summary:
         Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
         body = summaries[0] if len(summaries) == 1 else summaries

@@ -187,31 +187,61 @@ def extract_group(
     progress:
         called with a progress line; defaults to ``logging`` at INFO (stderr under the CLI).
     """
+    return extract_groups(
+        [(frames_path, out_path)], name, spec, threads, scheduler, topology, progress
+    )[0]
+
+
+def _group_topology(frames_path: str | Path, topology: Topology | None) -> Topology:
+    if topology is not None:
+        return topology
+    from srbp.io.parquet import read_metadata
+    from srbp.topology import from_dict
+
+    meta = read_metadata(frames_path)
+    if "topology" not in meta:
+        raise SrbpError(f"{frames_path}: no topology in the metadata; is it a frames file?")
+    return _canonical(from_dict(meta["topology"], source=f"{frames_path}:metadata"))
+
+
+def extract_groups(
+    pairs: Sequence[tuple[str | Path, str | Path]],
+    name: str,
+    spec: FeatureSpec | Mapping[str, Any],
+    threads: int = 1,
+    scheduler: str | None = None,
+    topology: Topology | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> list[ExtractResult]:
+    """:func:`extract_group` for several ``(frames_path, out_path)`` groups in one Dask graph.
+
+    The sequences of all groups are one pool of tasks, so the workers stay busy across group
+    boundaries (a small group alone leaves a worker idle at its end); each group's file is
+    written once its sequences are done.
+    """
     from srbp.frames import read_captures
-    from srbp.io.parquet import read_metadata, with_metadata, write_atomic
 
     t0 = time.perf_counter()
     spec = as_spec(spec)
     if threads < 1:
         raise SrbpError(f"threads must be >= 1, not {threads}")
     say = progress or log.info
-    if topology is None:
-        from srbp.topology import from_dict
-
-        meta = read_metadata(frames_path)
-        if "topology" not in meta:
-            raise SrbpError(f"{frames_path}: no topology in the metadata; is it a frames file?")
-        topology = _canonical(from_dict(meta["topology"], source=f"{frames_path}:metadata"))
-    captures = list(read_captures(frames_path, topology))
-    if not captures:
-        raise SrbpError(f"{frames_path}: no sequences")
-    n = len(captures)
-    tasks = [(spec, c.positions, topology, c.persons) for c in captures]
+    groups = []
+    tasks: list[tuple] = []
+    for frames_path, out_path in pairs:
+        topo = _group_topology(frames_path, topology)
+        captures = list(read_captures(frames_path, topo))
+        if not captures:
+            raise SrbpError(f"{frames_path}: no sequences")
+        groups.append((frames_path, out_path, topo, captures, len(tasks)))
+        tasks += [(spec, c.positions, topo, c.persons) for c in captures]
+    n = len(tasks)
+    where = Path(pairs[0][0]).name if len(pairs) == 1 else f"{len(pairs)} groups"
     step = max(1, n // 10)
 
     def report(k: int) -> None:
         if k == n or k % step == 0:
-            say(f"features {name}: {k}/{n} sequences of {Path(frames_path).name}")
+            say(f"features {name}: {k}/{n} sequences of {where}")
 
     local = scheduler is None or scheduler in LOCAL_SCHEDULERS
     if local:
@@ -222,7 +252,37 @@ def extract_group(
     else:
         results = _run_distributed(tasks, scheduler, report)
         used = f"distributed {scheduler}"
+    compute_s = time.perf_counter() - t0
+    out = []
+    for frames_path, out_path, topo, captures, first in groups:
+        t1 = time.perf_counter()
+        res = _write_group(frames_path, out_path, name, spec, topo, captures,
+                           results[first : first + len(captures)])
+        seconds = compute_s * len(captures) / n + time.perf_counter() - t1
+        say(
+            f"features {name}: {res.n_sequences} sequences, {res.n_frames} frames, "
+            f"{res.n_features} features, {res.n_nan_frames} NaN frames ({used}) -> {res.path}"
+        )
+        out.append(ExtractResult(res.path, name, res.n_sequences, res.n_frames, res.n_features,
+                                 res.n_nan_frames, seconds, used))
+    say(f"features {name}: {n} sequences in {len(pairs)} group(s), "
+        f"{time.perf_counter() - t0:.2f} s ({used})")
+    return out
 
+
+def _write_group(
+    frames_path: str | Path,
+    out_path: str | Path,
+    name: str,
+    spec: FeatureSpec,
+    topology: Topology,
+    captures: list,
+    results: list[tuple],
+) -> ExtractResult:
+    """Write one group's features file (atomically) from its sequences' task results."""
+    from srbp.io.parquet import with_metadata, write_atomic
+
+    n = len(captures)
     nan_frames = {c.sequence_id: r[2] for c, r in zip(captures, results, strict=True) if r[2]}
     n_nan = sum(len(v) for v in nan_frames.values())
     for sid, frames in nan_frames.items():
@@ -251,9 +311,4 @@ def extract_group(
     unit = UNITS[spec.kind]
     docs.update({c: f"{spec.kind} {c}: {unit}" for c in table.column_names[2:]})
     out = write_atomic(with_metadata(table, meta, docs), out_path)
-    seconds = time.perf_counter() - t0
-    say(
-        f"features {name}: {n} sequences, {n_frames} frames, {table.num_columns - 2} features, "
-        f"{n_nan} NaN frames, {seconds:.2f} s ({used}) -> {out}"
-    )
-    return ExtractResult(out, name, n, n_frames, table.num_columns - 2, n_nan, seconds, used)
+    return ExtractResult(out, name, n, n_frames, table.num_columns - 2, n_nan, 0.0, "")

@@ -1,0 +1,73 @@
+"""The whole workflow, end to end, as a real Snakemake run on a small synthetic configuration."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import duckdb
+import pandas as pd
+import polars as pl
+import pytest
+
+from tests.workflow.conftest import Workflow
+
+pytestmark = pytest.mark.slow
+
+SMALL = {
+    "datasets": {"synthetic": {"seed": 3, "n_sets": 5, "sequences_per_class": 1}},
+    "sweeps": {"step": [0.09, 0.15], "C": [1.0], "window": [4]},
+}
+
+
+def _log_json(path: Path) -> dict:
+    """The JSON summary a stage prints as the last line of its log."""
+    return json.loads(path.read_text().strip().splitlines()[-1])
+
+
+def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> None:
+    workflow.configure(**SMALL)
+    workflow.run()
+    res = workflow.path("results")
+    report = res / "report"
+    for name in ("summary.md", "table1.md", "table1.csv", "predictions.parquet",
+                 "figure2_accuracy_vs_step.png", "figure3_ratios.csv",
+                 "confusion_synthetic_jd.png", "figure3_sequence_srbp_limb.png"):
+        assert (report / name).is_file(), name
+    table = pd.read_csv(report / "table1.csv")
+    assert {"jd", "srbp_paper", "jd+srbp_paper"} <= set(table["representation"])
+    assert "synthetic" in (report / "summary.md").read_text()
+
+    # analysts' readers on the real outputs
+    pred = pl.read_parquet(report / "predictions.parquet")
+    assert set(pred["classifier"].unique()) == {"svm_linear", "nn1", "svm_rbf_dtw"}
+    assert pred.filter(pl.col("representation") == "jd").height == 3 * 40
+    jd = res / "dtw" / "synthetic" / "jd"
+    n_pairs = duckdb.sql(f"select count(*) from read_parquet('{jd}/*.parquet')").fetchall()
+    assert n_pairs == [(40 * 40,)]
+    feats = pd.read_parquet(res / "features" / "synthetic" / "srbp_limb")
+    assert feats.shape[1] == 2 + 36 and feats["sequence_id"].nunique() == 40
+    metrics = json.loads((res / "eval" / "synthetic" / "jd.C1" / "metrics.json").read_text())
+    assert metrics["classifiers"]["svm_linear"]["C_per_fold"] == [1.0] * 5
+
+    # complete: nothing to do
+    assert workflow.dry_run_jobs() == {}
+
+    # one more sweep value runs only its own chain
+    workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "step": [0.09, 0.15, 0.12]}})
+    assert workflow.dry_run_jobs() == {
+        "features": 1, "dtw": 1, "evaluate": 1, "report": 1, "all": 1,
+    }
+
+    # a new capture group: its ingest, then every aggregate, but old work is reused
+    grown = {**SMALL, "datasets": {"synthetic": {**SMALL["datasets"]["synthetic"], "n_sets": 6}}}
+    workflow.configure(**grown)
+    jobs = workflow.dry_run_jobs()
+    assert jobs["ingest"] == 1 and jobs["index"] == 1
+    workflow.run()
+    log = (res / "logs" / "features" / "synthetic" / "srbp_limb.log").read_text()
+    assert log.count(": reused ") == 5
+    dtw = _log_json(res / "logs" / "dtw" / "synthetic" / "jd.log")
+    n_old, n_new = 40, 8
+    assert dtw["evaluations"] == n_new * n_old + n_new * (n_new - 1) // 2
+    assert workflow.dry_run_jobs() == {}
