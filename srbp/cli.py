@@ -25,6 +25,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "features": ("srbp.features.command", "compute one feature set (rp, jd, srbp) of a group"),
     "dtw": ("srbp.dtw.command", "DTW distance matrix of a representation"),
     "evaluate": ("srbp.evaluate.command", "cross-subject classification and retrieval"),
+    "select": ("srbp.evaluate.select_command", "nested model selection across evaluations"),
     "report": ("srbp.report.command", "tables, figures and summary of the study"),
 }
 

@@ -201,6 +201,8 @@ def _evaluations():
 
 
 EVALUATIONS = _evaluations()
+#: candidates of the nested selection: every evaluation whose C is chosen by inner CV
+SELECTION_CANDIDATES = [e for e, v in EVALUATIONS.items() if v.get("C") is None]
 #: name of the Figure 2 line (the step sweep evaluates the paper's representation)
 STEP_SERIES = "srbp_paper"
 EVAL_CODE = code_digest("evaluate/*.py")
@@ -242,7 +244,8 @@ def eval_file(dataset, evaluation, kind):
 def report_inputs(wildcards=None):
     table = [e for e, v in EVALUATIONS.items() if "sweep" not in v]
     return {
-        "metrics": [eval_file(d, e, "metrics") for d in DATASETS for e in table],
+        "metrics": [eval_file(d, e, "metrics") for d in DATASETS for e in table]
+        + [f"{RESULTS}/eval/{d}/selected.json" for d in DATASETS],
         "predictions": [eval_file(d, e, "predictions") for d in DATASETS for e in table],
         "sweep": [eval_file(d, r, "metrics")
                   for d in DATASETS for r in STEP_SWEEP.values()],

@@ -20,3 +20,20 @@ rule evaluate:
         "srbp evaluate --index {input.index} --matrix {input.matrices} "
         "--name {wildcards.evaluation} {params.options} "
         "--out-predictions {output.predictions} --out-metrics {output.metrics} > {log} 2>&1"
+
+
+rule select:
+    # Nested model selection: per outer fold, the evaluation and classifier with the best
+    # inner-CV score on the training folds; its accuracy on that fold is the selection's.
+    input:
+        lambda wc: [eval_file(wc.dataset, e, "metrics") for e in SELECTION_CANDIDATES],
+    output:
+        f"{RESULTS}/eval/{{dataset}}/selected.json",
+    params:
+        code=EVAL_CODE,
+    log:
+        f"{RESULTS}/logs/select/{{dataset}}.log",
+    conda:
+        "../envs/srbp.yaml"
+    shell:
+        "srbp select --metrics {input} --out {output} > {log} 2>&1"

@@ -1,0 +1,84 @@
+"""Honest model selection across evaluations: nested cross-validation from metrics files.
+
+Each candidate is one (evaluation, classifier) whose metrics carry, per outer fold, the inner
+cross-validation accuracies of its C grid (leave-one-training-fold-out on the four training
+folds; see :mod:`srbp.evaluate.protocol`). For every outer fold the candidate with the best
+inner score is chosen — the test fold never takes part in that choice — and its accuracy *on
+that fold* is the selection's accuracy there. The mean over folds is therefore an unbiased
+estimate of "pick the best pipeline configuration by cross-validation on the training data",
+unlike the best row of a table, which is chosen by looking at the test folds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from srbp.errors import ConfigError
+
+#: name of the pseudo-classifier under which a selection is reported
+SELECTED = "selected_by_inner_cv"
+
+
+def candidates(metrics: Sequence[Mapping[str, Any]]) -> list[tuple[str, str, Mapping]]:
+    """``(evaluation, classifier, block)`` with inner-CV scores, sorted by name (tie order)."""
+    out = []
+    for m in metrics:
+        for clf, block in m["classifiers"].items():
+            if block.get("inner_cv_mean_accuracy"):
+                out.append((m["representation"], clf, block))
+    return sorted(out, key=lambda c: (c[0], c[1]))
+
+
+def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Nested selection over the candidates of ``metrics`` (one dataset).
+
+    Returns a metrics dict in the layout of ``srbp evaluate`` (representation ``selected``, one
+    classifier block :data:`SELECTED`) with, per fold, the chosen candidate and its inner score.
+    Ties in the inner score go to the first candidate in name order.
+    """
+    datasets = {m["dataset"] for m in metrics}
+    if len(datasets) != 1:
+        raise ConfigError(f"selection needs the metrics of one dataset, got {sorted(datasets)}")
+    cands = candidates(metrics)
+    if not cands:
+        raise ConfigError("no candidate carries inner cross-validation scores")
+    folds = sorted(cands[0][2]["accuracy_per_fold"], key=int)
+    acc, n_test, n_correct, choice, score = {}, {}, {}, {}, {}
+    for f in folds:
+        best = None
+        for rep, clf, block in cands:
+            inner = block["inner_cv_mean_accuracy"].get(f)
+            if not inner:
+                raise ConfigError(f"{rep}/{clf}: no inner-CV scores for fold {f}")
+            s = max(inner.values())
+            if best is None or s > best[0]:
+                best = (s, rep, clf, block)
+        s, rep, clf, block = best
+        choice[f] = f"{rep}/{clf}"
+        score[f] = s
+        acc[f] = block["accuracy_per_fold"][f]
+        n_test[f] = block["n_test_per_fold"][f]
+        n_correct[f] = block["n_correct_per_fold"][f]
+    values = np.array([acc[f] for f in folds])
+    return {
+        "representation": "selected",
+        "dataset": next(iter(datasets)),
+        "classifiers": {
+            SELECTED: {
+                "accuracy_per_fold": acc,
+                "n_test_per_fold": n_test,
+                "n_correct_per_fold": n_correct,
+                "accuracy_mean_of_folds": float(values.mean()),
+                "accuracy_std_of_folds": float(values.std()),
+                "accuracy_pooled": sum(n_correct.values()) / sum(n_test.values()),
+                "choice_per_fold": choice,
+                "inner_score_per_fold": score,
+                "parameters": {"C_select": "inner_cv", "selection": "nested, inner CV"},
+            }
+        },
+        "candidates": [f"{rep}/{clf}" for rep, clf, _ in cands],
+        "retrieval": {},
+    }
