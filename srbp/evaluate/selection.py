@@ -63,9 +63,13 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         n_test[f] = block["n_test_per_fold"][f]
         n_correct[f] = block["n_correct_per_fold"][f]
     values = np.array([acc[f] for f in folds])
+    first = metrics[0]
     return {
         "representation": "selected",
         "dataset": next(iter(datasets)),
+        "n_sequences": first.get("n_sequences"),
+        "n_tested": sum(n_test.values()),
+        "classes": first.get("classes"),
         "classifiers": {
             SELECTED: {
                 "accuracy_per_fold": acc,
@@ -79,6 +83,7 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
                 "parameters": {"C_select": "inner_cv", "selection": "nested, inner CV"},
             }
         },
+        "parameters": dict(first.get("parameters") or {}),
         "candidates": [f"{rep}/{clf}" for rep, clf, _ in cands],
         "retrieval": {},
     }

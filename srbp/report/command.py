@@ -191,6 +191,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--predictions", nargs="*", default=[], help="predictions Parquets")
     p.add_argument("--sweep-metrics", nargs="*", default=[],
                    help="metrics JSONs of the step sweep (each carries its step)")
+    p.add_argument("--param-sweep-metrics", nargs="*", default=[],
+                   help="metrics JSONs of the C and window sweeps (<evaluation>.C<c>, .w<w>)")
     p.add_argument("--classifier", default="svm_linear",
                    help="classifier of Table 1, the confusions and Figure 2")
     p.add_argument("--row-map", nargs="*", default=[], metavar="REPR=ROW",
@@ -261,6 +263,11 @@ def run(args: argparse.Namespace) -> int:
         written.append(write_text_atomic(
             json.dumps(json.loads(f3.to_json(orient="records")), indent=2) + "\n",
             out / "figure3_ratios.json"))
+
+    if args.param_sweep_metrics:
+        sweep = tables.param_sweep_frame(tables.load_metrics(args.param_sweep_metrics), metrics)
+        written.append(write_csv(sweep, out / "sweeps.csv"))
+        written.append(write_text_atomic(tables.param_sweep_markdown(sweep), out / "sweeps.md"))
 
     timings = None
     if args.benchmarks:

@@ -9,12 +9,15 @@ from __future__ import annotations
 import json
 import logging
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from srbp.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -283,3 +286,58 @@ def _c_text(params: Mapping[str, Any]) -> str:
     if params.get("C_select") == "inner_cv":
         return f"inner CV over {params.get('C_grid')}"
     return f"fixed {params.get('C')}"
+
+
+_SWEEP_NAME = re.compile(r"^(.+)\.(C|w)([0-9][0-9.e+-]*)$")
+
+
+def param_sweep_frame(
+    metrics: Sequence[Mapping[str, Any]], bases: Sequence[Mapping[str, Any]] = ()
+) -> pd.DataFrame:
+    """Accuracy (%) against SVM C and DTW window, one row per (dataset, evaluation, value).
+
+    ``metrics`` are sweep evaluations named ``<base>.C<value>`` or ``<base>.w<window>``;
+    ``bases`` the base evaluations (C chosen by inner CV, default window), shown as the
+    reference value ``inner CV`` / ``default``. Columns: ``dataset, evaluation, parameter,
+    value, <classifier>_pct ...``.
+    """
+    rows = []
+
+    def add(m: Mapping[str, Any], parameter: str, value: str, base: str) -> None:
+        row = {"dataset": m["dataset"], "evaluation": base, "parameter": parameter,
+               "value": value}
+        for clf, block in m["classifiers"].items():
+            row[f"{clf}_pct"] = _pct(block["accuracy_mean_of_folds"])
+        rows.append(row)
+
+    swept: dict[tuple[str, str], set[str]] = {}
+    for m in metrics:
+        match = _SWEEP_NAME.match(m["representation"])
+        if match is None:
+            raise ConfigError(f"{m.get('_path')}: {m['representation']!r} is no sweep name")
+        base, letter, value = match.groups()
+        parameter = "C" if letter == "C" else "window"
+        add(m, parameter, value, base)
+        swept.setdefault((m["dataset"], base), set()).add(parameter)
+    for m in bases:
+        for parameter in sorted(swept.get((m["dataset"], m["representation"]), ())):
+            add(m, parameter, "inner CV" if parameter == "C" else "default",
+                m["representation"])
+    df = pd.DataFrame(rows)
+    if df.empty:
+        return df
+    return df.sort_values(["dataset", "evaluation", "parameter", "value"],
+                          kind="stable").reset_index(drop=True)
+
+
+def param_sweep_markdown(df: pd.DataFrame) -> str:
+    """Markdown of :func:`param_sweep_frame`."""
+    lines = ["# Sweeps of SVM C and DTW window — accuracy (%), mean of folds", ""]
+    if df.empty:
+        return "\n".join([*lines, "No sweep was configured.", ""])
+    clf_cols = [c for c in df.columns if c.endswith("_pct")]
+    header = ["dataset", "evaluation", "parameter", "value",
+              *[c.removesuffix("_pct") for c in clf_cols]]
+    lines += _md_table(header, [[r[c] for c in ["dataset", "evaluation", "parameter", "value",
+                                                *clf_cols]] for _, r in df.iterrows()])
+    return "\n".join([*lines, ""])

@@ -247,6 +247,8 @@ def report_inputs(wildcards=None):
         "metrics": [eval_file(d, e, "metrics") for d in DATASETS for e in table]
         + [f"{RESULTS}/eval/{d}/selected.json" for d in DATASETS],
         "predictions": [eval_file(d, e, "predictions") for d in DATASETS for e in table],
+        "param_sweep": [eval_file(d, e, "metrics") for d in DATASETS
+                        for e, v in EVALUATIONS.items() if "sweep" in v],
         "sweep": [eval_file(d, r, "metrics")
                   for d in DATASETS for r in STEP_SWEEP.values()],
         "fig3_index": f"{RESULTS}/index/{FIGURE3_DATASET}.parquet",

@@ -32,5 +32,5 @@ rule report:
         "../envs/srbp.yaml"
     shell:
         "srbp report --metrics {input.metrics} --predictions {input.predictions} "
-        "--sweep-metrics {input.sweep} {params.figure3} --benchmarks {params.benchmarks} "
+        "--sweep-metrics {input.sweep} --param-sweep-metrics {input.param_sweep} {params.figure3} --benchmarks {params.benchmarks} "
         "--notes {input.notes} --out {params.out} > {log} 2>&1"
