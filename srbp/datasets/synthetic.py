@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, fields
 from functools import cache
@@ -209,6 +210,20 @@ def _body(seed: int, participant: str) -> tuple[float, np.ndarray]:
     return height, lengths
 
 
+_GROUP_NAME = re.compile(r"^(p\d{2,})(p\d{2,})$")
+
+
+def _group_participants(group: str) -> tuple[str, str]:
+    """``"p03p05" -> ("p03", "p05")``; :class:`ConfigError` unless two different participants."""
+    m = _GROUP_NAME.match(group)
+    if m is None or m.group(1) == m.group(2) or int(m.group(1)[1:]) < 1:
+        raise ConfigError(
+            f"synthetic: unknown group {group!r} (a set is named pAApBB with two different "
+            "participants, e.g. p01p02)"
+        )
+    return m.group(1), m.group(2)
+
+
 def participant_sizes(cfg: SyntheticConfig) -> dict[str, float]:
     """Participant id -> body height in metres (1.5 to 1.95)."""
     ids = (participant_id(k) for k in range(1, cfg.n_participants + 1))
@@ -349,16 +364,12 @@ def generate_group(group: str, cfg: SyntheticConfig) -> list[Capture]:
     Each capture has positions ``(T, 2, 15, 3)`` float32 in metres (kinect15 joints; +Y up,
     Z depth from the sensor; person A is the set's first participant), ``min_frames <= T <=
     max_frames``, source frame numbers ``1..T`` at ``cfg.fps``. Ids are
-    ``synthetic/<group>/<class 01-08>/<repeat 001...>``. Raises :class:`ConfigError` if
-    ``group`` is not one of :func:`groups`.
+    ``synthetic/<group>/<class 01-08>/<repeat 001...>``. Any well-formed set name ``pAApBB``
+    (two different participants) is generated, whether or not :func:`groups` lists it for
+    this ``n_participants`` and ``n_sets``: a group's content never depends on which other
+    groups exist. Raises :class:`ConfigError` for a malformed name.
     """
-    sets = _selected_sets(cfg)
-    if group not in sets:
-        raise ConfigError(
-            f"synthetic: unknown group {group!r} ({len(sets)} sets for "
-            f"{cfg.n_participants} participants, e.g. {', '.join(list(sets)[:3])})"
-        )
-    pa, pb = sets[group]
+    pa, pb = _group_participants(group)
     topology = load_topology(TOPOLOGY)
     draws = _draw(cfg, group, topology)
     actor_b = draws.actor_b

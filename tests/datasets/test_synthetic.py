@@ -119,10 +119,21 @@ def test_config_from_dict() -> None:
             syn.SyntheticConfig.from_dict(bad)
 
 
-@pytest.mark.parametrize("group", ["p01p01", "p02p04", "s01s02", "p01p08", ""])
-def test_unknown_group_is_a_config_error(group: str) -> None:
+@pytest.mark.parametrize("group", ["p01p01", "p00p02", "s01s02", "p1p2", "p01p02x", ""])
+def test_malformed_group_is_a_config_error(group: str) -> None:
     with pytest.raises(ConfigError, match="unknown group"):
         syn.generate_group(group, syn.SyntheticConfig())
+
+
+def test_group_content_does_not_depend_on_the_listing() -> None:
+    """p01p08 is not among the 21 default sets, yet generates as it does with 8 participants."""
+    small = syn.SyntheticConfig()
+    large = syn.SyntheticConfig(n_participants=8)
+    assert "p01p08" not in syn.groups(small) and "p01p08" in syn.groups(large)
+    a, b = syn.generate_group("p01p08", small), syn.generate_group("p01p08", large)
+    assert [c.sequence_id for c in a] == [c.sequence_id for c in b]
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x.positions, y.positions)
 
 
 # ---------------------------------------------------------------------- determinism

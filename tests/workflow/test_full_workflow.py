@@ -48,7 +48,7 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     feats = pd.read_parquet(res / "features" / "synthetic" / "srbp_limb")
     assert feats.shape[1] == 2 + 36 and feats["sequence_id"].nunique() == 40
     metrics = json.loads((res / "eval" / "synthetic" / "jd.C1" / "metrics.json").read_text())
-    assert metrics["classifiers"]["svm_linear"]["C_per_fold"] == [1.0] * 5
+    assert metrics["classifiers"]["svm_linear"]["C_per_fold"] == {str(f): 1.0 for f in range(1, 6)}
 
     # complete: nothing to do
     assert workflow.dry_run_jobs() == {}
@@ -56,7 +56,7 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     # one more sweep value runs only its own chain
     workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "step": [0.09, 0.15, 0.12]}})
     assert workflow.dry_run_jobs() == {
-        "features": 1, "dtw": 1, "evaluate": 1, "report": 1, "all": 1,
+        "features": 1, "dtw": 1, "evaluate": 1, "select": 1, "report": 1, "all": 1,
     }
 
     # a new capture group: its ingest, then every aggregate, but old work is reused

@@ -279,6 +279,19 @@ def scheduler_arg():
     return f"--scheduler {config['dask_scheduler']}" if config.get("dask_scheduler") else ""
 
 
+#: settings that decide which groups exist or their folds, not what a group holds
+_NOT_GROUP_CONTENT = {"synthetic": ("n_sets", "n_participants", "folds", "enabled"),
+                      "sbu": ("folds", "enabled")}
+
+
+def ingest_spec_json(wildcards):
+    """The dataset's settings that decide one group's content (the ingest job's parameter)."""
+    spec = DATASETS[wildcards.dataset]
+    entry = {k: v for k, v in config["datasets"][wildcards.dataset].items()
+             if k not in _NOT_GROUP_CONTENT[spec.kind]}
+    return json.dumps(entry, sort_keys=True)
+
+
 def dataset_spec_json(wildcards):
     entry = dict(config["datasets"][wildcards.dataset])
     return json.dumps(entry, sort_keys=True)

@@ -7,7 +7,7 @@ rule ingest:
     output:
         f"{RESULTS}/frames/{{dataset}}/{{group}}.parquet",
     params:
-        spec=dataset_spec_json,
+        spec=ingest_spec_json,
         code=ingest_code,
     log:
         f"{RESULTS}/logs/ingest/{{dataset}}/{{group}}.log",
