@@ -21,6 +21,26 @@ rule report:
             caption="../report/figure2.rst",
             category="Figure 2",
         ),
+        **{
+            f"figure3_{kind}_{rep}": report(
+                f"{RESULTS}/report/figure3_{kind}_{rep}.png",
+                caption="../report/figure3.rst",
+                category="Figure 3",
+                subcategory=kind,
+            )
+            for kind in ("pose", "sequence")
+            for rep in FIGURE3_REPS
+        },
+        **{
+            f"confusion_{d}_{e}": report(
+                f"{RESULTS}/report/confusion_{d}_{e}.png",
+                caption="../report/confusion.rst",
+                category="Confusion matrices",
+                subcategory=d,
+            )
+            for d in DATASETS
+            for e in config["evaluation"]["main"]
+        },
     params:
         figure3=figure3_args,
         benchmarks=f"{RESULTS}/benchmarks",
