@@ -45,6 +45,7 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 C_GRID = ["0.01", "0.1", "1", "10", "100"]
 CLASSIFIERS = ["svm_linear", "nn1", "svm_rbf_dtw"]
+STEPS = (0.03, 0.05, 0.07, 0.11, 0.13, 0.15)
 SRBP_LIMB = {"kind": "srbp", "level": "limb", "pairs": "inter", "step": 0.09}
 
 # feature set -> (spec, frames variant "m" | "raw", conn floor in metres or None)
@@ -59,6 +60,18 @@ FEATURES: dict[str, tuple[dict, str, float | None]] = {
     "srbp_limb_raw": (SRBP_LIMB, "raw", None),  # step 0.09 raw units
     "srbp_limb_raw_s045": ({**SRBP_LIMB, "step": 0.045}, "raw", None),  # ~9 cm along y
     "rp_raw": ({"kind": "rp"}, "raw", None),
+    "srbp_limb_floor5cm": (SRBP_LIMB, "m", 0.05),
+    # the workflow's step sweep (Figure 2)
+    **{f"srbp_limb_{round(100 * st)}cm": ({**SRBP_LIMB, "step": st}, "m", None)
+       for st in STEPS},
+}
+
+# feature sets derived from computed ones by a label-free transform of the values:
+# "z" = every column divided by its standard deviation over all frames, "log" = log(1 + v)
+DERIVED: dict[str, tuple[str, str]] = {
+    "rp_z": ("rp", "z"),
+    "srbp_limb_z": ("srbp_limb", "z"),
+    "srbp_limb_log": ("srbp_limb", "log"),
 }
 
 # the per-frame block-balance sweep: SRBP limb multiplied by s in RP + SRBP limb
@@ -83,7 +96,17 @@ def representations(norms: dict[str, dict[str, float]]) -> dict[str, dict]:
         "srbp_paper_raw_s045": {"blocks": ["rp", "srbp_limb_raw_s045"]},
         "srbp_paper_raw_rpraw": {"blocks": ["rp_raw", "srbp_limb_raw"]},
         "srbp_limb_raw": {"blocks": ["srbp_limb_raw"]},
+        "srbp_paper_floor5cm": {"blocks": ["rp", "srbp_limb_floor5cm"]},
+        "srbp_paper_z": {"blocks": ["rp_z", "srbp_limb_z"]},
+        "srbp_limb_log": {"blocks": ["srbp_limb_log"]},
+        "srbp_paper_log": {"blocks": ["rp", "srbp_limb_log"]},
+        **{f"srbp_paper_{round(100 * st)}cm": {"blocks": ["rp", f"srbp_limb_{round(100 * st)}cm"]}
+           for st in STEPS},
     }
+    r["srbp_paper_log.w3"] = {"blocks": ["rp", "srbp_limb_log"], "window": 3}
+    # task B: windowed (3 frames) versions of the distance-space components
+    for name in ("srbp_body", "srbp_limb", "rp"):
+        r[f"{name}.w3"] = {"blocks": [name], "window": 3}
     for s in BALANCE:
         r[f"srbp_paper.x{s:g}"] = {"blocks": ["rp", "srbp_limb"], "scales": [1.0, s]}
     for kind in ("norm", "var"):
@@ -95,6 +118,15 @@ def representations(norms: dict[str, dict[str, float]]) -> dict[str, dict]:
         r[f"srbp_paper_floor2cm.unit{kind}"] = {
             "blocks": ["rp", "srbp_limb_floor2cm"],
             "scales": [1.0 / norms["rp"][key], 1.0 / norms["srbp_limb_floor2cm"][key]],
+        }
+        r[f"srbp_paper.unit{kind}.w3"] = {**r[f"srbp_paper.unit{kind}"], "window": 3}
+    # the step sweep with the blocks balanced (unit total variance): step without block weight
+    for st in STEPS:
+        f = f"srbp_limb_{round(100 * st)}cm"
+        r[f"srbp_paper_{round(100 * st)}cm.unitvar"] = {
+            "blocks": ["rp", f],
+            "scales": [1.0 / norms["rp"]["sqrt_total_variance"],
+                       1.0 / norms[f]["sqrt_total_variance"]],
         }
     for w in (3, 6, 10):
         r[f"srbp_paper.w{w}"] = {"blocks": ["rp", "srbp_limb"], "window": w}
@@ -126,13 +158,49 @@ EVALUATIONS: dict[str, dict] = {
     "jd+rp+srbp_body": {"matrices": ["jd", "rp", "srbp_body"]},
     "jd+rp+srbp_limb+srbp_body": {"matrices": ["jd", "rp", "srbp_limb", "srbp_body"]},
     "jd.w3+srbp_paper.w3": {"matrices": ["jd.w3", "srbp_paper.w3"]},
+    "srbp_paper_floor5cm": {"matrices": ["srbp_paper_floor5cm"]},
+    "srbp_paper_z": {"matrices": ["srbp_paper_z"]},
+    "srbp_limb_log": {"matrices": ["srbp_limb_log"]},
+    "srbp_paper_log": {"matrices": ["srbp_paper_log"]},
+    # the workflow's other candidates: step sweep, windowed JD + SRBP (paper)
+    **{f"srbp_paper_{round(100 * st)}cm": {"matrices": [f"srbp_paper_{round(100 * st)}cm"]}
+       for st in STEPS},
+    "jd+srbp_paper.w6": {"matrices": ["jd.w6", "srbp_paper.w6"]},
+    **{f"srbp_paper_{round(100 * st)}cm.unitvar": {
+        "matrices": [f"srbp_paper_{round(100 * st)}cm.unitvar"]} for st in STEPS},
 }
+# task B candidates, fixed before their test folds were looked at: windowed (w3) distance-space
+# combinations of JD with the SRBP-based matrices
+TASK_B = {
+    "jd.w3+srbp_paper.unitnorm.w3": {"matrices": ["jd.w3", "srbp_paper.unitnorm.w3"]},
+    "jd.w3+srbp_paper.unitvar.w3": {"matrices": ["jd.w3", "srbp_paper.unitvar.w3"]},
+    "jd.w3+srbp_body.w3": {"matrices": ["jd.w3", "srbp_body.w3"]},
+    "jd.w3+srbp_limb.w3": {"matrices": ["jd.w3", "srbp_limb.w3"]},
+    "jd.w3+srbp_body.w3+srbp_paper.unitvar.w3": {
+        "matrices": ["jd.w3", "srbp_body.w3", "srbp_paper.unitvar.w3"]},
+    "jd+srbp_paper.unitvar": {"matrices": ["jd", "srbp_paper.unitvar"]},
+}
+EVALUATIONS.update(TASK_B)
+# exploratory, added after the task-A figures were seen: JD with the other SRBP transforms
+TASK_B2 = {
+    "jd+srbp_paper_log": {"matrices": ["jd", "srbp_paper_log"]},
+    "jd+srbp_paper_z": {"matrices": ["jd", "srbp_paper_z"]},
+    "jd.w3+srbp_paper_log.w3": {"matrices": ["jd.w3", "srbp_paper_log.w3"]},
+}
+EVALUATIONS.update(TASK_B2)
 
 # Candidate sets of the nested selection, fixed by rule (not by test accuracy):
-#  - "workflow": the evaluations of the current workflow config (no fixed C; windows 3, 6);
+#  - "workflow": the evaluations of the current workflow config (what its `srbp select` sees);
+#  - "workflow+B": those and the task-B candidates;
+#  - "main+B": the paper's three rows (jd, srbp_paper, jd+srbp_paper, windows 3 and 6 as in
+#    the workflow) and the task-B candidates, i.e. without the weak single representations;
+#  - "workflow+B+B2": and the exploratory task-B2 candidates;
 #  - "all": every inner-CV evaluation this script computes.
 WORKFLOW_SET = ["jd", "srbp_paper", "jd+srbp_paper", "rp", "srbp_limb", "srbp_body",
-                "srbp_paper.w3", "srbp_paper.w6", "jd.w3", "jd.w6"]
+                "srbp_paper.w3", "srbp_paper.w6", "jd.w3", "jd.w6", "jd.w3+srbp_paper.w3",
+                "jd+srbp_paper.w6", *[f"srbp_paper_{round(100 * st)}cm" for st in STEPS]]
+MAIN_SET = ["jd", "srbp_paper", "jd+srbp_paper", "jd.w3", "jd.w6", "srbp_paper.w3",
+            "srbp_paper.w6", "jd.w3+srbp_paper.w3", "jd+srbp_paper.w6"]
 
 
 def run(cmd: list[str], log: Path) -> None:
@@ -165,6 +233,24 @@ def to_raw(src: Path, dst: Path) -> None:
         i = t.schema.get_field_index(name)
         t = t.set_column(i, t.schema.field(name), pa.array(v.astype(np.float32)))
     pq.write_table(t, dst)
+
+
+def derive(src: list[Path], dst: list[Path], how: str) -> None:
+    """Write transformed copies of a feature set (same schema and metadata)."""
+    tables = [pq.read_table(f) for f in src]
+    cols = [c for c in tables[0].column_names if c not in ("sequence_id", "frame")]
+    scale = {}
+    if how == "z":
+        X = np.vstack([np.column_stack([t[c].to_numpy() for c in cols]) for t in tables])
+        sd = np.nanstd(X, axis=0)
+        scale = {c: (1.0 / v if v > 0 else 1.0) for c, v in zip(cols, sd, strict=True)}
+    for t, out in zip(tables, dst, strict=True):
+        for c in cols:
+            v = t[c].to_numpy().astype(np.float64)
+            v = v * scale[c] if how == "z" else np.log1p(v)
+            t = t.set_column(t.schema.get_field_index(c), t.schema.field(c), pa.array(v))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(t, out)
 
 
 def block_norms(files: list[Path]) -> dict[str, float]:
@@ -285,11 +371,17 @@ def main(argv: list[str] | None = None) -> int:
                  *map(str, outs), "--name", name, "--spec", json.dumps(fspec),
                  "--threads", str(args.threads), "--scheduler", "threads"], log)
         feat_files[name] = outs
+    for name, (src_name, how) in DERIVED.items():
+        outs = [work / "features" / name / f"{g}.parquet" for g in groups]
+        if not all(o.exists() for o in outs):
+            derive(feat_files[src_name], outs, how)
+        feat_files[name] = outs
     print(f"features: {len(FEATURES)} sets ({time.time() - t0:.0f} s)", flush=True)
 
     idx = pd.read_parquet(index)
-    norms = {n: block_norms(feat_files[n]) for n in ("rp", "srbp_limb", "srbp_limb_floor2cm",
-                                                      "jd", "srbp_limb_raw")}
+    norms = {n: block_norms(feat_files[n]) for n in (
+        "rp", "srbp_limb", "srbp_limb_floor2cm", "jd", "srbp_limb_raw",
+        *[f"srbp_limb_{round(100 * st)}cm" for st in STEPS])}
     tails = {n: tail_stats(feat_files[n], idx) for n in ("srbp_limb", "srbp_limb_floor2cm")}
 
     # DTW
@@ -336,7 +428,10 @@ def main(argv: list[str] | None = None) -> int:
     # nested selection over fixed candidate sets
     selections = {}
     inner = [n for n, ev in EVALUATIONS.items() if "C" not in ev]
-    for set_name, members in (("workflow", WORKFLOW_SET), ("all", inner)):
+    sets = (("workflow", WORKFLOW_SET), ("workflow+B", WORKFLOW_SET + list(TASK_B)),
+            ("main+B", MAIN_SET + list(TASK_B)),
+            ("workflow+B+B2", WORKFLOW_SET + list(TASK_B) + list(TASK_B2)), ("all", inner))
+    for set_name, members in sets:
         out = work / "eval" / f"selected_{set_name}.json"
         run([*srbp, "select", "--metrics",
              *[str(work / "eval" / n / "metrics.json") for n in members], "--out", str(out)], log)
