@@ -12,7 +12,6 @@ import json
 import logging
 import sys
 from collections.abc import Callable
-from pathlib import Path
 
 from srbp import __version__
 from srbp.errors import SrbpError
@@ -50,8 +49,9 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
 
     summary = ingest_group(_spec(args), args.group, args.out, topology=args.topology)
     if args.summary:
-        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.summary).write_text(json.dumps(summary, indent=2) + "\n")
+        from srbp.io.atomic import write_text_atomic
+
+        write_text_atomic(json.dumps(summary, indent=2) + "\n", args.summary)
     print(json.dumps(summary))
     return 0
 

@@ -198,8 +198,9 @@ def run(args: argparse.Namespace) -> int:
         "reuse": res.reuse_note,
     }
     if args.summary:
-        args.summary.parent.mkdir(parents=True, exist_ok=True)
-        args.summary.write_text(json.dumps(summary, indent=2) + "\n")
+        from srbp.io.atomic import write_text_atomic
+
+        write_text_atomic(json.dumps(summary, indent=2) + "\n", args.summary)
     print(json.dumps(summary))
     return 0
 

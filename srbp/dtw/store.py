@@ -25,8 +25,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
-import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -38,6 +36,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from srbp.dtw.matrix import DTWInputError
+from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
 
 log = logging.getLogger(__name__)
@@ -102,14 +101,7 @@ def part_metadata(path: str | Path) -> dict[str, Any]:
 
 def write_manifest(directory: Path, manifest: dict[str, Any]) -> None:
     """Write ``_manifest.json`` atomically (tmp + os.replace)."""
-    fd, tmp = tempfile.mkstemp(prefix=".manifest.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(manifest, fh, indent=1, sort_keys=True)
-        os.replace(tmp, directory / MANIFEST)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(json.dumps(manifest, indent=1, sort_keys=True), directory / MANIFEST)
 
 
 def read_manifest(path: str | Path) -> dict[str, Any]:

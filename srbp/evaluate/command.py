@@ -11,8 +11,6 @@ import argparse
 import json
 import logging
 import math
-import os
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,6 +25,7 @@ from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import CLASSIFIERS, USES_C, CVResult, cross_validate
 from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
 from srbp.evaluate.retrieval import DEFAULT_KS, evaluate_retrieval
+from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import with_metadata, write_atomic
 
 log = logging.getLogger(__name__)
@@ -109,19 +108,8 @@ def _finite(x: Any) -> Any:
 
 
 def write_json_atomic(obj: Any, path: str | Path) -> Path:
-    """Write ``obj`` as indented JSON via a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(_finite(obj), fh, indent=2, sort_keys=False)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``obj`` as indented JSON (non-finite floats as null) atomically."""
+    return write_text_atomic(json.dumps(_finite(obj), indent=2, sort_keys=False) + "\n", path)
 
 
 def classifier_metrics(res: CVResult) -> dict[str, Any]:

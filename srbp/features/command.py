@@ -129,9 +129,10 @@ def run(args: argparse.Namespace) -> int:
     log.info("features %s: %d group(s) computed, %d reused", name, len(todo),
              len(summaries) - len(todo))
     if args.summary:
-        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
+        from srbp.io.atomic import write_text_atomic
+
         body = summaries[0] if len(summaries) == 1 else summaries
-        Path(args.summary).write_text(json.dumps(body, indent=2) + "\n")
+        write_text_atomic(json.dumps(body, indent=2) + "\n", args.summary)
     return 0
 
 

@@ -9,8 +9,6 @@ which pandas, polars and duckdb ignore harmlessly and ``pyarrow.parquet.read_sch
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -19,6 +17,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from srbp import __version__
+from srbp.io.atomic import atomic_target
 
 METADATA_KEY = b"srbp"
 
@@ -46,11 +45,7 @@ def write_atomic(table: pa.Table, path: str | Path, row_group_size: int | None =
 
     Compression is zstd; statistics are written so that duckdb and polars can prune row groups.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_target(path) as tmp:
         pq.write_table(
             table,
             tmp,
@@ -58,11 +53,7 @@ def write_atomic(table: pa.Table, path: str | Path, row_group_size: int | None =
             row_group_size=row_group_size,
             write_statistics=True,
         )
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return Path(path)
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:

@@ -14,9 +14,7 @@ import argparse
 import glob
 import json
 import logging
-import os
 import re
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +25,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from srbp.errors import ConfigError
+from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import with_metadata, write_atomic
 from srbp.report import figures, similarity, tables
 
@@ -36,21 +35,6 @@ log = logging.getLogger(__name__)
 def _safe(name: str) -> str:
     """File-name-safe form of a representation or dataset name."""
     return re.sub(r"[^A-Za-z0-9_.+-]", "_", str(name))
-
-
-def write_text_atomic(text: str, path: str | Path) -> Path:
-    """Write ``text`` via a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
