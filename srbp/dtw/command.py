@@ -38,22 +38,19 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 
-def load_blocks(
-    blocks: list[list[Path]], scales: list[float] | None = None
-) -> tuple[list[str], list[np.ndarray], dict[str, str], str, str]:
-    """Load one or more feature sets and join them frame by frame.
+def load_block_arrays(
+    blocks: list[list[Path]],
+) -> tuple[list[str], list[list[np.ndarray]], dict[str, str], list[dict]]:
+    """Load one or more feature sets, unjoined.
 
-    Returns ``(ids, seqs, excluded, feature_set, params_digest)``: the ids present in every
-    block (sorted), their ``(T_i, K_1 + K_2 + ...)`` float64 sequences (block ``b`` multiplied by
-    ``scales[b]``), the excluded ids with reasons, the joined name (``"rp+srbp_limb"``) and a
-    digest of the blocks' digests and scales.
+    Returns ``(ids, per_block, excluded, metas)``: the ids present in every block (sorted),
+    ``per_block[b][i]`` the ``(T_i, K_b)`` float64 sequence of ``ids[i]`` in block ``b`` (equal
+    frame counts across blocks are checked), the excluded ids with reasons, and each block's
+    feature metadata (``feature_set``, ``params_digest``, ...).
     """
     from srbp.dtw.matrix import DTWInputError
     from srbp.dtw.store import feature_metadata, load_feature_sequences
 
-    scales = list(scales) if scales else [1.0] * len(blocks)
-    if len(scales) != len(blocks):
-        raise DTWInputError(f"{len(scales)} --scales for {len(blocks)} --features blocks")
     loaded = []
     metas = []
     excluded: dict[str, str] = {}
@@ -66,21 +63,49 @@ def load_blocks(
     for d, meta in zip(loaded, metas, strict=True):
         for sid in sorted(set(d) - set(common)):
             excluded.setdefault(sid, f"missing from another feature set than {meta['feature_set']}")
-    seqs = []
     for sid in common:
-        parts = [d[sid] for d in loaded]
-        lengths = {len(x) for x in parts}
-        if len(lengths) != 1:
+        if len({len(d[sid]) for d in loaded}) != 1:
             raise DTWInputError(f"sequence {sid!r}: feature sets have different frame counts")
+    per_block = [[d[sid] for sid in common] for d in loaded]
+    return common, per_block, excluded, metas
+
+
+def join_sequences(per_block: list[list[np.ndarray]], scales: list[float]) -> list[np.ndarray]:
+    """Frame-by-frame join of the blocks, block ``b`` multiplied by ``scales[b]``."""
+    seqs = []
+    for parts in zip(*per_block, strict=True):
         parts = [x * s if s != 1.0 else x for x, s in zip(parts, scales, strict=True)]
         seqs.append(parts[0] if len(parts) == 1 else np.hstack(parts))
+    return seqs
+
+
+def join_digest(metas: list[dict], scales: list[float]) -> str:
+    """Digest of the blocks' parameter digests and scales (a lone unscaled block: its own)."""
+    if len(metas) == 1 and list(scales) == [1.0]:
+        return metas[0]["params_digest"]
+    blob = json.dumps([[m["params_digest"] for m in metas], list(scales)]).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def load_blocks(
+    blocks: list[list[Path]], scales: list[float] | None = None
+) -> tuple[list[str], list[np.ndarray], dict[str, str], str, str]:
+    """Load one or more feature sets and join them frame by frame.
+
+    Returns ``(ids, seqs, excluded, feature_set, params_digest)``: the ids present in every
+    block (sorted), their ``(T_i, K_1 + K_2 + ...)`` float64 sequences (block ``b`` multiplied by
+    ``scales[b]``), the excluded ids with reasons, the joined name (``"rp+srbp_limb"``) and a
+    digest of the blocks' digests and scales.
+    """
+    from srbp.dtw.matrix import DTWInputError
+
+    scales = list(scales) if scales else [1.0] * len(blocks)
+    if len(scales) != len(blocks):
+        raise DTWInputError(f"{len(scales)} --scales for {len(blocks)} --features blocks")
+    common, per_block, excluded, metas = load_block_arrays(blocks)
+    seqs = join_sequences(per_block, scales)
     names = [m["feature_set"] for m in metas]
-    if len(blocks) == 1 and scales == [1.0]:
-        digest = metas[0]["params_digest"]
-    else:
-        blob = json.dumps([[m["params_digest"] for m in metas], scales]).encode()
-        digest = hashlib.sha256(blob).hexdigest()[:16]
-    return common, seqs, excluded, "+".join(names), digest
+    return common, seqs, excluded, "+".join(names), join_digest(metas, scales)
 
 
 def refresh_cache(matrix: Path, cache: Path) -> None:

@@ -24,7 +24,7 @@ or chosen per outer fold by leave-one-training-fold-out inner cross-validation o
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -226,14 +226,39 @@ def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
     return FoldResult(split.fold, split.test, pred, dec, C, record)
 
 
+def check_fold_problems(problem: Problem, fold_problems: Mapping[int, Problem]) -> None:
+    """Every outer fold has a problem over the same sequences, labels, groups and folds."""
+    for sp in fold_splits(problem.folds):
+        if sp.fold not in fold_problems:
+            raise ConfigError(f"no per-fold distance matrices for outer fold {sp.fold}")
+    for f, p in fold_problems.items():
+        same = (p.ids == problem.ids and p.classes == problem.classes
+                and np.array_equal(p.labels, problem.labels)
+                and np.array_equal(p.folds, problem.folds)
+                and np.array_equal(p.groups, problem.groups)
+                and len(p.matrices) == len(problem.matrices))
+        if not same:
+            raise ConfigError(f"the problem of fold {f} differs from the others beyond distances")
+
+
 def cross_validate(problem: Problem, name: str, C: float = 1.0,
-                   C_grid: Sequence[float] | None = None, C_select: str = "fixed") -> CVResult:
-    """Run classifier ``name`` over every outer fold of ``problem`` (see module docstring)."""
+                   C_grid: Sequence[float] | None = None, C_select: str = "fixed",
+                   fold_problems: Mapping[int, Problem] | None = None) -> CVResult:
+    """Run classifier ``name`` over every outer fold of ``problem`` (see module docstring).
+
+    ``fold_problems`` (optional): outer fold -> the problem whose distances are used for that
+    fold (every fit, the inner CV and the test distances), e.g. matrices whose per-frame block
+    weights were fitted on that fold's training sequences; ``problem`` then only supplies ids,
+    labels and folds (all must agree).
+    """
     if name not in CLASSIFIERS:
         raise ConfigError(f"unknown classifier {name!r}; choose from {', '.join(CLASSIFIERS)}")
+    if fold_problems is not None:
+        check_fold_problems(problem, fold_problems)
     results = []
     for sp in fold_splits(problem.folds, problem.ids):
-        fr = run_fold(name, problem, sp, C=C, C_grid=C_grid, C_select=C_select)
+        fold_problem = problem if fold_problems is None else fold_problems[sp.fold]
+        fr = run_fold(name, fold_problem, sp, C=C, C_grid=C_grid, C_select=C_select)
         log.info("%s fold %d: C=%s accuracy %.4f (%d test)", name, sp.fold, fr.C,
                  float(np.mean(fr.predicted == problem.label_codes()[sp.test])), len(sp.test))
         results.append(fr)
@@ -243,6 +268,8 @@ def cross_validate(problem: Problem, name: str, C: float = 1.0,
     folds = np.concatenate([np.full(len(f.test), f.fold) for f in results])
     summary = summarise_accuracy(folds, problem.labels[tested], pred)
     params: dict[str, Any] = {"classifier": name}
+    if fold_problems is not None:
+        params["distances"] = "per outer fold (fitted on that fold's training sequences)"
     if name in USES_C:
         params["C_select"] = C_select
         if C_select == "fixed":

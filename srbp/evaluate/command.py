@@ -3,6 +3,11 @@
 Outputs a predictions Parquet file (one row per tested sequence and classifier) and a metrics
 JSON file (per classifier: per-fold accuracy, mean of per-fold accuracies, pooled accuracy,
 C per fold; retrieval mAP and P@k; every parameter). Accuracies are fractions in 0..1.
+
+``--fold-matrices DIR`` (output of ``srbp dtw-folds``) replaces or complements ``--matrix``:
+test fold ``f`` is evaluated with ``DIR/fold<f>/`` only (every fitted statistic, the inner CV,
+the test distances and the retrieval queries of fold ``f``); further ``--matrix`` entries are
+joined to it in distance space.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ import json
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +29,7 @@ import pyarrow.parquet as pq
 from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import CLASSIFIERS, USES_C, CVResult, cross_validate
 from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
-from srbp.evaluate.retrieval import DEFAULT_KS, evaluate_retrieval
+from srbp.evaluate.retrieval import DEFAULT_KS, RetrievalResult, evaluate_retrieval
 from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import with_metadata, write_atomic
 
@@ -58,6 +63,16 @@ def read_matrix_long(path: str | Path) -> tuple[list[str], np.ndarray]:
     D = np.where(np.isnan(D), D.T, D)
     np.fill_diagonal(D, np.where(np.isnan(np.diag(D)), 0.0, np.diag(D)))
     return ids, D
+
+
+def fold_matrix_dirs(directory: str | Path, index: pd.DataFrame) -> dict[int, Path]:
+    """Outer fold -> ``directory/fold<f>`` for every non-null fold of ``index`` (all must exist)."""
+    folds = sorted({int(f) for f in index["fold"].dropna()})
+    out = {f: Path(directory) / f"fold{f}" for f in folds}
+    missing = [str(p) for p in out.values() if not p.exists()]
+    if missing:
+        raise ConfigError(f"--fold-matrices {directory}: missing {', '.join(missing)}")
+    return out
 
 
 def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
@@ -135,14 +150,52 @@ def classifier_metrics(res: CVResult) -> dict[str, Any]:
     return out
 
 
+def retrieval_per_fold(fold_problems: Mapping[int, Problem], ks: Sequence[int] = DEFAULT_KS
+                       ) -> RetrievalResult:
+    """Retrieval where a query of fold ``f`` is ranked with the distances of fold ``f``.
+
+    Queries without a fold use the smallest fold's distances. Candidates and relevance are
+    those of :func:`~srbp.evaluate.retrieval.evaluate_retrieval`.
+    """
+    folds = sorted(fold_problems)
+    first = fold_problems[folds[0]]
+    fold_of = dict(zip(first.ids, first.folds.tolist(), strict=True))
+    parts = []
+    for f in folds:
+        table = evaluate_retrieval(fold_problems[f], ks=ks).per_query
+        mine = table["sequence_id"].map(fold_of)
+        keep = (mine == f) | ((mine == NO_FOLD) & (f == folds[0]))
+        parts.append(table[keep.to_numpy()])
+    table = pd.concat(parts).sort_values("sequence_id", kind="stable").reset_index(drop=True)
+    ok = table["n_relevant"] > 0
+    return RetrievalResult(
+        per_query=table,
+        mean_ap=float(table.loc[ok, "ap"].mean()) if ok.any() else float("nan"),
+        precision={k: float(table.loc[ok, f"p@{k}"].mean()) if ok.any() else float("nan")
+                   for k in ks},
+        n_queries=int(ok.sum()),
+        n_without_relevant=int((~ok).sum()),
+    )
+
+
 def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
              C: float = 1.0, C_grid: Sequence[float] | None = None, C_select: str = "fixed",
-             ks: Sequence[int] = DEFAULT_KS) -> tuple[list[CVResult], dict[str, Any]]:
-    """Run every classifier and the retrieval; return results and the metrics dictionary."""
+             ks: Sequence[int] = DEFAULT_KS,
+             fold_problems: Mapping[int, Problem] | None = None,
+             ) -> tuple[list[CVResult], dict[str, Any]]:
+    """Run every classifier and the retrieval; return results and the metrics dictionary.
+
+    With ``fold_problems`` (outer fold -> problem), test fold ``f`` is classified with the
+    distances of ``fold_problems[f]`` only, and its queries are ranked with them.
+    """
     t0 = time.perf_counter()
-    results = [cross_validate(problem, c, C=C, C_grid=C_grid, C_select=C_select)
+    results = [cross_validate(problem, c, C=C, C_grid=C_grid, C_select=C_select,
+                              fold_problems=fold_problems)
                for c in classifiers]
-    retrieval = evaluate_retrieval(problem, ks=ks)
+    if fold_problems is None:
+        retrieval = evaluate_retrieval(problem, ks=ks)
+    else:
+        retrieval = retrieval_per_fold(fold_problems, ks=ks)
     no_fold = [problem.ids[i] for i in np.flatnonzero(problem.folds == NO_FOLD)]
     metrics: dict[str, Any] = {
         "kind": "evaluate_metrics",
@@ -166,6 +219,9 @@ def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
                            "training-training distance; one-vs-all; argmax",
             "nn1": "1-NN on sum_m d_m/sigma_m (single matrix: raw d); ties by sequence id",
             "retrieval_ks": list(ks),
+            "distances": "one set of matrices per outer fold (test fold f: every fit, the "
+                         "inner CV, the test distances and fold f's retrieval queries use "
+                         "fold f's matrices)" if fold_problems is not None else "shared",
         },
         "classifiers": {r.classifier: classifier_metrics(r) for r in results},
         "retrieval": retrieval.as_dict(),
@@ -189,8 +245,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "evaluate", help="cross-validated classification + retrieval of one representation")
     p.add_argument("--index", required=True, help="dataset index Parquet file")
-    p.add_argument("--matrix", nargs="+", required=True,
+    p.add_argument("--matrix", nargs="+", default=[],
                    help="DTW matrix file(s); several are joined into ONE representation")
+    p.add_argument("--fold-matrices", dest="fold_matrices", default=None,
+                   help="directory of per-fold matrices (srbp dtw-folds: DIR/fold<f>/); test "
+                        "fold f uses DIR/fold<f>/ for every fit and distance; --matrix "
+                        "entries, if any, are joined to it in distance space")
     p.add_argument("--name", required=True, help="representation name (e.g. jd, srbp_paper)")
     p.add_argument("--classifiers", nargs="+", default=["svm_linear"], choices=CLASSIFIERS)
     p.add_argument("--C", type=float, default=1.0, help="fixed SVM C (default 1.0)")
@@ -213,13 +273,30 @@ def run(args: argparse.Namespace) -> int:
     C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
     if C_select == "inner_cv" and not args.C_grid:
         raise ConfigError("--C-select inner_cv needs --C-grid")
+    if not args.matrix and not args.fold_matrices:
+        raise ConfigError("give --matrix and/or --fold-matrices")
     index = pq.read_table(args.index).to_pandas()
     mats = [read_matrix(p) for p in args.matrix]
-    problem = make_problem(index, mats)
+    fold_problems = None
+    matrices = [str(p) for p in args.matrix]
+    if args.fold_matrices:
+        fold_dirs = fold_matrix_dirs(args.fold_matrices, index)
+        fold_problems = {f: make_problem(index, [read_matrix(d), *mats])
+                         for f, d in fold_dirs.items()}
+        problem = fold_problems[min(fold_problems)]
+        matrices = [str(Path(args.fold_matrices) / "fold{f}"), *matrices]
+    else:
+        problem = make_problem(index, mats)
     results, metrics = evaluate(problem, args.name, args.classifiers, C=args.C,
-                                C_grid=args.C_grid, C_select=C_select, ks=args.ks)
+                                C_grid=args.C_grid, C_select=C_select, ks=args.ks,
+                                fold_problems=fold_problems)
     metrics["index"] = str(args.index)
-    metrics["matrices"] = [str(p) for p in args.matrix]
+    metrics["matrices"] = matrices
+    if args.fold_matrices:
+        metrics["fold_matrices"] = str(args.fold_matrices)
+        wfile = Path(args.fold_matrices) / "_weights.json"
+        if wfile.exists():
+            metrics["fold_weights"] = json.loads(wfile.read_text())
     metrics["step"] = args.step
     metrics["tags"] = dict(args.tag)
     table = predictions_table(problem, args.name, results)

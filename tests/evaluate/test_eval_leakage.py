@@ -99,3 +99,86 @@ def test_control_poisoning_training_rows_is_detected(toy):
         dirty = run_fold(name, poison(toy, victims), split)
         assert _fitted(clean.record) != _fitted(dirty.record)
         assert not np.allclose(clean.decision, dirty.decision)
+
+
+# --- per-fold matrices (srbp dtw-folds: block weights fitted on each fold's training set) ---
+
+
+def _fold_problems(tmp_path, rows, a, b, tag):
+    import pandas as pd
+
+    from srbp.dtw.foldwise import compute_fold_matrices
+    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.protocol import make_problem
+    from tests.dtw.conftest import write_features
+    from tests.dtw.test_foldwise import write_index
+
+    index = write_index(tmp_path / f"index_{tag}.parquet", rows)
+    fa = write_features(tmp_path / f"a_{tag}.parquet", a, "rp", "da")
+    fb = write_features(tmp_path / f"b_{tag}.parquet", b, "srbp_limb", "db")
+    summary = compute_fold_matrices(index, [[fa], [fb]], tmp_path / f"m_{tag}")
+    df = pd.DataFrame(rows)
+    probs = {int(f): make_problem(df, [read_matrix(tmp_path / f"m_{tag}" / f"fold{f}")])
+             for f in summary["folds"]}
+    return summary, probs
+
+
+def test_per_fold_matrices_poisoned_test_fold_changes_no_fit(tmp_path):
+    """Changing the test fold's features (and labels) changes neither that fold's block
+    weights nor any statistic fitted for it; the other folds' weights do change."""
+    from tests.dtw.test_foldwise import _poison, synthetic
+
+    rows, a, b = synthetic(n_groups=6)
+    clean_summary, clean = _fold_problems(tmp_path, rows, a, b, "clean")
+    for f in (1, 3):
+        victims = [r["sequence_id"] for r in rows if r["fold"] == f]
+        dirty_rows = [dict(r, label=CLASSES_SHIFT[r["label"]]) if r["fold"] == f else r
+                      for r in rows]
+        dirty_summary, dirty = _fold_problems(tmp_path, dirty_rows, _poison(a, victims, 1),
+                                              _poison(b, victims, 2), f"dirty{f}")
+        assert dirty_summary["folds"][str(f)]["weights"] == \
+            clean_summary["folds"][str(f)]["weights"]
+        for g in set(clean_summary["folds"]) - {str(f)}:
+            assert dirty_summary["folds"][g]["weights"] != clean_summary["folds"][g]["weights"]
+        split = next(s for s in fold_splits(clean[f].folds) if s.fold == f)
+        tr = np.ix_(split.train, split.train)
+        # equal up to float rounding of the blocked BLAS frame costs (the weights are exact)
+        np.testing.assert_allclose(clean[f].matrices[0][tr], dirty[f].matrices[0][tr],
+                                   rtol=1e-12, atol=0)
+        te = np.ix_(split.test, split.train)
+        assert not np.allclose(clean[f].matrices[0][te], dirty[f].matrices[0][te])  # poisoned
+        for name in CLASSIFIERS:
+            c = run_fold(name, clean[f], split, C_grid=GRID, C_select="inner_cv")
+            d = run_fold(name, dirty[f], split, C_grid=GRID, C_select="inner_cv")
+            assert c.C == d.C
+            fc, fd = _fitted(c.record), _fitted(d.record)
+            assert fc.keys() == fd.keys()
+            for k in fc:
+                assert fd[k] == pytest.approx(fc[k], rel=1e-9), (name, k)
+
+
+CLASSES_SHIFT = {"a": "b", "b": "c", "c": "a"}
+
+
+def test_fold_problems_equal_to_shared_problem_give_the_shared_results(toy):
+    from srbp.evaluate.classifiers import cross_validate
+    from srbp.evaluate.command import retrieval_per_fold
+    from srbp.evaluate.retrieval import evaluate_retrieval
+
+    folds = {sp.fold: toy for sp in fold_splits(toy.folds)}
+    for name in CLASSIFIERS:
+        shared = cross_validate(toy, name, C_grid=GRID, C_select="inner_cv")
+        per = cross_validate(toy, name, C_grid=GRID, C_select="inner_cv", fold_problems=folds)
+        assert shared.summary == per.summary
+    r1, r2 = evaluate_retrieval(toy), retrieval_per_fold(folds)
+    assert r1.as_dict() == r2.as_dict()
+    assert r2.n_queries + r2.n_without_relevant == toy.n
+
+
+def test_fold_problems_must_cover_every_fold(toy):
+    from srbp.errors import ConfigError
+    from srbp.evaluate.classifiers import cross_validate
+
+    folds = {sp.fold: toy for sp in fold_splits(toy.folds)[1:]}
+    with pytest.raises(ConfigError, match="no per-fold"):
+        cross_validate(toy, "nn1", fold_problems=folds)
