@@ -61,6 +61,9 @@ representations:
     features: [srbp_body]
   rp:
     features: [rp]
+  srbp_paper_trainweighted:  # the same join, block weights fitted per fold on training data
+    features: [rp, srbp_limb]
+    weights: train
 
 dtw:
   window: null           # Sakoe-Chiba window in frames (dtaidistance convention); null = none
@@ -75,6 +78,7 @@ evaluation:
   # representations joined in distance space (their standardised DTW-distance vectors)
   combinations:
     jd+srbp_paper: [jd, srbp_paper]
+    jd+srbp_paper_trainweighted: [jd, srbp_paper_trainweighted]
   # the rows of Table 1 (and the sweeps of C and window)
   main: [jd, srbp_paper, jd+srbp_paper]
 

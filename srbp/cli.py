@@ -23,6 +23,8 @@ log = logging.getLogger("srbp")
 STAGES: dict[str, tuple[str, str]] = {
     "features": ("srbp.features.command", "compute one feature set (rp, jd, srbp) of a group"),
     "dtw": ("srbp.dtw.command", "DTW distance matrix of a representation"),
+    "dtw-folds": ("srbp.dtw.folds_command",
+                  "DTW matrices per fold, block weights fitted on training folds"),
     "evaluate": ("srbp.evaluate.command", "cross-subject classification and retrieval"),
     "select": ("srbp.evaluate.select_command", "nested model selection across evaluations"),
     "report": ("srbp.report.command", "tables, figures and summary of the study"),

@@ -52,6 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--threads", type=_positive, default=1, help="threads")
     p.add_argument("--tile-size", type=_positive, default=256, help="sequences per tile side")
+    p.add_argument("--scheduler", default=None, help="distributed scheduler address (optional)")
     p.add_argument(
         "--previous",
         type=Path,
@@ -87,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         name=args.name,
         previous=args.previous,
         progress=not args.quiet,
+        scheduler=args.scheduler,
     )
     summary = {"out": str(args.out), **summary}
     if args.summary:

@@ -117,6 +117,7 @@ def compute_fold_matrices(
     name: str | None = None,
     previous: str | Path | None = None,
     progress: bool = False,
+    scheduler: Any = None,
 ) -> dict[str, Any]:
     """Write ``out_dir/fold<f>/`` (one DTW matrix dataset per outer fold) and ``_weights.json``.
 
@@ -169,6 +170,7 @@ def compute_fold_matrices(
             key,
             tile_size=tile_size,
             n_jobs=threads,
+            scheduler=scheduler,
             previous=prev,
             progress=progress,
         )

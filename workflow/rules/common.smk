@@ -134,6 +134,17 @@ def feature_dir(dataset, fset):
 DTW_WINDOW = config["dtw"].get("window")
 
 
+def is_foldwise(rep):
+    """A representation whose block weights are fitted per fold (one matrix per fold)."""
+    return REPRESENTATIONS[rep].get("weights", "fixed") == "train"
+
+
+def matrix_dir(dataset, rep, window=None):
+    """Output folder of a representation's matrix (per-fold matrices live under dtw_folds/)."""
+    stage = "dtw_folds" if is_foldwise(rep) else "dtw"
+    return f"{RESULTS}/{stage}/{dataset}/{matrix_name(rep, window)}"
+
+
 def matrix_name(rep, window=None):
     """Folder name of a matrix: the representation, plus `.w<window>` off the default window."""
     return rep if window in (None, DTW_WINDOW) else f"{rep}.w{window}"
@@ -213,11 +224,19 @@ def eval_inputs(wildcards):
     ev = EVALUATIONS[wildcards.evaluation]
     return {
         "index": f"{RESULTS}/index/{wildcards.dataset}.parquet",
-        "matrices": [
-            f"{RESULTS}/dtw/{wildcards.dataset}/{matrix_name(rep, ev.get('window'))}"
-            for rep in ev["reps"]
-        ],
+        "matrices": [matrix_dir(wildcards.dataset, rep, ev.get("window")) for rep in ev["reps"]],
     }
+
+
+def eval_matrix_args(wildcards, input):
+    """`--matrix` for shared matrices, `--fold-matrices` for a per-fold one."""
+    reps = EVALUATIONS[wildcards.evaluation]["reps"]
+    shared = [m for rep, m in zip(reps, input.matrices) if not is_foldwise(rep)]
+    folds = [m for rep, m in zip(reps, input.matrices) if is_foldwise(rep)]
+    if len(folds) > 1:
+        raise ValueError(f"{wildcards.evaluation}: at most one per-fold representation")
+    args = f"--matrix {' '.join(shared)}" if shared else ""
+    return args + (f" --fold-matrices {folds[0]}" if folds else "")
 
 
 def eval_options(wildcards):
@@ -252,7 +271,7 @@ def report_inputs(wildcards=None):
         "sweep": [eval_file(d, r, "metrics")
                   for d in DATASETS for r in STEP_SWEEP.values()],
         "fig3_index": f"{RESULTS}/index/{FIGURE3_DATASET}.parquet",
-        "fig3_matrices": [f"{RESULTS}/dtw/{FIGURE3_DATASET}/{r}" for r in FIGURE3_REPS],
+        "fig3_matrices": [matrix_dir(FIGURE3_DATASET, r) for r in FIGURE3_REPS],
         "fig3_features": [feature_dir(FIGURE3_DATASET, fs) for r in FIGURE3_REPS
                           for fs in REPRESENTATIONS[r]["features"]],
     }

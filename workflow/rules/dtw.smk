@@ -25,3 +25,30 @@ rule dtw:
         "srbp dtw {params.features} {params.options} --out {output} "
         "--cache {params.cache} --tile-size {params.tile} "
         "--threads {threads} {params.scheduler} > {log} 2>&1"
+
+
+rule dtw_folds:
+    # Representations with `weights: train`: one matrix per outer fold, each block weighted to
+    # equal variance on that fold's training sequences only.
+    input:
+        unpack(dtw_inputs),
+        index=f"{RESULTS}/index/{{dataset}}.parquet",
+    output:
+        directory(f"{RESULTS}/dtw_folds/{{dataset}}/{{matrix}}"),
+    params:
+        features=dtw_feature_args,
+        options=dtw_options,
+        tile=config["dtw"]["tile_size"],
+        scheduler=scheduler_arg(),
+        code=DTW_CODE,
+    threads: config["threads"]
+    log:
+        f"{RESULTS}/logs/dtw_folds/{{dataset}}/{{matrix}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/dtw_folds/{{dataset}}/{{matrix}}.tsv"
+    conda:
+        "../envs/srbp.yaml"
+    shell:
+        "srbp dtw-folds --index {input.index} {params.features} {params.options} "
+        "--out {output} --tile-size {params.tile} --threads {threads} {params.scheduler} "
+        "> {log} 2>&1"

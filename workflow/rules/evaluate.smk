@@ -8,6 +8,7 @@ rule evaluate:
         metrics=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/metrics.json",
         predictions=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/predictions.parquet",
     params:
+        matrices=eval_matrix_args,
         options=eval_options,
         code=EVAL_CODE,
     log:
@@ -17,7 +18,7 @@ rule evaluate:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp evaluate --index {input.index} --matrix {input.matrices} "
+        "srbp evaluate --index {input.index} {params.matrices} "
         "--name {wildcards.evaluation} {params.options} "
         "--out-predictions {output.predictions} --out-metrics {output.metrics} > {log} 2>&1"
 

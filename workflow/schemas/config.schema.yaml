@@ -105,6 +105,13 @@ properties:
           items:
             type: number
             exclusiveMinimum: 0
+        weights:
+          type: string
+          enum: [fixed, train]
+          default: fixed
+          description: >-
+            fixed = blocks joined with `scales`; train = per outer fold, each block weighted
+            to equal variance on the training folds only (one DTW matrix per fold)
       additionalProperties: false
   dtw:
     type: object
