@@ -25,8 +25,6 @@ import argparse
 import hashlib
 import json
 import logging
-import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -110,15 +108,9 @@ def load_blocks(
 
 def refresh_cache(matrix: Path, cache: Path) -> None:
     """Make ``cache`` a hard-linked copy of the finished matrix folder ``matrix``."""
-    tmp = cache.with_name(f"{cache.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copytree(matrix, tmp, copy_function=os.link)
-    old = cache.with_name(f"{cache.name}.old-{os.getpid()}")
-    if cache.exists():
-        os.replace(cache, old)
-    os.replace(tmp, cache)
-    shutil.rmtree(old, ignore_errors=True)
+    from srbp.io.atomic import link_tree
+
+    link_tree(matrix, cache)
 
 
 def _positive(text: str) -> int:

@@ -20,8 +20,6 @@ import argparse
 import hashlib
 import json
 import logging
-import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -85,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit status (errors raise :class:`SrbpError`)."""
     from srbp.features.extract import extract_groups
     from srbp.features.featuresets import FeatureSpec
+    from srbp.io.atomic import link_file
 
     if not logging.getLogger().handlers:
         logging.basicConfig(
@@ -110,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     for frames, out in zip(args.frames, args.out, strict=True):
         cached = _cache_entry(args, frames, out, name, spec) if args.cache else None
         if cached is not None and cached.exists():
-            _link(cached, Path(out))
+            link_file(cached, out)
             log.info("%s: reused %s", out, cached)
             summaries.append({"path": out, "reused": str(cached)})
         else:
@@ -124,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
             if cached is not None:
                 for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
                     old.unlink()
-                _link(Path(out), cached)
+                link_file(out, cached)
             summaries.append(result.to_dict())
     log.info("features %s: %d group(s) computed, %d reused", name, len(todo),
              len(summaries) - len(todo))
@@ -143,19 +142,6 @@ def _cache_entry(args: argparse.Namespace, frames: str, out: str, name: str, spe
     h = hashlib.sha256(Path(frames).read_bytes())
     h.update(json.dumps([name, params_digest(spec), args.cache_key, args.topology]).encode())
     return Path(args.cache) / f"{Path(out).stem}.{h.hexdigest()[:20]}.parquet"
-
-
-def _link(src, dst) -> None:
-    """Hard-link ``src`` to ``dst`` (atomically replacing it); copy across file systems."""
-    dst = Path(dst)
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = dst.with_name(f".{dst.name}.link-{os.getpid()}")
-    tmp.unlink(missing_ok=True)
-    try:
-        os.link(src, tmp)
-    except OSError:
-        shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
 
 
 def main(argv: list[str] | None = None) -> int:

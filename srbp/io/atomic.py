@@ -6,6 +6,7 @@ A failed or interrupted writer never leaves a half-written output under the targ
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -35,3 +36,42 @@ def write_text_atomic(text: str, path: str | Path) -> Path:
     with atomic_target(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
+
+
+def _link_or_copy(src: str | Path, dst: str | Path) -> None:
+    """Hard-link ``src`` as ``dst``; copy where links are impossible (other file system)."""
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copyfile(src, dst)
+
+
+def link_file(src: str | Path, dst: str | Path) -> Path:
+    """Make ``dst`` a hard link (or copy) of ``src``, atomically replacing an older ``dst``."""
+    with atomic_target(dst) as tmp:
+        tmp.unlink()
+        _link_or_copy(src, tmp)
+    return Path(dst)
+
+
+def link_tree(src: str | Path, dst: str | Path) -> Path:
+    """Make folder ``dst`` a hard-linked (or copied) replica of folder ``src``, swapped in whole.
+
+    Readers see either the old ``dst`` or the new one, never a mixture.
+    """
+    src, dst = Path(src), Path(dst)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dst.name}.", dir=dst.parent))
+    try:
+        shutil.copytree(src, tmp, copy_function=_link_or_copy, dirs_exist_ok=True)
+        old = None
+        if dst.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.old.", dir=dst.parent))
+            os.replace(dst, old)
+        os.replace(tmp, dst)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+    return dst

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -55,8 +56,6 @@ def test_cli_joined_matrix_and_cache_reuse(tmp_path: Path, capsys) -> None:
     joined = [np.hstack([a[s], b[s]]) for s in ids]
     np.testing.assert_allclose(D, distance_matrix(joined), rtol=1e-9)
     # Snakemake deletes the output before rerunning: the cache still serves the old pairs
-    import shutil
-
     shutil.rmtree(out)
     assert cli.main(args) == 0
     second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

@@ -1,0 +1,48 @@
+"""Atomic writing and linked replicas."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from srbp.io.atomic import atomic_target, link_file, link_tree, write_text_atomic
+
+
+def test_failed_writer_leaves_nothing(tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "out.txt"
+    with pytest.raises(RuntimeError), atomic_target(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("boom")
+    assert not target.exists()
+    assert list(target.parent.iterdir()) == []
+
+
+def test_write_replaces_whole_file(tmp_path: Path) -> None:
+    target = write_text_atomic("one\n", tmp_path / "a.txt")
+    write_text_atomic("two\n", target)
+    assert target.read_text() == "two\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_link_file_shares_the_inode_and_replaces(tmp_path: Path) -> None:
+    src = write_text_atomic("data", tmp_path / "src.txt")
+    dst = write_text_atomic("old", tmp_path / "c" / "dst.txt")
+    link_file(src, dst)
+    assert dst.read_text() == "data" and dst.stat().st_ino == src.stat().st_ino
+    src.unlink()  # the replica survives the deletion of its source (Snakemake deletes outputs)
+    assert dst.read_text() == "data"
+
+
+def test_link_tree_swaps_the_whole_folder(tmp_path: Path) -> None:
+    src = tmp_path / "m"
+    (src / "x").mkdir(parents=True)
+    write_text_atomic("1", src / "a.parquet")
+    write_text_atomic("2", src / "x" / "b.parquet")
+    cache = tmp_path / "cache" / "m"
+    write_text_atomic("stale", cache / "old.parquet")
+    link_tree(src, cache)
+    assert sorted(p.relative_to(cache).as_posix() for p in cache.rglob("*.parquet")) == [
+        "a.parquet", "x/b.parquet",
+    ]
+    assert sorted(p.name for p in cache.parent.iterdir()) == ["m"]
