@@ -242,12 +242,13 @@ def compute_matrix_dataset(
         raise ValueError(f"tile_size must be >= 1, got {tile_size}")
     if len(set(ids)) != len(ids) or len(ids) != len(seqs):
         raise ValueError("ids must be unique and match seqs one to one")
-    out = Path(out)
+    # absolute: tasks may run in worker processes with another working directory
+    out = Path(out).absolute()
     staging = out.with_name(out.name + ".partial")
     staging.mkdir(parents=True, exist_ok=True)
     meta = {"kind": "dtw_distance_matrix", **key.as_dict(), "layout": "long, both halves"}
 
-    prev_path = Path(previous) if previous is not None else None
+    prev_path = Path(previous).absolute() if previous is not None else None
     reuse_ids, note = _reusable(prev_path, key, ids)
     reuse_set = set(reuse_ids)
     order = sorted(reuse_set) + sorted(i for i in ids if i not in reuse_set)

@@ -38,3 +38,9 @@ rule select:
         "../envs/srbp.yaml"
     shell:
         "srbp select --metrics {input} --out {output} > {log} 2>&1"
+
+
+rule eval_all:
+    # Target: every evaluation of every dataset (without the report).
+    input:
+        [eval_file(d, e, "metrics") for d in DATASETS for e in EVALUATIONS],
