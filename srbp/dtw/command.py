@@ -113,15 +113,16 @@ def refresh_cache(matrix: Path, cache: Path) -> None:
     link_tree(matrix, cache)
 
 
-def _positive(text: str) -> int:
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
     v = int(text)
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
     return v
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``srbp dtw``."""
+def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset") -> None:
+    """The options ``srbp dtw`` and ``srbp dtw-folds`` share (features, window, threads, ...)."""
     p.add_argument(
         "--features",
         nargs="+",
@@ -131,6 +132,31 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="feature Parquet files of one feature set (one per capture group); repeat the "
         "option to join several feature sets frame by frame",
     )
+    p.add_argument("--name", default=None, help="name of the (joined) representation")
+    p.add_argument("--out", required=True, type=Path, help=f"{what} directory to write")
+    p.add_argument(
+        "--window",
+        type=positive_int,
+        default=None,
+        help="Sakoe-Chiba window in frames, dtaidistance convention (1 = diagonal only; "
+        "= tslearn sakoe_chiba_radius + 1); default: no band",
+    )
+    p.add_argument("--threads", type=positive_int, default=1, help="threads (local scheduler)")
+    p.add_argument("--tile-size", type=positive_int, default=256, help="sequences per tile side")
+    p.add_argument("--scheduler", default=None, help="distributed scheduler address (optional)")
+    p.add_argument(
+        "--previous",
+        type=Path,
+        default=None,
+        help=f"earlier {what} whose distances are reused when keyed the same",
+    )
+    p.add_argument("--summary", type=Path, default=None, help="also write a JSON summary here")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``srbp dtw``."""
+    add_common_arguments(p)
     p.add_argument(
         "--scales",
         nargs="+",
@@ -138,32 +164,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="one factor per --features block, multiplying its values before DTW (default 1)",
     )
-    p.add_argument("--name", default=None, help="name of the (joined) representation")
-    p.add_argument("--out", required=True, type=Path, help="matrix dataset directory to write")
-    p.add_argument(
-        "--window",
-        type=_positive,
-        default=None,
-        help="Sakoe-Chiba window in frames, dtaidistance convention (1 = diagonal only; "
-        "= tslearn sakoe_chiba_radius + 1); default: no band",
-    )
-    p.add_argument("--threads", type=_positive, default=1, help="threads (local scheduler)")
-    p.add_argument("--tile-size", type=_positive, default=256, help="sequences per tile side")
-    p.add_argument("--scheduler", default=None, help="distributed scheduler address (optional)")
-    p.add_argument(
-        "--previous",
-        type=Path,
-        default=None,
-        help="earlier matrix dataset whose distances are reused when keyed the same",
-    )
     p.add_argument(
         "--cache",
         type=Path,
         default=None,
         help="folder keeping a reusable copy of the matrix across runs (implies --previous)",
     )
-    p.add_argument("--summary", type=Path, default=None, help="also write a JSON summary here")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

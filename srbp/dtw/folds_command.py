@@ -24,43 +24,12 @@ from pathlib import Path
 log = logging.getLogger(__name__)
 
 
-def _positive(text: str) -> int:
-    v = int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``srbp dtw-folds``."""
+    """The options of ``srbp dtw-folds``: those of ``srbp dtw`` without scales and cache."""
+    from srbp.dtw.command import add_common_arguments
+
     p.add_argument("--index", required=True, type=Path, help="dataset index Parquet (folds)")
-    p.add_argument(
-        "--features",
-        nargs="+",
-        action="append",
-        required=True,
-        type=Path,
-        help="feature Parquet files of one feature set (one block); repeat per block",
-    )
-    p.add_argument("--name", default=None, help="representation name (default: joined names)")
-    p.add_argument("--out", required=True, type=Path, help="output directory (fold<f>/ ...)")
-    p.add_argument(
-        "--window",
-        type=_positive,
-        default=None,
-        help="Sakoe-Chiba window in frames (dtaidistance convention); default: no band",
-    )
-    p.add_argument("--threads", type=_positive, default=1, help="threads")
-    p.add_argument("--tile-size", type=_positive, default=256, help="sequences per tile side")
-    p.add_argument("--scheduler", default=None, help="distributed scheduler address (optional)")
-    p.add_argument(
-        "--previous",
-        type=Path,
-        default=None,
-        help="earlier output directory whose fold matrices are reused when keyed the same",
-    )
-    p.add_argument("--summary", type=Path, default=None, help="also write the JSON summary here")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_common_arguments(p, what="per-fold output (fold<f>/ ...)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

@@ -167,15 +167,7 @@ def retrieval_per_fold(fold_problems: Mapping[int, Problem], ks: Sequence[int] =
         keep = (mine == f) | ((mine == NO_FOLD) & (f == folds[0]))
         parts.append(table[keep.to_numpy()])
     table = pd.concat(parts).sort_values("sequence_id", kind="stable").reset_index(drop=True)
-    ok = table["n_relevant"] > 0
-    return RetrievalResult(
-        per_query=table,
-        mean_ap=float(table.loc[ok, "ap"].mean()) if ok.any() else float("nan"),
-        precision={k: float(table.loc[ok, f"p@{k}"].mean()) if ok.any() else float("nan")
-                   for k in ks},
-        n_queries=int(ok.sum()),
-        n_without_relevant=int((~ok).sum()),
-    )
+    return RetrievalResult.from_table(table, ks)
 
 
 def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],

@@ -58,6 +58,23 @@ class RetrievalResult:
     n_queries: int
     n_without_relevant: int
 
+    @classmethod
+    def from_table(cls, table: pd.DataFrame, ks: Sequence[int]) -> RetrievalResult:
+        """Summarise a per-query table (``n_relevant, ap, p@<k>`` columns): means over the
+        queries with at least one relevant candidate."""
+        ok = table["n_relevant"] > 0
+
+        def mean(col: str) -> float:
+            return float(table.loc[ok, col].mean()) if ok.any() else float("nan")
+
+        return cls(
+            per_query=table,
+            mean_ap=mean("ap"),
+            precision={k: mean(f"p@{k}") for k in ks},
+            n_queries=int(ok.sum()),
+            n_without_relevant=int((~ok).sum()),
+        )
+
     def as_dict(self) -> dict:
         """JSON-ready summary: ``mAP``, ``P@k``, counts and the rules used."""
         out = {"mAP": self.mean_ap}
@@ -99,13 +116,4 @@ def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> Retr
                "top1": ids[order[0]] if len(order) else None}
         row.update({f"p@{k}": precision_at_k(rel, k) for k in ks})
         rows.append(row)
-    table = pd.DataFrame(rows)
-    ok = table["n_relevant"] > 0
-    return RetrievalResult(
-        per_query=table,
-        mean_ap=float(table.loc[ok, "ap"].mean()) if ok.any() else float("nan"),
-        precision={k: float(table.loc[ok, f"p@{k}"].mean()) if ok.any() else float("nan")
-                   for k in ks},
-        n_queries=int(ok.sum()),
-        n_without_relevant=int((~ok).sum()),
-    )
+    return RetrievalResult.from_table(pd.DataFrame(rows), ks)
