@@ -28,6 +28,9 @@ def _log_json(path: Path) -> dict:
 def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> None:
     workflow.configure(**SMALL)
     workflow.run()
+    run_log = "".join(p.read_text() for p in workflow.path(".snakemake/log").glob("*.log"))
+    assert "this run uses the embedded synthetic dataset only" in run_log
+    assert "to add SBU, download its release and set datasets.sbu.root" in run_log
     res = workflow.path("results")
     report = res / "report"
     for name in ("summary.md", "table1.md", "table1.csv", "predictions.parquet",

@@ -3,7 +3,6 @@
 
 import hashlib
 import json
-import logging
 import os
 from pathlib import Path
 
@@ -11,7 +10,8 @@ from srbp.datasets.registry import DatasetSpec
 
 RESULTS = config["results"]
 REPO = Path(workflow.basedir)
-LOG = logging.getLogger("srbp.workflow")
+# Snakemake's own logger: these messages also go to the run's log in .snakemake/log/
+from snakemake.logging import logger as LOG
 
 
 def _active_datasets():
@@ -34,15 +34,16 @@ DATASETS, _SKIPPED = _active_datasets()
 GROUPS = {name: spec.groups() for name, spec in DATASETS.items()}
 
 for _name, _root in _SKIPPED:
+    _why = f"folder {_root!r} does not exist" if _root else f"datasets.{_name}.root is not set"
     LOG.warning(
-        "dataset %r is not used: %s. To add it, download the SBU Kinect Interaction release "
-        "and set datasets.%s.root in config/config.yaml (or pass --config with it).",
-        _name,
-        f"folder {_root!r} does not exist" if _root else "datasets.%s.root is not set" % _name,
-        _name,
+        f"dataset {_name!r} is not used: {_why}. To add it, download the SBU Kinect "
+        f"Interaction release and set datasets.{_name}.root in config/config.yaml (see README)."
     )
 if set(DATASETS) == {"synthetic"}:
-    LOG.warning("this run uses the embedded synthetic dataset only (no real data configured)")
+    LOG.warning(
+        "this run uses the embedded synthetic dataset only (no real data configured); to add "
+        "SBU, download its release and set datasets.sbu.root in config/config.yaml (see README)"
+    )
 if not DATASETS:
     raise ValueError("no dataset is enabled in the configuration")
 
