@@ -130,6 +130,16 @@ def build_parser(
     return parser, handlers
 
 
+def _describe_os_error(exc: OSError) -> str:
+    """``<file>: <what is wrong>`` for an OSError (pyarrow's carry only the path)."""
+    name = exc.filename or (exc.args[0] if exc.args else "")
+    if isinstance(exc, FileNotFoundError):
+        return f"{name}: no such file or folder"
+    if isinstance(exc, PermissionError):
+        return f"{name}: permission denied"
+    return f"{name}: {exc.strerror or exc}" if exc.filename else str(exc)
+
+
 def _command_of(argv: list[str]) -> str | None:
     """The subcommand named in ``argv`` (the first word that is not an option)."""
     return next((a for a in argv if not a.startswith("-")), None)
@@ -153,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"srbp {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # a missing or unreadable file named on the command line
-        print(f"srbp {args.command}: error: {exc}", file=sys.stderr)
+        print(f"srbp {args.command}: error: {_describe_os_error(exc)}", file=sys.stderr)
         return 2
 
 

@@ -85,3 +85,13 @@ def test_stage_help_lists_its_options() -> None:
     for stage, option in (("features", "--frames"), ("dtw", "--features")):
         out = _run(stage, "--help")
         assert out.returncode == 0 and option in out.stdout
+
+
+def test_missing_input_file_is_one_clear_line(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.parquet"
+    res = _run("evaluate", "--index", str(missing), "--matrix", str(tmp_path), "--name", "x",
+               "--out-predictions", str(tmp_path / "p.parquet"),
+               "--out-metrics", str(tmp_path / "m.json"))
+    assert res.returncode == 2
+    assert f"{missing}: no such file or folder" in res.stderr
+    assert "Traceback" not in res.stderr
