@@ -118,7 +118,7 @@ def subprocess_jobs(frames: list[Path], out: Path, parallel: int = 2) -> float:
         [
             sys.executable,
             "-m",
-            "srbp.features.command",
+            "srbp.cli",
             "features",
             "--frames",
             str(p),

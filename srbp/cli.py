@@ -51,9 +51,9 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
 
     summary = ingest_group(_spec(args), args.group, args.out, topology=args.topology)
     if args.summary:
-        from srbp.io.atomic import write_text_atomic
+        from srbp.io.atomic import write_json_atomic
 
-        write_text_atomic(json.dumps(summary, indent=2) + "\n", args.summary)
+        write_json_atomic(summary, args.summary)
     print(json.dumps(summary))
     return 0
 

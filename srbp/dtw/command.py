@@ -16,7 +16,6 @@ more than once, e.g. the paper's pose representation RP + SRBP limb::
 the next run: Snakemake deletes a job's declared outputs before it runs, so the reusable copy
 must live outside them.
 
-Also runnable as ``python -m srbp.dtw.command ...``.
 """
 
 from __future__ import annotations
@@ -25,7 +24,6 @@ import argparse
 import hashlib
 import json
 import logging
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -221,20 +219,8 @@ def run(args: argparse.Namespace) -> int:
         "reuse": res.reuse_note,
     }
     if args.summary:
-        from srbp.io.atomic import write_text_atomic
+        from srbp.io.atomic import write_json_atomic
 
-        write_text_atomic(json.dumps(summary, indent=2) + "\n", args.summary)
+        write_json_atomic(summary, args.summary)
     print(json.dumps(summary))
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry point (``python -m srbp.dtw.command``)."""
-    parser = argparse.ArgumentParser(prog="srbp dtw", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    logging.basicConfig(level=logging.INFO, stream=sys.stderr)
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import sys
 from pathlib import Path
 
 log = logging.getLogger(__name__)
@@ -61,20 +60,8 @@ def run(args: argparse.Namespace) -> int:
     )
     summary = {"out": str(args.out), **summary}
     if args.summary:
-        from srbp.io.atomic import write_text_atomic
+        from srbp.io.atomic import write_json_atomic
 
-        write_text_atomic(json.dumps(summary, indent=2) + "\n", args.summary)
+        write_json_atomic(summary, args.summary)
     print(json.dumps(summary))
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry point (``python -m srbp.dtw.folds_command``)."""
-    parser = argparse.ArgumentParser(prog="srbp dtw-folds", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    logging.basicConfig(level=logging.INFO, stream=sys.stderr)
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

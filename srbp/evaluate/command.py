@@ -30,7 +30,7 @@ from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import CLASSIFIERS, USES_C, CVResult, cross_validate
 from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
 from srbp.evaluate.retrieval import DEFAULT_KS, RetrievalResult, evaluate_retrieval
-from srbp.io.atomic import write_text_atomic
+from srbp.io.atomic import write_json_atomic as write_json
 from srbp.io.parquet import with_metadata, write_atomic
 
 log = logging.getLogger(__name__)
@@ -124,7 +124,7 @@ def _finite(x: Any) -> Any:
 
 def write_json_atomic(obj: Any, path: str | Path) -> Path:
     """Write ``obj`` as indented JSON (non-finite floats as null) atomically."""
-    return write_text_atomic(json.dumps(_finite(obj), indent=2, sort_keys=False) + "\n", path)
+    return write_json(_finite(obj), path)
 
 
 def classifier_metrics(res: CVResult) -> dict[str, Any]:

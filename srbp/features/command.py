@@ -128,10 +128,9 @@ def run(args: argparse.Namespace) -> int:
     log.info("features %s: %d group(s) computed, %d reused", name, len(todo),
              len(summaries) - len(todo))
     if args.summary:
-        from srbp.io.atomic import write_text_atomic
+        from srbp.io.atomic import write_json_atomic
 
-        body = summaries[0] if len(summaries) == 1 else summaries
-        write_text_atomic(json.dumps(body, indent=2) + "\n", args.summary)
+        write_json_atomic(summaries[0] if len(summaries) == 1 else summaries, args.summary)
     return 0
 
 
@@ -142,21 +141,3 @@ def _cache_entry(args: argparse.Namespace, frames: str, out: str, name: str, spe
     h = hashlib.sha256(Path(frames).read_bytes())
     h.update(json.dumps([name, params_digest(spec), args.cache_key, args.topology]).encode())
     return Path(args.cache) / f"{Path(out).stem}.{h.hexdigest()[:20]}.parquet"
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m srbp.features.command ...``) until the CLI wires it."""
-    from srbp.errors import SrbpError
-
-    parser = argparse.ArgumentParser(prog="srbp")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return run(args)
-    except SrbpError as exc:
-        print(f"srbp {NAME}: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -38,6 +38,13 @@ def write_text_atomic(text: str, path: str | Path) -> Path:
     return Path(path)
 
 
+def write_json_atomic(obj: object, path: str | Path) -> Path:
+    """Write ``obj`` as indented JSON (key order kept) atomically; returns ``path``."""
+    import json
+
+    return write_text_atomic(json.dumps(obj, indent=2) + "\n", path)
+
+
 def _link_or_copy(src: str | Path, dst: str | Path) -> None:
     """Hard-link ``src`` as ``dst``; copy where links are impossible (other file system)."""
     try:

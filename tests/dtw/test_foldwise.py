@@ -11,7 +11,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from srbp import cli
-from srbp.dtw import distance_matrix, folds_command
+from srbp.dtw import distance_matrix
 from srbp.dtw.foldwise import compute_fold_matrices, fold_weights, read_weights
 from srbp.dtw.matrix import DTWInputError
 from srbp.dtw.store import read_manifest, read_matrix
@@ -160,7 +160,7 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
         "--summary",
         str(tmp_path / "s.json"),
     ]
-    assert folds_command.main(args) == 0
+    assert cli.main(["dtw-folds", *args]) == 0
     first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert first["feature_set"] == "paper_tw" and first["sequences"] == len(a)
     assert first["blocks"] == ["rp", "srbp_limb"] and first["block_columns"] == [4, 2]
@@ -177,7 +177,8 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
     assert all(v["evaluations"] == n * (n - 1) // 2 for v in first["folds"].values())
     # a rerun against the previous output reuses every distance
     out2 = tmp_path / "m2"
-    assert folds_command.main([*args[:7], str(out2), *args[8:], "--previous", str(out)]) == 0
+    rerun = [*args[:7], str(out2), *args[8:], "--previous", str(out)]
+    assert cli.main(["dtw-folds", *rerun]) == 0
     second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert all(v["evaluations"] == 0 for v in second["folds"].values())
     for f in range(1, 6):

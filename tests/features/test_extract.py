@@ -8,8 +8,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from srbp.cli import main
 from srbp.features import joint_distances, srbp
-from srbp.features.command import main, register, run
+from srbp.features.command import register, run
 from srbp.features.extract import extract_group
 from srbp.features.featuresets import params_digest
 from srbp.frames import write_frames
