@@ -47,24 +47,6 @@ PREDICTION_DOCS: dict[str, str] = {
 }
 
 
-def read_matrix_long(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """Minimal reader of a long-form matrix (``query_id, reference_id, distance``).
-
-    Missing (i, j) entries are taken from (j, i); a missing diagonal is 0. Fallback for when
-    :mod:`srbp.dtw.store` is not installed.
-    """
-    t = pq.read_table(path, columns=["query_id", "reference_id", "distance"]).to_pandas()
-    ids = sorted(set(t["query_id"].astype(str)) | set(t["reference_id"].astype(str)))
-    pos = {s: i for i, s in enumerate(ids)}
-    D = np.full((len(ids), len(ids)), np.nan)
-    qi = t["query_id"].astype(str).map(pos).to_numpy()
-    ri = t["reference_id"].astype(str).map(pos).to_numpy()
-    D[qi, ri] = t["distance"].to_numpy(dtype=np.float64)
-    D = np.where(np.isnan(D), D.T, D)
-    np.fill_diagonal(D, np.where(np.isnan(np.diag(D)), 0.0, np.diag(D)))
-    return ids, D
-
-
 def fold_matrix_dirs(directory: str | Path, index: pd.DataFrame) -> dict[int, Path]:
     """Outer fold -> ``directory/fold<f>`` for every non-null fold of ``index`` (all must exist)."""
     folds = sorted({int(f) for f in index["fold"].dropna()})
@@ -76,11 +58,9 @@ def fold_matrix_dirs(directory: str | Path, index: pd.DataFrame) -> dict[int, Pa
 
 
 def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """``(ids, D)`` through :func:`srbp.dtw.store.read_matrix`, else the long-form fallback."""
-    try:
-        from srbp.dtw.store import read_matrix as store_read
-    except ModuleNotFoundError:
-        return read_matrix_long(path)
+    """``(ids, D)`` of a stored matrix (:func:`srbp.dtw.store.read_matrix`), float64."""
+    from srbp.dtw.store import read_matrix as store_read
+
     ids, D = store_read(path)
     return [str(s) for s in ids], np.asarray(D, dtype=np.float64)
 

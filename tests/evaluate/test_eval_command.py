@@ -50,14 +50,14 @@ def files(tmp_path, make_clustered):
     return tmp_path, index, m1, m2
 
 
-def test_long_matrix_fallback_reader(files):
+def test_matrix_reader_sorts_ids(files, make_clustered):
     _tmp, index, m1, _ = files
-    ids, D = command.read_matrix_long(m1)
+    ids, D = command.read_matrix(m1)
     assert ids == sorted(index["sequence_id"])
     np.testing.assert_allclose(D, D.T)
-    ids2, D2 = command.read_matrix(m1)
-    assert ids2 == ids
-    np.testing.assert_allclose(D2, D)
+    _, D1 = make_clustered(n_groups=10, spread=1.5, seed=0)  # as written, in index order
+    order = np.argsort(np.array(index["sequence_id"], dtype=object))
+    np.testing.assert_allclose(D, D1[np.ix_(order, order)])
 
 
 def test_evaluate_cli_writes_predictions_and_metrics(files):
