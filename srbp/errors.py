@@ -29,3 +29,7 @@ class TopologyError(SrbpError):
 
 class ConfigError(SrbpError):
     """The configuration names something that does not exist or does not fit."""
+
+
+class DTWInputError(SrbpError, ValueError):
+    """Bad DTW input (NaN, empty or mis-shaped sequence, bad window); names the sequence."""

@@ -8,9 +8,27 @@ Public API:
   a Parquet dataset (:mod:`srbp.dtw.store`), with incremental reuse of stored distances.
 
 ``DTW_CODE_VERSION`` keys stored distances: bump it whenever the kernel's results change.
+
+The names are resolved on first use, so that readers of stored matrices
+(:mod:`srbp.dtw.store`, used by ``srbp evaluate`` and ``srbp report``) do not load numba.
 """
 
-from srbp.dtw.kernel import DTW_CODE_VERSION
-from srbp.dtw.matrix import DTWStats, cross_distances, distance_matrix
+from __future__ import annotations
 
-__all__ = ["DTW_CODE_VERSION", "DTWStats", "cross_distances", "distance_matrix"]
+import importlib
+from typing import Any
+
+_LAZY = {
+    "DTW_CODE_VERSION": "srbp.dtw.kernel",
+    "DTWStats": "srbp.dtw.matrix",
+    "cross_distances": "srbp.dtw.matrix",
+    "distance_matrix": "srbp.dtw.matrix",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'srbp.dtw' has no attribute {name!r}")

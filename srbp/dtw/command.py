@@ -44,8 +44,8 @@ def load_block_arrays(
     frame counts across blocks are checked), the excluded ids with reasons, and each block's
     feature metadata (``feature_set``, ``params_digest``, ...).
     """
-    from srbp.dtw.matrix import DTWInputError
     from srbp.dtw.store import feature_metadata, load_feature_sequences
+    from srbp.errors import DTWInputError
 
     loaded = []
     metas = []
@@ -93,7 +93,7 @@ def load_blocks(
     ``scales[b]``), the excluded ids with reasons, the joined name (``"rp+srbp_limb"``) and a
     digest of the blocks' digests and scales.
     """
-    from srbp.dtw.matrix import DTWInputError
+    from srbp.errors import DTWInputError
 
     scales = list(scales) if scales else [1.0] * len(blocks)
     if len(scales) != len(blocks):

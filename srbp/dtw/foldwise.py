@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from srbp.dtw.matrix import DTWInputError
+from srbp.errors import DTWInputError
 
 log = logging.getLogger(__name__)
 

@@ -19,16 +19,12 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from srbp.dtw.kernel import cancellation_kappa, dtw_pairs_block
-from srbp.errors import SrbpError
+from srbp.errors import DTWInputError
 
 #: Frames per block on the query side and on the reference side of one BLAS product
 #: (the product block is at most ``BLOCK_Q_FRAMES * BLOCK_R_FRAMES * 8`` bytes = 16 MiB).
 BLOCK_Q_FRAMES = 512
 BLOCK_R_FRAMES = 4096
-
-
-class DTWInputError(SrbpError, ValueError):
-    """Bad DTW input (NaN, empty or mis-shaped sequence, bad window); names the sequence."""
 
 
 @dataclass

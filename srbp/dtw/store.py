@@ -27,17 +27,19 @@ import json
 import logging
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from srbp.dtw.matrix import DTWInputError
+from srbp.errors import DTWInputError
 from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
+
+if TYPE_CHECKING:
+    import pandas
 
 log = logging.getLogger(__name__)
 
@@ -117,14 +119,14 @@ def part_files(path: str | Path) -> list[Path]:
     return sorted(Path(path).glob("*.parquet"))
 
 
-def read_long(path: str | Path) -> pd.DataFrame:
+def read_long(path: str | Path) -> pandas.DataFrame:
     """All rows of a matrix dataset as a DataFrame ``query_id, reference_id, distance``
     (both orientations of every pair plus the zero diagonal, see the module docstring)."""
     files = part_files(path)
     if not files:
         raise FileNotFoundError(f"{path}: no Parquet part files")
     tables = [pq.read_table(f, schema=SCHEMA) for f in files]
-    return pa.concat_tables(tables).to_pandas()
+    return pa.concat_tables(tables).to_pandas()  # needs pandas; the DTW jobs never load it
 
 
 def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
@@ -145,12 +147,12 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
             col = pq.read_table(f, columns=["query_id"]).column(0)
             seen.update(pc.unique(col).to_pylist())
         ids = sorted(seen)
-    index = pd.Index(ids)
+    value_set = pa.array(ids, pa.string())
     D = np.full((len(ids), len(ids)), np.nan)
     for f in files:
         t = pq.read_table(f, schema=SCHEMA)
-        qi = index.get_indexer(t.column("query_id").to_numpy(zero_copy_only=False))
-        ri = index.get_indexer(t.column("reference_id").to_numpy(zero_copy_only=False))
+        qi = pc.index_in(t.column("query_id"), value_set=value_set).fill_null(-1).to_numpy()
+        ri = pc.index_in(t.column("reference_id"), value_set=value_set).fill_null(-1).to_numpy()
         keep = (qi >= 0) & (ri >= 0)
         D[qi[keep], ri[keep]] = t.column("distance").to_numpy()[keep]
     if np.isnan(D).any():
@@ -217,7 +219,8 @@ def load_feature_sequences(
     feature_cols: list[str] | None = None
     parts: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for p in paths:
-        t = pq.read_table(p)
+        with pq.ParquetFile(p) as pf:  # not read_table: that loads pyarrow.dataset + pandas
+            t = pf.read()
         cols = [c for c in t.column_names if c not in ("sequence_id", "frame")]
         if "sequence_id" not in t.column_names or "frame" not in t.column_names:
             raise DTWInputError(f"{p}: needs columns sequence_id and frame")

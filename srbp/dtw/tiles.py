@@ -41,6 +41,7 @@ from srbp.dtw.store import (
     write_manifest,
     write_part,
 )
+from srbp.parallel import local_get
 
 
 @dataclass(frozen=True)
@@ -330,7 +331,8 @@ def compute_matrix_dataset(
             _run_distributed(tasks, scheduler, on_tile)
         else:
             with threadpool_limits(limits=1, user_api="blas"), _TileCallback(on_tile):
-                dask.compute(*tasks, scheduler="threads", num_workers=min(n_jobs, len(todo)))
+                dask.compute(*tasks, scheduler=local_get("threads"),
+                             num_workers=min(n_jobs, len(todo)))
     result.pairs_computed = total_pairs
 
     write_manifest(

@@ -2,18 +2,31 @@
 
 :mod:`.protocol` (fold splits, training-only statistics, accuracy summaries),
 :mod:`.classifiers` (``svm_linear``, ``nn1``, ``svm_rbf_dtw``), :mod:`.retrieval`
-(mAP, P@k) and :mod:`.command` (the ``srbp evaluate`` subcommand).
+(mAP, P@k), :mod:`.selection` (nested selection across evaluations) and :mod:`.command`
+(the ``srbp evaluate`` subcommand).
+
+The names below are resolved on first use, so that ``srbp select`` (which needs no
+classifier) does not load scikit-learn.
 """
 
-from srbp.evaluate.classifiers import CLASSIFIERS, cross_validate
-from srbp.evaluate.protocol import Problem, fold_splits, make_problem
-from srbp.evaluate.retrieval import evaluate_retrieval
+from __future__ import annotations
 
-__all__ = [
-    "CLASSIFIERS",
-    "Problem",
-    "cross_validate",
-    "evaluate_retrieval",
-    "fold_splits",
-    "make_problem",
-]
+import importlib
+from typing import Any
+
+_LAZY = {
+    "CLASSIFIERS": "srbp.evaluate.classifiers",
+    "cross_validate": "srbp.evaluate.classifiers",
+    "Problem": "srbp.evaluate.protocol",
+    "fold_splits": "srbp.evaluate.protocol",
+    "make_problem": "srbp.evaluate.protocol",
+    "evaluate_retrieval": "srbp.evaluate.retrieval",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'srbp.evaluate' has no attribute {name!r}")

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from sklearn import config_context
 from sklearn.svm import SVC
 
 from srbp.errors import ConfigError
@@ -58,30 +59,61 @@ class OneVsAllSVC:
     ``kernel`` is ``"linear"`` (``X`` = feature rows) or ``"precomputed"`` (``X`` = kernel
     rows against the training sequences). A class with no training example gets decision
     ``-inf``; a class holding every training example gets ``+inf``.
+
+    The linear SVMs are fitted on their Gram matrix ``X X^T`` (LIBSVM's ``precomputed``
+    kernel): the same optimisation problem and decision function as ``kernel="linear"``, with
+    the dot products done once by BLAS instead of once per binary SVM (``tests/evaluate``
+    checks the decision values against ``SVC(kernel="linear")``). scikit-learn's per-call
+    parameter validation is skipped (the arguments are built here and always valid). With
+    the decision values below, an inner-CV evaluation job on the synthetic default takes
+    about half its former time, most of the rest being scikit-learn's input checks.
     """
 
     def __init__(self, n_classes: int, kernel: str = "linear", C: float = 1.0) -> None:
+        if kernel not in ("linear", "precomputed"):
+            raise ValueError(f"kernel must be 'linear' or 'precomputed', not {kernel!r}")
         self.n_classes = n_classes
         self.kernel = kernel
         self.C = float(C)
         self.models: list[SVC | float] = []
+        self._Xtr: np.ndarray | None = None
+
+    def _gram(self, X: np.ndarray) -> np.ndarray:
+        if self.kernel == "precomputed":
+            return np.ascontiguousarray(X, dtype=np.float64)
+        assert self._Xtr is not None
+        return np.ascontiguousarray(X @ self._Xtr.T)
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> OneVsAllSVC:
         """Fit on ``X`` (n, d) or kernel (n, n) and class codes ``y`` (n,) in 0..K-1."""
         self.models = []
-        for k in range(self.n_classes):
-            yk = (y == k).astype(np.int64)
-            if yk.min() == yk.max():
-                self.models.append(np.inf if yk[0] == 1 else -np.inf)
-                continue
-            self.models.append(SVC(kernel=self.kernel, C=self.C).fit(X, yk))
+        self._Xtr = np.asarray(X, dtype=np.float64) if self.kernel == "linear" else None
+        K = self._gram(X)
+        with config_context(skip_parameter_validation=True, assume_finite=True):
+            for k in range(self.n_classes):
+                yk = (y == k).astype(np.int64)
+                if yk.min() == yk.max():
+                    self.models.append(np.inf if yk[0] == 1 else -np.inf)
+                    continue
+                self.models.append(SVC(kernel="precomputed", C=self.C).fit(K, yk))
         return self
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
-        """(n, K) float64 decision values; column k > 0 means "class k" for its binary SVM."""
+        """(n, K) float64 decision values; column k > 0 means "class k" for its binary SVM.
+
+        Computed from each fitted SVM's public ``support_``, ``dual_coef_`` and ``intercept_``
+        (``K[:, support] @ dual_coef + intercept``, what ``SVC.decision_function`` returns for
+        a binary precomputed-kernel SVM) with one kernel evaluation for all classes.
+        """
         out = np.empty((X.shape[0], self.n_classes))
+        fitted = [m for m in self.models if not isinstance(m, float)]
+        K = self._gram(X) if fitted else None
         for k, m in enumerate(self.models):
-            out[:, k] = m if isinstance(m, float) else m.decision_function(X)
+            if isinstance(m, float):
+                out[:, k] = m
+            else:
+                assert K is not None
+                out[:, k] = K[:, m.support_] @ m.dual_coef_[0] + m.intercept_[0]
         return out
 
     def predict(self, X: np.ndarray) -> np.ndarray:

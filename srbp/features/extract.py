@@ -32,11 +32,11 @@ import numpy as np
 
 from srbp.errors import SrbpError
 from srbp.features.featuresets import UNITS, FeatureSpec, as_spec, compute, params_digest
+from srbp.parallel import LOCAL_SCHEDULERS, local_get
 from srbp.topology import Topology
 
 log = logging.getLogger(__name__)
 
-LOCAL_SCHEDULERS = ("threads", "processes", "synchronous")
 _BLAS_LIMITED = False
 
 
@@ -115,7 +115,8 @@ def _run_local(
         for i, args in enumerate(tasks)
     ]
     with Callback(posttask=posttask):
-        return list(dask.compute(*delayed, scheduler=scheduler or "threads", num_workers=threads))
+        return list(dask.compute(*delayed, scheduler=local_get(scheduler), num_workers=threads))
+
 
 
 def _run_distributed(

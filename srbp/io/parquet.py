@@ -43,13 +43,18 @@ def with_metadata(
 def write_atomic(table: pa.Table, path: str | Path, row_group_size: int | None = None) -> Path:
     """Write ``table`` to ``path`` via a temporary file and an atomic rename.
 
-    Compression is zstd; statistics are written so that duckdb and polars can prune row groups.
+    Compression is snappy (Parquet's default); dictionary encoding is used for every column
+    except floating-point ones, whose values rarely repeat (a dictionary page per float column
+    made a wide feature file 3x slower to read, see ``benchmarks/bench_dtw.py``); statistics
+    are written so that duckdb and polars can prune row groups.
     """
+    dictionary = [f.name for f in table.schema if not pa.types.is_floating(f.type)]
     with atomic_target(path) as tmp:
         pq.write_table(
             table,
             tmp,
-            compression="zstd",
+            compression="snappy",
+            use_dictionary=dictionary,
             row_group_size=row_group_size,
             write_statistics=True,
         )

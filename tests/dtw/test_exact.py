@@ -11,7 +11,8 @@ from tslearn.metrics import dtw as tslearn_dtw
 
 from srbp.dtw import DTWStats, cross_distances, distance_matrix
 from srbp.dtw.kernel import cancellation_kappa, dtw_direct, dtw_pairs_block
-from srbp.dtw.matrix import DTWInputError, pack
+from srbp.dtw.matrix import pack
+from srbp.errors import DTWInputError
 from tests.dtw.conftest import walks, white
 
 RTOL = 1e-9

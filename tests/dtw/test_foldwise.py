@@ -13,8 +13,8 @@ import pytest
 from srbp import cli
 from srbp.dtw import distance_matrix
 from srbp.dtw.foldwise import compute_fold_matrices, fold_weights, read_weights
-from srbp.dtw.matrix import DTWInputError
 from srbp.dtw.store import read_manifest, read_matrix
+from srbp.errors import DTWInputError
 from tests.dtw.conftest import walks, write_features
 
 CLASSES = ("a", "b", "c")
