@@ -4,8 +4,11 @@
 # Where every output goes.
 results: results
 
-# Threads for each heavy job (features, DTW). Snakemake caps them at --cores.
-threads: 2
+# Threads of each heavy job (features, DTW): its Dask workers. Snakemake runs as many jobs at
+# once as --cores allows, so 1 keeps both cores of a small machine busy with two jobs (the
+# default run has about 80 small jobs; measured in benchmarks/results/workflow.json); raise it
+# on a big machine or for a large dataset, where single jobs dominate. Capped at --cores.
+threads: 1
 
 # Dask inside a job: null = a local scheduler with the job's threads;
 # "tcp://host:8786" = run the job's tasks on that distributed cluster.
@@ -17,6 +20,9 @@ datasets:
     enabled: true
     seed: 0
     n_participants: 7
+    # 10 of the 21 SBU-like participant pairs (2 sets per fold, 80 sequences): a one-minute
+    # demonstration of the whole study; null = all 21 (168 sequences, SBU's layout)
+    n_sets: 10
     sequences_per_class: 1
     noise_m: 0.015
 

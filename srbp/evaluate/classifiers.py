@@ -76,6 +76,7 @@ class OneVsAllSVC:
         self.kernel = kernel
         self.C = float(C)
         self.models: list[SVC | float] = []
+        self.reused = 0  # binary SVMs taken over from ``previous`` in the last fit
         self._Xtr: np.ndarray | None = None
 
     def _gram(self, X: np.ndarray) -> np.ndarray:
@@ -84,16 +85,31 @@ class OneVsAllSVC:
         assert self._Xtr is not None
         return np.ascontiguousarray(X @ self._Xtr.T)
 
-    def fit(self, X: np.ndarray, y: np.ndarray) -> OneVsAllSVC:
-        """Fit on ``X`` (n, d) or kernel (n, n) and class codes ``y`` (n,) in 0..K-1."""
+    def fit(self, X: np.ndarray, y: np.ndarray, previous: OneVsAllSVC | None = None
+            ) -> OneVsAllSVC:
+        """Fit on ``X`` (n, d) or kernel (n, n) and class codes ``y`` (n,) in 0..K-1.
+
+        ``previous``: a model fitted on the same ``X`` and ``y`` with a smaller or equal C.
+        Its binary SVM of class k is kept when none of its dual coefficients reached its C
+        (no bounded support vector): that solution satisfies the optimality (KKT) conditions
+        of every larger C as well, so refitting would return the same decision function.
+        This is what makes an ascending C grid cheap once the training data are separable.
+        """
         self.models = []
+        self.reused = 0
         self._Xtr = np.asarray(X, dtype=np.float64) if self.kernel == "linear" else None
         K = self._gram(X)
+        keep = previous if previous is not None and previous.C <= self.C else None
         with config_context(skip_parameter_validation=True, assume_finite=True):
             for k in range(self.n_classes):
                 yk = (y == k).astype(np.int64)
                 if yk.min() == yk.max():
                     self.models.append(np.inf if yk[0] == 1 else -np.inf)
+                    continue
+                old = keep.models[k] if keep is not None else None
+                if isinstance(old, SVC) and _unbounded(old, keep.C):
+                    self.models.append(old)
+                    self.reused += 1
                     continue
                 self.models.append(SVC(kernel="precomputed", C=self.C).fit(K, yk))
         return self
@@ -121,6 +137,11 @@ class OneVsAllSVC:
         return np.argmax(self.decision_function(X), axis=1)
 
 
+def _unbounded(model: SVC, C: float) -> bool:
+    """True when no dual coefficient of ``model`` (fitted with ``C``) sits at the bound."""
+    return bool(np.abs(model.dual_coef_).max() < C * (1.0 - 1e-6))
+
+
 @dataclass
 class Prepared:
     """Inputs of one classifier for one split, computed from training statistics only.
@@ -134,6 +155,9 @@ class Prepared:
     Xtr: np.ndarray
     Xte: np.ndarray
     record: dict[str, Any]
+    #: the SVM fitted last on these inputs (reused along an ascending C grid, see
+    #: :meth:`OneVsAllSVC.fit`); not part of the record
+    last_model: OneVsAllSVC | None = field(default=None, repr=False)
 
 
 def prepare(name: str, matrices: Sequence[np.ndarray], split: Split) -> Prepared:
@@ -183,7 +207,9 @@ def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
                 dec[:, k] = -dist[:, m].min(axis=1)
         return dec, pred
     kernel = "linear" if prep.name == "svm_linear" else "precomputed"
-    model = OneVsAllSVC(n_classes, kernel=kernel, C=1.0 if C is None else C).fit(prep.Xtr, ytr)
+    model = OneVsAllSVC(n_classes, kernel=kernel, C=1.0 if C is None else C)
+    model.fit(prep.Xtr, ytr, previous=prep.last_model)
+    prep.last_model = model
     prep.record["svm_fitted_on"] = prep.split.train
     dec = model.decision_function(prep.Xte)
     return dec, np.argmax(dec, axis=1)

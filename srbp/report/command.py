@@ -137,7 +137,7 @@ def _figure3_one(name: str, level: str, ids: Sequence[str], D: np.ndarray,
 def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Mapping[str, str],
                   pose_choice: str, pose_columns: Mapping[str, str], out: Path) -> pd.DataFrame:
     """Figure 3 pose-level and sequence-level similarity matrices, and their ratios."""
-    from srbp.evaluate.command import read_matrix
+    from srbp.dtw.store import read_matrix
 
     rows = []
     for name, path in features.items():

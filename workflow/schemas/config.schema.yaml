@@ -9,7 +9,7 @@ properties:
   threads:
     type: integer
     minimum: 1
-    default: 2
+    default: 1
     description: threads of each heavy job (features, DTW)
   dask_scheduler:
     type: [string, "null"]

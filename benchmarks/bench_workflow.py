@@ -1,0 +1,137 @@
+"""Wall time of the whole workflow, from raw captures to the report, as a user runs it.
+
+Runs ``snakemake --cores N`` (default 2) with the repository's ``config/config.yaml`` in a
+scratch folder (nothing is reused from an earlier run) and reports:
+
+- the wall time, against the issue's target (synthetic default: < 1 min; SBU with every
+  sweep: < 5 min);
+- per rule: the number of jobs and the sum of their run times from Snakemake's ``benchmark:``
+  files (job-seconds; with 2 cores, wall >= job-seconds / 2).
+
+``--sbu DIR`` configures SBU (``datasets.sbu.root``) and disables the synthetic dataset;
+``--set KEY=VALUE`` overrides a top-level config value (``--set threads=2``) and
+``--synthetic KEY=VALUE`` a value of the synthetic dataset (``--synthetic n_sets=21``).
+The numba cache of the DTW kernel is the installed package's, as on a user's second run.
+
+Prints the figures and writes them to ``benchmarks/results/workflow_<dataset>.json``.
+Run: ``python benchmarks/bench_workflow.py`` and
+``python benchmarks/bench_workflow.py --sbu ../shared/data/sbu_clean``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / "benchmarks" / "results"
+TARGET_S = {"synthetic": 60.0, "sbu": 300.0}
+
+
+def _value(text: str):
+    return yaml.safe_load(text)
+
+
+def _job_seconds(results: Path) -> dict[str, dict[str, float]]:
+    """Rule -> {jobs, job_seconds} from the ``benchmark:`` TSV files under ``results``."""
+    out: dict[str, dict[str, float]] = defaultdict(lambda: {"jobs": 0, "job_seconds": 0.0})
+    for f in sorted((results / "benchmarks").rglob("*.tsv")):
+        rule = f.relative_to(results / "benchmarks").parts[0]
+        with f.open() as fh:
+            row = next(csv.DictReader(fh, delimiter="\t"))
+        out[rule]["jobs"] += 1
+        out[rule]["job_seconds"] += float(row["s"])
+    return {k: {"jobs": int(v["jobs"]), "job_seconds": round(v["job_seconds"], 2)}
+            for k, v in sorted(out.items())}
+
+
+def _count_jobs(log: str) -> dict[str, int]:
+    counts: dict[str, int] = defaultdict(int)
+    for line in log.splitlines():
+        parts = line.split()
+        if len(parts) == 2 and parts[0] in ("rule", "localrule") and parts[1].endswith(":"):
+            counts[parts[1][:-1]] += 1
+    return dict(sorted(counts.items()))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sbu", type=Path, help="SBU release folder (then synthetic is off)")
+    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--synthetic", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
+    args = ap.parse_args()
+
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    for item in args.set:
+        key, _, val = item.partition("=")
+        cfg[key] = _value(val)
+    for item in args.synthetic:
+        key, _, val = item.partition("=")
+        cfg["datasets"]["synthetic"][key] = _value(val)
+    dataset = "synthetic"
+    if args.sbu is not None:
+        dataset = "sbu"
+        cfg["datasets"]["synthetic"]["enabled"] = False
+        cfg["datasets"]["sbu"]["root"] = str(args.sbu.resolve())
+
+    work = Path(tempfile.mkdtemp(prefix="srbp-bench-workflow-"))
+    try:
+        (work / "config").mkdir()
+        (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+        cmd = [shutil.which("snakemake") or "snakemake", "-s", str(REPO / "Snakefile"),
+               "--directory", str(work), "--cores", str(args.cores)]
+        print(f"bench_workflow: {dataset}: {' '.join(cmd)}", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if res.returncode != 0:
+            print(res.stderr[-4000:], file=sys.stderr)
+            raise SystemExit(f"bench_workflow: snakemake failed ({res.returncode})")
+        per_rule = _job_seconds(work / "results")
+        jobs = _count_jobs(res.stderr)
+    finally:
+        if not args.keep:
+            shutil.rmtree(work, ignore_errors=True)
+
+    target = TARGET_S[dataset]
+    report = {
+        "dataset": dataset,
+        "command": f"snakemake --cores {args.cores} (fresh results/)",
+        "overrides": {"set": args.set, "synthetic": args.synthetic},
+        "threads": cfg["threads"],
+        "synthetic": cfg["datasets"]["synthetic"] if dataset == "synthetic" else None,
+        "wall_seconds": round(wall, 1),
+        "target_seconds": target,
+        "target_met": wall < target,
+        "jobs": jobs,
+        "jobs_total": sum(jobs.values()),
+        "per_rule": per_rule,
+        "job_seconds_total": round(sum(r["job_seconds"] for r in per_rule.values()), 1),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    out = RESULTS / f"workflow_{dataset}.json"
+    out.write_text(json.dumps(report, indent=1) + "\n")
+    print(f"{dataset}: {wall:.1f} s wall for {report['jobs_total']} jobs "
+          f"(target < {target:.0f} s: {'met' if report['target_met'] else 'NOT met'}); "
+          f"job-seconds {report['job_seconds_total']}")
+    for rule, r in per_rule.items():
+        print(f"  {rule:10s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
+    print(f"-> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
