@@ -133,3 +133,32 @@ def test_cross_validate_hard_problem_is_between_chance_and_perfect(toy):
 def test_unknown_classifier_is_a_config_error(toy):
     with pytest.raises(ConfigError):
         cross_validate(toy, "svm_poly")
+
+
+def test_ascending_c_grid_reuses_unbounded_svms_with_identical_decisions():
+    rng = np.random.default_rng(3)
+    X = np.vstack([rng.normal(size=(10, 6)) + 3 * off for off in np.eye(6)[:4]])
+    y = np.repeat([0, 1, 2, 3], 10)
+    Xte = rng.normal(size=(15, 6)) * 2
+    previous = None
+    reused = 0
+    for C in (0.01, 0.1, 1.0, 10.0, 100.0):
+        chained = OneVsAllSVC(4, C=C).fit(X, y, previous=previous)
+        fresh = OneVsAllSVC(4, C=C).fit(X, y)
+        assert fresh.reused == 0
+        np.testing.assert_allclose(chained.decision_function(Xte), fresh.decision_function(Xte),
+                                   rtol=1e-6, atol=1e-6)
+        for m in chained.models:  # a kept SVM never had a dual coefficient at its bound
+            assert np.abs(m.dual_coef_).max() <= C
+        reused += chained.reused
+        previous = chained
+    assert reused > 0  # separable data: the larger Cs take over the hard-margin solutions
+
+
+def test_a_larger_previous_c_is_never_reused():
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=(30, 3))
+    y = rng.integers(0, 3, 30)
+    big = OneVsAllSVC(3, C=10.0).fit(X, y)
+    small = OneVsAllSVC(3, C=0.1).fit(X, y, previous=big)
+    assert small.reused == 0
