@@ -8,7 +8,9 @@ Measures, on the frames Parquet files of the SBU groups (written once to a tempo
 - ms per two-person frame of each default feature set (rp, jd, srbp_limb, srbp_body at 0.09 m)
   on one core, everything included (read frames Parquet, compute, write features Parquet);
 - the floor: the bare ``scipy.spatial.Delaunay`` calls on the same point sets, in the same run,
-  and the ratio SRBP-limb / floor (target <= 1.3);
+  and the ratio SRBP-limb / floor (target <= 1.3); SRBP's own mesh call (Qhull on the points
+  moved into general position, ``srbp.features.relations.tetrahedralise``) is below that floor,
+  so the time of the bare mesh calls and SRBP-limb / mesh calls are reported too;
 - the speed-up of srbp_limb with 2 Dask workers, threaded and process schedulers (target >= 1.7);
 - peak RSS of the process;
 - whole-SBU wall time of the 4 default feature sets (target < 30 s on 2 cores): in one process
@@ -92,11 +94,16 @@ def workflow_jobs(frames: list[Path], out: Path, threads: int = 2) -> float:
     return time.perf_counter() - t0
 
 
-def delaunay_floor(frames: list[Path]) -> tuple[float, int]:
-    """Seconds of the bare Delaunay calls on the SRBP point sets, and the number of calls."""
+def delaunay_floor(frames: list[Path], mesh: bool = False) -> tuple[float, int]:
+    """Seconds of the bare Delaunay calls on the SRBP point sets, and the number of calls.
+
+    ``mesh``: time SRBP's own call (:func:`srbp.features.relations.tetrahedralise`) instead of
+    ``scipy.spatial.Delaunay`` on the original points.
+    """
     from scipy.spatial import Delaunay
 
     from srbp.features.points import sample_points
+    from srbp.features.relations import tetrahedralise
     from srbp.frames import read_captures
     from srbp.topology import load
 
@@ -106,9 +113,10 @@ def delaunay_floor(frames: list[Path]) -> tuple[float, int]:
         for c in read_captures(p, topo):
             fp = sample_points(c.positions, topo, 0.09)
             sets += [fp.points[fp.offsets[t] : fp.offsets[t + 1]] for t in range(fp.n_frames)]
+    call = tetrahedralise if mesh else Delaunay
     t0 = time.perf_counter()
     for x in sets:
-        Delaunay(x)
+        call(x)
     return time.perf_counter() - t0, len(sets)
 
 
@@ -177,6 +185,9 @@ def main() -> int:
         res["delaunay_floor_ms_per_frame"] = 1e3 * floor / n_frames
         res["srbp_limb_over_floor"] = one["srbp_limb"] / floor
         res["srbp_body_over_floor"] = one["srbp_body"] / floor
+        mesh, _ = min(delaunay_floor(frames, mesh=True) for _ in range(args.repeat))
+        res["srbp_mesh_calls_ms_per_frame"] = 1e3 * mesh / n_frames
+        res["srbp_limb_over_mesh_calls"] = one["srbp_limb"] / mesh
 
         two_threads = min(time_extract(frames, tmp, "srbp_limb", 2) for _ in range(args.repeat))
         two_procs = time_extract(frames, tmp, "srbp_limb", 2, "processes")
@@ -213,6 +224,8 @@ def main() -> int:
         + ", ".join(f"{k} {v:.3f}" for k, v in ms.items())
         + f" | Delaunay floor {res['delaunay_floor_ms_per_frame']:.3f}"
         + f" | limb/floor {res['srbp_limb_over_floor']:.2f}"
+        + f" | mesh calls {res['srbp_mesh_calls_ms_per_frame']:.3f}"
+        + f" | limb/mesh {res['srbp_limb_over_mesh_calls']:.2f}"
         + f" | 2 workers x{res['srbp_limb_2workers']['speedup_threads']:.2f} (threads),"
         + f" x{res['srbp_limb_2workers']['speedup_processes']:.2f} (processes)"
         + f" | peak {res['peak_rss_mb']:.0f} MB",

@@ -4,8 +4,9 @@ Per frame:
 
 1. feature points are sampled on every bone (:mod:`srbp.features.points`);
 2. the points of all people are tetrahedralised together (3D Delaunay, ``scipy.spatial.Delaunay``
-   with its default Qhull options ``Qbb Qc Qz Q12``, triangulated ``Qt``); the mesh edges are the
-   unique unordered vertex pairs of its tetrahedra;
+   with its default Qhull options ``Qbb Qc Qz Q12``, triangulated ``Qt``, on the points moved by
+   at most 1e-9 of the frame's extent into general position, see :func:`tetrahedralise`); the
+   mesh edges are the unique unordered vertex pairs of its tetrahedra;
 3. ``conn(a, b) = 1 / max(|a - b|, 0.001 m)`` for a mesh edge;
 4. for parts ``i, j`` (bones at level ``body``, limb groups at level ``limb``) the value is the
    sum of ``conn`` over the edges with one end in ``i`` and the other in ``j``, divided by
@@ -15,11 +16,12 @@ Scale: scaling the whole scene by ``s`` together with ``step`` keeps the points'
 mesh, multiplies every edge length by ``s`` and so every value by ``1 / s`` (while no edge is
 shorter than the 1 mm floor). A rigid motion of the scene changes nothing (up to rounding) -
 with one caveat: the feature points of a bone are collinear and those of two bones sharing a joint
-coplanar, so the input is degenerate by construction. Qhull merges such near-degenerate facets and
-triangulates them (``Qt``) in a rounding-dependent way, which can add or drop edges *within* one
-person's neighbouring bones (flat tetrahedra). Inter-person relations are, in practice, not
-affected; intra-person relations of bones sharing a joint may change under a rigid motion. We keep
-Qhull's output as the definition (it is what ``scipy.spatial.Delaunay`` and MATLAB return).
+coplanar, so the input is degenerate by construction and its Delaunay tetrahedralisation is not
+unique. The fixed nanometre-scale perturbation of :func:`tetrahedralise` picks one (and spares
+Qhull its facet merging); the perturbation is fixed in world coordinates, so under a rigid motion
+the choice can differ, which can add or drop edges *within* one person's neighbouring bones.
+Inter-person relations are, in practice, not affected; intra-person relations of bones sharing a
+joint may change under a rigid motion.
 
 Degenerate frames (fewer than 5 points, all coplanar, ...) are retried with joggled input
 (Qhull ``QJ``); if that fails too, or the frame has non-finite input, its row is NaN. Points
@@ -47,6 +49,10 @@ LEVELS = ("limb", "body")
 PAIRS = ("inter", "intra", "all")
 #: conn's distance floor, metres: two points closer than this count as this far apart.
 MIN_EDGE_M = 0.001
+#: Largest offset of a point before tetrahedralisation, relative to the frame's extent
+#: (see :func:`tetrahedralise`).
+PERTURBATION = 1e-9
+_PERTURBATION_SEED = 0x5EB9
 #: Bitmap budget (booleans) of the vectorised edge de-duplication, per chunk of frames.
 _BITMAP_BUDGET = 1 << 23
 # the 6 edges of a tetrahedron (vertex slots)
@@ -119,10 +125,31 @@ def srbp_columns(
 def tetrahedralise(points: np.ndarray) -> tuple[np.ndarray | None, bool]:
     """Delaunay tetrahedra of ``(N, 3)`` points: ``((S, 4) int32 or None, joggled)``.
 
-    Qhull's defaults first; on failure (flat or too few points) once more with ``QJ``.
+    The points are first moved by a fixed pseudo-random offset of at most
+    :data:`PERTURBATION` times the frame's extent (a few nanometres on a two-person scene;
+    the pattern depends only on the point's index, so a frame always gets the same one). The
+    feature points are collinear per bone by construction, and on such input Qhull spends
+    most of its time merging degenerate facets; in general position it does not, which makes
+    this call 1.3-1.6 times faster (``benchmarks/bench_features.py``). The result is a
+    Delaunay tetrahedralisation of the perturbed points, hence one of those of the original
+    ones wherever the original is not degenerate; edge lengths are always measured on the
+    original points. On all 6,822 SBU frames it changed the inter-person SRBP values of
+    1-3 frames (a single cell each) against unperturbed Qhull, and intra-person values of
+    degenerate neighbouring bones (10-25 % of frames), where the tetrahedralisation is not
+    unique anyway (see the module docstring).
+
+    Points that do not span 3D (all on a plane or a line) are not perturbed: Qhull's defaults
+    fail on them and ``QJ`` (joggled input) is used, as it is when Qhull fails otherwise.
     """
     from scipy.spatial import Delaunay, QhullError
 
+    if _spans_3d(points):
+        extent = float(np.ptp(points, axis=0).max())
+        offset = np.random.default_rng(_PERTURBATION_SEED).uniform(-1.0, 1.0, points.shape)
+        try:
+            return Delaunay(points + (PERTURBATION * extent) * offset).simplices, False
+        except (QhullError, ValueError):
+            pass
     try:
         return Delaunay(points).simplices, False
     except (QhullError, ValueError):
@@ -131,6 +158,14 @@ def tetrahedralise(points: np.ndarray) -> tuple[np.ndarray | None, bool]:
         return Delaunay(points, qhull_options="QJ").simplices, True
     except (QhullError, ValueError):
         return None, True
+
+
+def _spans_3d(points: np.ndarray) -> bool:
+    """True when ``(N, 3)`` finite points are not all (to 1e-9 relative) on a plane or line."""
+    if len(points) < 4 or not np.isfinite(points).all():
+        return False
+    sv = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return bool(sv[0] > 0.0 and sv[-1] > PERTURBATION * sv[0])
 
 
 def _unique_edges(

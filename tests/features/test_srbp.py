@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 from srbp.features import sample_points, srbp
-from srbp.features.relations import srbp_with_stats
+from srbp.features.relations import srbp_with_stats, tetrahedralise
 
 from .scenes import KINECT, chain_through_midpoints, chain_topology, random_rotation, scene
 
@@ -15,7 +15,8 @@ CHAIN = chain_topology()
 
 
 def brute_force(pos, topology, step, level, pairs):
-    """Independent per-frame reference: Python loops over scipy's simplices."""
+    """Independent per-frame reference for the edge stage: Python loops over the simplices of
+    the package's mesh (:func:`tetrahedralise`, checked against plain Qhull below)."""
     T, P = pos.shape[:2]
     fp = sample_points(pos, topology, step)
     names = topology.bone_names if level == "body" else topology.limb_names
@@ -38,7 +39,7 @@ def brute_force(pos, topology, step, level, pairs):
         gb = fp.bone[fp.offsets[t] : fp.offsets[t + 1]]
         owner = [(int(b) // topology.n_bones, int(part[b % topology.n_bones])) for b in gb]
         edges = set()
-        for simplex in Delaunay(pts).simplices:
+        for simplex in tetrahedralise(pts)[0]:
             for a, b in itertools.combinations(sorted(simplex), 2):
                 edges.add((a, b))
         acc: dict = {}
@@ -211,3 +212,43 @@ def test_bad_arguments():
         srbp(pos, KINECT, pairs="cross")
     with pytest.raises(ValueError, match="step"):
         srbp(pos, KINECT, step=0.0)
+
+
+def test_perturbed_mesh_is_qhulls_delaunay_in_general_position():
+    rng = np.random.default_rng(11)
+    for n in (5, 40, 300):
+        pts = rng.normal(size=(n, 3))
+        got, joggled = tetrahedralise(pts)
+        want = Delaunay(pts).simplices
+        assert not joggled
+        assert {tuple(sorted(s)) for s in got} == {tuple(sorted(s)) for s in want}
+
+
+def test_perturbed_mesh_is_deterministic_and_keeps_inter_person_relations():
+    pos = scene(np.random.default_rng(12), n_frames=6)
+    fp = sample_points(pos, KINECT, 0.05)
+    pts = fp.points[fp.offsets[0] : fp.offsets[1]]
+    np.testing.assert_array_equal(tetrahedralise(pts)[0], tetrahedralise(pts.copy())[0])
+    got, _ = srbp(pos, KINECT, 0.05, "body", "inter")
+    plain = brute_force_plain_qhull(pos, KINECT, 0.05)
+    np.testing.assert_allclose(got, plain, rtol=1e-12, atol=0)
+
+
+def brute_force_plain_qhull(pos, topology, step):
+    """Body-level inter-person values from unperturbed Qhull meshes."""
+    T, P = pos.shape[:2]
+    fp = sample_points(pos, topology, step)
+    B = topology.n_bones
+    out = np.zeros((T, B * B))
+    for t in range(T):
+        pts = fp.points[fp.offsets[t] : fp.offsets[t + 1]]
+        gb = fp.bone[fp.offsets[t] : fp.offsets[t + 1]]
+        n = np.bincount(gb, minlength=P * B)
+        edges = {tuple(sorted(e)) for s in Delaunay(pts).simplices
+                 for e in itertools.combinations(s, 2)}
+        for a, b in edges:
+            x, y = sorted((int(gb[a]), int(gb[b])))
+            if x < B <= y:
+                w = 1.0 / max(np.linalg.norm(pts[a] - pts[b]), 0.001)
+                out[t, x * B + (y - B)] += w / (n[x] + n[y])
+    return out
