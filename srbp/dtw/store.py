@@ -2,7 +2,7 @@
 
 Matrix dataset format
 ---------------------
-A matrix is a *directory* of Parquet files (zstd), each in long form with the columns
+A matrix is a *directory* of Parquet files (snappy), each in long form with the columns
 
 * ``query_id`` (string), ``reference_id`` (string): sequence ids;
 * ``distance`` (float64): DTW distance in feature units (see :mod:`srbp.dtw.kernel`).
@@ -10,9 +10,11 @@ A matrix is a *directory* of Parquet files (zstd), each in long form with the co
 **Both halves are stored**: every unordered pair appears as ``(a, b)`` and ``(b, a)`` with the
 same distance, and every sequence has its diagonal row ``(a, a, 0.0)``, so "all distances from
 ``a``" is a plain filter on ``query_id`` and a pivot gives the full symmetric matrix.  Each file
-holds one tile (or a reused part of an earlier matrix) and is written atomically.  Every file's
-Arrow schema carries, under the key ``b"srbp"``, JSON with ``feature_set``, ``params_digest``,
-``dtw_code_version``, ``window`` (null = no band) and the tile shape.  ``_manifest.json``
+holds one tile (or a reused part of an earlier matrix, or several of those merged once
+there are more than ``max_parts`` of them, see :func:`compact_parts`) and is written
+atomically.  Every file's Arrow schema carries, under the key ``b"srbp"``, JSON with
+``feature_set``, ``params_digest``, ``dtw_code_version``, ``window`` (null = no band) and the
+tile shape.  ``_manifest.json``
 (ignored by Parquet readers because of the leading underscore) is written last and lists the
 sequence ids in matrix order, the metadata and the part files; it marks the matrix complete.
 
@@ -93,6 +95,31 @@ def tile_table(
 def write_part(table: pa.Table, path: Path, meta: dict[str, Any]) -> Path:
     """Write one part file atomically with ``meta`` in the schema metadata."""
     return write_atomic(with_metadata(table, meta, COLUMN_DOCS), path, row_group_size=1 << 17)
+
+
+def compact_parts(directory: Path, names: Sequence[str], target: str, meta: dict[str, Any]
+                  ) -> str:
+    """Merge the part files ``names`` of ``directory`` into one file ``target`` (streamed:
+    one part in memory at a time), delete them, and return ``target``.
+
+    Incremental runs copy the previous parts and add a few new tiles, so without this the
+    number of small files grows with every new capture group.
+    """
+    from srbp.io.atomic import atomic_target
+
+    schema = with_metadata(SCHEMA.empty_table(), {**meta, "compacted_parts": len(names)},
+                           COLUMN_DOCS).schema
+    with (
+        atomic_target(directory / target) as tmp,
+        pq.ParquetWriter(tmp, schema, compression="snappy",
+                         use_dictionary=["query_id", "reference_id"]) as writer,
+    ):
+        for name in names:
+            writer.write_table(pq.read_table(directory / name, schema=SCHEMA).cast(schema),
+                               row_group_size=1 << 17)
+    for name in names:
+        (directory / name).unlink()
+    return target
 
 
 def part_metadata(path: str | Path) -> dict[str, Any]:

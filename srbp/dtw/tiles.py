@@ -34,6 +34,7 @@ from srbp.dtw.kernel import DTW_CODE_VERSION
 from srbp.dtw.matrix import DTWStats, Packed, compute_pairs, pack, validate_window
 from srbp.dtw.store import (
     FORMAT,
+    compact_parts,
     filter_part,
     part_files,
     read_manifest,
@@ -79,6 +80,7 @@ class MatrixResult:
     seconds: float = 0.0
     reuse_note: str = ""
     tile_seconds: list[float] = field(default_factory=list)
+    compacted: bool = False  # the part files were merged into one
 
 
 @dataclass(frozen=True)
@@ -221,6 +223,7 @@ def compute_matrix_dataset(
     scheduler: Any = None,
     previous: str | Path | None = None,
     progress: bool = True,
+    max_parts: int = 64,
 ) -> MatrixResult:
     """Compute (or complete) the DTW matrix of ``seqs`` into the dataset directory ``out``.
 
@@ -236,6 +239,8 @@ def compute_matrix_dataset(
         (str) or a ``distributed.Client``.
     previous : an earlier complete dataset whose distances are reused when keyed the same.
     progress : print progress to stderr.
+    max_parts : when the matrix would have more part files than this (after many incremental
+        runs), they are merged into one (:func:`srbp.dtw.store.compact_parts`).
     """
     t_start = time.perf_counter()
     window = validate_window(key.window) or None
@@ -334,6 +339,10 @@ def compute_matrix_dataset(
                 dask.compute(*tasks, scheduler=local_get("threads"),
                              num_workers=min(n_jobs, len(todo)))
     result.pairs_computed = total_pairs
+    if len(parts) > max_parts:
+        digest = hashlib.sha256(json.dumps(sorted(parts)).encode()).hexdigest()[:20]
+        parts = [compact_parts(staging, sorted(parts), f"compacted-{digest}.parquet", meta)]
+        result.compacted = True
 
     write_manifest(
         staging,

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
 from srbp.dtw import distance_matrix
@@ -75,6 +76,24 @@ def test_incremental_computes_only_new_pairs(tmp_path: Path, data) -> None:
     got, D2 = read_matrix(tmp_path / "b")
     assert got == keep
     assert np.allclose(D2, distance_matrix(seqs[1:]), rtol=1e-12, atol=0)
+
+
+def test_many_incremental_runs_are_compacted(tmp_path: Path, data) -> None:
+    ids, seqs = data
+    out = tmp_path / "m"
+    n_parts = []
+    for n in range(10, 31, 4):  # six runs, each adding 4 sequences
+        res = compute_matrix_dataset(ids[:n], seqs[:n], out, KEY, tile_size=3,
+                                     previous=out if out.exists() else None, max_parts=12)
+        assert res.evaluations == (pairs(n) if n == 10 else 4 * (n - 4) + pairs(4))
+        n_parts.append(len(list(out.glob("*.parquet"))))
+        got, D = read_matrix(out)
+        assert got == sorted(ids[:n])
+        assert np.allclose(D, distance_matrix(seqs[:n]), rtol=1e-12, atol=0)
+    assert max(n_parts) <= 12 and any(r == 1 for r in n_parts)  # merged into one file
+    assert res.compacted or n_parts[-1] <= 12
+    meta = pq.read_schema(next(out.glob("*.parquet"))).metadata
+    assert b"srbp" in meta
 
 
 @pytest.mark.parametrize(
