@@ -10,6 +10,7 @@ from pathlib import Path
 import duckdb
 import polars as pl
 import pyarrow.parquet as pq
+import pytest
 
 from srbp.io.parquet import column_descriptions, read_metadata
 
@@ -76,6 +77,25 @@ def test_parser_imports_no_heavy_module() -> None:
         "import sys; from srbp.cli import build_parser; build_parser('ingest'); "
         "heavy = [m for m in ('sklearn', 'dask', 'numba', 'scipy', 'matplotlib') "
         "if m in sys.modules]; print(','.join(heavy))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+@pytest.mark.parametrize(
+    ("modules", "absent"),
+    [
+        ("srbp.dtw.store, srbp.report.command", ("numba", "sklearn", "distributed")),
+        ("srbp.evaluate.select_command", ("sklearn", "numba")),
+        ("srbp.dtw.tiles", ("sklearn", "distributed", "pandas")),
+    ],
+)
+def test_stage_modules_do_not_load_what_they_do_not_use(modules: str, absent: tuple) -> None:
+    """Matrix readers skip numba, select and report skip scikit-learn, DTW jobs skip pandas
+    and distributed (each costs 0.2-1 s per job)."""
+    code = (
+        f"import sys; import {modules}; "
+        f"print(','.join(m for m in {absent!r} if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""

@@ -15,8 +15,7 @@ The names are resolved on first use, so that readers of stored matrices
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from srbp._lazy import lazy_exports
 
 _LAZY = {
     "DTW_CODE_VERSION": "srbp.dtw.kernel",
@@ -25,10 +24,4 @@ _LAZY = {
     "distance_matrix": "srbp.dtw.matrix",
 }
 
-__all__ = sorted(_LAZY)
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'srbp.dtw' has no attribute {name!r}")
+__getattr__, __all__ = lazy_exports("srbp.dtw", _LAZY)

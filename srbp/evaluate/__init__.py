@@ -11,8 +11,7 @@ classifier) does not load scikit-learn.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from srbp._lazy import lazy_exports
 
 _LAZY = {
     "CLASSIFIERS": "srbp.evaluate.classifiers",
@@ -23,10 +22,4 @@ _LAZY = {
     "evaluate_retrieval": "srbp.evaluate.retrieval",
 }
 
-__all__ = sorted(_LAZY)
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'srbp.evaluate' has no attribute {name!r}")
+__getattr__, __all__ = lazy_exports("srbp.evaluate", _LAZY)
