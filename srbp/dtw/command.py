@@ -12,6 +12,9 @@ more than once, e.g. the paper's pose representation RP + SRBP limb::
     srbp dtw --features results/features/sbu/rp/*.parquet \\
              --features results/features/sbu/srbp_limb/*.parquet --out results/dtw/sbu/srbp_paper
 
+``--transforms none log1p`` passes each block's per-frame values through a transform before
+its scale and the join (:mod:`srbp.dtw.transforms`; part of the matrix's parameter digest).
+
 ``--cache DIR`` keeps a copy (hard links) of the finished matrix in ``DIR`` and reuses it on
 the next run: Snakemake deletes a job's declared outputs before it runs, so the reusable copy
 must live outside them.
@@ -75,33 +78,49 @@ def join_sequences(per_block: list[list[np.ndarray]], scales: list[float]) -> li
     return seqs
 
 
-def join_digest(metas: list[dict], scales: list[float]) -> str:
-    """Digest of the blocks' parameter digests and scales (a lone unscaled block: its own)."""
-    if len(metas) == 1 and list(scales) == [1.0]:
+def join_digest(metas: list[dict], scales: list[float],
+                transforms: list[str] | None = None) -> str:
+    """Digest of the blocks' parameter digests, scales and transforms.
+
+    A lone unscaled, untransformed block keeps its own digest; without transforms (all
+    ``none``) the digest is the one of earlier versions, so their stored matrices stay valid.
+    """
+    from srbp.dtw.transforms import is_identity
+
+    plain = transforms is None or is_identity(transforms)
+    if len(metas) == 1 and list(scales) == [1.0] and plain:
         return metas[0]["params_digest"]
-    blob = json.dumps([[m["params_digest"] for m in metas], list(scales)]).encode()
+    parts: list = [[m["params_digest"] for m in metas], list(scales)]
+    if not plain:
+        parts.append({"transforms": list(transforms)})
+    blob = json.dumps(parts).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
 def load_blocks(
-    blocks: list[list[Path]], scales: list[float] | None = None
+    blocks: list[list[Path]], scales: list[float] | None = None,
+    transforms: list[str] | None = None,
 ) -> tuple[list[str], list[np.ndarray], dict[str, str], str, str]:
     """Load one or more feature sets and join them frame by frame.
 
     Returns ``(ids, seqs, excluded, feature_set, params_digest)``: the ids present in every
-    block (sorted), their ``(T_i, K_1 + K_2 + ...)`` float64 sequences (block ``b`` multiplied by
-    ``scales[b]``), the excluded ids with reasons, the joined name (``"rp+srbp_limb"``) and a
-    digest of the blocks' digests and scales.
+    block (sorted), their ``(T_i, K_1 + K_2 + ...)`` float64 sequences (block ``b`` passed
+    through ``transforms[b]`` (:mod:`srbp.dtw.transforms`, default ``none``), then multiplied
+    by ``scales[b]``), the excluded ids with reasons, the joined name (``"rp+srbp_limb"``) and
+    a digest of the blocks' digests, scales and transforms.
     """
+    from srbp.dtw.transforms import apply_transforms, check_transforms
     from srbp.errors import DTWInputError
 
     scales = list(scales) if scales else [1.0] * len(blocks)
     if len(scales) != len(blocks):
         raise DTWInputError(f"{len(scales)} --scales for {len(blocks)} --features blocks")
+    transforms = check_transforms(transforms, len(blocks))
     common, per_block, excluded, metas = load_block_arrays(blocks)
-    seqs = join_sequences(per_block, scales)
     names = [m["feature_set"] for m in metas]
-    return common, seqs, excluded, "+".join(names), join_digest(metas, scales)
+    per_block = apply_transforms(per_block, transforms, names, common)
+    seqs = join_sequences(per_block, scales)
+    return common, seqs, excluded, "+".join(names), join_digest(metas, scales, transforms)
 
 
 def refresh_cache(matrix: Path, cache: Path) -> None:
@@ -138,6 +157,14 @@ def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset
         default=None,
         help="Sakoe-Chiba window in frames, dtaidistance convention (1 = diagonal only; "
         "= tslearn sakoe_chiba_radius + 1); default: no band",
+    )
+    p.add_argument(
+        "--transforms",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help="one value transform per --features block, applied to its per-frame values "
+        "before scales / weights and the join: none (default) or log1p",
     )
     p.add_argument("--threads", type=positive_int, default=1, help="threads (local scheduler)")
     p.add_argument("--tile-size", type=positive_int, default=256, help="sequences per tile side")
@@ -186,7 +213,7 @@ def run(args: argparse.Namespace) -> int:
     from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
 
     blocks = [[Path(p) for p in block] for block in args.features]
-    ids, seqs, excluded, feature_set, digest = load_blocks(blocks, args.scales)
+    ids, seqs, excluded, feature_set, digest = load_blocks(blocks, args.scales, args.transforms)
     key = MatrixKey(args.name or feature_set, digest, args.window)
     previous = args.previous
     if args.cache is not None and previous is None and args.cache.exists():
@@ -207,6 +234,7 @@ def run(args: argparse.Namespace) -> int:
     summary = {
         "out": str(res.path),
         **key.as_dict(),
+        "transforms": args.transforms or ["none"] * len(blocks),
         "sequences": len(ids),
         "excluded": excluded,
         "evaluations": res.evaluations,

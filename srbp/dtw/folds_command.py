@@ -7,7 +7,8 @@ both carry equal variance on that fold's training frames)::
         --features results/features/sbu/rp/*.parquet \\
         --features results/features/sbu/srbp_limb/*.parquet \\
         --name srbp_paper_trainweighted --out results/dtw_folds/sbu/srbp_paper \\
-        --threads 2 [--window 5] [--tile-size 256] [--previous DIR] [--summary FILE]
+        --threads 2 [--window 5] [--tile-size 256] [--previous DIR] [--summary FILE] \\
+        [--transforms none log1p]
 
 Writes ``<out>/fold<f>/`` (a matrix dataset per fold) and ``<out>/_weights.json``; evaluate
 with ``srbp evaluate --fold-matrices <out>``. See :mod:`srbp.dtw.foldwise`.
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         previous=args.previous,
         progress=not args.quiet,
         scheduler=args.scheduler,
+        transforms=args.transforms,
     )
     summary = {"out": str(args.out), **summary}
     if args.summary:

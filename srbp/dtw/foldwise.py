@@ -7,7 +7,9 @@ outer fold ``f`` on the TRAINING sequences of ``f`` only (fold not null and != `
     weight_b = 1 / sqrt(sum over the columns of block b of their variance over all training
                         frames)            (variance with ddof = 0)
 
-so that every block carries the same total variance (1) on the training frames. The full DTW
+so that every block carries the same total variance (1) on the training frames. A block with a
+value transform (``transforms``, :mod:`srbp.dtw.transforms`, e.g. ``log1p``) is transformed
+first, and its weight is fitted on the transformed values. The full DTW
 matrix of all sequences is then computed with these weights, one matrix per fold: test fold
 ``f`` is evaluated on ``<out>/fold<f>/`` (``srbp evaluate --fold-matrices <out>``). No
 statistic sees the test fold; sequences without a fold are never used to fit.
@@ -99,11 +101,17 @@ def read_fold_map(index_path: str | Path) -> dict[str, int | None]:
     }
 
 
-def fold_digest(metas: Sequence[Mapping[str, Any]], weights: Sequence[float]) -> str:
-    """Matrix digest of a weighted join: the blocks' digests, the weights and the rule."""
-    blob = json.dumps(
-        [[m["params_digest"] for m in metas], [float(w) for w in weights], "trainweighted-1"]
-    ).encode()
+def fold_digest(metas: Sequence[Mapping[str, Any]], weights: Sequence[float],
+                transforms: Sequence[str] | None = None) -> str:
+    """Matrix digest of a weighted join: the blocks' digests, the weights, the rule and the
+    transforms (left out when all are ``none``, so that earlier digests stay valid)."""
+    from srbp.dtw.transforms import is_identity
+
+    parts: list[Any] = [[m["params_digest"] for m in metas], [float(w) for w in weights],
+                        "trainweighted-1"]
+    if transforms is not None and not is_identity(transforms):
+        parts.append({"transforms": list(transforms)})
+    blob = json.dumps(parts).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
@@ -118,22 +126,28 @@ def compute_fold_matrices(
     previous: str | Path | None = None,
     progress: bool = False,
     scheduler: Any = None,
+    transforms: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Write ``out_dir/fold<f>/`` (one DTW matrix dataset per outer fold) and ``_weights.json``.
 
     ``blocks``: one list of feature Parquet files per feature set. The folds are the distinct
     non-null folds of the index. Every matrix covers every sequence present in all blocks;
-    for fold ``f`` block ``b`` is multiplied by :func:`fold_weights` of ``f``. ``previous``: an
+    block ``b`` is first passed through ``transforms[b]`` (:mod:`srbp.dtw.transforms`, default
+    ``none``), then for fold ``f`` multiplied by :func:`fold_weights` of ``f`` (fitted on the
+    transformed values). ``previous``: an
     earlier ``out_dir`` whose ``fold<f>`` matrices are reused when keyed the same (same blocks,
     weights, window). Returns the summary that is also written to ``_weights.json``.
     """
     from srbp.dtw.command import join_sequences, load_block_arrays
     from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
+    from srbp.dtw.transforms import apply_transforms, check_transforms
     from srbp.io.atomic import write_text_atomic
 
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
+    transforms = check_transforms(transforms, len(blocks))
     ids, per_block, excluded, metas = load_block_arrays([[Path(p) for p in b] for b in blocks])
+    per_block = apply_transforms(per_block, transforms, [m["feature_set"] for m in metas], ids)
     folds = read_fold_map(index_path)
     test_folds = sorted({f for f in folds.values() if f is not None})
     if len(test_folds) < 2:
@@ -147,6 +161,7 @@ def compute_fold_matrices(
         "blocks": [m["feature_set"] for m in metas],
         "block_params_digests": [m["params_digest"] for m in metas],
         "block_columns": [int(s[0].shape[1]) if s else 0 for s in per_block],
+        "transforms": list(transforms),
         "rule": WEIGHT_RULE,
         "index": str(index_path),
         "window": window,
@@ -159,7 +174,7 @@ def compute_fold_matrices(
         train = training_ids(ids, folds, f)
         variances = block_total_variances(blocks_by_id, train)
         weights = fold_weights(blocks_by_id, folds, f)
-        key = MatrixKey(feature_set, fold_digest(metas, weights), window)
+        key = MatrixKey(feature_set, fold_digest(metas, weights, transforms), window)
         prev = Path(previous) / f"fold{f}" if previous is not None else None
         if prev is not None and not (prev / "_manifest.json").exists():
             prev = None
