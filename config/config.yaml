@@ -55,7 +55,10 @@ features:
     step: 0.09
 
 # What DTW compares: representation name -> feature sets joined frame by frame (optional
-# `scales`: one factor per feature set, multiplying its values; default 1).
+# `scales`: one factor per feature set, multiplying its values; default 1; optional
+# `transforms`: one per feature set, applied to its per-frame values before the scales /
+# weights and the join: none (default) or log1p = log(1 + v), which compresses SRBP's heavy
+# tail; part of the matrix's digest, so cached distances are never shared across transforms).
 representations:
   jd:
     features: [jd]
@@ -70,6 +73,9 @@ representations:
   srbp_paper_trainweighted:  # the same join, block weights fitted per fold on training data
     features: [rp, srbp_limb]
     weights: train
+  srbp_paper_log:        # the paper's join with SRBP limb log-compressed, log(1 + v)
+    features: [rp, srbp_limb]
+    transforms: [none, log1p]
 
 dtw:
   window: null           # Sakoe-Chiba window in frames (dtaidistance convention); null = none
@@ -85,6 +91,7 @@ evaluation:
   combinations:
     jd+srbp_paper: [jd, srbp_paper]
     jd+srbp_paper_trainweighted: [jd, srbp_paper_trainweighted]
+    jd+srbp_paper_log: [jd, srbp_paper_log]
   # the rows of Table 1 (and the sweeps of C and window)
   main: [jd, srbp_paper, jd+srbp_paper]
 

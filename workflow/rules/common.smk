@@ -104,7 +104,8 @@ def _features_and_representations():
             by_spec[key] = fname
         rep_feats = ["rp", fname] if "rp" in features else [fname]
         rname = next((k for k, v in reps.items() if v["features"] == rep_feats
-                      and not v.get("scales")), None)
+                      and not v.get("scales") and v.get("weights", "fixed") == "fixed"
+                      and set(v.get("transforms") or ["none"]) == {"none"}), None)
         if rname is None:
             rname = f"srbp_paper_{_step_name(step)}"
             reps[rname] = {"features": rep_feats}
@@ -113,6 +114,10 @@ def _features_and_representations():
         for f in rep["features"]:
             if f not in features:
                 raise ValueError(f"representation {rname!r} names unknown feature set {f!r}")
+        for key in ("scales", "transforms"):
+            if rep.get(key) is not None and len(rep[key]) != len(rep["features"]):
+                raise ValueError(f"representation {rname!r}: {len(rep[key])} {key} for "
+                                 f"{len(rep['features'])} feature sets")
     return features, reps, sweep
 
 
@@ -179,6 +184,9 @@ def dtw_options(wildcards):
     opts = f"--name {rep}"
     if scales:
         opts += " --scales " + " ".join(str(s) for s in scales)
+    transforms = REPRESENTATIONS[rep].get("transforms")
+    if transforms and set(transforms) != {"none"}:
+        opts += " --transforms " + " ".join(transforms)
     if window:
         opts += f" --window {window}"
     return opts

@@ -105,6 +105,15 @@ properties:
           items:
             type: number
             exclusiveMinimum: 0
+        transforms:
+          type: array
+          description: >-
+            one value transform per feature set, applied to its per-frame values before the
+            scales / weights and the join (none = as extracted; log1p = log(1 + v)); default
+            all none
+          items:
+            type: string
+            enum: [none, log1p]
         weights:
           type: string
           enum: [fixed, train]
