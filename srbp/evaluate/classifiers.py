@@ -13,17 +13,26 @@
     Decision value of class k = minus the distance to the nearest training sequence of k.
 ``svm_rbf_dtw``
     SVC on the precomputed kernel ``exp(-sum_m (D_m / sigma_m)^2)`` (one matrix:
-    ``exp(-(d / sigma)^2)``), ``sigma_m`` = median of the off-diagonal training-training
-    distances; one-vs-all and argmax as for ``svm_linear``.
+    ``exp(-(d / sigma)^2)``), ``sigma_m = s * median`` of the off-diagonal training-training
+    distances of matrix m, ``s`` a width multiplier from ``sigma_grid`` (default ``[1]``: the
+    median itself); one-vs-all and argmax as for ``svm_linear``.
 
 Argmax ties between classes go to the first class in sorted class order. ``C`` is either fixed
 or chosen per outer fold by leave-one-training-fold-out inner cross-validation over a grid
-(highest mean inner-fold accuracy; ties to the smallest C).
+(highest mean inner-fold accuracy; ties to the smallest C). For ``svm_rbf_dtw`` the width
+multiplier ``s`` is chosen jointly with ``C`` by the same inner CV over ``sigma_grid x C_grid``
+(each inner split's medians are those of its own training sequences); with a fixed C and a
+grid of more than one ``s``, ``s`` alone is chosen by that inner CV. Ties in the inner score go
+to ``s = 1`` first, then to the ``s`` nearest 1 by ratio (``|log s|``; of two, the larger, i.e.
+the smoother kernel), and only then to the smallest C. Every ``s`` has its own prepared kernel,
+so the SVMs reused along the ascending C grid (:meth:`OneVsAllSVC.fit` via
+``Prepared.last_model``) never cross kernels.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -51,6 +60,27 @@ log = logging.getLogger(__name__)
 CLASSIFIERS: tuple[str, ...] = ("svm_linear", "nn1", "svm_rbf_dtw")
 #: Classifiers that take a ``C``.
 USES_C: frozenset[str] = frozenset({"svm_linear", "svm_rbf_dtw"})
+#: Classifiers whose kernel width multiplier ``s`` is searched over ``sigma_grid``.
+USES_SIGMA: frozenset[str] = frozenset({"svm_rbf_dtw"})
+
+
+def check_sigma_grid(sigma_grid: Sequence[float] | None) -> list[float]:
+    """The width multipliers, sorted and unique (``None`` -> ``[1.0]``); each must be > 0."""
+    if sigma_grid is None:
+        return [1.0]
+    grid = sorted({float(s) for s in sigma_grid})
+    if not grid:
+        raise ConfigError("the sigma grid is empty; give at least one multiplier (e.g. 1)")
+    bad = [s for s in grid if not (math.isfinite(s) and s > 0.0)]
+    if bad:
+        raise ConfigError(f"sigma grid multipliers must be finite and > 0, got {bad}")
+    return grid
+
+
+def sigma_tie_order(s: float) -> tuple[float, float]:
+    """Sort key among equally scored multipliers: s = 1 first, then nearest 1 by ratio, then
+    the larger (smoother kernel)."""
+    return (abs(math.log(s)), -s)
 
 
 class OneVsAllSVC:
@@ -160,8 +190,13 @@ class Prepared:
     last_model: OneVsAllSVC | None = field(default=None, repr=False)
 
 
-def prepare(name: str, matrices: Sequence[np.ndarray], split: Split) -> Prepared:
-    """Representation of the training and test sequences of ``split`` for classifier ``name``."""
+def prepare(name: str, matrices: Sequence[np.ndarray], split: Split,
+            sigma_scale: float = 1.0) -> Prepared:
+    """Representation of the training and test sequences of ``split`` for classifier ``name``.
+
+    ``sigma_scale`` (``svm_rbf_dtw`` only): multiplier ``s`` of the median training distances,
+    ``sigma_m = s * median_m``; a new ``s`` gives a new kernel, hence a new :class:`Prepared`.
+    """
     tr, te = split.train, split.test
     if name == "svm_linear":
         scaler = DistanceScaler.fit(matrices, tr)
@@ -170,7 +205,8 @@ def prepare(name: str, matrices: Sequence[np.ndarray], split: Split) -> Prepared
         return Prepared(name, split, scaler.transform(matrices, tr),
                         scaler.transform(matrices, te), rec)
     if name == "svm_rbf_dtw":
-        widths = training_widths(matrices, tr)
+        medians = training_widths(matrices, tr)
+        widths = [float(sigma_scale) * m for m in medians]
 
         def kern(rows: np.ndarray) -> np.ndarray:
             sq = np.zeros((len(rows), len(tr)))
@@ -178,7 +214,8 @@ def prepare(name: str, matrices: Sequence[np.ndarray], split: Split) -> Prepared
                 sq += (D[np.ix_(rows, tr)] / w) ** 2
             return np.exp(-sq)
 
-        rec = {"sigma": widths, "sigma_fitted_on": tr}
+        rec = {"sigma": widths, "sigma_scale": float(sigma_scale), "sigma_median": medians,
+               "sigma_fitted_on": tr}
         return Prepared(name, split, kern(tr), kern(te), rec)
     if name == "nn1":
         widths = training_widths(matrices, tr) if len(matrices) > 1 else [1.0]
@@ -241,44 +278,101 @@ class CVResult:
         return np.concatenate([f.test for f in self.folds])
 
 
-def select_c(name: str, problem: Problem, train: np.ndarray, grid: Sequence[float]
-             ) -> tuple[float, dict[str, Any]]:
-    """Choose C by leave-one-training-fold-out CV inside ``train`` (global indices).
+def best_of(scores: Mapping[tuple[float | None, float], float]) -> tuple[float | None, float]:
+    """The ``(s, C)`` key of the highest score; ties to s = 1, then the s nearest 1 by ratio
+    (the larger of two), then the smallest C (``s`` None: no width, ties to the smallest C)."""
+    best = max(scores.values())
+    return min((k for k, v in scores.items() if v == best),
+               key=lambda k: ((0.0, 0.0) if k[0] is None else sigma_tie_order(k[0]), k[1]))
 
-    Returns the chosen C and a record: ``scores`` (C -> mean inner-fold accuracy),
-    ``per_fold`` (C -> {inner fold: accuracy}), ``inner`` (the inner splits' index sets).
+
+def select_params(name: str, problem: Problem, train: np.ndarray, grid: Sequence[float],
+                  sigma_grid: Sequence[float] | None = None
+                  ) -> tuple[float, float | None, dict[str, Any]]:
+    """Choose C (and, for ``svm_rbf_dtw``, the width multiplier s) by leave-one-training-fold-out
+    CV inside ``train`` (global indices).
+
+    ``grid``: candidate C values (one value = a fixed C, only s is chosen); ``sigma_grid``:
+    candidate s (default ``[1]``; ignored by classifiers without a kernel width). The pair with
+    the highest mean inner-fold accuracy wins; ties go to s = 1, then the s nearest 1 by ratio
+    (the larger of two), then the smallest C (:func:`sigma_tie_order`).
+
+    Returns ``(C, s, record)``, ``s`` None for classifiers without a width. The record has
+    ``scores`` (C -> mean inner-fold accuracy at the chosen s), ``per_fold`` (C -> {inner fold:
+    accuracy} at the chosen s), ``inner`` (one entry per inner split and s: index sets and the
+    fitted record); with a width also ``sigma_scale`` (the chosen s) and ``scores_by_sigma``
+    (s -> C -> mean inner-fold accuracy).
     """
     if not grid:
         raise ConfigError("inner-CV C selection needs a non-empty --C-grid")
     codes = problem.label_codes()
     K = len(problem.classes)
     grid = sorted(float(c) for c in grid)
-    per_fold: dict[float, dict[int, float]] = {c: {} for c in grid}
+    sigmas: list[float | None] = (list(check_sigma_grid(sigma_grid)) if name in USES_SIGMA
+                                  else [None])
+    per_fold: dict[tuple[float | None, float], dict[int, float]] = {
+        (s, c): {} for s in sigmas for c in grid}
     inner = []
     for sp in inner_splits(problem.folds, train):
-        prep = prepare(name, problem.matrices, sp)
-        inner.append({"fold": sp.fold, "train": sp.train, "test": sp.test,
-                      "record": prep.record})
-        for c in grid:
-            _, pred = decide(prep, codes, K, c)
-            per_fold[c][sp.fold] = float(np.mean(pred == codes[sp.test]))
-    scores = {c: float(np.mean(list(v.values()))) for c, v in per_fold.items()}
-    best = max(scores.values())
-    chosen = min(c for c, s in scores.items() if s == best)
-    return chosen, {"scores": scores, "per_fold": per_fold, "inner": inner}
+        for s in sigmas:
+            # a fresh Prepared per (inner split, s): its last_model only ever holds SVMs of
+            # this kernel, reused along the ascending C grid
+            prep = prepare(name, problem.matrices, sp, 1.0 if s is None else s)
+            entry: dict[str, Any] = {"fold": sp.fold, "train": sp.train, "test": sp.test,
+                                     "record": prep.record}
+            if s is not None:
+                entry["sigma_scale"] = s
+            inner.append(entry)
+            for c in grid:
+                _, pred = decide(prep, codes, K, c)
+                per_fold[(s, c)][sp.fold] = float(np.mean(pred == codes[sp.test]))
+    scores = {k: float(np.mean(list(v.values()))) for k, v in per_fold.items()}
+    s_best, c_best = best_of(scores)
+    record: dict[str, Any] = {
+        "scores": {c: scores[(s_best, c)] for c in grid},
+        "per_fold": {c: per_fold[(s_best, c)] for c in grid},
+        "inner": inner,
+    }
+    if s_best is not None:
+        record["sigma_scale"] = s_best
+        record["scores_by_sigma"] = {s: {c: scores[(s, c)] for c in grid} for s in sigmas}
+    return c_best, s_best, record
+
+
+def select_c(name: str, problem: Problem, train: np.ndarray, grid: Sequence[float]
+             ) -> tuple[float, dict[str, Any]]:
+    """Choose C by leave-one-training-fold-out CV inside ``train`` (global indices), kernel
+    width at the median (s = 1); see :func:`select_params`.
+
+    Returns the chosen C and a record: ``scores`` (C -> mean inner-fold accuracy),
+    ``per_fold`` (C -> {inner fold: accuracy}), ``inner`` (the inner splits' index sets).
+    """
+    C, _, record = select_params(name, problem, train, grid)
+    return C, record
 
 
 def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
-             C_grid: Sequence[float] | None = None, C_select: str = "fixed") -> FoldResult:
-    """Fit classifier ``name`` on ``split.train`` and predict ``split.test``."""
+             C_grid: Sequence[float] | None = None, C_select: str = "fixed",
+             sigma_grid: Sequence[float] | None = None) -> FoldResult:
+    """Fit classifier ``name`` on ``split.train`` and predict ``split.test``.
+
+    ``sigma_grid`` (``svm_rbf_dtw``): width multipliers chosen by inner CV, jointly with C
+    (``C_select="inner_cv"``) or alone at the fixed C when it holds more than one value.
+    """
     record: dict[str, Any] = {}
+    sigmas = check_sigma_grid(sigma_grid)
+    s: float | None = 1.0
     if name in USES_C and C_select == "inner_cv":
-        C, record["inner_cv"] = select_c(name, problem, split.train, C_grid or [])
+        C, s, record["inner_cv"] = select_params(name, problem, split.train, C_grid or [],
+                                                 sigmas)
     elif name not in USES_C:
         C = None
     elif C_select != "fixed":
         raise ConfigError(f"C selection {C_select!r}: use 'fixed' or 'inner_cv'")
-    prep = prepare(name, problem.matrices, split)
+    elif name in USES_SIGMA and len(sigmas) > 1:
+        _, s, record["inner_cv"] = select_params(name, problem, split.train,
+                                                 [1.0 if C is None else C], sigmas)
+    prep = prepare(name, problem.matrices, split, 1.0 if s is None else s)
     dec, pred = decide(prep, problem.label_codes(), len(problem.classes), C)
     record.update(prep.record)
     return FoldResult(split.fold, split.test, pred, dec, C, record)
@@ -301,13 +395,14 @@ def check_fold_problems(problem: Problem, fold_problems: Mapping[int, Problem]) 
 
 def cross_validate(problem: Problem, name: str, C: float = 1.0,
                    C_grid: Sequence[float] | None = None, C_select: str = "fixed",
-                   fold_problems: Mapping[int, Problem] | None = None) -> CVResult:
+                   fold_problems: Mapping[int, Problem] | None = None,
+                   sigma_grid: Sequence[float] | None = None) -> CVResult:
     """Run classifier ``name`` over every outer fold of ``problem`` (see module docstring).
 
     ``fold_problems`` (optional): outer fold -> the problem whose distances are used for that
     fold (every fit, the inner CV and the test distances), e.g. matrices whose per-frame block
     weights were fitted on that fold's training sequences; ``problem`` then only supplies ids,
-    labels and folds (all must agree).
+    labels and folds (all must agree). ``sigma_grid``: see :func:`run_fold`.
     """
     if name not in CLASSIFIERS:
         raise ConfigError(f"unknown classifier {name!r}; choose from {', '.join(CLASSIFIERS)}")
@@ -316,8 +411,10 @@ def cross_validate(problem: Problem, name: str, C: float = 1.0,
     results = []
     for sp in fold_splits(problem.folds, problem.ids):
         fold_problem = problem if fold_problems is None else fold_problems[sp.fold]
-        fr = run_fold(name, fold_problem, sp, C=C, C_grid=C_grid, C_select=C_select)
-        log.info("%s fold %d: C=%s accuracy %.4f (%d test)", name, sp.fold, fr.C,
+        fr = run_fold(name, fold_problem, sp, C=C, C_grid=C_grid, C_select=C_select,
+                      sigma_grid=sigma_grid)
+        log.info("%s fold %d: C=%s%s accuracy %.4f (%d test)", name, sp.fold, fr.C,
+                 f" s={fr.record['sigma_scale']:g}" if "sigma_scale" in fr.record else "",
                  float(np.mean(fr.predicted == problem.label_codes()[sp.test])), len(sp.test))
         results.append(fr)
     tested = np.concatenate([f.test for f in results])
@@ -334,4 +431,6 @@ def cross_validate(problem: Problem, name: str, C: float = 1.0,
             params["C"] = float(C)
         else:
             params["C_grid"] = sorted(float(c) for c in (C_grid or []))
+    if name in USES_SIGMA:
+        params["sigma_grid"] = check_sigma_grid(sigma_grid)
     return CVResult(name, results, summary, params)

@@ -2,7 +2,12 @@
 
 Outputs a predictions Parquet file (one row per tested sequence and classifier) and a metrics
 JSON file (per classifier: per-fold accuracy, mean of per-fold accuracies, pooled accuracy,
-C per fold; retrieval mAP and P@k; every parameter). Accuracies are fractions in 0..1.
+C per fold, for ``svm_rbf_dtw`` the kernel widths and the width multiplier s per fold;
+retrieval mAP and P@k; every parameter). Accuracies are fractions in 0..1.
+
+``--sigma-grid 0.5 1 2``: the ``svm_rbf_dtw`` kernel width is ``s`` times the median training
+distance, ``s`` chosen per outer fold with C by the same inner CV (with ``--C-select fixed``,
+``s`` alone when the grid has more than one value); default ``1`` (the median).
 
 ``--fold-matrices DIR`` (output of ``srbp dtw-folds``) replaces or complements ``--matrix``:
 test fold ``f`` is evaluated with ``DIR/fold<f>/`` only (every fitted statistic, the inner CV,
@@ -27,7 +32,14 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from srbp.errors import ConfigError
-from srbp.evaluate.classifiers import CLASSIFIERS, USES_C, CVResult, cross_validate
+from srbp.evaluate.classifiers import (
+    CLASSIFIERS,
+    USES_C,
+    USES_SIGMA,
+    CVResult,
+    check_sigma_grid,
+    cross_validate,
+)
 from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
 from srbp.evaluate.retrieval import DEFAULT_KS, RetrievalResult, evaluate_retrieval
 from srbp.io.atomic import write_json_atomic as write_json
@@ -108,7 +120,13 @@ def write_json_atomic(obj: Any, path: str | Path) -> Path:
 
 
 def classifier_metrics(res: CVResult) -> dict[str, Any]:
-    """JSON block of one classifier: accuracies (fractions), C and sigma per fold, inner CV."""
+    """JSON block of one classifier: accuracies (fractions), C and sigma per fold, inner CV.
+
+    ``inner_cv_mean_accuracy``: per outer fold, C -> mean inner accuracy (for ``svm_rbf_dtw``
+    at the chosen width multiplier s, so its maximum is the best inner score of the whole
+    grid); ``inner_cv_mean_accuracy_by_sigma``: per outer fold, s -> C -> mean inner accuracy
+    (when more than one s was tried); ``sigma_scale_per_fold``: the chosen s.
+    """
     s = res.summary
     out: dict[str, Any] = {
         "accuracy_per_fold": {str(f): a for f, a in s.per_fold.items()},
@@ -121,12 +139,19 @@ def classifier_metrics(res: CVResult) -> dict[str, Any]:
     }
     if res.classifier in USES_C:
         out["C_per_fold"] = {str(f.fold): f.C for f in res.folds}
-    if res.classifier == "svm_rbf_dtw":
+    if res.classifier in USES_SIGMA:
         out["sigma_per_fold"] = {str(f.fold): f.record["sigma"] for f in res.folds}
+        out["sigma_scale_per_fold"] = {str(f.fold): f.record["sigma_scale"] for f in res.folds}
     inner = {str(f.fold): {str(c): v for c, v in f.record["inner_cv"]["scores"].items()}
              for f in res.folds if "inner_cv" in f.record}
     if inner:
         out["inner_cv_mean_accuracy"] = inner
+    by_sigma = {str(f.fold): {str(s): {str(c): v for c, v in per_c.items()}
+                              for s, per_c in f.record["inner_cv"]["scores_by_sigma"].items()}
+                for f in res.folds
+                if len(f.record.get("inner_cv", {}).get("scores_by_sigma", {})) > 1}
+    if by_sigma:
+        out["inner_cv_mean_accuracy_by_sigma"] = by_sigma
     return out
 
 
@@ -154,15 +179,18 @@ def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
              C: float = 1.0, C_grid: Sequence[float] | None = None, C_select: str = "fixed",
              ks: Sequence[int] = DEFAULT_KS,
              fold_problems: Mapping[int, Problem] | None = None,
+             sigma_grid: Sequence[float] | None = None,
              ) -> tuple[list[CVResult], dict[str, Any]]:
     """Run every classifier and the retrieval; return results and the metrics dictionary.
 
     With ``fold_problems`` (outer fold -> problem), test fold ``f`` is classified with the
     distances of ``fold_problems[f]`` only, and its queries are ranked with them.
+    ``sigma_grid``: the ``svm_rbf_dtw`` width multipliers (default ``[1]``).
     """
     t0 = time.perf_counter()
+    sigma_grid = check_sigma_grid(sigma_grid)
     results = [cross_validate(problem, c, C=C, C_grid=C_grid, C_select=C_select,
-                              fold_problems=fold_problems)
+                              fold_problems=fold_problems, sigma_grid=sigma_grid)
                for c in classifiers]
     if fold_problems is None:
         retrieval = evaluate_retrieval(problem, ks=ks)
@@ -182,13 +210,17 @@ def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
             "C_select": C_select,
             "C": float(C) if C_select == "fixed" else None,
             "C_grid": sorted(float(c) for c in C_grid) if C_grid else None,
+            "sigma_grid": sigma_grid,
             "n_matrices": len(problem.matrices),
             "folds": "given per sequence; test fold f, train = other folds; null fold: unused",
             "accuracy_mean": "mean of per-fold accuracies (accuracy_pooled: all folds pooled)",
             "svm_linear": "distances to training sequences, train mean/std standardised per "
                           "matrix, concatenated; one-vs-all SVC(kernel='linear'); argmax",
-            "svm_rbf_dtw": "SVC on exp(-sum_m (d_m/sigma_m)^2), sigma_m = median off-diagonal "
-                           "training-training distance; one-vs-all; argmax",
+            "svm_rbf_dtw": "SVC on exp(-sum_m (d_m/sigma_m)^2), sigma_m = s x median "
+                           "off-diagonal training-training distance, s from sigma_grid chosen "
+                           "with C by the same inner CV (fixed C: s alone if the grid has "
+                           "several values; ties: s = 1, then s nearest 1 by ratio, the larger "
+                           "of two, then the smallest C); one-vs-all; argmax",
             "nn1": "1-NN on sum_m d_m/sigma_m (single matrix: raw d); ties by sequence id",
             "retrieval_ks": list(ks),
             "distances": "one set of matrices per outer fold (test fold f: every fit, the "
@@ -231,6 +263,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--C-select", dest="C_select", choices=("fixed", "inner_cv"), default=None,
                    help="fixed (use --C) or inner_cv (leave-one-training-fold-out over "
                         "--C-grid); default: inner_cv when --C-grid is given, else fixed")
+    p.add_argument("--sigma-grid", dest="sigma_grid", type=float, nargs="+", default=None,
+                   help="svm_rbf_dtw width multipliers s (sigma = s x median training "
+                        "distance), chosen with C by the inner CV; default 1")
     p.add_argument("--k", dest="ks", type=int, nargs="+", default=list(DEFAULT_KS),
                    help="retrieval precision cut-offs (default 1 5 10)")
     p.add_argument("--step", type=float, help="feature-point sampling step (m), for sweeps")
@@ -261,7 +296,7 @@ def run(args: argparse.Namespace) -> int:
         problem = make_problem(index, mats)
     results, metrics = evaluate(problem, args.name, args.classifiers, C=args.C,
                                 C_grid=args.C_grid, C_select=C_select, ks=args.ks,
-                                fold_problems=fold_problems)
+                                fold_problems=fold_problems, sigma_grid=args.sigma_grid)
     metrics["index"] = str(args.index)
     metrics["matrices"] = matrices
     if args.fold_matrices:

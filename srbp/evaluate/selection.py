@@ -1,8 +1,10 @@
 """Honest model selection across evaluations: nested cross-validation from metrics files.
 
 Each candidate is one (evaluation, classifier) whose metrics carry, per outer fold, the inner
-cross-validation accuracies of its C grid (leave-one-training-fold-out on the four training
-folds; see :mod:`srbp.evaluate.protocol`). For every outer fold the candidate with the best
+cross-validation accuracies of its grid (C, and for ``svm_rbf_dtw`` the kernel width multiplier
+s: ``inner_cv_mean_accuracy`` then holds the C scores at the chosen s, whose maximum is the
+best of the whole grid; leave-one-training-fold-out on the four training folds; see
+:mod:`srbp.evaluate.protocol`). For every outer fold the candidate with the best
 inner score is chosen — the test fold never takes part in that choice — and its accuracy *on
 that fold* is the selection's accuracy there. The mean over folds is therefore an unbiased
 estimate of "pick the best pipeline configuration by cross-validation on the training data",
@@ -46,7 +48,7 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     if not cands:
         raise ConfigError("no candidate carries inner cross-validation scores")
     folds = sorted(cands[0][2]["accuracy_per_fold"], key=int)
-    acc, n_test, n_correct, choice, score = {}, {}, {}, {}, {}
+    acc, n_test, n_correct, choice, score, chosen = {}, {}, {}, {}, {}, {}
     for f in folds:
         best = None
         for rep, clf, block in cands:
@@ -62,6 +64,8 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         acc[f] = block["accuracy_per_fold"][f]
         n_test[f] = block["n_test_per_fold"][f]
         n_correct[f] = block["n_correct_per_fold"][f]
+        chosen[f] = {k: block[f"{k}_per_fold"][f] for k in ("C", "sigma_scale")
+                     if f in block.get(f"{k}_per_fold", {})}
     values = np.array([acc[f] for f in folds])
     first = metrics[0]
     return {
@@ -80,6 +84,7 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
                 "accuracy_pooled": sum(n_correct.values()) / sum(n_test.values()),
                 "choice_per_fold": choice,
                 "inner_score_per_fold": score,
+                "chosen_parameters_per_fold": chosen,
                 "parameters": {"C_select": "inner_cv", "selection": "nested, inner CV"},
             }
         },

@@ -10,11 +10,14 @@ from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import (
     CLASSIFIERS,
     OneVsAllSVC,
+    best_of,
+    check_sigma_grid,
     cross_validate,
     decide,
     prepare,
     run_fold,
     select_c,
+    select_params,
 )
 from srbp.evaluate.protocol import DistanceScaler, Split, fold_splits, make_problem
 
@@ -162,3 +165,113 @@ def test_a_larger_previous_c_is_never_reused():
     big = OneVsAllSVC(3, C=10.0).fit(X, y)
     small = OneVsAllSVC(3, C=0.1).fit(X, y, previous=big)
     assert small.reused == 0
+
+
+# --- svm_rbf_dtw kernel width multiplier s, chosen by inner CV (sigma_m = s * median) ---
+
+SIGMAS = [0.5, 1.0, 2.0]
+
+
+def test_rbf_sigma_scale_multiplies_the_median(toy):
+    split = fold_splits(toy.folds)[0]
+    base = prepare("svm_rbf_dtw", toy.matrices, split)
+    wide = prepare("svm_rbf_dtw", toy.matrices, split, sigma_scale=2.0)
+    assert base.record["sigma_scale"] == 1.0 and wide.record["sigma_scale"] == 2.0
+    assert wide.record["sigma_median"] == base.record["sigma"]
+    assert wide.record["sigma"] == [pytest.approx(2.0 * base.record["sigma"][0])]
+    block = toy.matrices[0][np.ix_(split.train, split.train)]
+    np.testing.assert_allclose(wide.Xtr, np.exp(-(block / (2.0 * base.record["sigma"][0])) ** 2))
+
+
+def test_sigma_and_c_are_chosen_jointly_by_the_inner_cv(toy):
+    split = fold_splits(toy.folds)[0]
+    grid = [0.01, 0.1, 1.0, 10.0]
+    C, s, rec = select_params("svm_rbf_dtw", toy, split.train, grid, SIGMAS)
+    table = rec["scores_by_sigma"]
+    assert sorted(table) == SIGMAS and all(sorted(v) == grid for v in table.values())
+    best = max(v for per_c in table.values() for v in per_c.values())
+    assert table[s][C] == best and rec["sigma_scale"] == s
+    assert rec["scores"] == table[s]  # the C curve at the chosen width
+    assert s != 1.0  # on this fold a wider kernel wins: the grid matters
+    # every inner split is prepared once per s, on its own training sequences
+    assert len(rec["inner"]) == len(SIGMAS) * len(set(toy.folds[split.train].tolist()))
+    for entry in rec["inner"]:
+        r = entry["record"]
+        assert r["sigma_scale"] == entry["sigma_scale"]
+        assert set(r["sigma_fitted_on"].tolist()) == set(entry["train"].tolist())
+    # classifiers without a width ignore the grid
+    C_lin, s_lin, rec_lin = select_params("svm_linear", toy, split.train, grid, SIGMAS)
+    assert s_lin is None and "scores_by_sigma" not in rec_lin
+    C_ref, rec_ref = select_c("svm_linear", toy, split.train, grid)
+    assert (C_lin, rec_lin["scores"]) == (C_ref, rec_ref["scores"])
+
+
+def test_sigma_ties_go_to_one_then_nearest_one_then_larger_then_smallest_c(
+        make_clustered, make_problem_from):
+    tie = 0.8
+    for keys, expected in (
+        ([(0.5, 0.1), (1.0, 10.0), (2.0, 0.01)], (1.0, 10.0)),  # s = 1 first, before C
+        ([(0.5, 0.1), (2.0, 1.0)], (2.0, 1.0)),  # equally near 1 by ratio: the larger s
+        ([(0.25, 0.01), (0.5, 10.0), (4.0, 0.1)], (0.5, 10.0)),  # nearest 1 by ratio
+        ([(1.0, 10.0), (1.0, 0.1)], (1.0, 0.1)),  # then the smallest C
+        ([(None, 10.0), (None, 1.0)], (None, 1.0)),  # no width: the smallest C
+    ):
+        scores = {k: tie for k in keys}
+        scores[(3.0, 100.0)] = tie - 0.1  # a lower score never wins
+        assert best_of(scores) == expected, keys
+    assert best_of({(1.0, 0.1): 0.5, (2.0, 1.0): 0.6}) == (2.0, 1.0)  # the score comes first
+    # end to end: separable clusters score 1 everywhere -> s = 1 and the smallest C
+    index, D = make_clustered(n_groups=10, spread=30.0, seed=2)
+    p = make_problem_from(index, D)
+    C, s, rec = select_params("svm_rbf_dtw", p, fold_splits(p.folds)[0].train, [0.1, 1.0, 10.0],
+                              SIGMAS)
+    assert all(v == 1.0 for per_c in rec["scores_by_sigma"].values() for v in per_c.values())
+    assert (s, C) == (1.0, 0.1)
+
+
+def test_c_grid_reuse_never_crosses_kernels(toy):
+    """The inner scores of every (s, C) equal those of fresh, unchained fits."""
+    split = fold_splits(toy.folds)[1]
+    grid = [0.01, 0.1, 1.0, 10.0, 100.0]
+    _, _, rec = select_params("svm_rbf_dtw", toy, split.train, grid, SIGMAS)
+    codes = toy.label_codes()
+    for s in SIGMAS:
+        for c in grid:
+            accs = []
+            for entry in (e for e in rec["inner"] if e["sigma_scale"] == s):
+                sp = Split(entry["fold"], entry["train"], entry["test"])
+                prep = prepare("svm_rbf_dtw", toy.matrices, sp, sigma_scale=s)
+                _, pred = decide(prep, codes, len(toy.classes), c)  # no previous model
+                accs.append(np.mean(pred == codes[sp.test]))
+            assert rec["scores_by_sigma"][s][c] == pytest.approx(np.mean(accs), abs=1e-12)
+
+
+def test_fixed_c_with_a_sigma_grid_chooses_s_alone(toy):
+    split = fold_splits(toy.folds)[0]
+    fr = run_fold("svm_rbf_dtw", toy, split, C=10.0, C_select="fixed", sigma_grid=SIGMAS)
+    assert fr.C == 10.0
+    scores = fr.record["inner_cv"]["scores_by_sigma"]
+    assert all(list(v) == [10.0] for v in scores.values())
+    best = max(v[10.0] for v in scores.values())
+    assert scores[fr.record["sigma_scale"]][10.0] == best
+    # a one-value grid runs no inner CV at a fixed C (the former behaviour)
+    plain = run_fold("svm_rbf_dtw", toy, split, C=10.0, C_select="fixed", sigma_grid=[1])
+    assert "inner_cv" not in plain.record and plain.record["sigma_scale"] == 1.0
+
+
+def test_default_sigma_grid_is_the_former_behaviour(toy):
+    grid = [0.01, 1.0, 10.0]
+    old = cross_validate(toy, "svm_rbf_dtw", C_grid=grid, C_select="inner_cv")
+    new = cross_validate(toy, "svm_rbf_dtw", C_grid=grid, C_select="inner_cv", sigma_grid=[1.0])
+    assert old.parameters["sigma_grid"] == new.parameters["sigma_grid"] == [1.0]
+    for a, b in zip(old.folds, new.folds, strict=True):
+        assert a.C == b.C and a.record["sigma"] == b.record["sigma"]
+        np.testing.assert_array_equal(a.decision, b.decision)
+
+
+def test_bad_sigma_grid_is_a_config_error(toy):
+    split = fold_splits(toy.folds)[0]
+    for bad in ([], [0.0, 1.0], [-1.0], [float("nan")]):
+        with pytest.raises(ConfigError, match="sigma grid"):
+            run_fold("svm_rbf_dtw", toy, split, sigma_grid=bad)
+    assert check_sigma_grid([2, 1, 2]) == [1.0, 2.0]

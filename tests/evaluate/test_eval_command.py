@@ -118,3 +118,56 @@ def test_evaluate_cli_fixed_c_default(files):
     assert list(m["classifiers"]) == ["svm_linear"]
     assert m["parameters"]["C_select"] == "fixed" and m["parameters"]["C"] == 1.0
     assert set(m["classifiers"]["svm_linear"]["C_per_fold"].values()) == {1.0}
+
+
+def test_evaluate_cli_records_the_sigma_choice_and_select_reads_it(files):
+    from srbp import cli
+    from srbp.evaluate.selection import SELECTED
+
+    tmp, _, m1, m2 = files
+    outs = {}
+    for name, extra in (("wide", ["--sigma-grid", "2", "0.5", "1"]), ("median", [])):
+        met = tmp / name / "metrics.json"
+        assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1),
+                     str(m2), "--name", name, "--classifiers", "svm_linear", "svm_rbf_dtw",
+                     "--C-grid", "0.1", "1", "10", *extra,
+                     "--out-predictions", str(tmp / name / "p.parquet"),
+                     "--out-metrics", str(met)]) == 0
+        outs[name] = met
+    m = json.loads(outs["wide"].read_text())
+    assert m["parameters"]["sigma_grid"] == [0.5, 1.0, 2.0]
+    rbf = m["classifiers"]["svm_rbf_dtw"]
+    assert rbf["parameters"]["sigma_grid"] == [0.5, 1.0, 2.0]
+    folds = {"1", "2", "3", "4", "5"}
+    assert set(rbf["sigma_scale_per_fold"]) == folds
+    assert set(rbf["sigma_scale_per_fold"].values()) <= {0.5, 1.0, 2.0}
+    for f, s in rbf["sigma_scale_per_fold"].items():
+        by_sigma = rbf["inner_cv_mean_accuracy_by_sigma"][f]
+        assert set(by_sigma) == {"0.5", "1.0", "2.0"}
+        assert by_sigma[str(s)] == rbf["inner_cv_mean_accuracy"][f]  # the chosen width's C curve
+        best = max(v for per_c in by_sigma.values() for v in per_c.values())
+        assert by_sigma[str(s)][str(rbf["C_per_fold"][f])] == best
+        assert len(rbf["sigma_per_fold"][f]) == 2  # one width per matrix
+    lin = m["classifiers"]["svm_linear"]
+    assert "sigma_scale_per_fold" not in lin and "inner_cv_mean_accuracy_by_sigma" not in lin
+    base = json.loads(outs["median"].read_text())["classifiers"]["svm_rbf_dtw"]
+    assert set(base["sigma_scale_per_fold"].values()) == {1.0}
+    assert "inner_cv_mean_accuracy_by_sigma" not in base
+    for f, s in rbf["sigma_scale_per_fold"].items():  # same medians, scaled by the chosen s
+        assert rbf["sigma_per_fold"][f] == pytest.approx([s * w for w in base["sigma_per_fold"][f]])
+
+    # the nested selection reads these metrics; its choice carries C and s
+    sel = tmp / "selected.json"
+    assert cli.main(["select", "--metrics", str(outs["wide"]), str(outs["median"]),
+                     "--out", str(sel)]) == 0
+    block = json.loads(sel.read_text())["classifiers"][SELECTED]
+    for f, choice in block["choice_per_fold"].items():
+        rep, clf = choice.split("/")
+        src = json.loads(outs[rep].read_text())["classifiers"][clf]
+        assert block["inner_score_per_fold"][f] == max(src["inner_cv_mean_accuracy"][f].values())
+        params = block["chosen_parameters_per_fold"][f]
+        assert params["C"] == src["C_per_fold"][f]
+        if clf == "svm_rbf_dtw":
+            assert params["sigma_scale"] == src["sigma_scale_per_fold"][f]
+        else:
+            assert "sigma_scale" not in params

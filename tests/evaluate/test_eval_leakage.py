@@ -33,11 +33,13 @@ def poison(problem: Problem, victims: np.ndarray, seed: int = 1) -> Problem:
 def _fitted(record: dict) -> dict:
     """The statistics a fold fitted (not the index sets)."""
     keep = {}
-    for k in ("scaler_mean_of_means", "sigma", "widths"):
+    for k in ("scaler_mean_of_means", "sigma", "sigma_scale", "widths"):
         if k in record:
             keep[k] = record[k]
     if "inner_cv" in record:
         keep["inner_scores"] = record["inner_cv"]["scores"]
+        if len(record["inner_cv"].get("scores_by_sigma", {})) > 1:
+            keep["inner_scores_by_sigma"] = record["inner_cv"]["scores_by_sigma"]
     return keep
 
 
@@ -56,6 +58,49 @@ def test_poisoned_test_fold_changes_nothing(make_problem_from, make_clustered, n
         np.testing.assert_allclose(clean.decision, dirty.decision, rtol=0, atol=1e-12)
         assert clean.C == dirty.C
         assert _fitted(clean.record) == _fitted(dirty.record)
+
+
+SIGMAS = [0.5, 1.0, 2.0]
+
+
+@pytest.mark.parametrize("n_matrices", [1, 2])
+@pytest.mark.parametrize("mode", ["fixed", "inner_cv"])
+def test_poisoned_test_fold_does_not_change_the_sigma_choice(make_problem_from, make_clustered,
+                                                             mode, n_matrices):
+    """The RBF width multiplier s (and C) come from the training folds only."""
+    index, D1 = make_clustered(n_groups=10, spread=1.0, seed=0)
+    _, D2 = make_clustered(n_groups=10, spread=1.0, seed=7)
+    index.loc[0, "fold"] = None
+    problem = make_problem_from(index, *(D1, D2)[:n_matrices])
+    chosen = set()
+    for split in fold_splits(problem.folds):
+        clean = run_fold("svm_rbf_dtw", problem, split, C=1.0, C_grid=GRID, C_select=mode,
+                         sigma_grid=SIGMAS)
+        for seed in (1, 2):
+            dirty = run_fold("svm_rbf_dtw", poison(problem, split.test, seed), split, C=1.0,
+                             C_grid=GRID, C_select=mode, sigma_grid=SIGMAS)
+            assert dirty.record["sigma_scale"] == clean.record["sigma_scale"]
+            assert dirty.C == clean.C
+            assert _fitted(clean.record) == _fitted(dirty.record)
+            np.testing.assert_array_equal(clean.predicted, dirty.predicted)
+            np.testing.assert_allclose(clean.decision, dirty.decision, rtol=0, atol=1e-12)
+        assert sorted(clean.record["inner_cv"]["scores_by_sigma"]) == SIGMAS
+        for inner in clean.record["inner_cv"]["inner"]:
+            assert not (set(inner["train"].tolist()) | set(inner["test"].tolist())) & set(
+                split.test.tolist())
+        chosen.add(clean.record["sigma_scale"])
+    if (mode, n_matrices) == ("inner_cv", 1):
+        assert len(chosen) > 1  # the choice is not constant: the test would see a leak
+
+
+def test_control_poisoning_training_rows_changes_the_sigma_scores(toy):
+    split = fold_splits(toy.folds)[0]
+    clean = run_fold("svm_rbf_dtw", toy, split, C_grid=GRID, C_select="inner_cv",
+                     sigma_grid=SIGMAS)
+    dirty = run_fold("svm_rbf_dtw", poison(toy, split.train[:10]), split, C_grid=GRID,
+                     C_select="inner_cv", sigma_grid=SIGMAS)
+    assert (clean.record["inner_cv"]["scores_by_sigma"]
+            != dirty.record["inner_cv"]["scores_by_sigma"])
 
 
 @pytest.mark.parametrize("name", CLASSIFIERS)
