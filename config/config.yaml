@@ -87,6 +87,11 @@ evaluation:
   classifiers: [svm_linear, nn1, svm_rbf_dtw]
   # C of the SVMs: chosen per fold by inner leave-one-training-fold-out CV from this grid
   C_grid: [0.01, 0.1, 1, 10, 100]
+  # svm_rbf_dtw kernel width: sigma_m = s x median training distance of matrix m, with s
+  # chosen jointly with C by the same inner CV (fixed-C sweeps: s alone, at that C); ties go
+  # to s = 1, then to the s nearest 1 by ratio (of two equally near, the larger), then to the
+  # smallest C. [1] = the median itself (no width search, the former behaviour)
+  sigma_grid: [0.5, 1, 2]
   # representations joined in distance space (their standardised DTW-distance vectors)
   combinations:
     jd+srbp_paper: [jd, srbp_paper]

@@ -52,6 +52,18 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert feats.shape[1] == 2 + 36 and feats["sequence_id"].nunique() == 40
     metrics = json.loads((res / "eval" / "synthetic" / "jd.C1" / "metrics.json").read_text())
     assert metrics["classifiers"]["svm_linear"]["C_per_fold"] == {str(f): 1.0 for f in range(1, 6)}
+    # the fixed-C sweep still chooses the RBF width multiplier by inner CV
+    rbf = metrics["classifiers"]["svm_rbf_dtw"]
+    assert set(rbf["sigma_scale_per_fold"].values()) <= {0.5, 1.0, 2.0}
+    assert set(rbf["inner_cv_mean_accuracy_by_sigma"]["1"]) == {"0.5", "1.0", "2.0"}
+    # a transformed representation: its own matrix, keyed apart from the untransformed join
+    logged = _log_json(res / "logs" / "dtw" / "synthetic" / "srbp_paper_log.log")
+    plain = _log_json(res / "logs" / "dtw" / "synthetic" / "srbp_paper.log")
+    assert logged["transforms"] == ["none", "log1p"] and plain["transforms"] == ["none", "none"]
+    assert logged["params_digest"] != plain["params_digest"]
+    selected = json.loads((res / "eval" / "synthetic" / "selected.json").read_text())
+    assert {"jd+srbp_paper_log/svm_rbf_dtw", "srbp_paper_log/svm_linear"} <= set(
+        selected["candidates"])
 
     # complete: nothing to do
     assert workflow.dry_run_jobs() == {}

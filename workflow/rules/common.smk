@@ -256,6 +256,8 @@ def eval_options(wildcards):
         opts += f" --C {ev['C']} --C-select fixed"
     else:
         opts += " --C-grid " + " ".join(str(c) for c in cfg["C_grid"]) + " --C-select inner_cv"
+    if "svm_rbf_dtw" in cfg["classifiers"]:
+        opts += " --sigma-grid " + " ".join(str(s) for s in cfg.get("sigma_grid", [1]))
     if ev.get("step") is not None:
         opts += f" --step {ev['step']} --tag series={STEP_SERIES}"
     if ev.get("window") is not None:

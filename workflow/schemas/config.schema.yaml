@@ -150,6 +150,16 @@ properties:
         items:
           type: number
           exclusiveMinimum: 0
+      sigma_grid:
+        type: array
+        minItems: 1
+        default: [1]
+        description: >-
+          multipliers s of the svm_rbf_dtw kernel width (sigma_m = s x the median training
+          distance of matrix m), chosen with C by the same inner CV; [1] = the median itself
+        items:
+          type: number
+          exclusiveMinimum: 0
       combinations:
         type: object
         default: {}
