@@ -105,6 +105,15 @@ properties:
           items:
             type: number
             exclusiveMinimum: 0
+        transforms:
+          type: array
+          description: >-
+            one value transform per feature set, applied to its per-frame values before the
+            scales / weights and the join (none = as extracted; log1p = log(1 + v)); default
+            all none
+          items:
+            type: string
+            enum: [none, log1p]
         weights:
           type: string
           enum: [fixed, train]
@@ -138,6 +147,16 @@ properties:
       C_grid:
         type: array
         minItems: 1
+        items:
+          type: number
+          exclusiveMinimum: 0
+      sigma_grid:
+        type: array
+        minItems: 1
+        default: [1]
+        description: >-
+          multipliers s of the svm_rbf_dtw kernel width (sigma_m = s x the median training
+          distance of matrix m), chosen with C by the same inner CV; [1] = the median itself
         items:
           type: number
           exclusiveMinimum: 0
