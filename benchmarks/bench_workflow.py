@@ -71,6 +71,7 @@ def main() -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--synthetic", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
+    ap.add_argument("--snakemake-args", default="", help="extra Snakemake arguments, one string")
     args = ap.parse_args()
 
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
@@ -91,7 +92,8 @@ def main() -> int:
         (work / "config").mkdir()
         (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
         cmd = [shutil.which("snakemake") or "snakemake", "-s", str(REPO / "Snakefile"),
-               "--directory", str(work), "--cores", str(args.cores)]
+               "--directory", str(work), "--cores", str(args.cores),
+               *args.snakemake_args.split()]
         print(f"bench_workflow: {dataset}: {' '.join(cmd)}", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
         res = subprocess.run(cmd, capture_output=True, text=True)
@@ -109,7 +111,8 @@ def main() -> int:
     report = {
         "dataset": dataset,
         "command": f"snakemake --cores {args.cores} (fresh results/)",
-        "overrides": {"set": args.set, "synthetic": args.synthetic},
+        "overrides": {"set": args.set, "synthetic": args.synthetic,
+                      "snakemake_args": args.snakemake_args},
         "threads": cfg["threads"],
         "synthetic": cfg["datasets"]["synthetic"] if dataset == "synthetic" else None,
         "wall_seconds": round(wall, 1),
