@@ -145,7 +145,7 @@ def tetrahedralise(points: np.ndarray) -> tuple[np.ndarray | None, bool]:
 
     if _spans_3d(points):
         extent = float(np.ptp(points, axis=0).max())
-        offset = np.random.default_rng(_PERTURBATION_SEED).uniform(-1.0, 1.0, points.shape)
+        offset = perturbation_pattern(len(points))
         try:
             return Delaunay(points + (PERTURBATION * extent) * offset).simplices, False
         except (QhullError, ValueError):
@@ -158,6 +158,22 @@ def tetrahedralise(points: np.ndarray) -> tuple[np.ndarray | None, bool]:
         return Delaunay(points, qhull_options="QJ").simplices, True
     except (QhullError, ValueError):
         return None, True
+
+
+_PATTERN = np.empty((0, 3))
+
+
+def perturbation_pattern(n: int) -> np.ndarray:
+    """``(n, 3)`` offsets in [-1, 1): the first ``n`` rows of one fixed pseudo-random stream.
+
+    Kept in a module cache that only grows (a row never changes), so the pattern of a point
+    depends on its index alone, whatever was computed before, in any thread.
+    """
+    global _PATTERN
+    if len(_PATTERN) < n:
+        size = max(1024, 1 << (n - 1).bit_length())
+        _PATTERN = np.random.default_rng(_PERTURBATION_SEED).uniform(-1.0, 1.0, (size, 3))
+    return _PATTERN[:n]
 
 
 def _spans_3d(points: np.ndarray) -> bool:

@@ -252,3 +252,14 @@ def brute_force_plain_qhull(pos, topology, step):
                 w = 1.0 / max(np.linalg.norm(pts[a] - pts[b]), 0.001)
                 out[t, x * B + (y - B)] += w / (n[x] + n[y])
     return out
+
+
+def test_perturbation_pattern_depends_on_the_index_only():
+    from srbp.features import relations
+
+    small = relations.perturbation_pattern(7).copy()
+    big = relations.perturbation_pattern(5000)  # grows the cache
+    np.testing.assert_array_equal(big[:7], small)
+    fresh = np.random.default_rng(relations._PERTURBATION_SEED).uniform(-1.0, 1.0, (7, 3))
+    np.testing.assert_array_equal(small, fresh)
+    assert np.abs(big).max() < 1.0
