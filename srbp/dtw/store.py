@@ -161,7 +161,8 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
     the distance between ``ids[i]`` and ``ids[j]``.
 
     Ids are in manifest order (sorted by id for matrices written by this package).  Reads one
-    part file at a time; raises ``ValueError`` if an entry is missing.
+    part file at a time; raises :class:`~srbp.errors.DTWInputError` (a ``ValueError``) naming
+    the matrix and the first missing pair if an entry is missing.
     """
     try:
         ids = list(read_manifest(path)["ids"])
@@ -184,7 +185,9 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
         D[qi[keep], ri[keep]] = t.column("distance").to_numpy()[keep]
     if np.isnan(D).any():
         i, j = np.argwhere(np.isnan(D))[0]
-        raise ValueError(f"{path}: incomplete matrix, no distance for ({ids[i]!r}, {ids[j]!r})")
+        raise DTWInputError(
+            f"{path}: incomplete matrix, no distance for ({ids[i]!r}, {ids[j]!r})"
+        )
     return ids, D
 
 

@@ -20,6 +20,7 @@ import os
 import shutil
 import sys
 import time
+import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -324,11 +325,14 @@ def compute_matrix_dataset(
 
     if todo:
         distributed = scheduler is not None
+        # unique per call: jobs sharing one distributed cluster must never share a task key
+        # (the scheduler would hand one job's tile to the other, whose file is never written)
+        run = uuid.uuid4().hex
         inner = 1 if distributed else max(1, n_jobs // len(todo))
         tasks = [
             dask.delayed(compute_tile, pure=False)(
                 block(t.rows), None if t.symmetric else block(t.cols), window, meta,
-                str(staging / name), inner, distributed, dask_key_name=f"dtw-tile-{k}",
+                str(staging / name), inner, distributed, dask_key_name=f"dtw-tile-{k}-{run}",
             )
             for k, (t, name) in enumerate(todo)
         ]  # fmt: skip

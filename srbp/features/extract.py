@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import time
+import uuid
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -124,9 +125,10 @@ def _run_distributed(
 ) -> list[tuple]:
     from distributed import Client, as_completed
 
+    run = uuid.uuid4().hex  # unique per call: jobs sharing a cluster never share a task key
     with Client(address) as client:
         futures = [
-            client.submit(sequence_features, *args, key=f"srbp-features-{i}-{time.time_ns()}")
+            client.submit(sequence_features, *args, key=f"srbp-features-{i}-{run}")
             for i, args in enumerate(tasks)
         ]
         for k, _ in enumerate(as_completed(futures), start=1):

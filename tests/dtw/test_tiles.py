@@ -187,3 +187,32 @@ def test_cli_main_dispatches_dtw(tmp_path: Path) -> None:
     assert code == 0
     ids, D = read_matrix(tmp_path / "m")
     assert ids == ["x", "y"] and D[0, 1] == pytest.approx(np.sqrt(8.0))  # 4 frames x 2 dims
+
+
+def test_concurrent_jobs_on_one_cluster_keep_their_own_tiles(tmp_path: Path, data) -> None:
+    """Two ``srbp dtw`` processes at the same time on one distributed scheduler (as two
+    Snakemake jobs with ``dask_scheduler`` set) must not share task keys: each writes its own
+    tiles (shared keys once handed one job's tile to the other, whose matrix lost it)."""
+    import subprocess
+    import sys
+
+    distributed = pytest.importorskip("distributed")
+    ids, seqs = data
+    jobs = []
+    for name, scale in (("a", 1.0), ("b", 2.0)):
+        feats = write_features(tmp_path / f"{name}.parquet",
+                               {i: scale * s + 1.0 for i, s in zip(ids, seqs, strict=True)},
+                               feature_set=name)
+        jobs.append((feats, tmp_path / f"m_{name}", [scale * s + 1.0 for s in seqs]))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        procs = [subprocess.Popen([sys.executable, "-m", "srbp.cli", "dtw", "--features",
+                                   str(f), "--out", str(out), "--tile-size", "10",
+                                   "--scheduler", cluster.scheduler_address],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                 for f, out, _ in jobs]
+        results = [p.communicate(timeout=120) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], results
+    for _, out, s in jobs:
+        _, D = read_matrix(out)
+        assert np.allclose(D, distance_matrix(s), rtol=1e-12, atol=0)
