@@ -215,7 +215,8 @@ def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
             "folds": "given per sequence; test fold f, train = other folds; null fold: unused",
             "accuracy_mean": "mean of per-fold accuracies (accuracy_pooled: all folds pooled)",
             "svm_linear": "distances to training sequences, train mean/std standardised per "
-                          "matrix, concatenated; one-vs-all SVC(kernel='linear'); argmax",
+                          "matrix, concatenated; one-vs-all linear SVC (LIBSVM, fitted on the "
+                          "Gram matrix X X^T: the same problem as kernel='linear'); argmax",
             "svm_rbf_dtw": "SVC on exp(-sum_m (d_m/sigma_m)^2), sigma_m = s x median "
                            "off-diagonal training-training distance, s from sigma_grid chosen "
                            "with C by the same inner CV (fixed C: s alone if the grid has "
