@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from tests.workflow.conftest import Workflow
+from tests.workflow.conftest import REPO, Workflow
 
 
 def test_bad_group_keeps_others_then_new_group_adds_only_its_jobs(
@@ -42,3 +42,17 @@ def test_bad_group_keeps_others_then_new_group_adds_only_its_jobs(
     n_new = len(list((sbu_root / "s03s04").glob("*/*/skeleton_pos.txt")))
     assert (index["group"] == "s03s04").sum() == n_new
     assert set(index.loc[index["group"] == "s03s04", "fold"]) == {1}
+
+
+def test_scales_with_train_weights_is_a_config_error(workflow: Workflow) -> None:
+    """A representation cannot both fix block scales and fit block weights per fold."""
+    import yaml
+
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    reps = cfg["representations"]
+    reps["srbp_paper_trainweighted"]["scales"] = [1.0, 0.5]
+    workflow.configure(representations=reps)
+    res = workflow.run("-n", check=False)
+    assert res.returncode != 0
+    assert "'srbp_paper_trainweighted': `scales` cannot be combined with `weights: train`" in (
+        res.stderr + res.stdout)

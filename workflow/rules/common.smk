@@ -118,6 +118,9 @@ def _features_and_representations():
             if rep.get(key) is not None and len(rep[key]) != len(rep["features"]):
                 raise ValueError(f"representation {rname!r}: {len(rep[key])} {key} for "
                                  f"{len(rep['features'])} feature sets")
+        if rep.get("weights") == "train" and rep.get("scales") is not None:
+            raise ValueError(f"representation {rname!r}: `scales` cannot be combined with "
+                             "`weights: train` (the weights fitted per fold replace the scales)")
     return features, reps, sweep
 
 
