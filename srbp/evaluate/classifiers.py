@@ -339,18 +339,6 @@ def select_params(name: str, problem: Problem, train: np.ndarray, grid: Sequence
     return c_best, s_best, record
 
 
-def select_c(name: str, problem: Problem, train: np.ndarray, grid: Sequence[float]
-             ) -> tuple[float, dict[str, Any]]:
-    """Choose C by leave-one-training-fold-out CV inside ``train`` (global indices), kernel
-    width at the median (s = 1); see :func:`select_params`.
-
-    Returns the chosen C and a record: ``scores`` (C -> mean inner-fold accuracy),
-    ``per_fold`` (C -> {inner fold: accuracy}), ``inner`` (the inner splits' index sets).
-    """
-    C, _, record = select_params(name, problem, train, grid)
-    return C, record
-
-
 def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
              C_grid: Sequence[float] | None = None, C_select: str = "fixed",
              sigma_grid: Sequence[float] | None = None) -> FoldResult:

@@ -16,7 +16,6 @@ from srbp.evaluate.classifiers import (
     decide,
     prepare,
     run_fold,
-    select_c,
     select_params,
 )
 from srbp.evaluate.protocol import DistanceScaler, Split, fold_splits, make_problem
@@ -94,7 +93,8 @@ def test_rbf_sigma_is_median_training_distance(toy):
 def test_select_c_uses_training_folds_only_and_is_reproducible(toy):
     split = fold_splits(toy.folds)[2]
     grid = [10.0, 0.001, 1.0]
-    C, rec = select_c("svm_linear", toy, split.train, grid)
+    C, s, rec = select_params("svm_linear", toy, split.train, grid)
+    assert s is None
     assert C in grid
     assert sorted(rec["scores"]) == sorted(grid)
     assert sorted(f["fold"] for f in rec["inner"]) == sorted(
@@ -111,7 +111,7 @@ def test_select_c_uses_training_folds_only_and_is_reproducible(toy):
     _, pred = decide(prep, codes, len(toy.classes), 1.0)
     assert rec["per_fold"][1.0][f0["fold"]] == pytest.approx(np.mean(pred == codes[f0["test"]]))
     with pytest.raises(ConfigError):
-        select_c("svm_linear", toy, split.train, [])
+        select_params("svm_linear", toy, split.train, [])
 
 
 @pytest.mark.parametrize("name", CLASSIFIERS)
@@ -202,7 +202,7 @@ def test_sigma_and_c_are_chosen_jointly_by_the_inner_cv(toy):
     # classifiers without a width ignore the grid
     C_lin, s_lin, rec_lin = select_params("svm_linear", toy, split.train, grid, SIGMAS)
     assert s_lin is None and "scores_by_sigma" not in rec_lin
-    C_ref, rec_ref = select_c("svm_linear", toy, split.train, grid)
+    C_ref, _, rec_ref = select_params("svm_linear", toy, split.train, grid)
     assert (C_lin, rec_lin["scores"]) == (C_ref, rec_ref["scores"])
 
 
