@@ -135,7 +135,7 @@ def tetrahedralise(points: np.ndarray) -> tuple[np.ndarray | None, bool]:
     ones wherever the original is not degenerate; edge lengths are always measured on the
     original points. On all 6,822 SBU frames it changed the inter-person SRBP values of
     1-3 frames (a single cell each) against unperturbed Qhull, and intra-person values of
-    degenerate neighbouring bones (10-25 % of frames), where the tetrahedralisation is not
+    degenerate neighbouring bones (11-26 % of frames), where the tetrahedralisation is not
     unique anyway (see the module docstring).
 
     Points that do not span 3D (all on a plane or a line) are not perturbed: Qhull's defaults
