@@ -56,3 +56,16 @@ def write_features(
         cols[f"f{k}"] = pa.array(X[:, k], pa.float64())
     table = with_metadata(pa.table(cols), {"feature_set": feature_set, "params_digest": digest})
     return write_atomic(table, path)
+
+
+def two_blocks(tmp_path: Path, seed: int, make_b) -> tuple[Path, Path, dict, dict]:
+    """Feature files of two blocks over the same 6 sequences: ``a`` random walks (rp, 4 dims)
+    and ``b = make_b(rng, T)`` (srbp, (T, 3)); returns the two paths and the two id -> array
+    dicts."""
+    rng = np.random.default_rng(seed)
+    a = walks(rng, 6, 4)
+    b = [make_b(rng, len(x)) for x in a]
+    ids = [f"g/{k:02d}" for k in range(6)]
+    fa = write_features(tmp_path / "a.parquet", dict(zip(ids, a, strict=True)), "rp", "da")
+    fb = write_features(tmp_path / "b.parquet", dict(zip(ids, b, strict=True)), "srbp", "db")
+    return fa, fb, dict(zip(ids, a, strict=True)), dict(zip(ids, b, strict=True))

@@ -13,17 +13,11 @@ from srbp import cli
 from srbp.dtw import distance_matrix
 from srbp.dtw.command import load_blocks
 from srbp.dtw.store import read_matrix
-from tests.dtw.conftest import walks, write_features
+from tests.dtw.conftest import two_blocks, write_features
 
 
 def _blocks(tmp_path: Path) -> tuple[Path, Path, dict, dict]:
-    rng = np.random.default_rng(7)
-    a = walks(rng, 6, 4)
-    b = [rng.normal(size=(len(x), 3)) for x in a]
-    ids = [f"g/{k:02d}" for k in range(6)]
-    fa = write_features(tmp_path / "a.parquet", dict(zip(ids, a, strict=True)), "rp", "da")
-    fb = write_features(tmp_path / "b.parquet", dict(zip(ids, b, strict=True)), "srbp", "db")
-    return fa, fb, dict(zip(ids, a, strict=True)), dict(zip(ids, b, strict=True))
+    return two_blocks(tmp_path, 7, lambda rng, t: rng.normal(size=(t, 3)))
 
 
 def test_blocks_join_frame_by_frame_with_scales(tmp_path: Path) -> None:

@@ -16,19 +16,13 @@ from srbp.dtw.foldwise import compute_fold_matrices, fold_weights
 from srbp.dtw.store import read_manifest, read_matrix
 from srbp.dtw.transforms import TRANSFORMS, apply_transforms, check_transforms
 from srbp.errors import DTWInputError
-from tests.dtw.conftest import walks, write_features
+from tests.dtw.conftest import two_blocks, write_features
 from tests.dtw.test_foldwise import _folds, synthetic, write_index
 
 
 def _blocks(tmp_path: Path) -> tuple[Path, Path, dict, dict]:
     """Block a (RP-like, signed) and block b (SRBP-like: >= 0, heavy-tailed)."""
-    rng = np.random.default_rng(11)
-    a = walks(rng, 6, 4)
-    b = [rng.exponential(scale=2.0, size=(len(x), 3)) ** 2 for x in a]
-    ids = [f"g/{k:02d}" for k in range(6)]
-    fa = write_features(tmp_path / "a.parquet", dict(zip(ids, a, strict=True)), "rp", "da")
-    fb = write_features(tmp_path / "b.parquet", dict(zip(ids, b, strict=True)), "srbp", "db")
-    return fa, fb, dict(zip(ids, a, strict=True)), dict(zip(ids, b, strict=True))
+    return two_blocks(tmp_path, 11, lambda rng, t: rng.exponential(scale=2.0, size=(t, 3)) ** 2)
 
 
 def test_transform_is_applied_before_the_scale_and_the_join(tmp_path: Path) -> None:
