@@ -11,7 +11,10 @@ scratch folder (nothing is reused from an earlier run) and reports:
 ``--sbu DIR`` configures SBU (``datasets.sbu.root``) and disables the synthetic dataset;
 ``--set KEY=VALUE`` overrides a top-level config value (``--set threads=2``) and
 ``--synthetic KEY=VALUE`` a value of the synthetic dataset (``--synthetic n_sets=21``).
-The numba cache of the DTW kernel is the installed package's, as on a user's second run.
+The numba cache of the DTW kernel is the installed package's, as on a user's second run;
+``--cold-numba`` points ``NUMBA_CACHE_DIR`` at an empty folder instead, so every DTW job
+compiles its kernels as on the very first run after an install (written to
+``workflow_<dataset>_cold.json``).
 
 Prints the figures and writes them to ``benchmarks/results/workflow_<dataset>.json``.
 Run: ``python benchmarks/bench_workflow.py`` and
@@ -23,6 +26,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -72,6 +76,8 @@ def main() -> int:
     ap.add_argument("--synthetic", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--keep", action="store_true", help="keep the scratch folder")
     ap.add_argument("--snakemake-args", default="", help="extra Snakemake arguments, one string")
+    ap.add_argument("--cold-numba", action="store_true",
+                    help="empty numba cache (first run after an install)")
     args = ap.parse_args()
 
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
@@ -95,8 +101,11 @@ def main() -> int:
                "--directory", str(work), "--cores", str(args.cores),
                *args.snakemake_args.split()]
         print(f"bench_workflow: {dataset}: {' '.join(cmd)}", file=sys.stderr, flush=True)
+        env = dict(os.environ)
+        if args.cold_numba:
+            env["NUMBA_CACHE_DIR"] = str(work / "numba-cache")
         t0 = time.perf_counter()
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
         wall = time.perf_counter() - t0
         if res.returncode != 0:
             print(res.stderr[-4000:], file=sys.stderr)
@@ -113,6 +122,7 @@ def main() -> int:
         "command": f"snakemake --cores {args.cores} (fresh results/)",
         "overrides": {"set": args.set, "synthetic": args.synthetic,
                       "snakemake_args": args.snakemake_args},
+        "numba_cache": "empty (first run)" if args.cold_numba else "the installed package's",
         "threads": cfg["threads"],
         "synthetic": cfg["datasets"]["synthetic"] if dataset == "synthetic" else None,
         "wall_seconds": round(wall, 1),
@@ -125,13 +135,13 @@ def main() -> int:
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
     RESULTS.mkdir(parents=True, exist_ok=True)
-    out = RESULTS / f"workflow_{dataset}.json"
+    out = RESULTS / f"workflow_{dataset}{'_cold' if args.cold_numba else ''}.json"
     out.write_text(json.dumps(report, indent=1) + "\n")
     print(f"{dataset}: {wall:.1f} s wall for {report['jobs_total']} jobs "
           f"(target < {target:.0f} s: {'met' if report['target_met'] else 'NOT met'}); "
           f"job-seconds {report['job_seconds_total']}")
     for rule, r in per_rule.items():
-        print(f"  {rule:10s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
+        print(f"  {rule:14s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
     print(f"-> {out}")
     return 0
 

@@ -6,7 +6,7 @@ results: results
 
 # Threads of each heavy job (features, DTW): its Dask workers. Snakemake runs as many jobs at
 # once as --cores allows, so 1 keeps both cores of a small machine busy with two jobs (the
-# default run has about 80 small jobs; measured in benchmarks/results/workflow.json); raise it
+# default run has about 60 small jobs; measured in benchmarks/results/workflow.json); raise it
 # on a big machine or for a large dataset, where single jobs dominate. Capped at --cores.
 threads: 1
 

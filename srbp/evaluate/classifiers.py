@@ -4,8 +4,8 @@
     Paper, Section 5: the representation of a sequence is its vector of DTW distances to the
     training sequences of the fold, standardised with the training mean/std per column (one
     block per matrix, blocks concatenated); one binary linear SVM per class (LIBSVM through
-    ``sklearn.svm.SVC(kernel="linear", C=C)``), one-vs-all; predicted class = highest
-    decision value.
+    scikit-learn: the solution of ``sklearn.svm.SVC(kernel="linear", C=C)``, see
+    :class:`OneVsAllSVC`), one-vs-all; predicted class = highest decision value.
 ``nn1``
     1-nearest neighbour on the DTW distance to the training sequences; ties go to the
     smallest training sequence id. With several matrices the distance is
@@ -38,10 +38,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from sklearn import config_context
-from sklearn.svm import SVC
 
 from srbp.errors import ConfigError
+from srbp.evaluate.binary_svm import BinarySVM, fit_binary
 from srbp.evaluate.protocol import (
     AccuracySummary,
     DistanceScaler,
@@ -84,7 +83,7 @@ def sigma_tie_order(s: float) -> tuple[float, float]:
 
 
 class OneVsAllSVC:
-    """One binary ``SVC`` per class (class k against the rest); predict = argmax decision.
+    """One binary SVM per class (class k against the rest); predict = argmax decision.
 
     ``kernel`` is ``"linear"`` (``X`` = feature rows) or ``"precomputed"`` (``X`` = kernel
     rows against the training sequences). A class with no training example gets decision
@@ -93,10 +92,9 @@ class OneVsAllSVC:
     The linear SVMs are fitted on their Gram matrix ``X X^T`` (LIBSVM's ``precomputed``
     kernel): the same optimisation problem and decision function as ``kernel="linear"``, with
     the dot products done once by BLAS instead of once per binary SVM (``tests/evaluate``
-    checks the decision values against ``SVC(kernel="linear")``). scikit-learn's per-call
-    parameter validation is skipped (the arguments are built here and always valid). With
-    the decision values below, an inner-CV evaluation job on the synthetic default takes
-    about half its former time, most of the rest being scikit-learn's input checks.
+    checks the decision values against ``SVC(kernel="linear")``). Each binary SVM is fitted
+    by :func:`srbp.evaluate.binary_svm.fit_binary`: LIBSVM through scikit-learn, the solution
+    of ``SVC(kernel="precomputed", C=C)``, without ``SVC``'s per-call input validation.
     """
 
     def __init__(self, n_classes: int, kernel: str = "linear", C: float = 1.0) -> None:
@@ -105,7 +103,7 @@ class OneVsAllSVC:
         self.n_classes = n_classes
         self.kernel = kernel
         self.C = float(C)
-        self.models: list[SVC | float] = []
+        self.models: list[BinarySVM | float] = []
         self.reused = 0  # binary SVMs taken over from ``previous`` in the last fit
         self._Xtr: np.ndarray | None = None
 
@@ -130,24 +128,23 @@ class OneVsAllSVC:
         self._Xtr = np.asarray(X, dtype=np.float64) if self.kernel == "linear" else None
         K = self._gram(X)
         keep = previous if previous is not None and previous.C <= self.C else None
-        with config_context(skip_parameter_validation=True, assume_finite=True):
-            for k in range(self.n_classes):
-                yk = (y == k).astype(np.int64)
-                if yk.min() == yk.max():
-                    self.models.append(np.inf if yk[0] == 1 else -np.inf)
-                    continue
-                old = keep.models[k] if keep is not None else None
-                if isinstance(old, SVC) and _unbounded(old, keep.C):
-                    self.models.append(old)
-                    self.reused += 1
-                    continue
-                self.models.append(SVC(kernel="precomputed", C=self.C).fit(K, yk))
+        for k in range(self.n_classes):
+            yk = (y == k).astype(np.int64)
+            if yk.min() == yk.max():
+                self.models.append(np.inf if yk[0] == 1 else -np.inf)
+                continue
+            old = keep.models[k] if keep is not None else None
+            if isinstance(old, BinarySVM) and old.unbounded(keep.C):
+                self.models.append(old)
+                self.reused += 1
+                continue
+            self.models.append(fit_binary(K, yk, self.C))
         return self
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """(n, K) float64 decision values; column k > 0 means "class k" for its binary SVM.
 
-        Computed from each fitted SVM's public ``support_``, ``dual_coef_`` and ``intercept_``
+        Computed from each fitted SVM's support, dual coefficients and intercept
         (``K[:, support] @ dual_coef + intercept``, what ``SVC.decision_function`` returns for
         a binary precomputed-kernel SVM) with one kernel evaluation for all classes.
         """
@@ -159,17 +156,12 @@ class OneVsAllSVC:
                 out[:, k] = m
             else:
                 assert K is not None
-                out[:, k] = K[:, m.support_] @ m.dual_coef_[0] + m.intercept_[0]
+                out[:, k] = m.decision(K)
         return out
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """(n,) int64 class codes: argmax of the decision values (first class on ties)."""
         return np.argmax(self.decision_function(X), axis=1)
-
-
-def _unbounded(model: SVC, C: float) -> bool:
-    """True when no dual coefficient of ``model`` (fitted with ``C``) sits at the bound."""
-    return bool(np.abs(model.dual_coef_).max() < C * (1.0 - 1e-6))
 
 
 @dataclass

@@ -1,5 +1,8 @@
 """``srbp evaluate``: cross-validated classification and retrieval of one representation.
 
+``--many JSON`` runs several such evaluations with the same options in one process (the
+workflow's C and window sweep points: one job per point over every main representation).
+
 Outputs a predictions Parquet file (one row per tested sequence and classifier) and a metrics
 JSON file (per classifier: per-fold accuracy, mean of per-fold accuracies, pooled accuracy,
 C per fold, for ``svm_rbf_dtw`` the kernel widths and the width multiplier s per fold;
@@ -23,6 +26,7 @@ import logging
 import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -256,7 +260,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="directory of per-fold matrices (srbp dtw-folds: DIR/fold<f>/); test "
                         "fold f uses DIR/fold<f>/ for every fit and distance; --matrix "
                         "entries, if any, are joined to it in distance space")
-    p.add_argument("--name", required=True, help="representation name (e.g. jd, srbp_paper)")
+    p.add_argument("--name", help="representation name (e.g. jd, srbp_paper)")
+    p.add_argument("--many", type=_many, default=None, metavar="JSON",
+                   help="several evaluations with the same options in one process (one "
+                        "interpreter and scikit-learn start-up for all): a JSON list, or "
+                        "@FILE holding one, of objects with name, matrix (list), "
+                        "fold_matrices (optional), out_predictions, out_metrics; replaces "
+                        "--name, --matrix, --fold-matrices and --out-*")
     p.add_argument("--classifiers", nargs="+", default=["svm_linear"], choices=CLASSIFIERS)
     p.add_argument("--C", type=float, default=1.0, help="fixed SVM C (default 1.0)")
     p.add_argument("--C-grid", dest="C_grid", type=float, nargs="+",
@@ -272,54 +282,133 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=float, help="feature-point sampling step (m), for sweeps")
     p.add_argument("--tag", type=_tag, action="append", default=[],
                    help="extra KEY=VALUE (JSON value) stored in the metrics file")
-    p.add_argument("--out-predictions", required=True, help="predictions Parquet to write")
-    p.add_argument("--out-metrics", required=True, help="metrics JSON to write")
+    p.add_argument("--out-predictions", help="predictions Parquet to write")
+    p.add_argument("--out-metrics", help="metrics JSON to write")
+
+
+@dataclass(frozen=True)
+class Target:
+    """One evaluation: a representation's matrices and the two files it writes."""
+
+    name: str
+    matrix: tuple[str, ...]
+    fold_matrices: str | None
+    out_predictions: str
+    out_metrics: str
+
+
+_TARGET_KEYS = {"name", "matrix", "fold_matrices", "out_predictions", "out_metrics"}
+
+
+def _many(text: str) -> list[Target]:
+    """Parse ``--many``: a JSON list (or ``@FILE``) of evaluation objects."""
+    source = "--many"
+    if text.startswith("@"):
+        source = text[1:]
+        try:
+            text = Path(source).read_text()
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(f"{source}: {exc.strerror}") from None
+    try:
+        items = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"{source}: not JSON ({exc})") from None
+    if not isinstance(items, list) or not items:
+        raise argparse.ArgumentTypeError(f"{source}: expected a non-empty JSON list")
+    out = []
+    for k, item in enumerate(items):
+        where = f"{source}: item {k}"
+        if not isinstance(item, dict):
+            raise argparse.ArgumentTypeError(f"{where}: expected an object")
+        unknown = set(item) - _TARGET_KEYS
+        missing = {"name", "out_predictions", "out_metrics"} - set(item)
+        if unknown or missing:
+            raise argparse.ArgumentTypeError(
+                f"{where}: " + "; ".join(x for x in (
+                    f"unknown keys {sorted(unknown)}" if unknown else "",
+                    f"missing keys {sorted(missing)}" if missing else "") if x))
+        matrix = item.get("matrix") or []
+        if isinstance(matrix, str) or not all(isinstance(m, str) for m in matrix):
+            raise argparse.ArgumentTypeError(f"{where}: matrix must be a list of paths")
+        out.append(Target(str(item["name"]), tuple(matrix), item.get("fold_matrices"),
+                          str(item["out_predictions"]), str(item["out_metrics"])))
+    outs = [o for t in out for o in (t.out_predictions, t.out_metrics)]
+    if len(set(outs)) != len(outs):
+        raise argparse.ArgumentTypeError(f"{source}: two evaluations write the same file")
+    return out
+
+
+def targets(args: argparse.Namespace) -> list[Target]:
+    """The evaluations of one ``srbp evaluate`` call: ``--many``, or the single one."""
+    if args.many is not None:
+        given = [f"--{k.replace('_', '-')}" for k in ("name", "fold_matrices",
+                 "out_predictions", "out_metrics") if getattr(args, k) is not None]
+        if args.matrix:
+            given.append("--matrix")
+        if given:
+            raise ConfigError(f"--many replaces {', '.join(given)}; give them per evaluation")
+        return list(args.many)
+    missing = [f"--{k.replace('_', '-')}" for k in ("name", "out_predictions", "out_metrics")
+               if getattr(args, k) is None]
+    if missing:
+        raise ConfigError(f"give {', '.join(missing)} (or --many)")
+    return [Target(args.name, tuple(args.matrix), args.fold_matrices, args.out_predictions,
+                   args.out_metrics)]
 
 
 def run(args: argparse.Namespace) -> int:
-    """Execute ``srbp evaluate``."""
+    """Execute ``srbp evaluate``: every target, in order, each output written atomically."""
     C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
     if C_select == "inner_cv" and not args.C_grid:
         raise ConfigError("--C-select inner_cv needs --C-grid")
-    if not args.matrix and not args.fold_matrices:
-        raise ConfigError("give --matrix and/or --fold-matrices")
+    todo = targets(args)
+    for t in todo:
+        if not t.matrix and not t.fold_matrices:
+            raise ConfigError(f"{t.name}: give --matrix and/or --fold-matrices")
     index = pq.read_table(args.index).to_pandas()
-    mats = [read_matrix(p) for p in args.matrix]
+    for t in todo:
+        run_target(args, index, t, C_select)
+    return 0
+
+
+def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_select: str
+               ) -> None:
+    """Evaluate one target with the shared options of ``args``; write its two files."""
+    mats = [read_matrix(p) for p in t.matrix]
     fold_problems = None
-    matrices = [str(p) for p in args.matrix]
-    if args.fold_matrices:
-        fold_dirs = fold_matrix_dirs(args.fold_matrices, index)
+    matrices = [str(p) for p in t.matrix]
+    if t.fold_matrices:
+        fold_dirs = fold_matrix_dirs(t.fold_matrices, index)
         fold_problems = {f: make_problem(index, [read_matrix(d), *mats])
                          for f, d in fold_dirs.items()}
         problem = fold_problems[min(fold_problems)]
-        matrices = [str(Path(args.fold_matrices) / "fold{f}"), *matrices]
+        matrices = [str(Path(t.fold_matrices) / "fold{f}"), *matrices]
     else:
         problem = make_problem(index, mats)
-    results, metrics = evaluate(problem, args.name, args.classifiers, C=args.C,
+    results, metrics = evaluate(problem, t.name, args.classifiers, C=args.C,
                                 C_grid=args.C_grid, C_select=C_select, ks=args.ks,
                                 fold_problems=fold_problems, sigma_grid=args.sigma_grid)
     metrics["index"] = str(args.index)
     metrics["matrices"] = matrices
-    if args.fold_matrices:
-        metrics["fold_matrices"] = str(args.fold_matrices)
-        wfile = Path(args.fold_matrices) / "_weights.json"
+    if t.fold_matrices:
+        metrics["fold_matrices"] = str(t.fold_matrices)
+        wfile = Path(t.fold_matrices) / "_weights.json"
         if wfile.exists():
             metrics["fold_weights"] = json.loads(wfile.read_text())
     metrics["step"] = args.step
     metrics["tags"] = dict(args.tag)
-    table = predictions_table(problem, args.name, results)
+    table = predictions_table(problem, t.name, results)
     docs = dict(PREDICTION_DOCS)
     docs.update({f"decision_{c}": f"one-vs-all decision value of class {c} (nn1: minus the "
                  "distance to the nearest training sequence of the class)"
                  for c in problem.classes})
-    table = with_metadata(table, {"kind": "predictions", "representation": args.name,
+    table = with_metadata(table, {"kind": "predictions", "representation": t.name,
                                   "dataset": problem.dataset, "classes": list(problem.classes),
                                   "classifiers": list(args.classifiers), "C_select": C_select,
                                   "matrices": metrics["matrices"]}, docs)
-    write_atomic(table, args.out_predictions)
-    write_json_atomic(metrics, args.out_metrics)
+    write_atomic(table, t.out_predictions)
+    write_json_atomic(metrics, t.out_metrics)
     for name, block in metrics["classifiers"].items():
-        log.info("%s %s: mean of folds %.4f, pooled %.4f", args.name, name,
+        log.info("%s %s: mean of folds %.4f, pooled %.4f", t.name, name,
                  block["accuracy_mean_of_folds"], block["accuracy_pooled"])
-    log.info("%s retrieval: mAP %.4f", args.name, metrics["retrieval"]["mAP"])
-    return 0
+    log.info("%s retrieval: mAP %.4f", t.name, metrics["retrieval"]["mAP"])

@@ -152,7 +152,7 @@ def test_ascending_c_grid_reuses_unbounded_svms_with_identical_decisions():
         np.testing.assert_allclose(chained.decision_function(Xte), fresh.decision_function(Xte),
                                    rtol=1e-6, atol=1e-6)
         for m in chained.models:  # a kept SVM never had a dual coefficient at its bound
-            assert np.abs(m.dual_coef_).max() <= C
+            assert np.abs(m.dual_coef).max() <= C
         reused += chained.reused
         previous = chained
     assert reused > 0  # separable data: the larger Cs take over the hard-margin solutions

@@ -171,3 +171,73 @@ def test_evaluate_cli_records_the_sigma_choice_and_select_reads_it(files):
             assert params["sigma_scale"] == src["sigma_scale_per_fold"][f]
         else:
             assert "sigma_scale" not in params
+
+
+def _without_timing(metrics: dict) -> dict:
+    return {k: v for k, v in metrics.items() if k != "seconds"}
+
+
+def test_many_writes_each_evaluation_as_its_own_call_would(files):
+    tmp, _index, m1, m2 = files
+    common = ["--classifiers", "svm_linear", "nn1", "--C", "10", "--C-select", "fixed",
+              "--tag", "window=4"]
+    alone = {}
+    for name, mats in (("a", [m1]), ("a+b", [m1, m2])):
+        out = tmp / "alone" / name
+        assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix",
+                     *map(str, mats), "--name", name, *common,
+                     "--out-predictions", str(out / "p.parquet"),
+                     "--out-metrics", str(out / "m.json")]) == 0
+        alone[name] = out
+    many = [{"name": name, "matrix": [str(m) for m in mats],
+             "out_predictions": str(tmp / "many" / name / "p.parquet"),
+             "out_metrics": str(tmp / "many" / name / "m.json")}
+            for name, mats in (("a", [m1]), ("a+b", [m1, m2]))]
+    assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many", json.dumps(many),
+                 *common]) == 0
+    for name, out in alone.items():
+        got = tmp / "many" / name
+        assert pq.read_table(got / "p.parquet").equals(pq.read_table(out / "p.parquet"))
+        assert (_without_timing(json.loads((got / "m.json").read_text()))
+                == _without_timing(json.loads((out / "m.json").read_text())))
+    # the same list from a file
+    spec = tmp / "many.json"
+    spec.write_text(json.dumps(many[:1]))
+    (tmp / "many" / "a" / "m.json").unlink()
+    assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many", f"@{spec}",
+                 *common]) == 0
+    assert (tmp / "many" / "a" / "m.json").is_file()
+
+
+@pytest.mark.parametrize(("many", "message"), [
+    ("[{]", "--many: not JSON"),
+    ("[]", "expected a non-empty JSON list"),
+    ('[{"name": "a", "out_metrics": "m.json"}]', "item 0: missing keys ['out_predictions']"),
+    ('[{"name": "a", "matrix": "m1", "out_predictions": "p", "out_metrics": "m"}]',
+     "matrix must be a list of paths"),
+    ('[{"name": "a", "out_predictions": "p", "out_metrics": "m", "C": 1}]',
+     "unknown keys ['C']"),
+    ('[{"name": "a", "out_predictions": "p", "out_metrics": "m"},'
+     ' {"name": "b", "out_predictions": "p", "out_metrics": "n"}]', "write the same file"),
+])
+def test_many_rejects_bad_lists_naming_the_problem(files, capsys, many, message):
+    tmp, *_ = files
+    with pytest.raises(SystemExit):
+        _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many", many])
+    assert message in capsys.readouterr().err
+
+
+def test_many_excludes_the_single_evaluation_options(files):
+    from srbp.errors import ConfigError
+
+    tmp, _index, m1, _ = files
+    many = json.dumps([{"name": "a", "matrix": [str(m1)], "out_predictions": "p",
+                        "out_metrics": "m"}])
+    with pytest.raises(ConfigError, match="--many replaces --name, --matrix"):
+        _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many", many,
+              "--name", "a", "--matrix", str(m1)])
+    with pytest.raises(ConfigError, match="give --name, --out-predictions, --out-metrics"):
+        _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1)])
+    with pytest.raises(ConfigError, match="a: give --matrix and/or --fold-matrices"):
+        _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many",
+              json.dumps([{"name": "a", "out_predictions": "p", "out_metrics": "m"}])])

@@ -50,6 +50,14 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert n_pairs == [(40 * 40,)]
     feats = pd.read_parquet(res / "features" / "synthetic" / "srbp_limb")
     assert feats.shape[1] == 2 + 36 and feats["sequence_id"].nunique() == 40
+    # the C sweep point's job evaluated every main representation, each in its own files
+    ev = res / "eval" / "synthetic"
+    for name in ("jd", "srbp_paper", "jd+srbp_paper"):
+        point = json.loads((ev / f"{name}.C1" / "metrics.json").read_text())
+        assert point["representation"] == f"{name}.C1"
+        assert point["parameters"]["C_select"] == "fixed" and point["parameters"]["C"] == 1.0
+        window = json.loads((ev / f"{name}.w4" / "metrics.json").read_text())
+        assert window["tags"] == {"window": 4}
     metrics = json.loads((res / "eval" / "synthetic" / "jd.C1" / "metrics.json").read_text())
     assert metrics["classifiers"]["svm_linear"]["C_per_fold"] == {str(f): 1.0 for f in range(1, 6)}
     # the fixed-C sweep still chooses the RBF width multiplier by inner CV
@@ -73,6 +81,15 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert workflow.dry_run_jobs() == {
         "features": 1, "dtw": 1, "evaluate": 1, "select": 1, "report": 1, "all": 1,
     }
+
+    # one more fixed C: one sweep-point job for all main representations, then the report
+    workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "C": [1.0, 10.0]}})
+    assert workflow.dry_run_jobs() == {"evaluate_sweep": 1, "report": 1, "all": 1}
+    # one more window: that window's matrices of the main representations, one sweep job, and
+    # the nested selection (window points choose C by inner CV, so they are candidates)
+    workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "window": [4, 8]}})
+    assert workflow.dry_run_jobs() == {"dtw": 2, "evaluate_sweep": 1, "select": 1, "report": 1,
+                                       "all": 1}
 
     # a new capture group: its ingest, then every aggregate, but old work is reused
     grown = {**SMALL, "datasets": {"synthetic": {**SMALL["datasets"]["synthetic"], "n_sets": 6}}}

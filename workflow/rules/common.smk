@@ -4,6 +4,7 @@
 import hashlib
 import json
 import os
+import shlex
 from pathlib import Path
 
 from srbp.datasets.registry import DatasetSpec
@@ -53,6 +54,7 @@ wildcard_constraints:
     fset="[A-Za-z0-9_]+",
     matrix=r"[A-Za-z0-9_]+(\.w[0-9]+)?",
     evaluation=r"[A-Za-z0-9_+]+(\.[A-Za-z0-9.]+)?",
+    point=r"C[0-9.e+-]+|w[0-9]+",
 
 
 def code_digest(*parts):
@@ -200,7 +202,8 @@ def _evaluations():
     """Evaluation name -> what it evaluates.
 
     `reps`: representations joined in distance space; `window`: DTW window; `C`: fixed C
-    (None = inner-CV choice from the grid); `step`: the sampling step of a step-sweep point.
+    (None = inner-CV choice from the grid); `step`: the sampling step of a step-sweep point;
+    `point`: the C / window sweep point it belongs to (`C0.1`, `w3`).
     """
     ev = {rep: {"reps": [rep]} for rep in REPRESENTATIONS}
     for name, reps in config["evaluation"].get("combinations", {}).items():
@@ -215,15 +218,23 @@ def _evaluations():
             raise ValueError(f"evaluation.main names unknown representation {name!r}")
     for name in config["evaluation"]["main"]:
         for c in config["sweeps"].get("C", []):
-            ev[f"{name}.C{c:g}"] = {"reps": ev[name]["reps"], "C": float(c), "sweep": "C"}
+            ev[f"{name}.C{c:g}"] = {"reps": ev[name]["reps"], "C": float(c), "sweep": "C",
+                                    "point": f"C{c:g}"}
         for w in config["sweeps"].get("window", []):
             if w != DTW_WINDOW:
                 ev[f"{name}.w{w}"] = {"reps": ev[name]["reps"], "window": int(w),
-                                      "sweep": "window"}
+                                      "sweep": "window", "point": f"w{w}"}
     return ev
 
 
 EVALUATIONS = _evaluations()
+MAIN = list(config["evaluation"]["main"])
+#: C and window sweep points -> their evaluations (every main representation at that point);
+#: one job per point (rule evaluate_sweep)
+SWEEP_POINTS = {}
+for _e, _v in EVALUATIONS.items():
+    if "point" in _v:
+        SWEEP_POINTS.setdefault(_v["point"], []).append(_e)
 #: candidates of the nested selection: every evaluation whose C is chosen by inner CV
 SELECTION_CANDIDATES = [e for e, v in EVALUATIONS.items() if v.get("C") is None]
 #: name of the Figure 2 line (the step sweep evaluates the paper's representation)
@@ -232,27 +243,33 @@ EVAL_CODE = code_digest("evaluate/*.py")
 REPORT_CODE = code_digest("report/*.py")
 
 
+def _eval_matrices(dataset, evaluation):
+    """(shared matrix folders, per-fold matrix folder or None) of one evaluation."""
+    ev = EVALUATIONS[evaluation]
+    shared = [matrix_dir(dataset, r, ev.get("window")) for r in ev["reps"] if not is_foldwise(r)]
+    folds = [matrix_dir(dataset, r, ev.get("window")) for r in ev["reps"] if is_foldwise(r)]
+    if len(folds) > 1:
+        raise ValueError(f"{evaluation}: at most one per-fold representation")
+    return shared, (folds[0] if folds else None)
+
+
 def eval_inputs(wildcards):
-    ev = EVALUATIONS[wildcards.evaluation]
+    shared, folds = _eval_matrices(wildcards.dataset, wildcards.evaluation)
     return {
         "index": f"{RESULTS}/index/{wildcards.dataset}.parquet",
-        "matrices": [matrix_dir(wildcards.dataset, rep, ev.get("window")) for rep in ev["reps"]],
+        "matrices": shared + ([folds] if folds else []),
     }
 
 
 def eval_matrix_args(wildcards, input):
     """`--matrix` for shared matrices, `--fold-matrices` for a per-fold one."""
-    reps = EVALUATIONS[wildcards.evaluation]["reps"]
-    shared = [m for rep, m in zip(reps, input.matrices) if not is_foldwise(rep)]
-    folds = [m for rep, m in zip(reps, input.matrices) if is_foldwise(rep)]
-    if len(folds) > 1:
-        raise ValueError(f"{wildcards.evaluation}: at most one per-fold representation")
+    shared, folds = _eval_matrices(wildcards.dataset, wildcards.evaluation)
     args = f"--matrix {' '.join(shared)}" if shared else ""
-    return args + (f" --fold-matrices {folds[0]}" if folds else "")
+    return args + (f" --fold-matrices {folds}" if folds else "")
 
 
-def eval_options(wildcards):
-    ev = EVALUATIONS[wildcards.evaluation]
+def _options(ev):
+    """`srbp evaluate` options of an evaluation (shared by every evaluation of a sweep point)."""
     cfg = config["evaluation"]
     opts = "--classifiers " + " ".join(cfg["classifiers"])
     if ev.get("C") is not None:
@@ -266,6 +283,41 @@ def eval_options(wildcards):
     if ev.get("window") is not None:
         opts += f" --tag window={ev['window']}"
     return opts
+
+
+def eval_options(wildcards):
+    return _options(EVALUATIONS[wildcards.evaluation])
+
+
+def sweep_outputs(kind):
+    """Output pattern of a sweep-point job: `kind` of every main representation at {point}."""
+    return [eval_file("{dataset}", f"{name}.{{point}}", kind) for name in MAIN]
+
+
+def sweep_inputs(wildcards):
+    mats = []
+    for e in SWEEP_POINTS[wildcards.point]:
+        shared, folds = _eval_matrices(wildcards.dataset, e)
+        mats += [m for m in shared + ([folds] if folds else []) if m not in mats]
+    return {"index": f"{RESULTS}/index/{wildcards.dataset}.parquet", "matrices": mats}
+
+
+def sweep_many(wildcards):
+    """`--many` JSON (shell-quoted) of a sweep point: one entry per main representation."""
+    items = []
+    for e in SWEEP_POINTS[wildcards.point]:
+        shared, folds = _eval_matrices(wildcards.dataset, e)
+        item = {"name": e, "matrix": shared,
+                "out_predictions": eval_file(wildcards.dataset, e, "predictions"),
+                "out_metrics": eval_file(wildcards.dataset, e, "metrics")}
+        if folds:
+            item["fold_matrices"] = folds
+        items.append(item)
+    return shlex.quote(json.dumps(items, sort_keys=True))
+
+
+def sweep_options(wildcards):
+    return _options(EVALUATIONS[SWEEP_POINTS[wildcards.point][0]])
 
 
 def eval_file(dataset, evaluation, kind):

@@ -1,7 +1,10 @@
-# Evaluation: one job per (dataset, evaluation): cross-subject folds and retrieval.
+# Evaluation: cross-subject folds and retrieval. One job per (dataset, evaluation), except the
+# C and window sweeps: one job per (dataset, sweep point) over every main representation.
 
 
 rule evaluate:
+    wildcard_constraints:
+        evaluation=r"[A-Za-z0-9_+]+",
     input:
         unpack(eval_inputs),
     output:
@@ -21,6 +24,31 @@ rule evaluate:
         "srbp evaluate --index {input.index} {params.matrices} "
         "--name {wildcards.evaluation} {params.options} "
         "--out-predictions {output.predictions} --out-metrics {output.metrics} > {log} 2>&1"
+
+
+rule evaluate_sweep:
+    # One sweep point (a fixed C, or a DTW window) for every representation of evaluation.main,
+    # in one process: the point's evaluations share its options, and one interpreter and
+    # scikit-learn start-up serves them all. Adding a value to a sweep adds one job; adding a
+    # representation to evaluation.main reruns every point (each job covers all of main).
+    input:
+        unpack(sweep_inputs),
+    output:
+        metrics=sweep_outputs("metrics"),
+        predictions=sweep_outputs("predictions"),
+    params:
+        many=sweep_many,
+        options=sweep_options,
+        code=EVAL_CODE,
+    log:
+        f"{RESULTS}/logs/evaluate_sweep/{{dataset}}/{{point}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/evaluate_sweep/{{dataset}}/{{point}}.tsv"
+    conda:
+        "../envs/srbp.yaml"
+    shell:
+        "srbp evaluate --index {input.index} --many {params.many} {params.options} "
+        "> {log} 2>&1"
 
 
 rule select:
