@@ -10,11 +10,13 @@ Why not always ``SVC.fit``: the inner cross-validation fits thousands of tiny bi
 ``_validate_targets``, dataframe detection) around a LIBSVM solve of under 0.1 ms. Where the
 installed scikit-learn provides it, the fit therefore calls the LIBSVM binding that
 ``SVC.fit`` itself calls (``sklearn.svm._libsvm.fit``), with the arguments ``SVC`` passes for a
-dense precomputed kernel, and applies ``SVC``'s binary sign convention; our inputs are built
+dense precomputed kernel (its defaults, class weights of 1, no sample weights, LIBSVM's output
+silenced), and applies ``SVC``'s binary sign convention; our inputs are built
 by :mod:`srbp.evaluate.classifiers` (float64, C-contiguous, finite, labels 0/1), so the
 validation has nothing to find. Measured (``python benchmarks/bench_evaluate.py``): 0.54 ms ->
-0.07 ms per fit with 48 training sequences, and a whole evaluation of the synthetic default's
-shape 8.7x faster (1.45 s -> 0.17 s) with identical metrics.
+0.07 ms per fit with 48 training sequences, and the classifiers of one evaluation of the
+synthetic default's shape (inner CV over 5 C x 3 s) 8.7x faster (1.45 s -> 0.17 s), with
+identical metrics.
 
 That binding is not public API. So the fast path is checked once per process against
 ``SVC`` on a fixed problem (same support, coefficients and intercept); if the binding is
@@ -80,15 +82,17 @@ def fit_binary_libsvm(K: np.ndarray, y: np.ndarray, C: float) -> BinarySVM:
 
     # SVC encodes the labels as indices of np.unique (here 0.0 / 1.0), float64
     yf = np.ascontiguousarray(y, dtype=np.float64)
+    _libsvm.set_verbosity_wrap(0)  # as SVC does before each fit: LIBSVM prints to stdout
     support, _, _, dual_coef, intercept, _, _, status, _ = _libsvm.fit(
         K, yf, svm_type=0, sample_weight=np.empty(0), class_weight=np.ones(2),
-        kernel="precomputed", C=float(C), nu=0.5, probability=False, degree=3,
-        shrinking=True, tol=_TOL, cache_size=_CACHE_MB, coef0=0.0, gamma=0.0, epsilon=0.1,
+        kernel="precomputed", C=float(C), nu=0.0, probability=False, degree=3,
+        shrinking=True, tol=_TOL, cache_size=_CACHE_MB, coef0=0.0, gamma=0.0, epsilon=0.0,
         max_iter=-1, random_seed=0)
-    if status != 0:  # the same warning as SVC's (max_iter is unlimited, so never expected)
+    if status != 0:  # SVC warns likewise (max_iter is unlimited here, so never expected)
         from sklearn.exceptions import ConvergenceWarning
 
-        warnings.warn("LIBSVM terminated early", ConvergenceWarning, stacklevel=2)
+        warnings.warn("LIBSVM terminated early (max_iter reached)", ConvergenceWarning,
+                      stacklevel=2)
     # SVC's binary convention: the decision sign is flipped so that positive means label 1
     return BinarySVM(np.asarray(support), -np.asarray(dual_coef[0], dtype=np.float64),
                      -float(intercept[0]))
@@ -113,6 +117,9 @@ def _check_fast_path() -> bool:
     if not same:
         log.warning("LIBSVM fast path disagrees with sklearn SVC on the check problem; "
                     "fitting through sklearn SVC")
+    else:
+        log.info("binary SVMs: fitted through LIBSVM's binding (same solution as sklearn SVC "
+                 "on the check problem)")
     return same
 
 

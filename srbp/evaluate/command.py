@@ -302,39 +302,56 @@ _TARGET_KEYS = {"name", "matrix", "fold_matrices", "out_predictions", "out_metri
 
 def _many(text: str) -> list[Target]:
     """Parse ``--many``: a JSON list (or ``@FILE``) of evaluation objects."""
-    source = "--many"
+    source = ""
     if text.startswith("@"):
-        source = text[1:]
+        source = f"{text[1:]}: "
         try:
-            text = Path(source).read_text()
+            text = Path(text[1:]).read_text()
         except OSError as exc:
-            raise argparse.ArgumentTypeError(f"{source}: {exc.strerror}") from None
+            raise argparse.ArgumentTypeError(f"{source}{exc.strerror}") from None
     try:
         items = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"{source}: not JSON ({exc})") from None
+        raise argparse.ArgumentTypeError(f"{source}not JSON ({exc})") from None
     if not isinstance(items, list) or not items:
-        raise argparse.ArgumentTypeError(f"{source}: expected a non-empty JSON list")
+        raise argparse.ArgumentTypeError(f"{source}expected a non-empty JSON list")
+
+    def fail(k: int, what: str) -> argparse.ArgumentTypeError:
+        return argparse.ArgumentTypeError(f"{source}item {k}: {what}")
+
+    def path(k: int, item: dict, key: str) -> str:
+        value = item[key]
+        if not isinstance(value, str) or not value:
+            raise fail(k, f"{key} must be a non-empty string, got {json.dumps(value)}")
+        return value
+
     out = []
     for k, item in enumerate(items):
-        where = f"{source}: item {k}"
         if not isinstance(item, dict):
-            raise argparse.ArgumentTypeError(f"{where}: expected an object")
-        unknown = set(item) - _TARGET_KEYS
-        missing = {"name", "out_predictions", "out_metrics"} - set(item)
+            raise fail(k, "expected an object")
+        unknown = sorted(set(item) - _TARGET_KEYS)
+        missing = sorted({"name", "out_predictions", "out_metrics"} - set(item))
         if unknown or missing:
-            raise argparse.ArgumentTypeError(
-                f"{where}: " + "; ".join(x for x in (
-                    f"unknown keys {sorted(unknown)}" if unknown else "",
-                    f"missing keys {sorted(missing)}" if missing else "") if x))
-        matrix = item.get("matrix") or []
-        if isinstance(matrix, str) or not all(isinstance(m, str) for m in matrix):
-            raise argparse.ArgumentTypeError(f"{where}: matrix must be a list of paths")
-        out.append(Target(str(item["name"]), tuple(matrix), item.get("fold_matrices"),
-                          str(item["out_predictions"]), str(item["out_metrics"])))
-    outs = [o for t in out for o in (t.out_predictions, t.out_metrics)]
-    if len(set(outs)) != len(outs):
-        raise argparse.ArgumentTypeError(f"{source}: two evaluations write the same file")
+            raise fail(k, "; ".join(x for x in (
+                f"unknown keys {unknown}" if unknown else "",
+                f"missing keys {missing}" if missing else "") if x))
+        matrix = item.get("matrix", [])
+        if not isinstance(matrix, list) or not all(isinstance(m, str) and m for m in matrix):
+            raise fail(k, f"matrix must be a list of paths, got {json.dumps(matrix)}")
+        folds = item.get("fold_matrices")
+        if folds is not None:
+            folds = path(k, item, "fold_matrices")
+        if not matrix and folds is None:
+            raise fail(k, "give matrix and/or fold_matrices")
+        out.append(Target(path(k, item, "name"), tuple(matrix), folds,
+                          path(k, item, "out_predictions"), path(k, item, "out_metrics")))
+    seen: dict[str, int] = {}
+    for k, t in enumerate(out):
+        for o in (t.out_predictions, t.out_metrics):
+            if o in seen:
+                raise fail(k, f"writes {o}, as item {seen[o]} does" if seen[o] != k
+                           else f"writes {o} twice")
+            seen[o] = k
     return out
 
 

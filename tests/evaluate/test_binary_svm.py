@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from sklearn.svm import SVC
@@ -52,6 +55,19 @@ def test_fast_path_gives_svc_solution_and_decisions(path):
         np.testing.assert_allclose(got.decision(rows), ref.decision_function(rows),
                                    rtol=1e-10, atol=1e-10)
         assert np.abs(got.dual_coef).max() <= C * (1 + 1e-12)
+
+
+def test_fast_path_prints_nothing():
+    # LIBSVM prints its progress to C stdout unless silenced (SVC silences it before each fit);
+    # C-level output is only flushed at exit, so this runs in its own process
+    code = ("import numpy as np\n"
+            "from srbp.evaluate.binary_svm import fit_binary_libsvm\n"
+            "X = np.random.default_rng(0).normal(size=(20, 3))\n"
+            "y = (X[:, 0] > 0).astype(np.int64)\n"
+            "fit_binary_libsvm(np.ascontiguousarray(X @ X.T), y, 1.0)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert res.stdout == ""
 
 
 def test_reference_path_is_svc():

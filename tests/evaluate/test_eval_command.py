@@ -217,8 +217,19 @@ def test_many_writes_each_evaluation_as_its_own_call_would(files):
      "matrix must be a list of paths"),
     ('[{"name": "a", "out_predictions": "p", "out_metrics": "m", "C": 1}]',
      "unknown keys ['C']"),
-    ('[{"name": "a", "out_predictions": "p", "out_metrics": "m"},'
-     ' {"name": "b", "out_predictions": "p", "out_metrics": "n"}]', "write the same file"),
+    ('[{"name": "a", "matrix": ["x"], "out_predictions": "p", "out_metrics": "m"},'
+     ' {"name": "b", "matrix": ["x"], "out_predictions": "p", "out_metrics": "n"}]',
+     "item 1: writes p, as item 0 does"),
+    ('[{"name": "a", "matrix": ["x"], "out_predictions": "p", "out_metrics": "p"}]',
+     "item 0: writes p twice"),
+    ('[{"name": "a", "matrix": ["x"], "out_predictions": null, "out_metrics": "m"}]',
+     "item 0: out_predictions must be a non-empty string, got null"),
+    ('[{"name": "a", "fold_matrices": 3, "out_predictions": "p", "out_metrics": "m"}]',
+     "item 0: fold_matrices must be a non-empty string, got 3"),
+    ('[{"name": "a", "matrix": 5, "out_predictions": "p", "out_metrics": "m"}]',
+     "item 0: matrix must be a list of paths, got 5"),
+    ('[{"name": "a", "out_predictions": "p", "out_metrics": "m"}]',
+     "item 0: give matrix and/or fold_matrices"),
 ])
 def test_many_rejects_bad_lists_naming_the_problem(files, capsys, many, message):
     tmp, *_ = files
@@ -238,6 +249,6 @@ def test_many_excludes_the_single_evaluation_options(files):
               "--name", "a", "--matrix", str(m1)])
     with pytest.raises(ConfigError, match="give --name, --out-predictions, --out-metrics"):
         _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1)])
-    with pytest.raises(ConfigError, match="a: give --matrix and/or --fold-matrices"):
-        _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many",
-              json.dumps([{"name": "a", "out_predictions": "p", "out_metrics": "m"}])])
+    with pytest.raises(ConfigError, match="x: give --matrix and/or --fold-matrices"):
+        _run(["evaluate", "--index", str(tmp / "index.parquet"), "--name", "x",
+              "--out-predictions", "p", "--out-metrics", "m"])

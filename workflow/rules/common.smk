@@ -228,7 +228,7 @@ def _evaluations():
 
 
 EVALUATIONS = _evaluations()
-MAIN = list(config["evaluation"]["main"])
+MAIN = list(dict.fromkeys(config["evaluation"]["main"]))
 #: C and window sweep points -> their evaluations (every main representation at that point);
 #: one job per point (rule evaluate_sweep)
 SWEEP_POINTS = {}
