@@ -53,6 +53,11 @@ features:
     level: body
     pairs: inter
     step: 0.09
+  # the rate of change of JD per frame (velocity: true works with any kind): DTW's warping
+  # discards speed, which this restores (punching and pushing differ mostly in speed)
+  jd_vel:
+    kind: jd
+    velocity: true
 
 # What DTW compares: representation name -> feature sets joined frame by frame (optional
 # `scales`: one factor per feature set, multiplying its values; default 1; optional
@@ -76,6 +81,8 @@ representations:
   srbp_paper_log:        # the paper's join with SRBP limb log-compressed, log(1 + v)
     features: [rp, srbp_limb]
     transforms: [none, log1p]
+  jd_vel:                # JD velocity alone
+    features: [jd_vel]
 
 dtw:
   window: null           # Sakoe-Chiba window in frames (dtaidistance convention); null = none
@@ -97,6 +104,7 @@ evaluation:
     jd+srbp_paper: [jd, srbp_paper]
     jd+srbp_paper_trainweighted: [jd, srbp_paper_trainweighted]
     jd+srbp_paper_log: [jd, srbp_paper_log]
+    jd+jd_vel: [jd, jd_vel]
   # the rows of Table 1 (and the sweeps of C and window)
   main: [jd, srbp_paper, jd+srbp_paper]
 

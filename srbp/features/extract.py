@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from srbp.errors import SrbpError
-from srbp.features.featuresets import UNITS, FeatureSpec, as_spec, compute, params_digest
+from srbp.features.featuresets import FeatureSpec, as_spec, compute, params_digest
 from srbp.parallel import LOCAL_SCHEDULERS, local_get
 from srbp.topology import Topology
 
@@ -311,7 +311,7 @@ def _write_group(
         "sequence_id": "unique sequence id '<dataset>/<group>/<class>/<seq>'",
         "frame": "0-based frame index within the sequence (int32)",
     }
-    unit = UNITS[spec.kind]
+    unit = spec.unit
     docs.update({c: f"{spec.kind} {c}: {unit}" for c in table.column_names[2:]})
     out = write_atomic(with_metadata(table, meta, docs), out_path)
     return ExtractResult(out, name, n, n_frames, table.num_columns - 2, n_nan, 0.0, "")

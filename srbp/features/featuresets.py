@@ -1,9 +1,12 @@
 """Feature-set specs from config dicts, their parameter digests and code versions.
 
 A feature set is a config entry such as ``{"kind": "srbp", "level": "limb", "pairs": "inter",
-"step": 0.09}``, ``{"kind": "rp"}`` or ``{"kind": "jd"}``. :func:`params_digest` hashes the
-kind, its (defaulted) parameters and the kind's :data:`CODE_VERSION`: bump a kind's constant
-whenever a change to its code changes its values, so every cached output is recomputed.
+"step": 0.09}``, ``{"kind": "rp"}`` or ``{"kind": "jd"}``. Any kind takes ``velocity: true``:
+the per-frame rate of change of those values instead of the values (central differences over
+the frame number, one-sided at the ends: :func:`velocity`), in the kind's unit per frame.
+:func:`params_digest` hashes the kind, its (defaulted) parameters and the kind's
+:data:`CODE_VERSION`: bump a kind's constant whenever a change to its code changes its values,
+so every cached output is recomputed.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ class FeatureSpec:
     level: str = "limb"
     pairs: str = "inter"
     step: float = DEFAULT_STEP
+    velocity: bool = False
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> FeatureSpec:
@@ -51,7 +55,7 @@ class FeatureSpec:
         kind = data.get("kind")
         if kind not in CODE_VERSION:
             raise ConfigError(f"feature kind must be one of {sorted(CODE_VERSION)}, not {kind!r}")
-        unknown = set(data) - {"kind", *_PARAM_KEYS[kind]}
+        unknown = set(data) - {"kind", "velocity", *_PARAM_KEYS[kind]}
         if unknown:
             raise ConfigError(f"feature kind {kind!r} takes no {', '.join(sorted(unknown))}")
         level = data.get("level", "limb")
@@ -63,12 +67,24 @@ class FeatureSpec:
             raise ConfigError(f"pairs must be one of {PAIRS}, not {pairs!r}")
         if isinstance(step, bool) or not isinstance(step, int | float) or not step > 0:
             raise ConfigError(f"step must be a positive number of metres, not {step!r}")
-        return cls(kind=kind, level=level, pairs=pairs, step=float(step))
+        vel = data.get("velocity", False)
+        if not isinstance(vel, bool):
+            raise ConfigError(f"velocity must be true or false, not {vel!r}")
+        return cls(kind=kind, level=level, pairs=pairs, step=float(step), velocity=vel)
 
     @property
     def params(self) -> dict[str, Any]:
-        """The parameters that matter for this kind (``{}`` for rp and jd)."""
-        return {k: getattr(self, k) for k in _PARAM_KEYS[self.kind]}
+        """The parameters that matter for this kind (``{}`` for rp and jd), plus
+        ``velocity: True`` when set (absent otherwise, so digests of plain sets never change)."""
+        out: dict[str, Any] = {k: getattr(self, k) for k in _PARAM_KEYS[self.kind]}
+        if self.velocity:
+            out["velocity"] = True
+        return out
+
+    @property
+    def unit(self) -> str:
+        """Unit and meaning of the feature columns."""
+        return UNITS[self.kind] + (", per frame (rate of change)" if self.velocity else "")
 
     @property
     def code_version(self) -> str:
@@ -115,5 +131,20 @@ def compute(
         from srbp.features.relations import srbp
 
         values, cols = srbp(pos, topology, spec.step, spec.level, spec.pairs, persons)
+    if spec.velocity:
+        values = velocity(values)
+        cols = [f"d({c})" for c in cols]
     nan_frames = np.flatnonzero(np.isnan(values).any(axis=1)).tolist()
     return values, cols, nan_frames
+
+
+def velocity(values: np.ndarray) -> np.ndarray:
+    """``(T, K)`` per-frame rate of change of ``(T, K)`` values, in their unit per frame.
+
+    Central differences ``(v[t+1] - v[t-1]) / 2`` inside, one-sided ``v[1] - v[0]`` and
+    ``v[T-1] - v[T-2]`` at the ends (``numpy.gradient``); a single frame gives zeros. A NaN
+    frame makes its neighbours' values NaN too.
+    """
+    if len(values) < 2:
+        return np.zeros_like(values)
+    return np.gradient(values, axis=0)

@@ -84,6 +84,10 @@ properties:
           type: number
           exclusiveMinimum: 0
           description: feature-point spacing along bones, metres
+        velocity:
+          type: boolean
+          default: false
+          description: the per-frame rate of change of the values (central differences)
       additionalProperties: false
   representations:
     type: object
