@@ -28,6 +28,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "evaluate": ("srbp.evaluate.command", "cross-subject classification and retrieval"),
     "select": ("srbp.evaluate.select_command", "nested model selection across evaluations"),
     "report": ("srbp.report.command", "tables, figures and summary of the study"),
+    "figure3": ("srbp.report.figure3_command", "Figure 3: pose and sequence similarity matrices"),
 }
 
 

@@ -85,7 +85,8 @@ def test_parser_imports_no_heavy_module() -> None:
 @pytest.mark.parametrize(
     ("modules", "absent"),
     [
-        ("srbp.dtw.store, srbp.report.command", ("numba", "sklearn", "distributed")),
+        ("srbp.dtw.store, srbp.report.command, srbp.report.figure3_command",
+         ("numba", "sklearn", "distributed")),
         ("srbp.evaluate.select_command", ("sklearn", "numba")),
         ("srbp.dtw.tiles", ("sklearn", "distributed", "pandas")),
     ],

@@ -6,6 +6,10 @@ Every output has a stable name under ``--out`` (suitable for ``snakemake --repor
 ``figure2_accuracy_vs_step.png``, ``figure3_pose_<name>.png``,
 ``figure3_sequence_<name>.png``, ``figure3_ratios.csv``, ``figure3_ratios.json``,
 ``timings.csv``, ``summary.md``.
+
+``srbp figure3`` (:func:`run_figure3`) writes Figure 3 alone (it needs features and matrices,
+no evaluation), so that the workflow draws it while the evaluations run; ``srbp report
+--figure3-ratios`` then lists its files in the summary.
 """
 
 from __future__ import annotations
@@ -168,6 +172,74 @@ def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Ma
     return df
 
 
+def figure3_files(args: argparse.Namespace, out: Path) -> list[Path]:
+    """Figure 3 from ``--index``, ``--fig3-features``, ``--fig3-matrices`` (and the pose
+    options) into ``out``: its PNGs, ``figure3_ratios.csv`` and ``figure3_ratios.json``."""
+    if not args.index:
+        raise ConfigError("Figure 3 needs --index (the class of each sequence)")
+    index = pq.read_table(args.index, columns=["sequence_id", "label"]).to_pandas()
+    f3 = write_figure3(index, _pairs(args.fig3_features, "--fig3-features"),
+                       _pairs(args.fig3_matrices, "--fig3-matrices"), args.pose_choice,
+                       _pairs(args.pose_columns, "--pose-columns"), out)
+    written = [out / n for n in f3["png"]]
+    written.append(write_csv(f3, out / "figure3_ratios.csv"))
+    written.append(write_text_atomic(
+        json.dumps(json.loads(f3.to_json(orient="records")), indent=2) + "\n",
+        out / "figure3_ratios.json"))
+    return written
+
+
+def figure3_listed(ratios: str | Path) -> list[Path]:
+    """The files of a Figure 3 written by ``srbp figure3``, from its ``figure3_ratios.json``
+    (the PNGs it names and the two ratio tables beside it); each must exist."""
+    ratios = Path(ratios)
+    try:
+        rows = json.loads(ratios.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"--figure3-ratios {ratios}: cannot read it ({exc})") from None
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and "png" in r for r in rows):
+        raise ConfigError(f"--figure3-ratios {ratios}: not a figure3_ratios.json (a list of "
+                          "rows with a png)")
+    files = [ratios.parent / r["png"] for r in rows]
+    files += [ratios.with_suffix(".csv"), ratios]
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise ConfigError(f"--figure3-ratios {ratios}: missing {', '.join(missing)}")
+    return files
+
+
+def _figure3_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--index", help="dataset index Parquet (labels for Figure 3)")
+    p.add_argument("--fig3-features", nargs="*", default=[], metavar="NAME=PARQUET",
+                   help="per-frame feature files for pose-level Figure 3; PARQUET may be "
+                        "comma-separated paths or a quoted glob (one file per group)")
+    p.add_argument("--fig3-matrices", nargs="*", default=[], metavar="NAME=MATRIX",
+                   help="DTW matrices for sequence-level Figure 3")
+    p.add_argument("--pose-choice", choices=similarity.POSE_CHOICES, default="middle",
+                   help="representative pose per sequence (default: temporal middle frame)")
+    p.add_argument("--pose-columns", nargs="*", default=[], metavar="NAME=REGEX",
+                   help="feature columns (regex) used for a pose set; default all")
+
+
+def register_figure3(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``figure3`` subcommand (Figure 3 alone; it needs no evaluation)."""
+    p = subparsers.add_parser(
+        "figure3", help="Figure 3: similarity matrices of poses and sequences, with ratios")
+    _figure3_arguments(p)
+    p.add_argument("--out", required=True, help="output folder")
+
+
+def run_figure3(args: argparse.Namespace) -> int:
+    """Execute ``srbp figure3``."""
+    if not (args.fig3_features or args.fig3_matrices):
+        raise ConfigError("give --fig3-features and/or --fig3-matrices")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = figure3_files(args, out)
+    log.info("figure3: %d files under %s", len(written), out)
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``report`` subcommand."""
     p = subparsers.add_parser("report", help="Table 1, figures and summary from evaluations")
@@ -187,16 +259,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "sbu=Set 1, sbu_noisy=Set 2")
     p.add_argument("--confusion-all", action="store_true",
                    help="confusion matrices for every representation, not only the paper rows")
-    p.add_argument("--index", help="dataset index Parquet (labels for Figure 3)")
-    p.add_argument("--fig3-features", nargs="*", default=[], metavar="NAME=PARQUET",
-                   help="per-frame feature files for pose-level Figure 3; PARQUET may be "
-                        "comma-separated paths or a quoted glob (one file per group)")
-    p.add_argument("--fig3-matrices", nargs="*", default=[], metavar="NAME=MATRIX",
-                   help="DTW matrices for sequence-level Figure 3")
-    p.add_argument("--pose-choice", choices=similarity.POSE_CHOICES, default="middle",
-                   help="representative pose per sequence (default: temporal middle frame)")
-    p.add_argument("--pose-columns", nargs="*", default=[], metavar="NAME=REGEX",
-                   help="feature columns (regex) used for a pose set; default all")
+    _figure3_arguments(p)
+    p.add_argument("--figure3-ratios", nargs="*", default=[], metavar="JSON",
+                   help="figure3_ratios.json of a Figure 3 written by srbp figure3: its files "
+                        "are listed in the summary")
     p.add_argument("--benchmarks", help="folder of Snakemake benchmark TSVs (column s)")
     p.add_argument("--notes", help="markdown file pasted into the Notes section of summary.md")
     p.add_argument("--out", required=True, help="output folder")
@@ -236,17 +302,9 @@ def run(args: argparse.Namespace) -> int:
         written.append(figures.plot_sweep(pts, out / "figure2_accuracy_vs_step.png"))
 
     if args.fig3_features or args.fig3_matrices:
-        if not args.index:
-            raise ConfigError("Figure 3 needs --index (the class of each sequence)")
-        index = pq.read_table(args.index, columns=["sequence_id", "label"]).to_pandas()
-        f3 = write_figure3(index, _pairs(args.fig3_features, "--fig3-features"),
-                           _pairs(args.fig3_matrices, "--fig3-matrices"), args.pose_choice,
-                           _pairs(args.pose_columns, "--pose-columns"), out)
-        written += [out / n for n in f3["png"]]
-        written.append(write_csv(f3, out / "figure3_ratios.csv"))
-        written.append(write_text_atomic(
-            json.dumps(json.loads(f3.to_json(orient="records")), indent=2) + "\n",
-            out / "figure3_ratios.json"))
+        written += figure3_files(args, out)
+    for ratios in args.figure3_ratios:
+        written += figure3_listed(ratios)
 
     if args.param_sweep_metrics:
         sweep = tables.param_sweep_frame(tables.load_metrics(args.param_sweep_metrics), metrics)

@@ -228,3 +228,37 @@ def test_summary_skeleton(report_dir):
     assert "figure2_accuracy_vs_step.png" in md
     timings = pd.read_csv(out / "timings.csv")
     assert timings["total_s"].sum() == pytest.approx(5.25)
+
+
+def test_figure3_alone_then_listed_by_the_report(report_dir):
+    from srbp.errors import ConfigError
+    from srbp.report import figure3_command
+
+    out, tmp = report_dir
+    feats = {"jd": str(tmp / "jdgroup_*.parquet"), "srbp_body": str(tmp / "srbp_body.parquet"),
+             "srbp_limb": str(tmp / "srbp_limb.parquet")}
+    alone = tmp / "alone"
+    assert run_cli(figure3_command, [
+        "figure3", "--index", str(tmp / "index.parquet"),
+        "--fig3-features", *[f"{n}={p}" for n, p in feats.items()],
+        "--fig3-matrices", *[f"{n}={tmp / f'{n}.dtw'}" for n in FEATURE_SETS],
+        "--pose-choice", "max_total", "--out", str(alone)]) == 0
+    # the same figure as the report's own (same inputs, same options)
+    pd.testing.assert_frame_equal(pd.read_csv(alone / "figure3_ratios.csv"),
+                                  pd.read_csv(out / "figure3_ratios.csv"))
+    pngs = {f"figure3_{lv}_{n}.png" for lv in ("pose", "sequence") for n in FEATURE_SETS}
+    assert pngs <= {p.name for p in alone.iterdir()}
+    # the report lists a separately drawn Figure 3 in its summary
+    metrics = sorted(map(str, (tmp / "eval").glob("*.json")))
+    assert run_cli(report_command, [
+        "report", "--metrics", *metrics, "--figure3-ratios", str(alone / "figure3_ratios.json"),
+        "--out", str(alone)]) == 0
+    md = (alone / "summary.md").read_text()
+    for name in pngs | {"figure3_ratios.csv", "figure3_ratios.json"}:
+        assert f"`{name}`" in md
+    (alone / "figure3_pose_jd.png").unlink()
+    with pytest.raises(ConfigError, match=r"missing .*figure3_pose_jd\.png"):
+        run_cli(report_command, ["report", "--metrics", *metrics, "--figure3-ratios",
+                                 str(alone / "figure3_ratios.json"), "--out", str(alone)])
+    with pytest.raises(ConfigError, match="give --fig3-features and/or --fig3-matrices"):
+        run_cli(figure3_command, ["figure3", "--out", str(alone)])

@@ -336,10 +336,16 @@ def report_inputs(wildcards=None):
                         for e, v in EVALUATIONS.items() if "sweep" in v],
         "sweep": [eval_file(d, r, "metrics")
                   for d in DATASETS for r in STEP_SWEEP.values()],
-        "fig3_index": f"{RESULTS}/index/{FIGURE3_DATASET}.parquet",
-        "fig3_matrices": [matrix_dir(FIGURE3_DATASET, r) for r in FIGURE3_REPS],
-        "fig3_features": [feature_dir(FIGURE3_DATASET, fs) for r in FIGURE3_REPS
-                          for fs in REPRESENTATIONS[r]["features"]],
+        "figure3": [FIGURE3_RATIOS] if FIGURE3_REPS else [],
+    }
+
+
+def figure3_inputs(wildcards=None):
+    return {
+        "index": f"{RESULTS}/index/{FIGURE3_DATASET}.parquet",
+        "matrices": [matrix_dir(FIGURE3_DATASET, r) for r in FIGURE3_REPS],
+        "features": [feature_dir(FIGURE3_DATASET, fs) for r in FIGURE3_REPS
+                     for fs in REPRESENTATIONS[r]["features"]],
     }
 
 
@@ -347,6 +353,7 @@ FIGURE3_DATASET = config.get("report", {}).get("figure3_dataset") or (
     "sbu" if "sbu" in DATASETS else next(iter(DATASETS))
 )
 FIGURE3_REPS = [r for r in ("jd", "srbp_body", "srbp_limb") if r in REPRESENTATIONS]
+FIGURE3_RATIOS = f"{RESULTS}/report/figure3_ratios.json"
 
 
 def figure3_args(wildcards, input):
@@ -357,7 +364,7 @@ def figure3_args(wildcards, input):
         for r in FIGURE3_REPS
     )
     mats = " ".join(f"{r}={RESULTS}/dtw/{d}/{r}" for r in FIGURE3_REPS)
-    return f"--index {input.fig3_index} --fig3-features {feats} --fig3-matrices {mats}"
+    return f"--index {input.index} --fig3-features {feats} --fig3-matrices {mats}"
 
 
 def scheduler_arg():
