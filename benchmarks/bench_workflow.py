@@ -16,6 +16,10 @@ The numba cache of the DTW kernel is the installed package's, as on a user's sec
 compiles its kernels as on the very first run after an install (written to
 ``workflow_<dataset>_cold.json``).
 
+The machine is a shared VM whose speed drifts (the same CPU-bound loop has taken 0.42 s and
+0.64 s on it within an hour): a fixed pure-Python loop is timed before and after the run and
+recorded beside the wall time (``calibration_loop_s``), so that runs can be compared.
+
 Prints the figures and writes them to ``benchmarks/results/workflow_<dataset>.json``.
 Run: ``python benchmarks/bench_workflow.py`` and
 ``python benchmarks/bench_workflow.py --sbu ../shared/data/sbu_clean``.
@@ -57,6 +61,18 @@ def _job_seconds(results: Path) -> dict[str, dict[str, float]]:
         out[rule]["job_seconds"] += float(row["s"])
     return {k: {"jobs": int(v["jobs"]), "job_seconds": round(v["job_seconds"], 2)}
             for k, v in sorted(out.items())}
+
+
+def calibration_loop() -> float:
+    """Seconds of a fixed CPU-bound pure-Python loop (5 M multiply-adds), best of 3."""
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        s = 0
+        for i in range(5_000_000):
+            s += i * i
+        best = min(best, time.perf_counter() - t)
+    return round(best, 3)
 
 
 def _count_jobs(log: str) -> dict[str, int]:
@@ -104,9 +120,11 @@ def main() -> int:
         env = dict(os.environ)
         if args.cold_numba:
             env["NUMBA_CACHE_DIR"] = str(work / "numba-cache")
+        calib = [calibration_loop()]
         t0 = time.perf_counter()
         res = subprocess.run(cmd, capture_output=True, text=True, env=env)
         wall = time.perf_counter() - t0
+        calib.append(calibration_loop())
         if res.returncode != 0:
             print(res.stderr[-4000:], file=sys.stderr)
             raise SystemExit(f"bench_workflow: snakemake failed ({res.returncode})")
@@ -132,6 +150,9 @@ def main() -> int:
         "jobs_total": sum(jobs.values()),
         "per_rule": per_rule,
         "job_seconds_total": round(sum(r["job_seconds"] for r in per_rule.values()), 1),
+        "calibration_loop_s": {"before": calib[0], "after": calib[1],
+                               "what": "best of 3 runs of a fixed pure-Python loop; larger "
+                                       "= the machine was slower"},
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -139,7 +160,8 @@ def main() -> int:
     out.write_text(json.dumps(report, indent=1) + "\n")
     print(f"{dataset}: {wall:.1f} s wall for {report['jobs_total']} jobs "
           f"(target < {target:.0f} s: {'met' if report['target_met'] else 'NOT met'}); "
-          f"job-seconds {report['job_seconds_total']}")
+          f"job-seconds {report['job_seconds_total']}; calibration loop {calib[0]:.3f} s "
+          f"before, {calib[1]:.3f} s after")
     for rule, r in per_rule.items():
         print(f"  {rule:14s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
     print(f"-> {out}")
