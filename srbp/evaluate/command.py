@@ -265,8 +265,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="several evaluations with the same options in one process (one "
                         "interpreter and scikit-learn start-up for all): a JSON list, or "
                         "@FILE holding one, of objects with name, matrix (list), "
-                        "fold_matrices (optional), out_predictions, out_metrics; replaces "
-                        "--name, --matrix, --fold-matrices and --out-*")
+                        "fold_matrices (optional), out_predictions, out_metrics, and "
+                        "optionally step and tags (an object), which override --step and "
+                        "add to --tag; replaces --name, --matrix, --fold-matrices, --out-*")
     p.add_argument("--classifiers", nargs="+", default=["svm_linear"], choices=CLASSIFIERS)
     p.add_argument("--C", type=float, default=1.0, help="fixed SVM C (default 1.0)")
     p.add_argument("--C-grid", dest="C_grid", type=float, nargs="+",
@@ -295,9 +296,13 @@ class Target:
     fold_matrices: str | None
     out_predictions: str
     out_metrics: str
+    #: this evaluation's --step and --tag entries (over the shared ones)
+    step: float | None = None
+    tags: tuple[tuple[str, Any], ...] = ()
 
 
-_TARGET_KEYS = {"name", "matrix", "fold_matrices", "out_predictions", "out_metrics"}
+_TARGET_KEYS = {"name", "matrix", "fold_matrices", "out_predictions", "out_metrics", "step",
+                "tags"}
 
 
 def _many(text: str) -> list[Target]:
@@ -343,8 +348,15 @@ def _many(text: str) -> list[Target]:
             folds = path(k, item, "fold_matrices")
         if not matrix and folds is None:
             raise fail(k, "give matrix and/or fold_matrices")
+        step = item.get("step")
+        if step is not None and (isinstance(step, bool) or not isinstance(step, int | float)):
+            raise fail(k, f"step must be a number of metres, got {json.dumps(step)}")
+        tags = item.get("tags", {})
+        if not isinstance(tags, dict):
+            raise fail(k, f"tags must be an object, got {json.dumps(tags)}")
         out.append(Target(path(k, item, "name"), tuple(matrix), folds,
-                          path(k, item, "out_predictions"), path(k, item, "out_metrics")))
+                          path(k, item, "out_predictions"), path(k, item, "out_metrics"),
+                          None if step is None else float(step), tuple(tags.items())))
     seen: dict[str, int] = {}
     for k, t in enumerate(out):
         for o in (t.out_predictions, t.out_metrics):
@@ -412,8 +424,8 @@ def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_selec
         wfile = Path(t.fold_matrices) / "_weights.json"
         if wfile.exists():
             metrics["fold_weights"] = json.loads(wfile.read_text())
-    metrics["step"] = args.step
-    metrics["tags"] = dict(args.tag)
+    metrics["step"] = t.step if t.step is not None else args.step
+    metrics["tags"] = {**dict(args.tag), **dict(t.tags)}
     table = predictions_table(problem, t.name, results)
     docs = dict(PREDICTION_DOCS)
     docs.update({f"decision_{c}": f"one-vs-all decision value of class {c} (nn1: minus the "

@@ -200,6 +200,14 @@ def test_many_writes_each_evaluation_as_its_own_call_would(files):
         assert pq.read_table(got / "p.parquet").equals(pq.read_table(out / "p.parquet"))
         assert (_without_timing(json.loads((got / "m.json").read_text()))
                 == _without_timing(json.loads((out / "m.json").read_text())))
+    # an item's own step and tags override --step and add to --tag
+    own = [{**many[0], "step": 0.05, "tags": {"series": "paper"},
+            "out_metrics": str(tmp / "own" / "m.json"),
+            "out_predictions": str(tmp / "own" / "p.parquet")}]
+    assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--many", json.dumps(own),
+                 *common, "--step", "0.09"]) == 0
+    got = json.loads((tmp / "own" / "m.json").read_text())
+    assert got["step"] == 0.05 and got["tags"] == {"window": 4, "series": "paper"}
     # the same list from a file
     spec = tmp / "many.json"
     spec.write_text(json.dumps(many[:1]))
@@ -230,6 +238,10 @@ def test_many_writes_each_evaluation_as_its_own_call_would(files):
      "item 0: matrix must be a list of paths, got 5"),
     ('[{"name": "a", "out_predictions": "p", "out_metrics": "m"}]',
      "item 0: give matrix and/or fold_matrices"),
+    ('[{"name": "a", "matrix": ["x"], "out_predictions": "p", "out_metrics": "m", '
+     '"step": "9cm"}]', 'item 0: step must be a number of metres, got "9cm"'),
+    ('[{"name": "a", "matrix": ["x"], "out_predictions": "p", "out_metrics": "m", '
+     '"tags": [1]}]', "item 0: tags must be an object, got [1]"),
 ])
 def test_many_rejects_bad_lists_naming_the_problem(files, capsys, many, message):
     tmp, *_ = files

@@ -9,8 +9,9 @@ import duckdb
 import pandas as pd
 import polars as pl
 import pytest
+import yaml
 
-from tests.workflow.conftest import Workflow
+from tests.workflow.conftest import REPO, Workflow
 
 pytestmark = pytest.mark.slow
 
@@ -50,6 +51,11 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert n_pairs == [(40 * 40,)]
     feats = pd.read_parquet(res / "features" / "synthetic" / "srbp_limb")
     assert feats.shape[1] == 2 + 36 and feats["sequence_id"].nunique() == 40
+    # the batched evaluation of the paper's representation still carries its step (Figure 2)
+    paper = json.loads((res / "eval" / "synthetic" / "srbp_paper" / "metrics.json").read_text())
+    assert paper["step"] == 0.09 and paper["tags"] == {"series": "srbp_paper"}
+    fig2 = pd.read_csv(report / "figure2.csv")
+    assert sorted(fig2["step"].unique()) == [0.09, 0.15]
     # the C sweep point's job evaluated every main representation, each in its own files
     ev = res / "eval" / "synthetic"
     for name in ("jd", "srbp_paper", "jd+srbp_paper"):
@@ -90,6 +96,14 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "window": [4, 8]}})
     assert workflow.dry_run_jobs() == {"dtw": 2, "evaluate_sweep": 1, "select": 1, "report": 1,
                                        "all": 1}
+
+    # one more representation: its matrix, then the batch of representations (one process for
+    # all of them), the selection and the report; the combinations' batch is untouched
+    base = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    reps = {**base["representations"], "jd_copy": {"features": ["jd"]}}
+    workflow.configure(**{**SMALL, "representations": reps})
+    assert workflow.dry_run_jobs() == {"dtw": 1, "evaluate_representations": 1, "select": 1,
+                                       "report": 1, "all": 1}
 
     # a new capture group: its ingest, then every aggregate, but old work is reused
     grown = {**SMALL, "datasets": {"synthetic": {**SMALL["datasets"]["synthetic"], "n_sets": 6}}}

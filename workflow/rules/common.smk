@@ -4,6 +4,7 @@
 import hashlib
 import json
 import os
+import re
 import shlex
 from pathlib import Path
 
@@ -235,6 +236,21 @@ SWEEP_POINTS = {}
 for _e, _v in EVALUATIONS.items():
     if "point" in _v:
         SWEEP_POINTS.setdefault(_v["point"], []).append(_e)
+#: representations that exist only as points of the step sweep: one evaluate job each, so a
+#: new step value runs only its own chain
+STEP_ONLY = [r for r in STEP_SWEEP.values() if r not in config["representations"]]
+#: the other evaluations with C chosen by inner CV run in two jobs per dataset (rule
+#: evaluate_batch): one scikit-learn start-up (about 1 s) for each batch instead of each
+#: evaluation; a new representation or combination reruns its batch
+BATCHES = {
+    "representations": [e for e, v in EVALUATIONS.items()
+                        if "sweep" not in v and e in REPRESENTATIONS and e not in STEP_ONLY],
+    "combinations": [e for e, v in EVALUATIONS.items()
+                     if "sweep" not in v and e not in REPRESENTATIONS],
+}
+BATCHES = {b: names for b, names in BATCHES.items() if names}
+#: `evaluate` rule's evaluations (a regex matching exactly them; none: matches nothing)
+SINGLE_EVALUATIONS = "|".join(re.escape(e) for e in STEP_ONLY) or "(?!)"
 #: candidates of the nested selection: every evaluation whose C is chosen by inner CV
 SELECTION_CANDIDATES = [e for e, v in EVALUATIONS.items() if v.get("C") is None]
 #: name of the Figure 2 line (the step sweep evaluates the paper's representation)
@@ -294,26 +310,43 @@ def sweep_outputs(kind):
     return [eval_file("{dataset}", f"{name}.{{point}}", kind) for name in MAIN]
 
 
-def sweep_inputs(wildcards):
+def batch_outputs(batch, kind):
+    """Output pattern of a batch job: `kind` of every evaluation of BATCHES[batch]."""
+    return [eval_file("{dataset}", e, kind) for e in BATCHES[batch]]
+
+
+def many_inputs(dataset, evaluations):
+    """Index and every matrix folder (once) that the evaluations read."""
     mats = []
-    for e in SWEEP_POINTS[wildcards.point]:
-        shared, folds = _eval_matrices(wildcards.dataset, e)
+    for e in evaluations:
+        shared, folds = _eval_matrices(dataset, e)
         mats += [m for m in shared + ([folds] if folds else []) if m not in mats]
-    return {"index": f"{RESULTS}/index/{wildcards.dataset}.parquet", "matrices": mats}
+    return {"index": f"{RESULTS}/index/{dataset}.parquet", "matrices": mats}
+
+
+def many_json(dataset, evaluations):
+    """`--many` JSON (shell-quoted): one entry per evaluation, with its own step tags."""
+    items = []
+    for e in evaluations:
+        shared, folds = _eval_matrices(dataset, e)
+        item = {"name": e, "matrix": shared,
+                "out_predictions": eval_file(dataset, e, "predictions"),
+                "out_metrics": eval_file(dataset, e, "metrics")}
+        if folds:
+            item["fold_matrices"] = folds
+        if EVALUATIONS[e].get("step") is not None:
+            item["step"] = EVALUATIONS[e]["step"]
+            item["tags"] = {"series": STEP_SERIES}
+        items.append(item)
+    return shlex.quote(json.dumps(items, sort_keys=True))
+
+
+def sweep_inputs(wildcards):
+    return many_inputs(wildcards.dataset, SWEEP_POINTS[wildcards.point])
 
 
 def sweep_many(wildcards):
-    """`--many` JSON (shell-quoted) of a sweep point: one entry per main representation."""
-    items = []
-    for e in SWEEP_POINTS[wildcards.point]:
-        shared, folds = _eval_matrices(wildcards.dataset, e)
-        item = {"name": e, "matrix": shared,
-                "out_predictions": eval_file(wildcards.dataset, e, "predictions"),
-                "out_metrics": eval_file(wildcards.dataset, e, "metrics")}
-        if folds:
-            item["fold_matrices"] = folds
-        items.append(item)
-    return shlex.quote(json.dumps(items, sort_keys=True))
+    return many_json(wildcards.dataset, SWEEP_POINTS[wildcards.point])
 
 
 def sweep_options(wildcards):

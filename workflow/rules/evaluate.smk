@@ -1,10 +1,14 @@
-# Evaluation: cross-subject folds and retrieval. One job per (dataset, evaluation), except the
-# C and window sweeps: one job per (dataset, sweep point) over every main representation.
+# Evaluation: cross-subject folds and retrieval. A step-sweep point is its own job (rule
+# evaluate); the C and window sweeps run one job per (dataset, sweep point) over every main
+# representation (evaluate_sweep); the other evaluations run in two jobs per dataset, one for
+# the representations and one for the combinations (evaluate_batch). Each job is one
+# `srbp evaluate` process: its ~1 s start-up (scikit-learn) outweighs an evaluation's work on
+# small datasets.
 
 
 rule evaluate:
     wildcard_constraints:
-        evaluation=r"[A-Za-z0-9_+]+",
+        evaluation=SINGLE_EVALUATIONS,
     input:
         unpack(eval_inputs),
     output:
@@ -24,6 +28,55 @@ rule evaluate:
         "srbp evaluate --index {input.index} {params.matrices} "
         "--name {wildcards.evaluation} {params.options} "
         "--out-predictions {output.predictions} --out-metrics {output.metrics} > {log} 2>&1"
+
+
+if "representations" in BATCHES:
+
+    rule evaluate_representations:
+        # Every representation but the step sweep's own points, in one process; C and the
+        # RBF width chosen by inner CV.
+        input:
+            unpack(lambda wc: many_inputs(wc.dataset, BATCHES["representations"])),
+        output:
+            metrics=batch_outputs("representations", "metrics"),
+            predictions=batch_outputs("representations", "predictions"),
+        params:
+            many=lambda wc: many_json(wc.dataset, BATCHES["representations"]),
+            options=_options({}),
+            code=EVAL_CODE,
+        log:
+            f"{RESULTS}/logs/evaluate_batch/{{dataset}}/representations.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/evaluate_batch/{{dataset}}/representations.tsv"
+        conda:
+            "../envs/srbp.yaml"
+        shell:
+            "srbp evaluate --index {input.index} --many {params.many} {params.options} "
+            "> {log} 2>&1"
+
+
+if "combinations" in BATCHES:
+
+    rule evaluate_combinations:
+        # Every combination, in one process; C and the RBF width chosen by inner CV.
+        input:
+            unpack(lambda wc: many_inputs(wc.dataset, BATCHES["combinations"])),
+        output:
+            metrics=batch_outputs("combinations", "metrics"),
+            predictions=batch_outputs("combinations", "predictions"),
+        params:
+            many=lambda wc: many_json(wc.dataset, BATCHES["combinations"]),
+            options=_options({}),
+            code=EVAL_CODE,
+        log:
+            f"{RESULTS}/logs/evaluate_batch/{{dataset}}/combinations.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/evaluate_batch/{{dataset}}/combinations.tsv"
+        conda:
+            "../envs/srbp.yaml"
+        shell:
+            "srbp evaluate --index {input.index} --many {params.many} {params.options} "
+            "> {log} 2>&1"
 
 
 rule evaluate_sweep:
