@@ -82,6 +82,13 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     # complete: nothing to do
     assert workflow.dry_run_jobs() == {}
 
+    # the HTML report of the run, with the figures and their captions
+    workflow.run("--report", "report.html")
+    html = workflow.path("report.html").read_text()
+    for text in ("figure3_sequence_srbp_limb.png", "figure2_accuracy_vs_step.png",
+                 "ordered by class with the class blocks", "Table 1"):
+        assert text in html, text
+
     # one more sweep value runs only its own chain
     workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "step": [0.09, 0.15, 0.12]}})
     assert workflow.dry_run_jobs() == {
