@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import pytest
 
 from tests.workflow.conftest import REPO, Workflow
 
@@ -56,3 +57,24 @@ def test_scales_with_train_weights_is_a_config_error(workflow: Workflow) -> None
     assert res.returncode != 0
     assert "'srbp_paper_trainweighted': `scales` cannot be combined with `weights: train`" in (
         res.stderr + res.stdout)
+
+
+@pytest.mark.parametrize(("section", "change", "message"), [
+    ("combinations", {"jd": ["jd", "srbp_paper"]},
+     "combination 'jd' has the name of a representation; rename it"),
+    ("representations", {"srbp_paper_3cm": {"features": ["jd"]}},
+     "representation 'srbp_paper_3cm' is the name the step sweep gives its 0.03 m point"),
+    ("features", {"srbp_limb_3cm": {"kind": "jd"}},
+     "feature set 'srbp_limb_3cm' is the name the step sweep gives its 0.03 m point"),
+])
+def test_names_that_collide_are_config_errors(workflow: Workflow, section, change, message):
+    """A name that would silently replace another evaluation, representation or feature set."""
+    import yaml
+
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    block = cfg["evaluation"] if section == "combinations" else cfg
+    block[section] = {**block[section], **change}
+    workflow.configure(**{k: cfg[k] for k in ("features", "representations", "evaluation")})
+    res = workflow.run("-n", check=False)
+    assert res.returncode != 0
+    assert message in res.stderr + res.stdout

@@ -103,6 +103,9 @@ def _features_and_representations():
         fname = by_spec.get(key)
         if fname is None:
             fname = f"srbp_limb_{_step_name(step)}"
+            if fname in features:
+                raise ValueError(f"feature set {fname!r} is the name the step sweep gives its "
+                                 f"{step} m point; rename it")
             features[fname] = spec
             by_spec[key] = fname
         rep_feats = ["rp", fname] if "rp" in features else [fname]
@@ -111,6 +114,9 @@ def _features_and_representations():
                       and set(v.get("transforms") or ["none"]) == {"none"}), None)
         if rname is None:
             rname = f"srbp_paper_{_step_name(step)}"
+            if rname in reps:
+                raise ValueError(f"representation {rname!r} is the name the step sweep gives "
+                                 f"its {step} m point; rename it")
             reps[rname] = {"features": rep_feats}
         sweep[float(step)] = rname
     for rname, rep in reps.items():
@@ -208,6 +214,8 @@ def _evaluations():
     """
     ev = {rep: {"reps": [rep]} for rep in REPRESENTATIONS}
     for name, reps in config["evaluation"].get("combinations", {}).items():
+        if name in ev:
+            raise ValueError(f"combination {name!r} has the name of a representation; rename it")
         for rep in reps:
             if rep not in REPRESENTATIONS:
                 raise ValueError(f"combination {name!r} names unknown representation {rep!r}")
@@ -239,9 +247,10 @@ for _e, _v in EVALUATIONS.items():
 #: representations that exist only as points of the step sweep: one evaluate job each, so a
 #: new step value runs only its own chain
 STEP_ONLY = [r for r in STEP_SWEEP.values() if r not in config["representations"]]
-#: the other evaluations with C chosen by inner CV run in two jobs per dataset (rule
-#: evaluate_batch): one scikit-learn start-up (about 1 s) for each batch instead of each
-#: evaluation; a new representation or combination reruns its batch
+#: the other evaluations with C chosen by inner CV run in two jobs per dataset (rules
+#: evaluate_representations, evaluate_combinations): one scikit-learn start-up (about 1 s)
+#: for each batch instead of each evaluation; a new representation or combination reruns its
+#: batch
 BATCHES = {
     "representations": [e for e, v in EVALUATIONS.items()
                         if "sweep" not in v and e in REPRESENTATIONS and e not in STEP_ONLY],
@@ -255,7 +264,7 @@ SINGLE_EVALUATIONS = "|".join(re.escape(e) for e in STEP_ONLY) or "(?!)"
 SELECTION_CANDIDATES = [e for e, v in EVALUATIONS.items() if v.get("C") is None]
 #: name of the Figure 2 line (the step sweep evaluates the paper's representation)
 STEP_SERIES = "srbp_paper"
-EVAL_CODE = code_digest("evaluate/*.py")
+EVAL_CODE = code_digest("evaluate/*.py", "dtw/store.py", "io/*.py", "errors.py")
 REPORT_CODE = code_digest("report/*.py")
 
 
@@ -396,7 +405,7 @@ def figure3_args(wildcards, input):
                            for fs in REPRESENTATIONS[r]["features"])
         for r in FIGURE3_REPS
     )
-    mats = " ".join(f"{r}={RESULTS}/dtw/{d}/{r}" for r in FIGURE3_REPS)
+    mats = " ".join(f"{r}={m}" for r, m in zip(FIGURE3_REPS, input.matrices, strict=True))
     return f"--index {input.index} --fig3-features {feats} --fig3-matrices {mats}"
 
 

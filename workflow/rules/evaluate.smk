@@ -1,7 +1,8 @@
 # Evaluation: cross-subject folds and retrieval. A step-sweep point is its own job (rule
 # evaluate); the C and window sweeps run one job per (dataset, sweep point) over every main
 # representation (evaluate_sweep); the other evaluations run in two jobs per dataset, one for
-# the representations and one for the combinations (evaluate_batch). Each job is one
+# the representations and one for the combinations (evaluate_representations,
+# evaluate_combinations). Each job is one
 # `srbp evaluate` process: its ~1 s start-up (scikit-learn) outweighs an evaluation's work on
 # small datasets.
 
@@ -45,9 +46,9 @@ if "representations" in BATCHES:
             options=_options({}),
             code=EVAL_CODE,
         log:
-            f"{RESULTS}/logs/evaluate_batch/{{dataset}}/representations.log",
+            f"{RESULTS}/logs/evaluate_representations/{{dataset}}.log",
         benchmark:
-            f"{RESULTS}/benchmarks/evaluate_batch/{{dataset}}/representations.tsv"
+            f"{RESULTS}/benchmarks/evaluate_representations/{{dataset}}.tsv"
         conda:
             "../envs/srbp.yaml"
         shell:
@@ -69,9 +70,9 @@ if "combinations" in BATCHES:
             options=_options({}),
             code=EVAL_CODE,
         log:
-            f"{RESULTS}/logs/evaluate_batch/{{dataset}}/combinations.log",
+            f"{RESULTS}/logs/evaluate_combinations/{{dataset}}.log",
         benchmark:
-            f"{RESULTS}/benchmarks/evaluate_batch/{{dataset}}/combinations.tsv"
+            f"{RESULTS}/benchmarks/evaluate_combinations/{{dataset}}.tsv"
         conda:
             "../envs/srbp.yaml"
         shell:

@@ -23,7 +23,7 @@ rule figure3:
         out=lambda wc, output: os.path.dirname(output.ratios),
         code=REPORT_CODE,
     log:
-        f"{RESULTS}/logs/report/figure3.log",
+        f"{RESULTS}/logs/figure3/figure3.log",
     benchmark:
         f"{RESULTS}/benchmarks/figure3/figure3.tsv"
     conda:
