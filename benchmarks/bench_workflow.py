@@ -163,7 +163,7 @@ def main() -> int:
           f"job-seconds {report['job_seconds_total']}; calibration loop {calib[0]:.3f} s "
           f"before, {calib[1]:.3f} s after")
     for rule, r in per_rule.items():
-        print(f"  {rule:14s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
+        print(f"  {rule:24s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
     print(f"-> {out}")
     return 0
 
