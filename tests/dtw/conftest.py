@@ -69,3 +69,9 @@ def two_blocks(tmp_path: Path, seed: int, make_b) -> tuple[Path, Path, dict, dic
     fa = write_features(tmp_path / "a.parquet", dict(zip(ids, a, strict=True)), "rp", "da")
     fb = write_features(tmp_path / "b.parquet", dict(zip(ids, b, strict=True)), "srbp", "db")
     return fa, fb, dict(zip(ids, a, strict=True)), dict(zip(ids, b, strict=True))
+
+
+def joined_dtw_args(fa: Path, fb: Path, out: Path, cache: Path) -> list[str]:
+    """``srbp dtw`` arguments that join the two blocks of :func:`two_blocks` as ``paper``."""
+    return ["dtw", "--features", str(fa), "--features", str(fb), "--out", str(out),
+            "--cache", str(cache), "--quiet", "--name", "paper"]

@@ -13,7 +13,7 @@ from srbp import cli
 from srbp.dtw import distance_matrix
 from srbp.dtw.command import load_blocks
 from srbp.dtw.store import read_matrix
-from tests.dtw.conftest import two_blocks, write_features
+from tests.dtw.conftest import joined_dtw_args, two_blocks, write_features
 
 
 def _blocks(tmp_path: Path) -> tuple[Path, Path, dict, dict]:
@@ -41,8 +41,7 @@ def test_blocks_need_equal_frame_counts(tmp_path: Path) -> None:
 def test_cli_joined_matrix_and_cache_reuse(tmp_path: Path, capsys) -> None:
     fa, fb, a, b = _blocks(tmp_path)
     out, cache = tmp_path / "m", tmp_path / "cache"
-    args = ["dtw", "--features", str(fa), "--features", str(fb), "--out", str(out),
-            "--cache", str(cache), "--quiet", "--name", "paper"]
+    args = joined_dtw_args(fa, fb, out, cache)
     assert cli.main(args) == 0
     first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert first["evaluations"] == 15 and first["feature_set"] == "paper"

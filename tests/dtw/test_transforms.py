@@ -16,7 +16,7 @@ from srbp.dtw.foldwise import compute_fold_matrices, fold_weights
 from srbp.dtw.store import read_manifest, read_matrix
 from srbp.dtw.transforms import TRANSFORMS, apply_transforms, check_transforms
 from srbp.errors import DTWInputError
-from tests.dtw.conftest import two_blocks, write_features
+from tests.dtw.conftest import joined_dtw_args, two_blocks, write_features
 from tests.dtw.test_foldwise import _folds, synthetic, write_index
 
 
@@ -51,8 +51,7 @@ def test_transform_is_keyed_in_the_digest(tmp_path: Path) -> None:
 def test_cache_is_never_reused_across_transforms(tmp_path: Path, capsys) -> None:
     fa, fb, a, b = _blocks(tmp_path)
     out, cache = tmp_path / "m", tmp_path / "cache"
-    base = ["dtw", "--features", str(fa), "--features", str(fb), "--out", str(out),
-            "--cache", str(cache), "--quiet", "--name", "paper"]
+    base = joined_dtw_args(fa, fb, out, cache)
     assert cli.main(base) == 0
     first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert first["transforms"] == ["none", "none"]
