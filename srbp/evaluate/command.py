@@ -1,7 +1,8 @@
 """``srbp evaluate``: cross-validated classification and retrieval of one representation.
 
 ``--many JSON`` runs several such evaluations with the same options in one process (the
-workflow's C and window sweep points: one job per point over every main representation).
+workflow's batches: every representation, every combination, each C or window sweep point over
+the main representations); a matrix that several of them use is read once.
 
 Outputs a predictions Parquet file (one row per tested sequence and classifier) and a metrics
 JSON file (per classifier: per-fold accuracy, mean of per-fold accuracies, pooled accuracy,
@@ -25,7 +26,7 @@ import json
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -395,20 +396,34 @@ def run(args: argparse.Namespace) -> int:
         if not t.matrix and not t.fold_matrices:
             raise ConfigError(f"{t.name}: give --matrix and/or --fold-matrices")
     index = pq.read_table(args.index).to_pandas()
+    matrices: dict[str, tuple[list[str], np.ndarray]] = {}
+
+    def read_once(path: str | Path) -> tuple[list[str], np.ndarray]:
+        # read-only, so that no evaluation can change what the next one reads
+        if str(path) not in matrices:
+            ids, D = read_matrix(path)
+            D.flags.writeable = False
+            matrices[str(path)] = (ids, D)
+        return matrices[str(path)]
+
     for t in todo:
-        run_target(args, index, t, C_select)
+        run_target(args, index, t, C_select, read_once)
     return 0
 
 
-def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_select: str
+def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_select: str,
+               read: Callable[[str | Path], tuple[list[str], np.ndarray]] = read_matrix
                ) -> None:
-    """Evaluate one target with the shared options of ``args``; write its two files."""
-    mats = [read_matrix(p) for p in t.matrix]
+    """Evaluate one target with the shared options of ``args``; write its two files.
+
+    ``read``: ``path -> (ids, D)`` (:func:`read_matrix`, or a reader that keeps what it read).
+    """
+    mats = [read(p) for p in t.matrix]
     fold_problems = None
     matrices = [str(p) for p in t.matrix]
     if t.fold_matrices:
         fold_dirs = fold_matrix_dirs(t.fold_matrices, index)
-        fold_problems = {f: make_problem(index, [read_matrix(d), *mats])
+        fold_problems = {f: make_problem(index, [read(d), *mats])
                          for f, d in fold_dirs.items()}
         problem = fold_problems[min(fold_problems)]
         matrices = [str(Path(t.fold_matrices) / "fold{f}"), *matrices]
