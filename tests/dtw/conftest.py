@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -75,3 +76,8 @@ def joined_dtw_args(fa: Path, fb: Path, out: Path, cache: Path) -> list[str]:
     """``srbp dtw`` arguments that join the two blocks of :func:`two_blocks` as ``paper``."""
     return ["dtw", "--features", str(fa), "--features", str(fb), "--out", str(out),
             "--cache", str(cache), "--quiet", "--name", "paper"]
+
+
+def printed_summary(capsys) -> dict:
+    """The JSON summary that ``srbp dtw`` / ``dtw-folds`` print as their last stdout line."""
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
@@ -13,7 +12,7 @@ from srbp import cli
 from srbp.dtw import distance_matrix
 from srbp.dtw.command import load_blocks
 from srbp.dtw.store import read_matrix
-from tests.dtw.conftest import joined_dtw_args, two_blocks, write_features
+from tests.dtw.conftest import joined_dtw_args, printed_summary, two_blocks, write_features
 
 
 def _blocks(tmp_path: Path) -> tuple[Path, Path, dict, dict]:
@@ -43,7 +42,7 @@ def test_cli_joined_matrix_and_cache_reuse(tmp_path: Path, capsys) -> None:
     out, cache = tmp_path / "m", tmp_path / "cache"
     args = joined_dtw_args(fa, fb, out, cache)
     assert cli.main(args) == 0
-    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    first = printed_summary(capsys)
     assert first["evaluations"] == 15 and first["feature_set"] == "paper"
     ids, D = read_matrix(out)
     joined = [np.hstack([a[s], b[s]]) for s in ids]
@@ -51,6 +50,6 @@ def test_cli_joined_matrix_and_cache_reuse(tmp_path: Path, capsys) -> None:
     # Snakemake deletes the output before rerunning: the cache still serves the old pairs
     shutil.rmtree(out)
     assert cli.main(args) == 0
-    second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    second = printed_summary(capsys)
     assert second["evaluations"] == 0 and second["pairs_reused"] > 0
     np.testing.assert_array_equal(read_matrix(out)[1], D)

@@ -15,7 +15,7 @@ from srbp.dtw import distance_matrix
 from srbp.dtw.foldwise import compute_fold_matrices, fold_weights, read_weights
 from srbp.dtw.store import read_manifest, read_matrix
 from srbp.errors import DTWInputError
-from tests.dtw.conftest import walks, write_features
+from tests.dtw.conftest import printed_summary, walks, write_features
 
 CLASSES = ("a", "b", "c")
 
@@ -161,7 +161,7 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
         str(tmp_path / "s.json"),
     ]
     assert cli.main(["dtw-folds", *args]) == 0
-    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    first = printed_summary(capsys)
     assert first["feature_set"] == "paper_tw" and first["sequences"] == len(a)
     assert first["blocks"] == ["rp", "srbp_limb"] and first["block_columns"] == [4, 2]
     assert json.loads((tmp_path / "s.json").read_text())["folds"] == first["folds"]
@@ -179,7 +179,7 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
     out2 = tmp_path / "m2"
     rerun = [*args[:7], str(out2), *args[8:], "--previous", str(out)]
     assert cli.main(["dtw-folds", *rerun]) == 0
-    second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    second = printed_summary(capsys)
     assert all(v["evaluations"] == 0 for v in second["folds"].values())
     for f in range(1, 6):
         np.testing.assert_array_equal(

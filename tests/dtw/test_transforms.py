@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
@@ -16,7 +15,7 @@ from srbp.dtw.foldwise import compute_fold_matrices, fold_weights
 from srbp.dtw.store import read_manifest, read_matrix
 from srbp.dtw.transforms import TRANSFORMS, apply_transforms, check_transforms
 from srbp.errors import DTWInputError
-from tests.dtw.conftest import joined_dtw_args, two_blocks, write_features
+from tests.dtw.conftest import joined_dtw_args, printed_summary, two_blocks, write_features
 from tests.dtw.test_foldwise import _folds, synthetic, write_index
 
 
@@ -53,11 +52,11 @@ def test_cache_is_never_reused_across_transforms(tmp_path: Path, capsys) -> None
     out, cache = tmp_path / "m", tmp_path / "cache"
     base = joined_dtw_args(fa, fb, out, cache)
     assert cli.main(base) == 0
-    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    first = printed_summary(capsys)
     assert first["transforms"] == ["none", "none"]
     shutil.rmtree(out)  # as Snakemake does before a rerun; the cache holds the plain matrix
     assert cli.main([*base, "--transforms", "none", "log1p"]) == 0
-    second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    second = printed_summary(capsys)
     assert second["transforms"] == ["none", "log1p"]
     assert second["pairs_reused"] == 0 and second["evaluations"] == 15
     assert second["params_digest"] != first["params_digest"]
@@ -68,7 +67,7 @@ def test_cache_is_never_reused_across_transforms(tmp_path: Path, capsys) -> None
     # and back: the cache now holds the log1p matrix, the plain one is recomputed
     shutil.rmtree(out)
     assert cli.main(base) == 0
-    third = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    third = printed_summary(capsys)
     assert third["pairs_reused"] == 0 and third["params_digest"] == first["params_digest"]
 
 
