@@ -31,48 +31,27 @@ rule evaluate:
         "--out-predictions {output.predictions} --out-metrics {output.metrics} > {log} 2>&1"
 
 
-if "representations" in BATCHES:
+# Every representation but the step sweep's own points (rule evaluate_representations), and
+# every combination (evaluate_combinations): one process each, C and the RBF width chosen by
+# inner CV.
+for _batch in BATCHES:
 
-    rule evaluate_representations:
-        # Every representation but the step sweep's own points, in one process; C and the
-        # RBF width chosen by inner CV.
+    rule:
+        name:
+            f"evaluate_{_batch}"
         input:
-            unpack(lambda wc: many_inputs(wc.dataset, BATCHES["representations"])),
+            unpack(lambda wc, b=_batch: many_inputs(wc.dataset, BATCHES[b])),
         output:
-            metrics=batch_outputs("representations", "metrics"),
-            predictions=batch_outputs("representations", "predictions"),
+            metrics=batch_outputs(_batch, "metrics"),
+            predictions=batch_outputs(_batch, "predictions"),
         params:
-            many=lambda wc: many_json(wc.dataset, BATCHES["representations"]),
+            many=lambda wc, b=_batch: many_json(wc.dataset, BATCHES[b]),
             options=_options({}),
             code=EVAL_CODE,
         log:
-            f"{RESULTS}/logs/evaluate_representations/{{dataset}}.log",
+            f"{RESULTS}/logs/evaluate_{_batch}/{{dataset}}.log",
         benchmark:
-            f"{RESULTS}/benchmarks/evaluate_representations/{{dataset}}.tsv"
-        conda:
-            "../envs/srbp.yaml"
-        shell:
-            "srbp evaluate --index {input.index} --many {params.many} {params.options} "
-            "> {log} 2>&1"
-
-
-if "combinations" in BATCHES:
-
-    rule evaluate_combinations:
-        # Every combination, in one process; C and the RBF width chosen by inner CV.
-        input:
-            unpack(lambda wc: many_inputs(wc.dataset, BATCHES["combinations"])),
-        output:
-            metrics=batch_outputs("combinations", "metrics"),
-            predictions=batch_outputs("combinations", "predictions"),
-        params:
-            many=lambda wc: many_json(wc.dataset, BATCHES["combinations"]),
-            options=_options({}),
-            code=EVAL_CODE,
-        log:
-            f"{RESULTS}/logs/evaluate_combinations/{{dataset}}.log",
-        benchmark:
-            f"{RESULTS}/benchmarks/evaluate_combinations/{{dataset}}.tsv"
+            f"{RESULTS}/benchmarks/evaluate_{_batch}/{{dataset}}.tsv"
         conda:
             "../envs/srbp.yaml"
         shell:
