@@ -382,6 +382,8 @@ def targets(args: argparse.Namespace) -> list[Target]:
                if getattr(args, k) is None]
     if missing:
         raise ConfigError(f"give {', '.join(missing)} (or --many)")
+    if not args.matrix and not args.fold_matrices:  # --many items are checked when parsed
+        raise ConfigError(f"{args.name}: give --matrix and/or --fold-matrices")
     return [Target(args.name, tuple(args.matrix), args.fold_matrices, args.out_predictions,
                    args.out_metrics)]
 
@@ -392,9 +394,6 @@ def run(args: argparse.Namespace) -> int:
     if C_select == "inner_cv" and not args.C_grid:
         raise ConfigError("--C-select inner_cv needs --C-grid")
     todo = targets(args)
-    for t in todo:
-        if not t.matrix and not t.fold_matrices:
-            raise ConfigError(f"{t.name}: give --matrix and/or --fold-matrices")
     index = pq.read_table(args.index).to_pandas()
     matrices: dict[str, tuple[list[str], np.ndarray]] = {}
 
