@@ -279,11 +279,7 @@ def _eval_matrices(dataset, evaluation):
 
 
 def eval_inputs(wildcards):
-    shared, folds = _eval_matrices(wildcards.dataset, wildcards.evaluation)
-    return {
-        "index": f"{RESULTS}/index/{wildcards.dataset}.parquet",
-        "matrices": shared + ([folds] if folds else []),
-    }
+    return many_inputs(wildcards.dataset, [wildcards.evaluation])
 
 
 def eval_matrix_args(wildcards, input):
