@@ -1,0 +1,118 @@
+"""The dataset manifest: parsing, validation (one-line errors naming file and line), folds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from srbp.datasets import manifest as mf
+from srbp.errors import CaptureError
+
+
+def _write(tmp_path: Path, text: str, files: tuple[str, ...] = ("a.csv", "b.csv")) -> Path:
+    for name in files:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("x\n")
+    path = tmp_path / "manifest.csv"
+    path.write_text(text)
+    return path
+
+
+def test_per_person_files_offsets_segments_and_folds(tmp_path):
+    path = _write(tmp_path, (
+        "sequence,group,label,fold,file_A,offset_A,file_B,offset_B,participant_B,start,stop\n"
+        "t1,g1,wave,2,a.csv,0,b.csv,1,s19,1,\n"
+        "\n"
+        "t2,g1,shake,,a.csv,,b.csv,,,10,20\n"
+        "t3,g2,shake,,a.csv,,b.csv,,,,\n"
+    ))
+    m = mf.load(path)
+    assert m.groups() == ["g1", "g2"]
+    r1, r2, r3 = m.rows
+    assert r1.persons == ("A", "B") and r1.files[1].offset == 1 and r1.files[0].offset == 0
+    assert r1.files[0].path == tmp_path / "a.csv"
+    assert r1.participants == ("", "s19")
+    assert (r1.start, r1.stop, r2.start, r2.stop) == (1, None, 10, 20)
+    assert r2.line == 4 and r2.fold == 2          # the group's fold holds for all its rows
+    assert r3.fold is None
+    assert r1.sequence_id("mine") == "mine/g1/t1"
+    assert r1.segment(50) == slice(1, 50) and r2.segment(20) == slice(10, 20)
+    assert m.fold_map() == {"g1": 2}
+    assert m.files_of("g1") == [tmp_path / "a.csv", tmp_path / "b.csv"]
+    assert m.labels() == ["shake", "wave"]
+
+
+def test_one_file_per_sequence_base_and_unlabelled(tmp_path):
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "rec.csv").write_text("x\n")
+    path = tmp_path / "m.csv"
+    path.write_text("group,sequence,file,fps\ng1,s1,rec.csv,30\n")
+    m = mf.load(path, base=tmp_path / "data", labelled=False)
+    (row,) = m.rows
+    assert row.label == "" and row.files[0].person is None and row.fps == 30.0
+    assert row.files[0].path == tmp_path / "data" / "rec.csv"
+
+
+def test_segment_outside_its_recording_names_the_manifest_line(tmp_path):
+    path = _write(tmp_path, "sequence,group,label,file_A,file_B,start,stop\n"
+                            "s1,g1,wave,a.csv,b.csv,100,250\n")
+    (row,) = mf.load(path).rows
+    with pytest.raises(CaptureError) as exc:
+        row.segment(200)
+    assert str(exc.value) == (f"{path}:2: segment 100..250 of sequence 's1' is outside its "
+                              "recording (200 frames: 0..200)")
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "message"),
+    [
+        ("", None, "manifest is empty"),
+        ("sequence,group,label,file\n", None, "lists no sequences"),
+        ("sequence,label,file\ns1,wave,a.csv\n", 1, "missing column 'group'"),
+        ("sequence,group,file\ns1,g1,a.csv\n", 1, "missing column 'label'"),
+        ("sequence,group,label\ns1,g1,wave\n", 1, "missing column 'file'"),
+        ("sequence,group,label,file,file_A\ns1,g1,w,a.csv,a.csv\n", 1, "both 'file' and"),
+        ("sequence,group,label,file,lable\ns1,g1,w,a.csv,x\n", 1, "unknown column 'lable'"),
+        ("sequence,group,label,file,file\ns1,g1,w,a.csv,a.csv\n", 1, "appears twice"),
+        ("sequence,group,label,file_A,offset_B\ns1,g1,w,a.csv,1\n", 1,
+         "'offset_B' without 'file_B'"),
+        ("sequence,group,label,file\ns1,g1,wave,missing.csv\n", 2,
+         "file 'missing.csv'"),
+        ("sequence,group,label,file\ns1,g1,,a.csv\n", 2, "column 'label' is empty"),
+        ("sequence,group,label,file\ns1,g 1,w,a.csv\n", 2, "may hold only letters"),
+        ("sequence,group,label,file\ns1,g1,w,a.csv\ns1,g1,v,b.csv\n", 3,
+         "already listed on line 2"),
+        ("sequence,group,label,fold,file\ns1,g1,w,1,a.csv\ns2,g1,w,2,b.csv\n", 3,
+         "group 'g1' has fold 2 here and fold 1 on line 2"),
+        ("sequence,group,label,fold,file\ns1,g1,w,one,a.csv\n", 2, "'one' is not an integer"),
+        ("sequence,group,label,fold,file\ns1,g1,w,0,a.csv\n", 2, "0 is below 1"),
+        ("sequence,group,label,file,start,stop\ns1,g1,w,a.csv,5,5\n", 2, "segment 5..5 is empty"),
+        ("sequence,group,label,file_A,offset_A\ns1,g1,w,a.csv,-1\n", 2, "-1 is below 0"),
+        ("sequence,group,label,file,fps\ns1,g1,w,a.csv,nan\n", 2, "not a positive number"),
+        ("sequence,group,label,file\ns1,g1,w,a.csv,extra\n", 2, "5 cells, the header has 4"),
+    ],
+)
+def test_bad_manifests(tmp_path, text, line, message):
+    path = _write(tmp_path, text)
+    with pytest.raises(CaptureError) as exc:
+        mf.load(path)
+    err = str(exc.value)
+    where = f"{path}:{line}: " if line else f"{path}: "
+    assert err.startswith(where), err
+    assert message in err, err
+    assert "\n" not in err
+
+
+def test_unknown_person_column(tmp_path):
+    path = _write(tmp_path, "sequence,group,label,file_A,file_C\ns1,g1,w,a.csv,b.csv\n")
+    with pytest.raises(CaptureError, match=r"manifest.csv:1: column 'file_C' names unknown "
+                                           r"person 'C' \(the dataset's persons are A, B\)"):
+        mf.load(path, persons=["A", "B"])
+
+
+def test_resolve_folds_order_of_precedence():
+    groups = ["g2", "g1", "g3"]
+    assert mf.resolve_folds(groups) == {"g1": 1, "g2": 2, "g3": 3}      # leave-one-group-out
+    assert mf.resolve_folds(groups, config_folds={"g1": 1, "g2": 1}) == {"g1": 1, "g2": 1}
+    assert mf.resolve_folds(groups, {"g1": 4}, {"g1": 1, "g3": 2}) == {"g1": 4, "g3": 2}
