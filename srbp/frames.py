@@ -16,6 +16,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from srbp.features._names import default_person_ids
 from srbp.io.parquet import read_metadata, with_metadata, write_atomic
 from srbp.topology import Topology
 
@@ -52,9 +53,6 @@ FRAME_SCHEMA = pa.schema(
     ]
 )
 
-PERSON_IDS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
-
-
 @dataclass
 class Capture:
     """One multi-person sequence.
@@ -70,7 +68,8 @@ class Capture:
     fps:
         frames per second of the source numbering (``time_s = (source_frame - first) / fps``).
     persons:
-        person ids on the person axis (default ``A, B, ...``).
+        person ids on the person axis, one per person (default ``A, B, ..., Z, AA, ...``:
+        :func:`srbp.features._names.default_person_ids`); any number of people ``P >= 1``.
     participants:
         who plays each person (e.g. SBU ``("s01", "s02")``), if known.
     checksum:
@@ -98,7 +97,15 @@ class Capture:
             raise ValueError(f"{self.sequence_id}: positions must be (T, P, J, 3)")
         self.source_frames = np.asarray(self.source_frames, dtype=np.int32)
         if not self.persons:
-            self.persons = tuple(PERSON_IDS[: self.positions.shape[1]])
+            self.persons = default_person_ids(self.positions.shape[1])
+        self.persons = tuple(str(p) for p in self.persons)
+        if len(self.persons) != self.positions.shape[1] or len(set(self.persons)) != len(
+            self.persons
+        ):
+            raise ValueError(
+                f"{self.sequence_id}: {self.positions.shape[1]} people need as many distinct "
+                f"person ids, not {self.persons}"
+            )
 
     @property
     def n_frames(self) -> int:
@@ -192,6 +199,7 @@ def write_frames(
                 "label": c.label,
                 "n_frames": c.n_frames,
                 "n_persons": c.n_persons,
+                "persons": list(c.persons),
                 "participants": list(c.participants),
                 "source": c.source,
                 "checksum": c.checksum,
@@ -216,6 +224,11 @@ def read_captures(path: str | Path, topology: Topology | None = None) -> Iterato
     if topology is None:
         topology = from_dict(meta["topology"], source=f"{path}:metadata")
     fps_list = meta.get("fps") or [np.nan]
+    persons_of = {
+        str(q.get("sequence_id")): [str(p) for p in q["persons"]]
+        for q in meta.get("sequences", [])
+        if isinstance(q, dict) and q.get("persons")
+    }
     table = pq.read_table(path)
     joints = {j: k for k, j in enumerate(topology.joints)}
     seq = table.column("sequence_id").combine_chunks()
@@ -242,7 +255,10 @@ def read_captures(path: str | Path, topology: Topology | None = None) -> Iterato
     for s, e in zip(starts, ends, strict=True):
         if e <= s:
             continue
-        persons_here = sorted({pe_n[c] for c in np.unique(pe_c[s:e])})
+        present = {pe_n[c] for c in np.unique(pe_c[s:e])}
+        stored = persons_of.get(seq_names[seq_codes[s]])
+        # person-axis order as written (metadata); files without it: sorted ids
+        persons_here = stored if stored and set(stored) == present else sorted(present)
         pidx = {p: k for k, p in enumerate(persons_here)}
         pmap = np.array([pidx.get(p, -1) for p in pe_n], np.int64)
         T = int(frame[s:e].max()) + 1

@@ -19,12 +19,30 @@ name, e.g. ``"kinect15"``) or a user's file (by path). The YAML keys are:
     RP normalisation turns to +X.
 ``vertical``
     the up axis, one of ``+X, -X, +Y, -Y, +Z, -Z``.
+
+Built in (``builtin_names()``), each with the limb groups ``head, torso, l_arm, r_arm, l_leg,
+r_leg`` (so SRBP ``level: limb`` works on any of them) and +Y up:
+
+``kinect15``
+    Kinect v1 / OpenNI 15 joints (SBU, the synthetic data); root = midpoint of the hips.
+``kinect25``
+    Kinect v2 / NTU RGB+D 25 joints, the SDK's ``JointType`` names and order (``SpineBase``,
+    ``SpineMid``, ``Neck``, ``Head``, ``ShoulderLeft``, ...); root = midpoint of the hips.
+``cmu31_mb``, ``cmu31_amc``
+    the CMU mocap BVH skeleton, 31 joints in the files' HIERARCHY order, with the
+    MotionBuilder-style names (``Hips``, ``LHipJoint``, ``LeftUpLeg``, ...) or CMU's own amc2bvh
+    names (``hip``, ``lhipjoint``, ``lfemur``, ...); 20 bones (the BVH links of non-zero
+    length, see the YAML files); root = the BVH root joint.
+
+:func:`match_builtin` finds the built-in topologies a list of joint names (a BVH file's) covers.
+Maps from one topology to another are in :mod:`srbp.topology_map`.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
@@ -236,3 +254,16 @@ def load(name_or_path: str | Path) -> Topology:
     except (OSError, yaml.YAMLError) as exc:
         raise TopologyError(f"{path}: cannot read topology: {exc}") from exc
     return from_dict(data, source=str(path))
+
+
+def match_builtin(joint_names: Iterable[str]) -> list[str]:
+    """Built-in topologies whose joints are all among ``joint_names`` (e.g. the joints of a BVH
+    file's HIERARCHY), most joints first; ``[]`` when none fits.
+
+    ``match_builtin(["Hips", "LHipJoint", ...])`` gives ``["cmu31_mb"]`` for a MotionBuilder-style
+    CMU file, ``["cmu31_amc"]`` for CMU's own amc2bvh names.
+    """
+    have = {str(j) for j in joint_names}
+    fits = [load(n) for n in builtin_names()]
+    fits = [t for t in fits if set(t.joints) <= have]
+    return [t.name for t in sorted(fits, key=lambda t: (-t.n_joints, t.name))]

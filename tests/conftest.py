@@ -30,3 +30,16 @@ def mini_release(tmp_path: Path, sbu_root: Path) -> Path:
     for s in ("s01s02", "s01s03", "s02s01"):
         shutil.copytree(sbu_root / s, root / s)
     return root
+
+
+CMU_ROOT = Path(os.environ.get("SRBP_CMU_ROOT", REPO.parent / "shared" / "data" / "cmu_pairs"))
+
+
+@pytest.fixture(scope="session")
+def cmu_root() -> Path:
+    """The real CMU two-person BVH takes. Skipped when absent, except in CI (a failure there)."""
+    if not (CMU_ROOT / "18_01.bvh").is_file():
+        if IN_CI:
+            pytest.fail(f"CI=true but the CMU takes are missing at {CMU_ROOT}")
+        pytest.skip(f"CMU takes not found at {CMU_ROOT}")
+    return CMU_ROOT

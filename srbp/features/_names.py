@@ -9,13 +9,32 @@ import numpy as np
 PERSON_IDS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
 
 
+def default_person_ids(n_persons: int) -> tuple[str, ...]:
+    """The default person ids of ``n_persons`` people: ``A, B, ..., Z``, then ``AA, AB, ...``
+    (spreadsheet-column style), so any number of people gets distinct, dot-free names."""
+    out: list[str] = []
+    for k in range(n_persons):
+        name, q = "", k + 1
+        while q:
+            q, r = divmod(q - 1, len(PERSON_IDS))
+            name = PERSON_IDS[r] + name
+        out.append(name)
+    return tuple(out)
+
+
 def person_labels(n_persons: int, persons: Sequence[str] | None = None) -> tuple[str, ...]:
-    """``persons`` checked against ``n_persons``, or the default ``A, B, C, ...``."""
+    """``persons`` checked against ``n_persons``, or :func:`default_person_ids`
+    (``A, B, C, ...``).
+
+    Feature column names are ``<person>.<joint, bone or part>`` (joined by ``~`` for a pair),
+    so a person label may not contain ``.`` or ``~``.
+    """
     if persons is None:
-        if n_persons > len(PERSON_IDS):
-            raise ValueError(f"{n_persons} people: name them with persons=")
-        return tuple(PERSON_IDS[:n_persons])
+        return default_person_ids(n_persons)
     labels = tuple(str(p) for p in persons)
+    bad = [p for p in labels if not p or "." in p or "~" in p]
+    if bad:
+        raise ValueError(f"person labels must be non-empty without '.' or '~': {bad}")
     if len(labels) != n_persons:
         raise ValueError(f"{len(labels)} person labels for {n_persons} people")
     if len(set(labels)) != len(labels):

@@ -33,6 +33,7 @@ import numpy as np
 
 from srbp.errors import SrbpError
 from srbp.features.featuresets import FeatureSpec, as_spec, compute, params_digest
+from srbp.features.relations import check_people
 from srbp.parallel import LOCAL_SCHEDULERS, local_get
 from srbp.topology import Topology
 
@@ -236,6 +237,10 @@ def extract_groups(
         captures = list(read_captures(frames_path, topo))
         if not captures:
             raise SrbpError(f"{frames_path}: no sequences")
+        if spec.kind == "srbp":
+            few = min(captures, key=lambda c: c.n_persons)
+            check_people(few.n_persons, spec.pairs, f"{frames_path}: {few.sequence_id}: "
+                         f"feature set {name}")
         groups.append((frames_path, out_path, topo, captures, len(tasks)))
         tasks += [(spec, c.positions, topo, c.persons) for c in captures]
     n = len(tasks)

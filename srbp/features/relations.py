@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srbp.errors import ConfigError
 from srbp.features._names import person_labels
 from srbp.features.points import DEFAULT_STEP, FeaturePoints, sample_points
 from srbp.topology import Topology
@@ -111,6 +112,20 @@ def part_pairs(n_persons: int, n_parts: int, pairs: str) -> np.ndarray:
                 for j in range(i + 1, n_parts)
             ]
     return np.array(out, dtype=np.int64).reshape(-1, 2)
+
+
+def check_people(n_persons: int, pairs: str, where: str = "") -> None:
+    """Raise :class:`~srbp.errors.ConfigError` when ``pairs`` needs more people than there are.
+
+    ``inter`` relates parts of different people, so it needs at least two; ``intra`` and ``all``
+    work for one person (``all`` is then ``intra``).
+    """
+    if pairs == "inter" and n_persons < 2:
+        prefix = f"{where}: " if where else ""
+        raise ConfigError(
+            f"{prefix}SRBP pairs: inter relates the parts of different people, but the "
+            f"sequence has {n_persons} person; use pairs: intra (or all) for one person"
+        )
 
 
 def srbp_columns(
@@ -255,6 +270,8 @@ def srbp_with_stats(
     persons: Sequence[str] | None = None,
 ) -> tuple[np.ndarray, list[str], SrbpStats]:
     """:func:`srbp` plus the frames that were joggled or left NaN."""
+    if np.ndim(pos) == 4:
+        check_people(np.shape(pos)[1], pairs)
     fp = sample_points(pos, topology, step)
     T, P, B = fp.counts.shape
     labels = person_labels(P, persons)
@@ -326,6 +343,10 @@ def srbp(
     persons:
         ``P`` person labels for the column names (default ``A, B, ...``).
 
+    Any number of people ``P >= 1``: ``inter`` has one block of columns per person pair
+    X < Y (A~B, A~C, B~C for three), ``intra`` one block per person; ``inter`` with one person
+    raises :class:`~srbp.errors.ConfigError` (see :func:`check_people`).
+
     Returns
     -------
     values:
@@ -333,7 +354,8 @@ def srbp(
         points of the two parts); NaN rows for frames that could not be tetrahedralised.
     columns:
         ``K`` names ``"<person>.<part>~<person>.<part>"``: two people give 36 (limb, inter),
-        196 (body, inter), 15 per person (limb, intra).
+        196 (body, inter), 15 per person (limb, intra); ``h`` people ``36 * h * (h - 1) / 2``
+        (limb, inter) with kinect15.
     """
     values, columns, _ = srbp_with_stats(pos, topology, step, level, pairs, persons)
     return values, columns
