@@ -16,11 +16,19 @@ and equals the input exactly when it falls on an input time. With ``max_gap_s`` 
 present samples on either side are used instead, as long as they are at most ``max_gap_s``
 apart, so an occasional dropped frame does not spread to the output; longer gaps, and times
 before the first or after the last present sample, stay NaN. Nothing is extrapolated.
+
+:func:`resample_capture` does the same for a :class:`~srbp.frames.Capture` (what a dataset
+reader applies for ``datasets.<name>.fps_out``).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from srbp.frames import Capture
 
 #: Tolerance on the last output time, in output frames (absorbs rounding of ``span * fps``).
 _END_TOLERANCE = 1e-9
@@ -141,3 +149,27 @@ def _check_fps(fps_out: float) -> float:
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"fps_out must be > 0 frames per second, not {fps_out!r}")
     return fps
+
+
+def resample_capture(capture: Capture, fps_out: float, max_gap_s: float | None = None) -> Capture:
+    """A copy of ``capture`` at ``fps_out`` (:func:`resample_positions` over its times).
+
+    Input times are ``(source_frames - source_frames[0]) / fps`` (float64, seconds). The result
+    has ``fps = fps_out`` and frames numbered ``0 .. N-1`` at that rate (its ``time_s`` is
+    ``k / fps_out``): after resampling no frame is one of the source file's, so ``source_frame``
+    counts output frames. Everything else (ids, label, persons, participants, checksum,
+    repairs) is kept.
+    """
+    from dataclasses import replace
+
+    times = (capture.source_frames.astype(np.float64) - float(capture.source_frames[0])) / float(
+        capture.fps
+    )
+    pos, new_t = resample_positions(capture.positions, times, fps_out, max_gap_s)
+    return replace(
+        capture,
+        positions=pos,
+        source_frames=np.arange(len(new_t), dtype=np.int32),
+        fps=_check_fps(fps_out),
+        repairs=list(capture.repairs),
+    )
