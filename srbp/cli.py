@@ -76,9 +76,21 @@ def _cmd_groups(args: argparse.Namespace) -> int:
 def _cmd_topology(args: argparse.Namespace) -> int:
     import yaml
 
-    from srbp.topology import load
+    from srbp.topology import builtin_names, load
 
-    print(yaml.safe_dump(load(args.name).to_dict(), sort_keys=False), end="")
+    if args.list:
+        from srbp.topology_map import builtin_map_names
+
+        print("topologies: " + ", ".join(builtin_names()))
+        print("maps: " + ", ".join(builtin_map_names()))
+        return 0
+    if args.map:
+        from srbp.topology_map import load_map
+
+        content = load_map(args.name, args.map).to_dict()
+    else:
+        content = load(args.name).to_dict()
+    print(yaml.safe_dump(content, sort_keys=False), end="")
     return 0
 
 
@@ -117,8 +129,11 @@ def build_parser(
     _dataset_args(p)
     handlers["groups"] = _cmd_groups
 
-    p = sub.add_parser("topology", help="print a topology (built-in name or YAML file)")
+    p = sub.add_parser("topology", help="print a topology (built-in name or YAML file) or a map")
     p.add_argument("name", nargs="?", default="kinect15")
+    p.add_argument("--map", metavar="TARGET",
+                   help="print the map from NAME to TARGET (a topology or a map file) instead")
+    p.add_argument("--list", action="store_true", help="list the built-in topologies and maps")
     handlers["topology"] = _cmd_topology
 
     for name, (modname, help_line) in STAGES.items():

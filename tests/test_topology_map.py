@@ -214,3 +214,16 @@ def test_cmu_rest_poses_map_to_plausible_kinect15(cmu_root: Path, fname: str, so
 def test_kinect25_pose_maps_to_plausible_kinect15() -> None:
     k15 = load_map("kinect25", "kinect15").apply(_kinect25_pose())
     _check_plausible(k15, "kinect25")
+
+
+def test_cli_prints_maps(capsys) -> None:
+    from srbp.cli import main
+
+    assert main(["topology", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "cmu31_amc, cmu31_mb, kinect15, kinect25" in out and "kinect25-to-kinect15" in out
+    assert main(["topology", "cmu31_mb", "--map", "kinect15"]) == 0
+    printed = yaml.safe_load(capsys.readouterr().out)
+    assert printed["joints"]["torso"] == ["Hips", "Spine"] and printed["source"] == "cmu31_mb"
+    assert main(["topology", "kinect15", "--map", "kinect25"]) == 2
+    assert "no map from topology kinect15 to kinect25" in capsys.readouterr().err
