@@ -227,3 +227,32 @@ def test_cli_prints_maps(capsys) -> None:
     assert printed["joints"]["torso"] == ["Hips", "Spine"] and printed["source"] == "cmu31_mb"
     assert main(["topology", "kinect15", "--map", "kinect25"]) == 2
     assert "no map from topology kinect15 to kinect25" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fname", ["18_01.bvh", "19_01.bvh", "20_11.bvh", "21_11.bvh",
+                                   "22_07.bvh", "23_07.bvh"])
+def test_cmu_motion_maps_to_plausible_kinect15(cmu_root: Path, fname: str) -> None:
+    """Every frame of each real take (the package's BVH reader), mapped on kinect15: plausible
+    bone lengths, nearly constant over the take (a bone ending on a mean of joints may change
+    by up to 2 cm), hips 0.7-1.0 m above the lower foot joint, resampled to SBU's 15 fps."""
+    from srbp.io.bvh import parse
+    from srbp.resample import resample_positions
+
+    bvh = parse(cmu_root / fname)
+    names = bvh.joint_names()
+    (source,) = topology.match_builtin(names)
+    pos = bvh.positions() * CMU_UNIT_M
+    k15 = load_map(source, "kinect15").apply(pos[:, None], joints=names)[:, 0]
+    for t in (0, len(k15) // 2, len(k15) - 1):
+        _check_plausible(k15[t], f"{fname} frame {t}")
+    d = k15[:, KINECT15.child_index] - k15[:, KINECT15.parent_index]
+    lengths = np.linalg.norm(d, axis=-1)
+    assert (lengths.max(axis=0) - lengths.min(axis=0)).max() < 0.02, fname
+    ji = KINECT15.joint_index
+    hips = k15[:, [ji("l_hip"), ji("r_hip")], 1].mean(axis=1)
+    feet = k15[:, [ji("l_foot"), ji("r_foot")], 1].min(axis=1)
+    assert 0.7 < np.median(hips - feet) < 1.0, fname
+    out, times = resample_positions(k15[:, None], np.arange(len(k15)) / 120.0, 15)
+    assert len(out) == (len(k15) - 1) // 8 + 1 and np.isfinite(out).all()
+    np.testing.assert_allclose(times, np.arange(len(out)) / 15.0, atol=1e-12)
+    np.testing.assert_allclose(out[:, 0], k15[::8], atol=1e-12)
