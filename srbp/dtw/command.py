@@ -123,6 +123,38 @@ def load_blocks(
     return common, seqs, excluded, "+".join(names), join_digest(metas, scales, transforms)
 
 
+def block_columns(blocks: list[list[Path]]) -> list[list[str]]:
+    """The feature column names of each block (from the first file's Parquet schema; every
+    file of a block has the same columns, checked when the values are loaded)."""
+    import pyarrow.parquet as pq
+
+    from srbp.errors import DTWInputError
+
+    out = []
+    for block in blocks:
+        if not block:
+            raise DTWInputError("a --features block names no file")
+        names = pq.read_schema(block[0]).names
+        out.append([c for c in names if c not in ("sequence_id", "frame")])
+    return out
+
+
+def people_arguments(blocks: list[list[Path]], people: str | list[list[str]] | None):
+    """``(perms, key)`` of ``--people`` for these feature blocks (:func:`srbp.dtw.people
+    .people_protocol`); ``(None, None)`` in file order. A column whose counterpart with the
+    people permuted is missing stops with one line naming it and the file."""
+    from srbp.dtw.people import people_protocol
+    from srbp.errors import DTWInputError
+
+    if people in (None, "ordered"):
+        return None, None
+    cols = block_columns(blocks)
+    try:
+        return people_protocol(cols, people)
+    except DTWInputError as exc:
+        raise DTWInputError(f"{blocks[0][0]}: {exc}") from None
+
+
 def refresh_cache(matrix: Path, cache: Path) -> None:
     """Make ``cache`` a hard-linked copy of the finished matrix folder ``matrix``."""
     from srbp.io.atomic import link_tree
@@ -136,6 +168,16 @@ def positive_int(text: str) -> int:
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
     return v
+
+
+def _people_type(text: str):
+    from srbp.dtw.people import parse_people_option
+    from srbp.errors import DTWInputError
+
+    try:
+        return parse_people_option(text)
+    except DTWInputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset") -> None:
@@ -165,6 +207,16 @@ def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset
         metavar="NAME",
         help="one value transform per --features block, applied to its per-frame values "
         "before scales / weights and the join: none (default) or log1p",
+    )
+    p.add_argument(
+        "--people",
+        type=_people_type,
+        default="ordered",
+        metavar="ordered|unordered|A,B/C",
+        help="ordered (default): people compared in file order (A with A); unordered: each "
+        "distance is the minimum over the permutations of the reference's people (column "
+        "permutations derived from the feature names; the winner is stored in the column "
+        "`permutation`); or groups of interchangeable people, e.g. A,B/C,D",
     )
     p.add_argument("--threads", type=positive_int, default=1, help="threads (local scheduler)")
     p.add_argument("--tile-size", type=positive_int, default=256, help="sequences per tile side")
@@ -214,7 +266,8 @@ def run(args: argparse.Namespace) -> int:
 
     blocks = [[Path(p) for p in block] for block in args.features]
     ids, seqs, excluded, feature_set, digest = load_blocks(blocks, args.scales, args.transforms)
-    key = MatrixKey(args.name or feature_set, digest, args.window)
+    perms, people = people_arguments(blocks, args.people)
+    key = MatrixKey(args.name or feature_set, digest, args.window, people=people)
     previous = args.previous
     if args.cache is not None and previous is None and args.cache.exists():
         previous = args.cache
@@ -228,6 +281,7 @@ def run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         previous=previous,
         progress=not args.quiet,
+        perms=perms,
     )
     if args.cache is not None:
         refresh_cache(res.path, args.cache)

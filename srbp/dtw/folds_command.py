@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         scheduler=args.scheduler,
         transforms=args.transforms,
+        people=args.people,
     )
     summary = {"out": str(args.out), **summary}
     if args.summary:

@@ -127,6 +127,7 @@ def compute_fold_matrices(
     progress: bool = False,
     scheduler: Any = None,
     transforms: Sequence[str] | None = None,
+    people: str | Sequence[Sequence[str]] = "ordered",
 ) -> dict[str, Any]:
     """Write ``out_dir/fold<f>/`` (one DTW matrix dataset per outer fold) and ``_weights.json``.
 
@@ -136,9 +137,11 @@ def compute_fold_matrices(
     ``none``), then for fold ``f`` multiplied by :func:`fold_weights` of ``f`` (fitted on the
     transformed values). ``previous``: an
     earlier ``out_dir`` whose ``fold<f>`` matrices are reused when keyed the same (same blocks,
-    weights, window). Returns the summary that is also written to ``_weights.json``.
+    weights, window). ``people``: ``unordered`` (or groups) makes every matrix the minimum over
+    the permutations of the reference's people (:mod:`srbp.dtw.people`; block weights commute
+    with the permutations). Returns the summary that is also written to ``_weights.json``.
     """
-    from srbp.dtw.command import join_sequences, load_block_arrays
+    from srbp.dtw.command import join_sequences, load_block_arrays, people_arguments
     from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
     from srbp.dtw.transforms import apply_transforms, check_transforms
     from srbp.io.atomic import write_text_atomic
@@ -146,7 +149,9 @@ def compute_fold_matrices(
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     transforms = check_transforms(transforms, len(blocks))
-    ids, per_block, excluded, metas = load_block_arrays([[Path(p) for p in b] for b in blocks])
+    paths = [[Path(p) for p in b] for b in blocks]
+    ids, per_block, excluded, metas = load_block_arrays(paths)
+    perms, people_key = people_arguments(paths, people)
     per_block = apply_transforms(per_block, transforms, [m["feature_set"] for m in metas], ids)
     folds = read_fold_map(index_path)
     test_folds = sorted({f for f in folds.values() if f is not None})
@@ -165,6 +170,7 @@ def compute_fold_matrices(
         "rule": WEIGHT_RULE,
         "index": str(index_path),
         "window": window,
+        **({"people": people_key} if people_key else {}),
         "sequences": len(ids),
         "sequences_not_in_index": sum(1 for s in ids if s not in folds),
         "excluded": excluded,
@@ -174,7 +180,8 @@ def compute_fold_matrices(
         train = training_ids(ids, folds, f)
         variances = block_total_variances(blocks_by_id, train)
         weights = fold_weights(blocks_by_id, folds, f)
-        key = MatrixKey(feature_set, fold_digest(metas, weights, transforms), window)
+        key = MatrixKey(feature_set, fold_digest(metas, weights, transforms), window,
+                        people=people_key)
         prev = Path(previous) / f"fold{f}" if previous is not None else None
         if prev is not None and not (prev / "_manifest.json").exists():
             prev = None
@@ -188,6 +195,7 @@ def compute_fold_matrices(
             scheduler=scheduler,
             previous=prev,
             progress=progress,
+            perms=perms,
         )
         log.info(
             "fold %d: weights %s, %d training sequences, %.1f s",

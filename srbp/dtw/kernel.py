@@ -190,3 +190,103 @@ def dtw_pairs_block(
             prev, cur = cur, prev
         out[p] = np.sqrt(prev[tb])
     return pair_q.shape[0], n_cells, n_exact
+
+
+@njit(cache=True, nogil=True)
+def dtw_pairs_block_perm(
+    grams: np.ndarray,
+    qf0: int,
+    rf0: int,
+    q_norm: np.ndarray,
+    r_norm: np.ndarray,
+    q_frames: np.ndarray,
+    r_frames: np.ndarray,
+    perms: np.ndarray,
+    q_off: np.ndarray,
+    r_off: np.ndarray,
+    pair_q: np.ndarray,
+    pair_r: np.ndarray,
+    window: int,
+    kappa: float,
+    out: np.ndarray,
+    out_perm: np.ndarray,
+) -> tuple[int, int, int]:
+    """Like :func:`dtw_pairs_block`, the minimum over column permutations of the reference.
+
+    ``grams`` ``(P, Fq_block, Fr_block)``: ``grams[p]`` holds ``<a'_f, pi_p(b)'_g>``, the dot
+    products with the reference frames permuted by ``perms[p]`` (``(P, d)`` int64 column
+    indices, ``pi_p(b) = b[perms[p]]``), all frames centred on a mean that every permutation
+    leaves unchanged, so that the squared norms ``r_norm`` hold for every ``p``. For each pair,
+    ``out`` receives ``min_p DTW(a, pi_p(b))`` and ``out_perm`` the first ``p`` reaching it.
+
+    Exact: a permutation's dynamic programme stops as soon as the minimum of a row exceeds the
+    best cumulative cost so far (every path crosses every row and costs are non-negative, so
+    that permutation cannot win); ties keep the lower ``p``. Cells at risk of cancellation are
+    recomputed from the original frames, ``sum_k (a_ik - b_j,perms[p,k])^2``.
+
+    Returns ``(evaluations, cells, exact_cells)``; ``evaluations`` counts pairs (not pairs x
+    permutations), ``cells`` every local cost used, abandoned programmes included.
+    """
+    inf = np.inf
+    d = q_frames.shape[1]
+    n_perm = perms.shape[0]
+    n_exact = 0
+    n_cells = 0
+    maxlen = 0
+    for p in range(pair_r.shape[0]):
+        t = r_off[pair_r[p] + 1] - r_off[pair_r[p]]
+        if t > maxlen:
+            maxlen = t
+    prev = np.empty(maxlen + 1)
+    cur = np.empty(maxlen + 1)
+    for p in range(pair_q.shape[0]):
+        qs = q_off[pair_q[p]]
+        ta = q_off[pair_q[p] + 1] - qs
+        rs = r_off[pair_r[p]]
+        tb = r_off[pair_r[p] + 1] - rs
+        best = inf
+        best_k = 0
+        for k in range(n_perm):
+            gram = grams[k]
+            prev[: tb + 1] = inf
+            prev[0] = 0.0
+            abandoned = False
+            for i in range(ta):
+                fi = qs + i
+                gi = fi - qf0
+                ni = q_norm[fi]
+                lo, hi = _band(i, ta, tb, window)
+                cur[lo] = inf
+                if hi + 2 <= tb:
+                    cur[hi + 2] = inf
+                row_min = inf
+                for j in range(lo, hi + 1):
+                    fj = rs + j
+                    s_norm = ni + r_norm[fj]
+                    c = s_norm - 2.0 * gram[gi, fj - rf0]
+                    if c <= kappa * s_norm:
+                        c = 0.0
+                        for kk in range(d):
+                            diff = q_frames[fi, kk] - r_frames[fj, perms[k, kk]]
+                            c += diff * diff
+                        n_exact += 1
+                    bst = prev[j]
+                    if prev[j + 1] < bst:
+                        bst = prev[j + 1]
+                    if cur[j] < bst:
+                        bst = cur[j]
+                    v = c + bst
+                    cur[j + 1] = v
+                    if v < row_min:
+                        row_min = v
+                n_cells += hi - lo + 1
+                prev, cur = cur, prev
+                if row_min > best:
+                    abandoned = True
+                    break
+            if not abandoned and prev[tb] < best:
+                best = prev[tb]
+                best_k = k
+        out[p] = np.sqrt(best)
+        out_perm[p] = best_k
+    return pair_q.shape[0], n_cells, n_exact

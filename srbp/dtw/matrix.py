@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from srbp.dtw.kernel import cancellation_kappa, dtw_pairs_block
+from srbp.dtw.kernel import cancellation_kappa, dtw_pairs_block, dtw_pairs_block_perm
 from srbp.errors import DTWInputError
 
 #: Frames per block on the query side and on the reference side of one BLAS product
@@ -205,12 +205,145 @@ def compute_pairs(
     return out
 
 
+def check_perms(perms: np.ndarray | None, dim: int) -> np.ndarray | None:
+    """``perms`` as a ``(P, dim)`` int64 array of column permutations whose row 0 is the
+    identity (``None`` stays ``None``); ``DTWInputError`` otherwise."""
+    if perms is None:
+        return None
+    arr = np.ascontiguousarray(np.asarray(perms, dtype=np.int64))
+    if arr.ndim != 2 or arr.shape[1] != dim or arr.shape[0] < 1:
+        raise DTWInputError(f"perms must be (P, {dim}) column indices, got {arr.shape}")
+    ident = np.arange(dim)
+    if not np.array_equal(arr[0], ident):
+        raise DTWInputError("perms[0] must be the identity permutation")
+    for row in arr:
+        if not np.array_equal(np.sort(row), ident):
+            raise DTWInputError("every row of perms must be a permutation of the columns")
+    return arr
+
+
+def orbit_mean(mu: np.ndarray, perms: np.ndarray) -> np.ndarray:
+    """``mu`` (d,) averaged over each orbit of the columns under ``perms`` (P, d): a vector with
+    ``out[perms[p]] == out`` exactly for every ``p``."""
+    d = len(mu)
+    parent = np.arange(d)
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for row in perms:
+        for j, k in enumerate(row.tolist()):
+            a, b = find(j), find(k)
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    roots = np.array([find(j) for j in range(d)])
+    sums = np.bincount(roots, weights=mu, minlength=d)
+    counts = np.bincount(roots, minlength=d)
+    return sums[roots] / counts[roots]
+
+
+def compute_pairs_perm(
+    q: Packed,
+    r: Packed,
+    symmetric: bool,
+    window: int | None,
+    perms: np.ndarray,
+    n_jobs: int = 1,
+    stats: DTWStats | None = None,
+    limit_blas: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Like :func:`compute_pairs`, the minimum over column permutations of the reference.
+
+    ``perms`` ``(P, d)`` int64 (row 0 the identity; for ``symmetric`` the rows must form a
+    group, e.g. :func:`srbp.dtw.people.representation_permutations`). Returns ``(D, W)``:
+    ``D[i, j] = min_p DTW(q_i, r_j[:, perms[p]])`` (q.n, r.n) float64 and ``W[i, j]`` (int16)
+    the first ``p`` reaching it. In the symmetric case only ``i < j`` is computed; the mirrored
+    entry gets the inverse permutation (``D(a, pi b) = D(pi^-1 a, b)``) and the diagonal 0 with
+    the identity.
+
+    The frames are centred on the mean of all frames averaged over each orbit of columns (a
+    vector that every permutation leaves unchanged, exactly), so one squared norm per frame
+    serves every permutation; one BLAS product per permutation and block.
+    """
+    from srbp.dtw.people import inverse_indices
+
+    if n_jobs < 1:
+        raise ValueError(f"n_jobs must be >= 1, got {n_jobs}")
+    w = validate_window(window)
+    out = np.zeros((q.n, r.n), dtype=np.float64)
+    win = np.zeros((q.n, r.n), dtype=np.int16)
+    if q.n == 0 or r.n == 0:
+        return out, win
+    if q.dim != r.dim:
+        raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
+    perms = check_perms(perms, q.dim)
+    inverse = inverse_indices(perms) if symmetric else None
+    n_perm = len(perms)
+    stats = stats if stats is not None else DTWStats()
+    kappa = cancellation_kappa(q.dim)
+    all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
+    mu = orbit_mean(all_frames.mean(axis=0), perms)
+    qc = q.frames - mu
+    q_norm = np.einsum("ij,ij->i", qc, qc)
+    if symmetric:
+        rc, r_norm = qc, q_norm
+    else:
+        rc = r.frames - mu
+        r_norm = np.einsum("ij,ij->i", rc, rc)
+    q_groups = _groups(q.lengths(), BLOCK_Q_FRAMES)
+    r_groups = _groups(r.lengths(), max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2)))
+
+    def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
+        qi = np.arange(qg[0], qg[1])
+        ri = np.arange(rg[0], rg[1])
+        pq, pr = np.meshgrid(qi, ri, indexing="ij")
+        pq, pr = pq.ravel(), pr.ravel()
+        if symmetric:
+            keep = pq < pr
+            pq, pr = pq[keep], pr[keep]
+        if len(pq) == 0:
+            return
+        qf0, qf1 = q.offsets[qg[0]], q.offsets[qg[1]]
+        rf0, rf1 = r.offsets[rg[0]], r.offsets[rg[1]]
+        rblock = rc[rf0:rf1]
+        grams = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
+        for k, p in enumerate(perms):
+            np.matmul(qc[qf0:qf1], rblock[:, p].T, out=grams[k])
+        res = np.empty(len(pq))
+        best = np.empty(len(pq), dtype=np.int64)
+        counts = dtw_pairs_block_perm(
+            grams, qf0, rf0, q_norm, r_norm, q.frames, r.frames, perms,
+            q.offsets, r.offsets, pq, pr, w, kappa, res, best,
+        )  # fmt: skip
+        stats.add(*counts)
+        out[pq, pr] = res
+        win[pq, pr] = best
+        if symmetric:
+            out[pr, pq] = res
+            win[pr, pq] = inverse[best]
+
+    tasks = []
+    for qg in q_groups:
+        for rg in r_groups:
+            if symmetric and rg[1] <= qg[0]:
+                continue  # block entirely below the diagonal
+            tasks.append(lambda qg=qg, rg=rg: block(qg, rg))
+    with threadpool_limits(limits=1, user_api="blas") if limit_blas else nullcontext():
+        _run_blocks(tasks, n_jobs)
+    return out, win
+
+
 def distance_matrix(
     seqs: Sequence[np.ndarray],
     window: int | None = None,
     n_jobs: int = 1,
     stats: DTWStats | None = None,
-) -> np.ndarray:
+    perms: np.ndarray | None = None,
+    return_permutation: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Symmetric matrix of multivariate DTW distances between all pairs of ``seqs``.
 
     Parameters
@@ -221,14 +354,26 @@ def distance_matrix(
         ``sakoe_chiba_radius = window - 1``); ``None`` = no band.
     n_jobs : number of threads (cores) to use; BLAS is limited accordingly.
     stats : optional :class:`DTWStats` that receives the work counts.
+    perms : optional ``(P, d)`` column permutations (row 0 the identity, the rows a group:
+        :func:`srbp.dtw.people.representation_permutations`): each entry is then the minimum
+        over ``p`` of the DTW distance to the reference with its columns ``perms[p]`` (people
+        unordered). Exact, like the plain matrix.
+    return_permutation : with ``perms``, also return ``(N, N)`` int16 the winning ``p`` of each
+        entry (the first in case of a tie; the mirrored entry holds the inverse permutation).
 
     Returns
     -------
     (N, N) float64, symmetric, zero diagonal; entry ``[i, j]`` is
-    ``sqrt(min_path sum ||a_i - b_j||^2)`` in the units of the features.
+    ``sqrt(min_path sum ||a_i - b_j||^2)`` in the units of the features (with ``perms``:
+    its minimum over the permutations); with ``return_permutation`` ``(D, W)``.
     """
     p = pack(seqs)
-    return compute_pairs(p, p, symmetric=True, window=window, n_jobs=n_jobs, stats=stats)
+    if perms is None:
+        if return_permutation:
+            raise ValueError("return_permutation needs perms")
+        return compute_pairs(p, p, symmetric=True, window=window, n_jobs=n_jobs, stats=stats)
+    D, W = compute_pairs_perm(p, p, True, window, perms, n_jobs=n_jobs, stats=stats)
+    return (D, W) if return_permutation else D
 
 
 def cross_distances(
@@ -237,13 +382,23 @@ def cross_distances(
     window: int | None = None,
     n_jobs: int = 1,
     stats: DTWStats | None = None,
-) -> np.ndarray:
+    perms: np.ndarray | None = None,
+    return_permutation: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """DTW distances between every query and every reference sequence.
 
     ``queries``: list of (T_i, d) arrays, ``references``: list of (T_j, d) arrays (same d).
-    ``window``, ``n_jobs``, ``stats`` as in :func:`distance_matrix`.
-    Returns (len(queries), len(references)) float64 distances in feature units.
+    ``window``, ``n_jobs``, ``stats``, ``perms`` and ``return_permutation`` as in
+    :func:`distance_matrix` (``perms`` permute the references' columns; any set of
+    permutations whose row 0 is the identity).
+    Returns (len(queries), len(references)) float64 distances in feature units (with
+    ``return_permutation``: and the winning permutation's row, int16).
     """
     q = pack(queries, what="query")
     r = pack(references, dim=q.dim if q.n else None, what="reference")
-    return compute_pairs(q, r, symmetric=False, window=window, n_jobs=n_jobs, stats=stats)
+    if perms is None:
+        if return_permutation:
+            raise ValueError("return_permutation needs perms")
+        return compute_pairs(q, r, symmetric=False, window=window, n_jobs=n_jobs, stats=stats)
+    D, W = compute_pairs_perm(q, r, False, window, perms, n_jobs=n_jobs, stats=stats)
+    return (D, W) if return_permutation else D

@@ -5,7 +5,11 @@ Matrix dataset format
 A matrix is a *directory* of Parquet files (snappy), each in long form with the columns
 
 * ``query_id`` (string), ``reference_id`` (string): sequence ids;
-* ``distance`` (float64): DTW distance in feature units (see :mod:`srbp.dtw.kernel`).
+* ``distance`` (float64): DTW distance in feature units (see :mod:`srbp.dtw.kernel`);
+* ``permutation`` (int16), only in a matrix with people unordered (``srbp dtw --people
+  unordered``): the distance is the minimum over the permutations of the reference's people
+  (:mod:`srbp.dtw.people`), and this column the index, in the manifest's
+  ``key.people.permutations``, of the one that reached it (0 = the file's order).
 
 **Both halves are stored**: every unordered pair appears as ``(a, b)`` and ``(b, a)`` with the
 same distance, and every sequence has its diagonal row ``(a, a, 0.0)``, so "all distances from
@@ -60,6 +64,25 @@ COLUMN_DOCS = {
     "distance": "multivariate DTW distance, sqrt of min cumulative squared Euclidean cost "
     "(feature units)",
 }
+#: Schema of a matrix with people unordered: the distance is the minimum over permutations of
+#: the reference's people, ``permutation`` the row of the manifest's ``permutations`` reaching it.
+SCHEMA_PEOPLE = SCHEMA.append(pa.field("permutation", pa.int16()))
+COLUMN_DOCS_PEOPLE = {
+    **COLUMN_DOCS,
+    "distance": "multivariate DTW distance minimised over the permutations of the reference's "
+    "people, sqrt of min cumulative squared Euclidean cost (feature units)",
+    "permutation": "index into the manifest's `permutations` (key.people) of the permutation "
+    "of the reference's people that gave the distance (0 = identity, the file's order)",
+}
+
+
+def matrix_schema(people: bool) -> pa.Schema:
+    """:data:`SCHEMA` (people in file order) or :data:`SCHEMA_PEOPLE` (people unordered)."""
+    return SCHEMA_PEOPLE if people else SCHEMA
+
+
+def _docs(schema: pa.Schema) -> dict[str, str]:
+    return COLUMN_DOCS_PEOPLE if "permutation" in schema.names else COLUMN_DOCS
 
 
 # --------------------------------------------------------------------------- matrix files
@@ -68,11 +91,14 @@ def tile_table(
     r_ids: Sequence[str],
     D: np.ndarray,
     both_orientations: bool,
+    W: np.ndarray | None = None,
+    inverse: np.ndarray | None = None,
 ) -> pa.Table:
     """Long-form table of a (len(q_ids), len(r_ids)) block ``D``.
 
     With ``both_orientations`` the transposed rows ``(r, q)`` are appended (for a block off the
-    diagonal of the symmetric matrix).
+    diagonal of the symmetric matrix). ``W`` (same shape, people unordered) adds the column
+    ``permutation``; the transposed rows then hold ``inverse[W]`` (each permutation's inverse).
     """
     nq, nr = len(q_ids), len(r_ids)
     ids = pa.array(list(q_ids) + list(r_ids), pa.string())
@@ -89,12 +115,20 @@ def tile_table(
     def col(idx: np.ndarray) -> pa.Array:
         return pa.DictionaryArray.from_arrays(pa.array(idx), ids).cast(pa.string())
 
-    return pa.table([col(qi), col(ri), pa.array(dist)], schema=SCHEMA)
+    if W is None:
+        return pa.table([col(qi), col(ri), pa.array(dist)], schema=SCHEMA)
+    win = np.ascontiguousarray(W, dtype=np.int16).ravel()
+    if both_orientations:
+        inv = np.arange(int(W.max(initial=0)) + 1) if inverse is None else np.asarray(inverse)
+        win = np.concatenate([win, inv[np.ascontiguousarray(W.T)].astype(np.int16).ravel()])
+    return pa.table([col(qi), col(ri), pa.array(dist), pa.array(win, pa.int16())],
+                    schema=SCHEMA_PEOPLE)
 
 
 def write_part(table: pa.Table, path: Path, meta: dict[str, Any]) -> Path:
     """Write one part file atomically with ``meta`` in the schema metadata."""
-    return write_atomic(with_metadata(table, meta, COLUMN_DOCS), path, row_group_size=1 << 17)
+    return write_atomic(with_metadata(table, meta, _docs(table.schema)), path,
+                        row_group_size=1 << 17)
 
 
 def compact_parts(directory: Path, names: Sequence[str], target: str, meta: dict[str, Any]
@@ -107,15 +141,16 @@ def compact_parts(directory: Path, names: Sequence[str], target: str, meta: dict
     """
     from srbp.io.atomic import atomic_target
 
-    schema = with_metadata(SCHEMA.empty_table(), {**meta, "compacted_parts": len(names)},
-                           COLUMN_DOCS).schema
+    base = matrix_schema("permutation" in pq.read_schema(directory / names[0]).names)
+    schema = with_metadata(base.empty_table(), {**meta, "compacted_parts": len(names)},
+                           _docs(base)).schema
     with (
         atomic_target(directory / target) as tmp,
         pq.ParquetWriter(tmp, schema, compression="snappy",
                          use_dictionary=["query_id", "reference_id"]) as writer,
     ):
         for name in names:
-            writer.write_table(pq.read_table(directory / name, schema=SCHEMA).cast(schema),
+            writer.write_table(pq.read_table(directory / name, schema=base).cast(schema),
                                row_group_size=1 << 17)
     for name in names:
         (directory / name).unlink()
@@ -148,11 +183,13 @@ def part_files(path: str | Path) -> list[Path]:
 
 def read_long(path: str | Path) -> pandas.DataFrame:
     """All rows of a matrix dataset as a DataFrame ``query_id, reference_id, distance``
-    (both orientations of every pair plus the zero diagonal, see the module docstring)."""
+    (both orientations of every pair plus the zero diagonal, see the module docstring), and
+    ``permutation`` for a matrix with people unordered."""
     files = part_files(path)
     if not files:
         raise FileNotFoundError(f"{path}: no Parquet part files")
-    tables = [pq.read_table(f, schema=SCHEMA) for f in files]
+    schema = matrix_schema("permutation" in pq.read_schema(files[0]).names)
+    tables = [pq.read_table(f, schema=schema) for f in files]
     return pa.concat_tables(tables).to_pandas()  # needs pandas; the DTW jobs never load it
 
 
@@ -191,9 +228,45 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
     return ids, D
 
 
+def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[list[str]]]:
+    """People unordered: ``(ids, W, roles)``, ``W`` (N, N) int16 the row of ``roles`` (the
+    manifest's ``key.people.permutations``, e.g. ``[["A", "B"], ["B", "A"]]``: the reference's
+    person matched with the query's A, B, ...) that gave each distance.
+
+    Raises :class:`~srbp.errors.DTWInputError` for a matrix with people in file order.
+    """
+    man = read_manifest(path)
+    people = (man.get("key") or {}).get("people")
+    if not people:
+        raise DTWInputError(f"{path}: a matrix with people in file order has no permutations")
+    ids = list(man["ids"])
+    value_set = pa.array(ids, pa.string())
+    W = np.full((len(ids), len(ids)), -1, dtype=np.int16)
+    for f in part_files(path):
+        t = pq.read_table(f, schema=SCHEMA_PEOPLE)
+        qi = pc.index_in(t.column("query_id"), value_set=value_set).fill_null(-1).to_numpy()
+        ri = pc.index_in(t.column("reference_id"), value_set=value_set).fill_null(-1).to_numpy()
+        keep = (qi >= 0) & (ri >= 0)
+        W[qi[keep], ri[keep]] = t.column("permutation").to_numpy()[keep]
+    if (W < 0).any():
+        i, j = np.argwhere(W < 0)[0]
+        raise DTWInputError(f"{path}: no permutation for ({ids[i]!r}, {ids[j]!r})")
+    return ids, W, [list(r) for r in people["permutations"]]
+
+
+def matrix_people(path: str | Path) -> str:
+    """``"ordered"`` (people in file order) or ``"unordered"`` (the minimum over permutations of
+    the people; groups of interchangeable roles count as unordered) of a stored matrix."""
+    try:
+        people = (read_manifest(path).get("key") or {}).get("people")
+    except FileNotFoundError:
+        return "ordered"
+    return "unordered" if people else "ordered"
+
+
 def filter_part(path: Path, keep_ids: Iterable[str]) -> pa.Table:
-    """Rows of one part file whose two ids are both in ``keep_ids``."""
-    t = pq.read_table(path, schema=SCHEMA)
+    """Rows of one part file whose two ids are both in ``keep_ids`` (every column kept)."""
+    t = pq.read_table(path, schema=matrix_schema("permutation" in pq.read_schema(path).names))
     ids = pa.array(sorted(set(keep_ids)), pa.string())
     mask = pc.and_(
         pc.is_in(t["query_id"], value_set=ids), pc.is_in(t["reference_id"], value_set=ids)

@@ -10,6 +10,12 @@ Incremental reuse: with ``previous`` (a complete matrix dataset) whose ``feature
 ``params_digest``, ``dtw_code_version`` and ``window`` equal the current ones, distances among
 sequence ids present in both are copied, and only pairs involving a new id are computed
 (k new ids on N kept ones: ``k * N + k * (k - 1) / 2`` DTW evaluations).
+
+People unordered (``perms``, :mod:`srbp.dtw.people`): every distance is the minimum over the
+column permutations that exchange the reference's people, the winning permutation is stored
+beside it (column ``permutation``), and the key carries the protocol (``people``: the
+description, the persons and the permutations), so stored distances are reused only under the
+same protocol. Without ``perms`` nothing changes (same key, same files).
 """
 
 from __future__ import annotations
@@ -32,7 +38,14 @@ from dask.callbacks import Callback
 from threadpoolctl import threadpool_limits
 
 from srbp.dtw.kernel import DTW_CODE_VERSION
-from srbp.dtw.matrix import DTWStats, Packed, compute_pairs, pack, validate_window
+from srbp.dtw.matrix import (
+    DTWStats,
+    Packed,
+    compute_pairs,
+    compute_pairs_perm,
+    pack,
+    validate_window,
+)
 from srbp.dtw.store import (
     FORMAT,
     compact_parts,
@@ -54,15 +67,21 @@ class MatrixKey:
     params_digest: str
     window: int | None = None
     dtw_code_version: str = DTW_CODE_VERSION
+    #: ``None``: people in file order (the key of earlier versions); else JSON-able
+    #: ``{"people": "unordered" or groups, "persons": [...], "permutations": [[...], ...]}``
+    people: dict[str, Any] | None = field(default=None, hash=False)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-able form, as stored in the schema metadata."""
-        return {
+        out: dict[str, Any] = {
             "feature_set": self.feature_set,
             "params_digest": self.params_digest,
             "window": self.window,
             "dtw_code_version": self.dtw_code_version,
         }
+        if self.people is not None:
+            out["people"] = self.people
+        return out
 
 
 @dataclass
@@ -128,20 +147,32 @@ def compute_tile(
     path: str,
     n_jobs: int = 1,
     limit_blas: bool = True,
+    perms: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Compute one tile and write its part file atomically; returns its work counts.
 
     ``q_data`` / ``r_data`` are ``(frames (F, d), offsets (n + 1,), ids)``; ``r_data=None``
-    means a diagonal tile (all pairs within ``q_data``).  Runs in a Dask worker.
+    means a diagonal tile (all pairs within ``q_data``); ``perms`` (P, d) column permutations
+    for people unordered (the table then has the column ``permutation``). Runs in a Dask
+    worker.
     """
     t0 = time.perf_counter()
     q = pack_from(q_data)
     symmetric = r_data is None
     r = q if symmetric else pack_from(r_data)
     stats = DTWStats()
-    D = compute_pairs(q, r, symmetric, window, n_jobs=n_jobs, stats=stats, limit_blas=limit_blas)
     r_ids = q_data[2] if symmetric else r_data[2]
-    table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric)
+    if perms is None:
+        D = compute_pairs(q, r, symmetric, window, n_jobs=n_jobs, stats=stats,
+                          limit_blas=limit_blas)
+        table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric)
+    else:
+        from srbp.dtw.people import inverse_indices
+
+        D, W = compute_pairs_perm(q, r, symmetric, window, perms, n_jobs=n_jobs, stats=stats,
+                                  limit_blas=limit_blas)
+        table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric, W=W,
+                           inverse=inverse_indices(perms))
     shape = {"rows": len(q_data[2]), "cols": len(r_ids), "diagonal": symmetric}
     tile_meta = {**meta, "tile": shape}
     write_part(table, Path(path), tile_meta)
@@ -225,6 +256,7 @@ def compute_matrix_dataset(
     previous: str | Path | None = None,
     progress: bool = True,
     max_parts: int = 64,
+    perms: np.ndarray | None = None,
 ) -> MatrixResult:
     """Compute (or complete) the DTW matrix of ``seqs`` into the dataset directory ``out``.
 
@@ -242,9 +274,14 @@ def compute_matrix_dataset(
     progress : print progress to stderr.
     max_parts : when the matrix would have more part files than this (after many incremental
         runs), they are merged into one (:func:`srbp.dtw.store.compact_parts`).
+    perms : people unordered: ``(P, d)`` column permutations (row 0 the identity, the rows a
+        group: :func:`srbp.dtw.people.representation_permutations`); ``key.people`` must then
+        describe them.
     """
     t_start = time.perf_counter()
     window = validate_window(key.window) or None
+    if (perms is None) != (key.people is None):
+        raise ValueError("perms and key.people go together (people unordered)")
     if tile_size < 1:
         raise ValueError(f"tile_size must be >= 1, got {tile_size}")
     if len(set(ids)) != len(ids) or len(ids) != len(seqs):
@@ -332,7 +369,8 @@ def compute_matrix_dataset(
         tasks = [
             dask.delayed(compute_tile, pure=False)(
                 block(t.rows), None if t.symmetric else block(t.cols), window, meta,
-                str(staging / name), inner, distributed, dask_key_name=f"dtw-tile-{k}-{run}",
+                str(staging / name), inner, distributed, perms,
+                dask_key_name=f"dtw-tile-{k}-{run}",
             )
             for k, (t, name) in enumerate(todo)
         ]  # fmt: skip

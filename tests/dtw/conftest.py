@@ -38,8 +38,10 @@ def write_features(
     digest: str = "d1",
     dictionary: bool = False,
     shuffle_frames: bool = False,
+    columns: list[str] | None = None,
 ) -> Path:
-    """Write sequences in the feature Parquet format (sequence_id, frame, f0..f{K-1})."""
+    """Write sequences in the feature Parquet format (sequence_id, frame, f0..f{K-1}, or the
+    names ``columns``)."""
     ids, frames, rows = [], [], []
     for sid, x in seqs.items():
         f = np.arange(len(x), dtype=np.int32)
@@ -54,7 +56,7 @@ def write_features(
         sid_arr = sid_arr.dictionary_encode()
     cols = {"sequence_id": sid_arr, "frame": pa.array(np.concatenate(frames), pa.int32())}
     for k in range(X.shape[1]):
-        cols[f"f{k}"] = pa.array(X[:, k], pa.float64())
+        cols[columns[k] if columns else f"f{k}"] = pa.array(X[:, k], pa.float64())
     table = with_metadata(pa.table(cols), {"feature_set": feature_set, "params_digest": digest})
     return write_atomic(table, path)
 
