@@ -245,6 +245,31 @@ def orbit_mean(mu: np.ndarray, perms: np.ndarray) -> np.ndarray:
     return sums[roots] / counts[roots]
 
 
+def involution_split(pi: np.ndarray):
+    """For a column permutation ``pi`` with ``pi[pi] = identity`` (exchanging two people), the
+    map ``X -> (X_plus, X_minus)`` onto the eigenspaces of ``pi`` (orthonormal: a fixed column
+    is kept, a pair of exchanged columns ``j < pi[j]`` becomes ``(x_j + x_pi(j)) / sqrt 2`` and
+    ``(x_j - x_pi(j)) / sqrt 2``), so that ``<a, b> = <a+, b+> + <a-, b->`` and
+    ``<a, pi b> = <a+, b+> - <a-, b->``: both grams cost one product of ``d`` columns.
+    ``None`` when ``pi`` is not an involution.
+    """
+    pi = np.asarray(pi)
+    j = np.arange(len(pi))
+    if not np.array_equal(pi[pi], j):
+        return None
+    fixed = j[pi == j]
+    lo = j[j < pi]
+    hi = pi[lo]
+    r = 1.0 / np.sqrt(2.0)
+
+    def split(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        plus = np.concatenate([X[:, fixed], (X[:, lo] + X[:, hi]) * r], axis=1)
+        minus = (X[:, lo] - X[:, hi]) * r
+        return np.ascontiguousarray(plus), np.ascontiguousarray(minus)
+
+    return split
+
+
 def compute_pairs_perm(
     q: Packed,
     r: Packed,
@@ -266,7 +291,10 @@ def compute_pairs_perm(
 
     The frames are centred on the mean of all frames averaged over each orbit of columns (a
     vector that every permutation leaves unchanged, exactly), so one squared norm per frame
-    serves every permutation; one BLAS product per permutation and block.
+    serves every permutation. Two people (one exchange): both grams of a block come from one
+    product's worth of BLAS work (:func:`involution_split`; the cancellation threshold is
+    widened for the extra rounding of the change of basis); more people: one product per
+    permutation.
     """
     from srbp.dtw.people import inverse_indices
 
@@ -295,6 +323,14 @@ def compute_pairs_perm(
         r_norm = np.einsum("ij,ij->i", rc, rc)
     q_groups = _groups(q.lengths(), BLOCK_Q_FRAMES)
     r_groups = _groups(r.lengths(), max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2)))
+    split = involution_split(perms[1]) if n_perm == 2 else None
+    if split is not None:
+        # two people: one GEMM's worth of products gives both grams (see involution_split)
+        kappa = cancellation_kappa(2 * q.dim + 8)
+        q_plus, q_minus = split(qc)
+        r_plus, r_minus = (q_plus, q_minus) if symmetric else split(rc)
+    else:
+        r_perm = [rc if k == 0 else np.ascontiguousarray(rc[:, p]) for k, p in enumerate(perms)]
 
     def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
         qi = np.arange(qg[0], qg[1])
@@ -308,10 +344,17 @@ def compute_pairs_perm(
             return
         qf0, qf1 = q.offsets[qg[0]], q.offsets[qg[1]]
         rf0, rf1 = r.offsets[rg[0]], r.offsets[rg[1]]
-        rblock = rc[rf0:rf1]
         grams = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
-        for k, p in enumerate(perms):
-            np.matmul(qc[qf0:qf1], rblock[:, p].T, out=grams[k])
+        if split is not None:
+            np.matmul(q_plus[qf0:qf1], r_plus[rf0:rf1].T, out=grams[0])
+            np.matmul(q_minus[qf0:qf1], r_minus[rf0:rf1].T, out=grams[1])
+            plus = grams[0].copy()
+            grams[0] += grams[1]  # <a, b>
+            np.subtract(plus, grams[1], out=grams[1])  # <a, pi b>
+            del plus
+        else:
+            for k in range(n_perm):
+                np.matmul(qc[qf0:qf1], r_perm[k][rf0:rf1].T, out=grams[k])
         res = np.empty(len(pq))
         best = np.empty(len(pq), dtype=np.int64)
         counts = dtw_pairs_block_perm(

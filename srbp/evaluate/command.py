@@ -7,7 +7,9 @@ the main representations); a matrix that several of them use is read once.
 Outputs a predictions Parquet file (one row per tested sequence and classifier) and a metrics
 JSON file (per classifier: per-fold accuracy, mean of per-fold accuracies, pooled accuracy,
 C per fold, for ``svm_rbf_dtw`` the kernel widths and the width multiplier s per fold;
-retrieval mAP and P@k; every parameter). Accuracies are fractions in 0..1.
+retrieval mAP and P@k; every parameter). Accuracies are fractions in 0..1. Matrices with people
+unordered (``srbp dtw --people unordered``) give ``"people": "unordered"`` in the metrics (the
+key is absent for people in file order); one evaluation cannot mix the two.
 
 ``--sigma-grid 0.5 1 2``: the ``svm_rbf_dtw`` kernel width is ``s`` times the median training
 distance, ``s`` chosen per outer fold with C by the same inner CV (with ``--C-select fixed``,
@@ -80,6 +82,19 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
 
     ids, D = store_read(path)
     return [str(s) for s in ids], np.asarray(D, dtype=np.float64)
+
+
+def matrices_people(paths: Sequence[str | Path]) -> str:
+    """``"ordered"`` or ``"unordered"``: the people protocol shared by the matrices (from their
+    manifests, :func:`srbp.dtw.store.matrix_people`); a mix stops with one line naming them."""
+    from srbp.dtw.store import matrix_people
+
+    found = {str(p): matrix_people(p) for p in paths}
+    kinds = set(found.values())
+    if len(kinds) > 1:
+        raise ConfigError("the matrices of one evaluation mix people protocols: "
+                          + ", ".join(f"{p} ({k})" for p, k in found.items()))
+    return kinds.pop() if kinds else "ordered"
 
 
 def predictions_table(problem: Problem, representation: str, results: Sequence[CVResult]
@@ -438,6 +453,9 @@ def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_selec
         wfile = Path(t.fold_matrices) / "_weights.json"
         if wfile.exists():
             metrics["fold_weights"] = json.loads(wfile.read_text())
+    people = matrices_people([*t.matrix, *fold_dirs.values()] if t.fold_matrices else t.matrix)
+    if people != "ordered":  # absent = people in file order, as in earlier versions
+        metrics["people"] = people
     metrics["step"] = t.step if t.step is not None else args.step
     metrics["tags"] = {**dict(args.tag), **dict(t.tags)}
     table = predictions_table(problem, t.name, results)

@@ -96,9 +96,11 @@ def sweep_points(metrics: Sequence[Mapping[str, Any]], classifier: str) -> pd.Da
         block = m["classifiers"].get(classifier)
         if block is None:
             raise ConfigError(f"{m.get('_path')}: no results for classifier {classifier}")
+        unordered = tables.people_of(m) == "unordered"
         rows.append({"dataset": m["dataset"], "representation": m["representation"],
                      "series": f"{m['dataset']} / "
-                               f"{(m.get('tags') or {}).get('series', m['representation'])}",
+                               f"{(m.get('tags') or {}).get('series', m['representation'])}"
+                               + (", people unordered" if unordered else ""),
                      "step": float(step),
                      "accuracy_pct": 100.0 * block["accuracy_mean_of_folds"],
                      "pooled_pct": 100.0 * block["accuracy_pooled"]})
@@ -139,8 +141,13 @@ def _figure3_one(name: str, level: str, ids: Sequence[str], D: np.ndarray,
 
 
 def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Mapping[str, str],
-                  pose_choice: str, pose_columns: Mapping[str, str], out: Path) -> pd.DataFrame:
-    """Figure 3 pose-level and sequence-level similarity matrices, and their ratios."""
+                  pose_choice: str, pose_columns: Mapping[str, str], out: Path,
+                  unordered: Sequence[str] = ()) -> pd.DataFrame:
+    """Figure 3 pose-level and sequence-level similarity matrices, and their ratios.
+
+    Pose distances of the ``features`` entries named in ``unordered`` are minimised over the
+    permutations of the people (:func:`srbp.report.similarity.unordered_pose_distances`).
+    """
     from srbp.dtw.store import read_matrix
 
     rows = []
@@ -153,7 +160,10 @@ def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Ma
             X.append(x)
         if len(set(ids)) != len(ids):
             raise ConfigError(f"--fig3-features {name}: a sequence is in several files")
-        D = similarity.euclidean_distances(np.vstack(X))
+        if name in unordered:
+            D = similarity.unordered_pose_distances(np.vstack(X), cols)
+        else:
+            D = similarity.euclidean_distances(np.vstack(X))
         rows.append(_figure3_one(name, "pose", ids, D, _labels_of(index, ids), out,
                                  {"pose_choice": pose_choice, "n_features": len(cols),
                                   "source": str(path)}))
@@ -180,7 +190,8 @@ def figure3_files(args: argparse.Namespace, out: Path) -> list[Path]:
     index = pq.read_table(args.index, columns=["sequence_id", "label"]).to_pandas()
     f3 = write_figure3(index, _pairs(args.fig3_features, "--fig3-features"),
                        _pairs(args.fig3_matrices, "--fig3-matrices"), args.pose_choice,
-                       _pairs(args.pose_columns, "--pose-columns"), out)
+                       _pairs(args.pose_columns, "--pose-columns"), out,
+                       unordered=args.fig3_unordered)
     written = [out / n for n in f3["png"]]
     written.append(write_csv(f3, out / "figure3_ratios.csv"))
     written.append(write_text_atomic(
@@ -213,6 +224,9 @@ def _figure3_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fig3-features", nargs="*", default=[], metavar="NAME=PARQUET",
                    help="per-frame feature files for pose-level Figure 3; PARQUET may be "
                         "comma-separated paths or a quoted glob (one file per group)")
+    p.add_argument("--fig3-unordered", nargs="*", default=[], metavar="NAME",
+                   help="--fig3-features names whose pose distances are the minimum over the "
+                        "permutations of the people (people unordered)")
     p.add_argument("--fig3-matrices", nargs="*", default=[], metavar="NAME=MATRIX",
                    help="DTW matrices for sequence-level Figure 3")
     p.add_argument("--pose-choice", choices=similarity.POSE_CHOICES, default="middle",

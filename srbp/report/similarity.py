@@ -73,6 +73,23 @@ def euclidean_distances(X: np.ndarray) -> np.ndarray:
     return np.sqrt(d2)
 
 
+def unordered_pose_distances(X: np.ndarray, columns: Sequence[str]) -> np.ndarray:
+    """(N, N) Euclidean distances between poses ``X`` (N, d) with the people unordered: the
+    minimum over the permutations of the second pose's people, the columns permuted as
+    :func:`srbp.dtw.people.representation_permutations` derives from ``columns``."""
+    from srbp.dtw.people import representation_permutations
+
+    perms, _, _ = representation_permutations([list(columns)])
+    sq = np.sum(X * X, axis=1)
+    best = None
+    for p in perms:
+        d2 = sq[:, None] + sq[None, :] - 2.0 * (X @ X[:, p].T)
+        best = d2 if best is None else np.minimum(best, d2)
+    np.maximum(best, 0.0, out=best)
+    np.fill_diagonal(best, 0.0)
+    return np.sqrt(np.minimum(best, best.T))
+
+
 @dataclass(frozen=True)
 class BlockRatio:
     """Mean within-class and between-class off-diagonal similarity, and their ratio."""

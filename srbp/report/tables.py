@@ -44,6 +44,27 @@ DEFAULT_SET_MAP: dict[str, str] = {"sbu": "Set 1", "sbu_noisy": "Set 2"}
 
 RETRIEVAL_KEYS: tuple[str, ...] = ("mAP", "P@1", "P@5", "P@10")
 
+#: Suffix of an evaluation's name under the people-unordered protocol (``jd.unordered``).
+UNORDERED_SUFFIX = ".unordered"
+#: Column titles of the two people protocols.
+PEOPLE_TITLES: dict[str, str] = {"ordered": "people in file order",
+                                 "unordered": "people unordered"}
+
+
+def people_of(m: Mapping[str, Any]) -> str:
+    """``"ordered"`` or ``"unordered"``: the people protocol of a metrics dict (absent key:
+    people in file order)."""
+    return str(m.get("people") or "ordered")
+
+
+def base_name(name: str, people: str) -> str:
+    """The evaluation's name without the protocol suffix: ``jd.unordered`` -> ``jd``, and
+    ``jd.unordered.C0.1`` -> ``jd.C0.1``."""
+    if people == "unordered" and UNORDERED_SUFFIX in name:
+        head, _, tail = name.partition(UNORDERED_SUFFIX)
+        return head + tail
+    return name
+
 
 def load_metrics(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
     """Metrics dictionaries written by ``srbp evaluate`` (each gets ``_path``)."""
@@ -68,7 +89,9 @@ def table1_frame(
 
     Columns: ``representation, paper_row, dataset, paper_set, classifier, C_select,
     accuracy_pct`` (mean of folds), ``accuracy_std_pct, accuracy_pooled_pct, paper_pct,
-    gap_pct, n_tested, fold_<f>_pct ..., mAP, P@1, P@5, P@10, step, metrics_file``.
+    gap_pct, n_tested, fold_<f>_pct ..., mAP, P@1, P@5, P@10, step, metrics_file, people``
+    (``ordered`` = people in file order, ``unordered``), ``base`` (the representation's name
+    without the protocol suffix, which decides the paper row).
     Ordered: paper rows in paper order, then other representations by name.
     """
     row_map = DEFAULT_ROW_MAP if row_map is None else row_map
@@ -76,7 +99,9 @@ def table1_frame(
     rows = []
     for m in metrics:
         rep, ds = m["representation"], m["dataset"]
-        prow, pset = row_map.get(rep), set_map.get(ds)
+        people = people_of(m)
+        base = base_name(rep, people)
+        prow, pset = row_map.get(base), set_map.get(ds)
         paper = PAPER_TABLE1.get(prow or "", {}).get(pset or "")
         for clf, block in m["classifiers"].items():
             acc = _pct(block["accuracy_mean_of_folds"])
@@ -97,6 +122,8 @@ def table1_frame(
             row.update({k: ret.get(k) for k in RETRIEVAL_KEYS})
             row["step"] = m.get("step")
             row["metrics_file"] = m.get("_path")
+            row["people"] = people
+            row["base"] = base
             rows.append(row)
     df = pd.DataFrame(rows)
     if df.empty:
@@ -105,13 +132,14 @@ def table1_frame(
     set_rank = {d: i for i, d in enumerate(set_map)}
     df["_r"] = df["paper_row"].map(lambda r: prow_rank.get(r, len(prow_rank)))
     df["_d"] = df["dataset"].map(lambda d: set_rank.get(d, len(set_rank)))
-    df = df.sort_values(["_r", "representation", "_d", "dataset", "classifier"], kind="stable")
+    df["_p"] = (df["people"] == "unordered").astype(int)
+    df = df.sort_values(["_r", "base", "_p", "_d", "dataset", "classifier"], kind="stable")
     dup = df.duplicated(["representation", "dataset", "classifier"], keep="last")
     if dup.any():
         log.warning("%d duplicate (representation, dataset, classifier) rows; kept the last",
                     int(dup.sum()))
         df = df[~dup]
-    return df.drop(columns=["_r", "_d"]).reset_index(drop=True)
+    return df.drop(columns=["_r", "_d", "_p"]).reset_index(drop=True)
 
 
 def _fmt(x: Any, digits: int = 2) -> str:
@@ -141,20 +169,40 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear") -> str:
         return "\n".join([*lines, f"No results for classifier `{classifier}`.", ""])
     datasets = list(dict.fromkeys(main["dataset"]))
     sets = {d: main.loc[main["dataset"] == d, "paper_set"].iloc[0] for d in datasets}
+    both = "people" in main.columns and (main["people"] == "unordered").any()
+    protocols = ["ordered", "unordered"] if both else ["ordered"]
+    if both:
+        lines[-1:-1] = ["Two protocols: *people in file order* compares person A with A and B "
+                        "with B; *people unordered* takes the smaller DTW distance over the "
+                        "permutations of the reference's people (who is A in a file is "
+                        "arbitrary). Same folds, same classifiers.", ""]
     header = ["Method", "representation"]
     for d in datasets:
         t = _dataset_title(d, sets[d])
-        header += [f"{t}: ours", f"{t}: paper", f"{t}: gap"]
+        if both:
+            header += [f"{t}: ours, {PEOPLE_TITLES['ordered']}",
+                       f"{t}: ours, {PEOPLE_TITLES['unordered']}", f"{t}: paper",
+                       f"{t}: gap, {PEOPLE_TITLES['ordered']}",
+                       f"{t}: gap, {PEOPLE_TITLES['unordered']}"]
+        else:
+            header += [f"{t}: ours", f"{t}: paper", f"{t}: gap"]
     body = []
-    for rep in dict.fromkeys(main["representation"]):
-        sub = main[main["representation"] == rep]
+    key = "base" if "base" in main.columns else "representation"
+    for rep in dict.fromkeys(main[key]):
+        sub = main[main[key] == rep]
         prow = sub["paper_row"].iloc[0]
         title = "(extra)" if pd.isna(prow) else PAPER_ROW_TITLES.get(prow, prow)
         row: list[Any] = [title, rep]
         for d in datasets:
-            r = sub[sub["dataset"] == d]
-            row += ([r["accuracy_pct"].iloc[0], r["paper_pct"].iloc[0], r["gap_pct"].iloc[0]]
-                    if len(r) else [None, None, None])
+            cells = {}
+            for people in protocols:
+                r = sub[(sub["dataset"] == d)
+                        & ((sub["people"] == people) if "people" in sub.columns else True)]
+                cells[people] = r.iloc[0] if len(r) else None
+            paper = next((c["paper_pct"] for c in cells.values() if c is not None), None)
+            ours = [None if cells[p] is None else cells[p]["accuracy_pct"] for p in protocols]
+            gaps = [None if cells[p] is None else cells[p]["gap_pct"] for p in protocols]
+            row += [*ours, paper, *gaps]
         body.append(row)
     lines += _md_table(header, body)
     fold_cols = sorted((c for c in df.columns if c.startswith("fold_")),
@@ -264,10 +312,11 @@ def summary_markdown(
     lines += ["", f"## Paper vs ours (classifier `{classifier}`, accuracy %)", ""]
     main = table1[table1["classifier"] == classifier] if not table1.empty else table1
     lines += _md_table(
-        ["paper row", "representation", "dataset", "paper set", "paper", "ours (mean)",
-         "ours (pooled)", "gap"],
-        [[r["paper_row"], r["representation"], r["dataset"], r["paper_set"], r["paper_pct"],
-          r["accuracy_pct"], r["accuracy_pooled_pct"], r["gap_pct"]]
+        ["paper row", "representation", "people", "dataset", "paper set", "paper",
+         "ours (mean)", "ours (pooled)", "gap"],
+        [[r["paper_row"], r["representation"], r.get("people", "ordered"), r["dataset"],
+          r["paper_set"], r["paper_pct"], r["accuracy_pct"], r["accuracy_pooled_pct"],
+          r["gap_pct"]]
          for _, r in main.iterrows()])
     lines += ["", "## Stage timings (Snakemake benchmarks)", ""]
     if timings is None or timings.empty:

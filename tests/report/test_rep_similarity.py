@@ -83,3 +83,19 @@ def test_max_total_ties_go_to_earliest_frame(tmp_path):
                              "u": [1.0, 2.0, 0.0], "v": [1.0, 0.0, 2.0]}), path)
     _, X, _ = representative_poses(path, "max_total")
     np.testing.assert_allclose(X, [[1.0, 1.0]])
+
+
+def test_unordered_pose_distances_take_the_closer_people_order():
+    from srbp.report.similarity import euclidean_distances, unordered_pose_distances
+
+    cols = ["A.p~B.q", "A.q~B.p", "A.p~A.q", "B.p~B.q", "A.p~B.p"]
+    swap = [1, 0, 3, 2, 4]
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(6, 5))
+    X[3] = X[1][swap]  # pose 3 is pose 1 with the people exchanged
+    D = unordered_pose_distances(X, cols)
+    brute = np.minimum(euclidean_distances(X), np.sqrt(((X[:, None] - X[None][:, :, swap])
+                                                        ** 2).sum(-1)))
+    np.fill_diagonal(brute, 0)
+    np.testing.assert_allclose(D, brute, atol=1e-12)
+    assert D[1, 3] == pytest.approx(0, abs=1e-7) and euclidean_distances(X)[1, 3] > 0.5

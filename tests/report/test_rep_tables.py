@@ -91,3 +91,27 @@ def test_benchmarks_and_summary(tmp_path):
     assert "Our note." in md and "| dtw | 2 | 13.50 |" in md and "88.89" in md
     assert "_(to be written by the lead)_" in summary_markdown(ms, table1_frame(ms),
                                                                "svm_linear")
+
+
+def test_table1_both_people_protocols_side_by_side():
+    un = _metrics("jd.unordered", "sbu", {"1": 0.9, "2": 1.0})
+    un["people"] = "unordered"
+    un_extra = _metrics("srbp_limb.unordered", "sbu", {"1": 0.7, "2": 0.8})
+    un_extra["people"] = "unordered"
+    ms = [un, _metrics("jd", "sbu", {"1": 0.8, "2": 1.0}), un_extra,
+          _metrics("srbp_limb", "sbu", {"1": 0.6, "2": 0.7})]
+    t = table1_frame(ms)
+    assert list(t["representation"]) == ["jd", "jd.unordered", "srbp_limb",
+                                         "srbp_limb.unordered"]
+    assert list(t["people"]) == ["ordered", "unordered", "ordered", "unordered"]
+    ju = t[t.representation == "jd.unordered"].iloc[0]
+    assert ju["paper_row"] == "JD" and ju["base"] == "jd"
+    assert ju["gap_pct"] == pytest.approx(95.0 - 88.89)
+    md = table1_markdown(t)
+    assert "people unordered" in md and "people in file order" in md
+    row = next(line for line in md.splitlines() if line.startswith("| Joint distance"))
+    assert row.split(" | ")[2:5] == ["90.00", "95.00", "88.89"]
+    extra = next(line for line in md.splitlines() if "| srbp_limb |" in line)
+    assert "65.00" in extra and "75.00" in extra
+    # without unordered rows the table keeps its one-protocol layout
+    assert "people unordered" not in table1_markdown(table1_frame(ms[1:2]))
