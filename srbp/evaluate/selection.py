@@ -24,18 +24,24 @@ from srbp.errors import ConfigError
 SELECTED = "selected_by_inner_cv"
 
 
-def candidates(metrics: Sequence[Mapping[str, Any]]) -> list[tuple[str, str, Mapping]]:
-    """``(evaluation, classifier, block)`` with inner-CV scores, sorted by name (tie order)."""
+def candidates(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | None = None
+               ) -> list[tuple[str, str, Mapping]]:
+    """``(evaluation, classifier, block)`` with inner-CV scores, sorted by name (tie order);
+    only the ``classifiers`` named, when given."""
     out = []
     for m in metrics:
         for clf, block in m["classifiers"].items():
+            if classifiers is not None and clf not in classifiers:
+                continue
             if block.get("inner_cv_mean_accuracy"):
                 out.append((m["representation"], clf, block))
     return sorted(out, key=lambda c: (c[0], c[1]))
 
 
-def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Nested selection over the candidates of ``metrics`` (one dataset).
+def select(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | None = None
+           ) -> dict[str, Any]:
+    """Nested selection over the candidates of ``metrics`` (one dataset), restricted to the
+    ``classifiers`` named when given (a pre-registered candidate set).
 
     Returns a metrics dict in the layout of ``srbp evaluate`` (representation ``selected``, one
     classifier block :data:`SELECTED`) with, per fold, the chosen candidate and its inner score.
@@ -44,9 +50,15 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     datasets = {m["dataset"] for m in metrics}
     if len(datasets) != 1:
         raise ConfigError(f"selection needs the metrics of one dataset, got {sorted(datasets)}")
-    cands = candidates(metrics)
+    cands = candidates(metrics, classifiers)
     if not cands:
         raise ConfigError("no candidate carries inner cross-validation scores")
+    if classifiers is not None:
+        found = {(rep, clf) for rep, clf, _ in cands}
+        missing = [f"{m['representation']}/{c}" for m in metrics for c in classifiers
+                   if (m["representation"], c) not in found]
+        if missing:
+            raise ConfigError(f"candidates without inner-CV scores: {', '.join(missing)}")
     folds = sorted(cands[0][2]["accuracy_per_fold"], key=int)
     acc, n_test, n_correct, choice, score, chosen = {}, {}, {}, {}, {}, {}
     for f in folds:
@@ -90,5 +102,7 @@ def select(metrics: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         },
         "parameters": dict(first.get("parameters") or {}),
         "candidates": [f"{rep}/{clf}" for rep, clf, _ in cands],
+        **({"people": sorted({str(m.get("people") or "ordered") for m in metrics})}
+           if any(m.get("people") for m in metrics) else {}),
         "retrieval": {},
     }

@@ -52,3 +52,22 @@ def test_one_dataset_only() -> None:
     b = {**_metrics("b", {"1": 0.9}, {"1": 0.8}), "dataset": "other"}
     with pytest.raises(ConfigError, match="one dataset"):
         select([a, b])
+
+
+def test_preregistered_classifiers_restrict_the_candidates() -> None:
+    a = _metrics("a.unordered", {"1": 0.9}, {"1": 0.8})
+    b = _metrics("b.unordered", {"1": 0.6}, {"1": 0.7})
+    rbf = dict(a["classifiers"]["svm_linear"])
+    rbf["inner_cv_mean_accuracy"] = {"1": {"1.0": 0.99}}
+    rbf["accuracy_per_fold"] = {"1": 0.2}
+    a["classifiers"]["svm_rbf_dtw"] = rbf
+    for m in (a, b):
+        m["people"] = "unordered"
+    assert select([a, b])["classifiers"][SELECTED]["choice_per_fold"] == {
+        "1": "a.unordered/svm_rbf_dtw"}
+    res = select([a, b], ["svm_linear"])
+    assert res["candidates"] == ["a.unordered/svm_linear", "b.unordered/svm_linear"]
+    assert res["classifiers"][SELECTED]["accuracy_per_fold"] == {"1": 0.9}
+    assert res["people"] == ["unordered"]
+    with pytest.raises(ConfigError, match=r"b\.unordered/svm_rbf_dtw"):
+        select([a, b], ["svm_linear", "svm_rbf_dtw"])
