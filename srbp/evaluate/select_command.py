@@ -25,6 +25,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--metrics", nargs="+", required=True, help="metrics JSONs of one dataset")
     p.add_argument("--out", required=True, help="metrics JSON of the selection to write")
+    p.add_argument("--name", default="selected",
+                   help="representation name of the result (default: selected)")
     p.add_argument("--classifiers", nargs="+", default=None,
                    help="only these classifiers' results are candidates (default: every "
                         "classifier with inner-CV scores); each must be in every metrics file")
@@ -40,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         m = json.loads(Path(path).read_text())
         m["_path"] = str(path)
         metrics.append(m)
-    result = select(metrics, args.classifiers)
+    result = select(metrics, args.classifiers, args.name)
     result["metrics_files"] = [str(p) for p in args.metrics]
     write_json_atomic(result, args.out)
     block = result["classifiers"][SELECTED]

@@ -38,10 +38,12 @@ def candidates(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] 
     return sorted(out, key=lambda c: (c[0], c[1]))
 
 
-def select(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | None = None
-           ) -> dict[str, Any]:
+def select(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | None = None,
+           name: str = "selected") -> dict[str, Any]:
     """Nested selection over the candidates of ``metrics`` (one dataset), restricted to the
-    ``classifiers`` named when given (a pre-registered candidate set).
+    ``classifiers`` named when given (a pre-registered candidate set); ``name`` is the
+    representation name of the result. With every candidate's people unordered, the result
+    says so (``"people": "unordered"``, as the evaluations' metrics do).
 
     Returns a metrics dict in the layout of ``srbp evaluate`` (representation ``selected``, one
     classifier block :data:`SELECTED`) with, per fold, the chosen candidate and its inner score.
@@ -81,7 +83,7 @@ def select(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | No
     values = np.array([acc[f] for f in folds])
     first = metrics[0]
     return {
-        "representation": "selected",
+        "representation": name,
         "dataset": next(iter(datasets)),
         "n_sequences": first.get("n_sequences"),
         "n_tested": sum(n_test.values()),
@@ -102,7 +104,7 @@ def select(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | No
         },
         "parameters": dict(first.get("parameters") or {}),
         "candidates": [f"{rep}/{clf}" for rep, clf, _ in cands],
-        **({"people": sorted({str(m.get("people") or "ordered") for m in metrics})}
-           if any(m.get("people") for m in metrics) else {}),
+        **({"people": "unordered"} if all(m.get("people") == "unordered" for m in metrics)
+           else {}),
         "retrieval": {},
     }

@@ -68,6 +68,8 @@ def test_preregistered_classifiers_restrict_the_candidates() -> None:
     res = select([a, b], ["svm_linear"])
     assert res["candidates"] == ["a.unordered/svm_linear", "b.unordered/svm_linear"]
     assert res["classifiers"][SELECTED]["accuracy_per_fold"] == {"1": 0.9}
-    assert res["people"] == ["unordered"]
+    assert res["people"] == "unordered" and res["representation"] == "selected"
+    assert select([a, b], name="pre")["representation"] == "pre"
+    assert "people" not in select([a, _metrics("c", {"1": 0.5}, {"1": 0.5})])
     with pytest.raises(ConfigError, match=r"b\.unordered/svm_rbf_dtw"):
         select([a, b], ["svm_linear", "svm_rbf_dtw"])
