@@ -113,11 +113,17 @@ sweeps:
   # sampling resolution of SRBP limb (metres), evaluated as the paper's representation
   # (RP + SRBP limb at that step): Figure 2
   step: [0.03, 0.05, 0.07, 0.09, 0.11, 0.13, 0.15]
+  # the representation evaluated at each step (Figure 2's series) and its feature set whose
+  # step varies; a point equal to a configured feature set or representation reuses it
+  step_representation: srbp_paper
+  step_feature_set: srbp_limb
   # fixed SVM C values (instead of the inner-CV choice), for the main representations
   C: [0.1, 1, 10]
   # Sakoe-Chiba DTW windows (frames), for the main representations
   window: [3, 6]
 
-# Report: which dataset's sequences Figure 3 shows (null = sbu when configured, else synthetic)
+# Report: which dataset's sequences Figure 3 shows (null = the first real dataset in use, e.g.
+# sbu when configured, else synthetic) and the representations it draws
 report:
   figure3_dataset: null
+  figure3_representations: [jd, srbp_body, srbp_limb]

@@ -1,21 +1,66 @@
-"""Datasets by kind: how to list a dataset's capture groups, read one group, and give its folds.
+"""The registry of dataset kinds, and one configured dataset (:class:`DatasetSpec`).
 
-A dataset entry of the configuration (``datasets.<name>``) names its ``kind``:
+A dataset entry of the configuration (``datasets.<name>``) names its ``kind`` (default: the
+dataset's name when that is a kind):
 
 ``sbu``
-    an SBU Kinect Interaction release folder (``root``), clean or noisy; groups are set folders.
+    an SBU Kinect Interaction release folder (``root``), clean or noisy; groups are set folders
+    (:mod:`srbp.datasets.sbu`).
 ``synthetic``
-    the embedded procedural generator (:mod:`srbp.datasets.synthetic`); groups are its sets.
+    the embedded procedural generator; groups are its sets (:mod:`srbp.datasets.synthetic`).
+
+**Adding a kind**: write one module that defines a :class:`~srbp.datasets.kind.DatasetKind`
+subclass and an instance ``KIND`` (its settings' schema, layout settings, source files, and how
+it lists and reads its groups; see :mod:`srbp.datasets.kind`), then add one entry to
+:data:`KINDS` below. Nothing under ``workflow/`` changes: the study plan (:mod:`srbp.study`)
+validates the entries, lists the groups and keys the ingest jobs through the kind.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any
 
+from srbp.datasets.kind import DatasetKind
 from srbp.errors import ConfigError
 from srbp.frames import Capture
+
+#: kind name -> the module that defines its ``KIND`` (imported on first use)
+KINDS: dict[str, str] = {
+    "sbu": "srbp.datasets.sbu",
+    "synthetic": "srbp.datasets.synthetic",
+}
+
+
+@cache
+def kind_of(name: str) -> DatasetKind:
+    """The registered kind ``name``; :class:`ConfigError` for an unknown one."""
+    if name not in KINDS:
+        raise ConfigError(f"unknown dataset kind {name!r} (known: {', '.join(KINDS)})")
+    kind = importlib.import_module(KINDS[name]).KIND
+    if kind.name != name:
+        raise ConfigError(f"{KINDS[name]}.KIND is kind {kind.name!r}, registered as {name!r}")
+    return kind
+
+
+def check_entry(name: str, entry: dict[str, Any], kind: DatasetKind) -> None:
+    """Validate one ``datasets.<name>`` entry against its kind's schema (one-line error)."""
+    import jsonschema
+
+    schema = kind.schema()
+    unknown = sorted(set(entry) - set(schema["properties"]))
+    if unknown:
+        raise ConfigError(
+            f"datasets.{name}: unknown setting(s) {', '.join(unknown)} for kind {kind.name!r} "
+            f"(known: {', '.join(schema['properties'])})")
+    validator = jsonschema.Draft202012Validator(schema)
+    error = next(iter(sorted(validator.iter_errors(entry), key=lambda e: list(e.path))), None)
+    if error is not None:
+        where = ".".join(str(p) for p in error.path)
+        raise ConfigError(f"datasets.{name}{'.' + where if where else ''}: {error.message}")
 
 
 @dataclass(frozen=True)
@@ -33,65 +78,42 @@ class DatasetSpec:
 
     @classmethod
     def from_dict(cls, name: str, entry: dict[str, Any]) -> DatasetSpec:
+        """Parse and validate a config entry (:class:`ConfigError` naming the key)."""
         entry = dict(entry)
-        kind = entry.pop("kind", name if name in ("sbu", "synthetic") else None)
-        if kind not in ("sbu", "synthetic"):
-            raise ConfigError(f"dataset {name!r}: unknown kind {kind!r} (sbu or synthetic)")
+        kind_name = entry.get("kind", name if name in KINDS else None)
+        if kind_name not in KINDS:
+            raise ConfigError(f"datasets.{name}: unknown kind {kind_name!r} "
+                              f"({' or '.join(KINDS)}; set `kind:`)")
+        check_entry(name, entry, kind_of(kind_name))
+        entry.pop("kind", None)
         folds = {str(k): int(v) for k, v in (entry.pop("folds", None) or {}).items()}
         entry.pop("enabled", None)
-        return cls(name=name, kind=kind, options=entry, folds=folds)
+        return cls(name=name, kind=kind_name, options=entry, folds=folds)
 
-    # ------------------------------------------------------------------ groups
+    @property
+    def kind_impl(self) -> DatasetKind:
+        return kind_of(self.kind)
+
     def groups(self) -> list[str]:
         """Capture groups, sorted."""
-        if self.kind == "sbu":
-            from srbp.datasets import sbu
-
-            return sbu.list_groups(self.root)
-        from srbp.datasets import synthetic
-
-        return synthetic.groups(self.synthetic_config)
+        return self.kind_impl.groups(self)
 
     def group_inputs(self, group: str) -> list[Path]:
         """Source files of a group (the inputs of its ingest job); empty for generated data."""
-        if self.kind == "sbu":
-            from srbp.datasets import sbu
-
-            return sbu.group_files(self.root / group)
-        return []
+        return self.kind_impl.group_inputs(self, group)
 
     def read_group(self, group: str) -> list[Capture]:
         """All captures of one group."""
-        if self.kind == "sbu":
-            from srbp.datasets import sbu
-
-            return sbu.read_group(self.root / group, dataset=self.name)
-        from srbp.datasets import synthetic
-
-        return synthetic.generate_group(group, self.synthetic_config)
+        return self.kind_impl.read_group(self, group)
 
     def fold_map(self) -> dict[str, int]:
         """Group -> fold; the dataset's own split, updated by the configured ``folds``."""
-        if self.kind == "sbu":
-            from srbp.datasets import sbu
+        return {**self.kind_impl.folds(self), **self.folds}
 
-            base = sbu.fold_of_set()
-        else:
-            from srbp.datasets import synthetic
-
-            base = synthetic.folds(self.synthetic_config)
-        return {**base, **self.folds}
-
-    # ------------------------------------------------------------------ kind settings
     @property
     def root(self) -> Path:
+        """The ``root`` setting (kinds that read a folder); :class:`ConfigError` when unset."""
         root = self.options.get("root")
         if not root:
             raise ConfigError(f"dataset {self.name!r}: 'root' is not set")
         return Path(root).expanduser()
-
-    @property
-    def synthetic_config(self):
-        from srbp.datasets.synthetic import SyntheticConfig
-
-        return SyntheticConfig.from_dict(self.options)

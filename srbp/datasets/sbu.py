@@ -22,12 +22,17 @@ import math
 import re
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from srbp.datasets.classes import SBU_CLASSES
+from srbp.datasets.kind import DatasetKind
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
+
+if TYPE_CHECKING:
+    from srbp.datasets.registry import DatasetSpec
 
 log = logging.getLogger(__name__)
 
@@ -231,3 +236,40 @@ def list_groups(root: str | Path) -> list[str]:
     if not root.is_dir():
         raise ConfigError(f"{root}: SBU release folder does not exist")
     return sorted(p.name for p in root.iterdir() if p.is_dir() and SET_PATTERN.match(p.name))
+
+
+# ---------------------------------------------------------------------- the dataset kind
+class SBUKind(DatasetKind):
+    """Kind ``sbu``: a release folder ``root`` whose set folders are the capture groups."""
+
+    name = "sbu"
+    description = "an SBU Kinect Interaction release folder (clean or noisy); groups = sets"
+    settings: ClassVar[dict[str, Any]] = {
+        "root": {"type": ["string", "null"],
+                 "description": "release folder, the one holding s01s02/ ... (used when it "
+                                "exists)"},
+    }
+    sources = ("datasets/sbu.py",)
+
+    def unavailable(self, spec: DatasetSpec) -> str | None:
+        root = spec.options.get("root")
+        if root and Path(root).expanduser().is_dir():
+            return None
+        why = f"folder {root!r} does not exist" if root else f"datasets.{spec.name}.root is not set"
+        return (f"{why}. To add it, download the SBU Kinect Interaction release and set "
+                f"datasets.{spec.name}.root in config/config.yaml (see README).")
+
+    def groups(self, spec: DatasetSpec) -> list[str]:
+        return list_groups(spec.root)
+
+    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+        return group_files(spec.root / group)
+
+    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+        return read_group(spec.root / group, dataset=spec.name)
+
+    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+        return fold_of_set()
+
+
+KIND = SBUKind()

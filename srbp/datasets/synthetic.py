@@ -31,17 +31,21 @@ from dataclasses import dataclass, fields
 from functools import cache
 from itertools import islice
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from srbp.datasets import sbu
 from srbp.datasets import synthetic_motion as sm
 from srbp.datasets.classes import SBU_CLASSES
+from srbp.datasets.kind import DatasetKind
 from srbp.errors import ConfigError
 from srbp.frames import Capture
 from srbp.topology import Topology
 from srbp.topology import load as load_topology
+
+if TYPE_CHECKING:
+    from srbp.datasets.registry import DatasetSpec
 
 DATASET = "synthetic"
 N_FOLDS = 5
@@ -410,3 +414,41 @@ def generate_group(group: str, cfg: SyntheticConfig) -> list[Capture]:
             )
         )
     return captures
+
+
+# ---------------------------------------------------------------------- the dataset kind
+class SyntheticKind(DatasetKind):
+    """Kind ``synthetic``: the embedded generator; its sets are the capture groups."""
+
+    name = "synthetic"
+    description = "the embedded procedural two-person dataset (no download)"
+    settings: ClassVar[dict[str, Any]] = {
+        "seed": {"type": "integer", "description": "base of every random draw"},
+        "n_participants": {"type": "integer", "minimum": 2,
+                           "description": "participants p01, p02, ..."},
+        "n_sets": {"type": ["integer", "null"], "minimum": 1,
+                   "description": "sets (ordered participant pairs); null = SBU-like"},
+        "sequences_per_class": {"type": "integer", "minimum": 1,
+                                "description": "repeats of each class per set"},
+        "noise_m": {"type": "number", "minimum": 0,
+                    "description": "joint noise (standard deviation per coordinate), metres"},
+        "fps": {"type": "number", "exclusiveMinimum": 0, "description": "frame rate"},
+        "min_frames": {"type": "integer", "minimum": 2, "description": "shortest sequence"},
+        "max_frames": {"type": "integer", "minimum": 2, "description": "longest sequence"},
+    }
+    #: which sets exist (a set's content depends only on the seed and its own name)
+    layout_settings = ("n_sets", "n_participants")
+    sources = ("datasets/synthetic*.py", "datasets/sbu.py")
+    embedded = True
+
+    def groups(self, spec: DatasetSpec) -> list[str]:
+        return groups(SyntheticConfig.from_dict(spec.options))
+
+    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+        return generate_group(group, SyntheticConfig.from_dict(spec.options))
+
+    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+        return folds(SyntheticConfig.from_dict(spec.options))
+
+
+KIND = SyntheticKind()

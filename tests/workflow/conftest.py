@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -25,12 +26,16 @@ class Workflow:
         (self.workdir / "config" / "config.yaml").write_text(yaml.safe_dump(cfg))
         return cfg
 
-    def run(self, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-        snakemake = shutil.which("snakemake")
+    def run(self, *args: str, check: bool = True, env: dict[str, str] | None = None,
+            snakemake: str | None = None) -> subprocess.CompletedProcess:
+        """``snakemake ARGS`` on the repo's Snakefile in the scratch folder (``env``: its
+        environment; ``snakemake``: the executable, default the test interpreter's)."""
+        beside = Path(sys.executable).parent / "snakemake"
+        snakemake = snakemake or (str(beside) if beside.exists() else shutil.which("snakemake"))
         assert snakemake, "snakemake is not on PATH"
         cmd = [snakemake, "-s", str(REPO / "Snakefile"), "--directory", str(self.workdir),
                "--cores", "2", *args]
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if check and res.returncode != 0:
             raise AssertionError(f"snakemake failed ({res.returncode}):\n{res.stderr[-6000:]}")
         return res
@@ -49,6 +54,16 @@ class Workflow:
                 in_table = False
             if in_table and len(parts) == 2 and parts[1].isdigit() and parts[0] != "total":
                 counts[parts[0]] = int(parts[1])
+        return counts
+
+    @staticmethod
+    def job_counts(log: str) -> dict[str, int]:
+        """Rule name -> jobs a real run executed, from its log (``rule NAME:`` lines)."""
+        counts: dict[str, int] = {}
+        for line in log.splitlines():
+            parts = line.split()
+            if len(parts) == 2 and parts[0] in ("rule", "localrule") and parts[1].endswith(":"):
+                counts[parts[1][:-1]] = counts.get(parts[1][:-1], 0) + 1
         return counts
 
     def path(self, rel: str) -> Path:

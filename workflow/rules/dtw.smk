@@ -8,13 +8,13 @@ rule dtw:
     output:
         directory(f"{RESULTS}/dtw/{{dataset}}/{{matrix}}"),
     params:
-        features=dtw_feature_args,
-        options=dtw_options,
-        tile=config["dtw"]["tile_size"],
+        features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
+        options=lambda wc: PLAN.dtw_options(wc.matrix),
+        tile=PLAN.dtw_tile_size,
         cache=lambda wc: f"{RESULTS}/cache/dtw/{wc.dataset}/{wc.matrix}",
-        scheduler=scheduler_arg(),
-        code=DTW_CODE,
-    threads: config["threads"]
+        scheduler=PLAN.scheduler_arg(),
+        code=PLAN.code.dtw,
+    threads: PLAN.threads
     log:
         f"{RESULTS}/logs/dtw/{{dataset}}/{{matrix}}.log",
     benchmark:
@@ -22,9 +22,9 @@ rule dtw:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp dtw {params.features} {params.options} --out {output} "
-        "--cache {params.cache} --tile-size {params.tile} "
-        "--threads {threads} {params.scheduler} > {log} 2>&1"
+        "srbp dtw {params.features} {params.options} --out {output:q} "
+        "--cache {params.cache:q} --tile-size {params.tile} "
+        "--threads {threads} {params.scheduler} > {log:q} 2>&1"
 
 
 rule dtw_folds:
@@ -36,12 +36,12 @@ rule dtw_folds:
     output:
         directory(f"{RESULTS}/dtw_folds/{{dataset}}/{{matrix}}"),
     params:
-        features=dtw_feature_args,
-        options=dtw_options,
-        tile=config["dtw"]["tile_size"],
-        scheduler=scheduler_arg(),
-        code=DTW_CODE,
-    threads: config["threads"]
+        features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
+        options=lambda wc: PLAN.dtw_options(wc.matrix),
+        tile=PLAN.dtw_tile_size,
+        scheduler=PLAN.scheduler_arg(),
+        code=PLAN.code.dtw,
+    threads: PLAN.threads
     log:
         f"{RESULTS}/logs/dtw_folds/{{dataset}}/{{matrix}}.log",
     benchmark:
@@ -49,6 +49,6 @@ rule dtw_folds:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp dtw-folds --index {input.index} {params.features} {params.options} "
-        "--out {output} --tile-size {params.tile} --threads {threads} {params.scheduler} "
-        "> {log} 2>&1"
+        "srbp dtw-folds --index {input.index:q} {params.features} {params.options} "
+        "--out {output:q} --tile-size {params.tile} --threads {threads} {params.scheduler} "
+        "> {log:q} 2>&1"

@@ -2,9 +2,8 @@
 # evaluate); the C and window sweeps run one job per (dataset, sweep point) over every main
 # representation (evaluate_sweep); the other evaluations run in two jobs per dataset, one for
 # the representations and one for the combinations (evaluate_representations,
-# evaluate_combinations). Each job is one
-# `srbp evaluate` process: its ~1 s start-up (scikit-learn) outweighs an evaluation's work on
-# small datasets.
+# evaluate_combinations). Each job is one `srbp evaluate` process: its ~1 s start-up
+# (scikit-learn) outweighs an evaluation's work on small datasets.
 
 
 rule evaluate:
@@ -16,9 +15,9 @@ rule evaluate:
         metrics=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/metrics.json",
         predictions=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/predictions.parquet",
     params:
-        matrices=eval_matrix_args,
-        options=eval_options,
-        code=EVAL_CODE,
+        matrices=lambda wc: PLAN.eval_matrix_args(wc.dataset, wc.evaluation),
+        options=lambda wc: PLAN.evaluate_options(wc.evaluation),
+        code=PLAN.code.evaluate,
     log:
         f"{RESULTS}/logs/evaluate/{{dataset}}/{{evaluation}}.log",
     benchmark:
@@ -26,28 +25,29 @@ rule evaluate:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp evaluate --index {input.index} {params.matrices} "
+        "srbp evaluate --index {input.index:q} {params.matrices} "
         "--name {wildcards.evaluation} {params.options} "
-        "--out-predictions {output.predictions} --out-metrics {output.metrics} > {log} 2>&1"
+        "--out-predictions {output.predictions:q} --out-metrics {output.metrics:q} "
+        "> {log:q} 2>&1"
 
 
 # Every representation but the step sweep's own points (rule evaluate_representations), and
 # every combination (evaluate_combinations): one process each, C and the RBF width chosen by
 # inner CV.
-for _batch in BATCHES:
+for _batch in PLAN.batches:
 
     rule:
         name:
             f"evaluate_{_batch}"
         input:
-            unpack(lambda wc, b=_batch: many_inputs(wc.dataset, BATCHES[b])),
+            unpack(lambda wc, b=_batch: PLAN.many_inputs(wc.dataset, PLAN.batches[b])),
         output:
             metrics=batch_outputs(_batch, "metrics"),
             predictions=batch_outputs(_batch, "predictions"),
         params:
-            many=lambda wc, b=_batch: many_json(wc.dataset, BATCHES[b]),
-            options=_options({}),
-            code=EVAL_CODE,
+            many=lambda wc, b=_batch: PLAN.many_json(wc.dataset, PLAN.batches[b]),
+            options=PLAN.evaluate_options(),
+            code=PLAN.code.evaluate,
         log:
             f"{RESULTS}/logs/evaluate_{_batch}/{{dataset}}.log",
         benchmark:
@@ -55,8 +55,8 @@ for _batch in BATCHES:
         conda:
             "../envs/srbp.yaml"
         shell:
-            "srbp evaluate --index {input.index} --many {params.many} {params.options} "
-            "> {log} 2>&1"
+            "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
+            "> {log:q} 2>&1"
 
 
 rule evaluate_sweep:
@@ -70,9 +70,9 @@ rule evaluate_sweep:
         metrics=sweep_outputs("metrics"),
         predictions=sweep_outputs("predictions"),
     params:
-        many=sweep_many,
-        options=sweep_options,
-        code=EVAL_CODE,
+        many=lambda wc: PLAN.many_json(wc.dataset, PLAN.sweep_points[wc.point]),
+        options=lambda wc: PLAN.evaluate_options(PLAN.sweep_points[wc.point][0]),
+        code=PLAN.code.evaluate,
     log:
         f"{RESULTS}/logs/evaluate_sweep/{{dataset}}/{{point}}.log",
     benchmark:
@@ -80,28 +80,28 @@ rule evaluate_sweep:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp evaluate --index {input.index} --many {params.many} {params.options} "
-        "> {log} 2>&1"
+        "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
+        "> {log:q} 2>&1"
 
 
 rule select:
     # Nested model selection: per outer fold, the evaluation and classifier with the best
     # inner-CV score on the training folds; its accuracy on that fold is the selection's.
     input:
-        lambda wc: [eval_file(wc.dataset, e, "metrics") for e in SELECTION_CANDIDATES],
+        lambda wc: [eval_file(wc.dataset, e, "metrics") for e in PLAN.selection_candidates],
     output:
         f"{RESULTS}/eval/{{dataset}}/selected.json",
     params:
-        code=EVAL_CODE,
+        code=PLAN.code.evaluate,
     log:
         f"{RESULTS}/logs/select/{{dataset}}.log",
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp select --metrics {input} --out {output} > {log} 2>&1"
+        "srbp select --metrics {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule eval_all:
     # Target: every evaluation of every dataset (without the report).
     input:
-        [eval_file(d, e, "metrics") for d in DATASETS for e in EVALUATIONS],
+        [eval_file(d, e, "metrics") for d in PLAN.datasets for e in PLAN.evaluations],

@@ -7,16 +7,16 @@
 
 rule features:
     input:
-        lambda wc: frames_files(wc.dataset),
+        frames_files,
     output:
         directory(f"{RESULTS}/features/{{dataset}}/{{fset}}"),
     params:
-        spec=lambda wc: json.dumps(FEATURES[wc.fset], sort_keys=True),
-        outs=lambda wc, output: [f"{output[0]}/{g}.parquet" for g in GROUPS[wc.dataset]],
+        spec=lambda wc: PLAN.feature_spec_json(wc.fset),
+        outs=lambda wc, output: PLAN.feature_outputs(wc.dataset, output[0]),
         cache=lambda wc: f"{RESULTS}/cache/features/{wc.dataset}/{wc.fset}",
-        code=lambda wc: FEATURE_CODE[FEATURES[wc.fset]["kind"]],
-        scheduler=scheduler_arg(),
-    threads: config["threads"]
+        code=lambda wc: PLAN.feature_code(wc.fset),
+        scheduler=PLAN.scheduler_arg(),
+    threads: PLAN.threads
     log:
         f"{RESULTS}/logs/features/{{dataset}}/{{fset}}.log",
     benchmark:
@@ -24,6 +24,6 @@ rule features:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp features --frames {input} --out {params.outs} --name {wildcards.fset} "
-        "--spec {params.spec:q} --cache {params.cache} --cache-key {params.code} "
-        "--threads {threads} {params.scheduler} > {log} 2>&1"
+        "srbp features --frames {input:q} --out {params.outs:q} --name {wildcards.fset} "
+        "--spec {params.spec:q} --cache {params.cache:q} --cache-key {params.code} "
+        "--threads {threads} {params.scheduler} > {log:q} 2>&1"

@@ -3,12 +3,12 @@
 
 rule ingest:
     input:
-        lambda wc: DATASETS[wc.dataset].group_inputs(wc.group),
+        group_inputs,
     output:
         f"{RESULTS}/frames/{{dataset}}/{{group}}.parquet",
     params:
-        spec=ingest_spec_json,
-        code=ingest_code,
+        spec=lambda wc: PLAN.ingest_spec_json(wc.dataset),
+        code=lambda wc: PLAN.ingest_code(wc.dataset),
     log:
         f"{RESULTS}/logs/ingest/{{dataset}}/{{group}}.log",
     benchmark:
@@ -17,27 +17,27 @@ rule ingest:
         "../envs/srbp.yaml"
     shell:
         "srbp ingest --dataset {wildcards.dataset} --spec {params.spec:q} "
-        "--group {wildcards.group} --out {output} > {log} 2>&1"
+        "--group {wildcards.group} --out {output:q} > {log:q} 2>&1"
 
 
 rule index:
     input:
-        lambda wc: frames_files(wc.dataset),
+        frames_files,
     output:
         f"{RESULTS}/index/{{dataset}}.parquet",
     params:
-        spec=dataset_spec_json,
-        code=ingest_code,
+        spec=lambda wc: PLAN.dataset_spec_json(wc.dataset),
+        code=lambda wc: PLAN.ingest_code(wc.dataset),
     log:
         f"{RESULTS}/logs/index/{{dataset}}.log",
     conda:
         "../envs/srbp.yaml"
     shell:
         "srbp index --dataset {wildcards.dataset} --spec {params.spec:q} "
-        "--frames {input} --out {output} > {log} 2>&1"
+        "--frames {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule ingest_all:
     # Target: every dataset's frames and index (the ingest stage alone).
     input:
-        [f"{RESULTS}/index/{name}.parquet" for name in DATASETS],
+        [PLAN.index_file(name) for name in PLAN.datasets],

@@ -4,24 +4,24 @@
 rule figure3:
     # Figure 3 needs features and matrices only: drawn while the evaluations run.
     input:
-        unpack(figure3_inputs),
+        **PLAN.figure3_inputs(),
     output:
-        ratios=FIGURE3_RATIOS,
+        ratios=PLAN.figure3_ratios,
         table=f"{RESULTS}/report/figure3_ratios.csv",
         **{
-            f"figure3_{kind}_{rep}": report(
+            f"figure3_{kind}_{rep}": report_figure(
                 f"{RESULTS}/report/figure3_{kind}_{rep}.png",
-                caption="../report/figure3.rst",
-                category="Figure 3",
+                "figure3",
+                "Figure 3",
                 subcategory=kind,
             )
             for kind in ("pose", "sequence")
-            for rep in FIGURE3_REPS
+            for rep in PLAN.figure3.representations
         },
     params:
-        figure3=figure3_args,
+        figure3=PLAN.figure3_args(),
         out=lambda wc, output: os.path.dirname(output.ratios),
-        code=REPORT_CODE,
+        code=PLAN.code.report,
     log:
         f"{RESULTS}/logs/figure3/figure3.log",
     benchmark:
@@ -29,49 +29,46 @@ rule figure3:
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp figure3 {params.figure3} --out {params.out} > {log} 2>&1"
+        "srbp figure3 {params.figure3} --out {params.out:q} > {log:q} 2>&1"
 
 
 rule report:
     input:
-        **report_inputs(),
-        notes=str(REPO / "workflow" / "report" / "notes.md"),
+        **PLAN.report_inputs(),
+        notes=NOTES,
     output:
-        summary=report(
-            f"{RESULTS}/report/summary.md",
-            caption="../report/summary.rst",
-            category="Summary",
-        ),
-        table=report(
-            f"{RESULTS}/report/table1.csv",
-            caption="../report/table1.rst",
-            category="Table 1",
-        ),
-        figure2=report(
-            f"{RESULTS}/report/figure2_accuracy_vs_step.png",
-            caption="../report/figure2.rst",
-            category="Figure 2",
+        summary=report_figure(f"{RESULTS}/report/summary.md", "summary", "Summary"),
+        table=report_figure(f"{RESULTS}/report/table1.csv", "table1", "Table 1"),
+        # Figure 2 exists only when the step sweep has points
+        **(
+            {
+                "figure2": report_figure(
+                    f"{RESULTS}/report/figure2_accuracy_vs_step.png", "figure2", "Figure 2"
+                )
+            }
+            if PLAN.step_sweep
+            else {}
         ),
         **{
-            f"confusion_{d}_{e}": report(
+            f"confusion_{d}_{e}": report_figure(
                 f"{RESULTS}/report/confusion_{d}_{e}.png",
-                caption="../report/confusion.rst",
-                category="Confusion matrices",
+                "confusion",
+                "Confusion matrices",
                 subcategory=d,
             )
-            for d in DATASETS
-            for e in config["evaluation"]["main"]
+            for d in PLAN.datasets
+            for e in PLAN.evaluation["main"]
         },
     params:
         benchmarks=f"{RESULTS}/benchmarks",
         out=lambda wc, output: os.path.dirname(output.summary),
-        code=REPORT_CODE,
+        code=PLAN.code.report,
     log:
         f"{RESULTS}/logs/report/report.log",
     conda:
         "../envs/srbp.yaml"
     shell:
-        "srbp report --metrics {input.metrics} --predictions {input.predictions} "
-        "--sweep-metrics {input.sweep} --param-sweep-metrics {input.param_sweep} "
-        "--figure3-ratios {input.figure3} --benchmarks {params.benchmarks} "
-        "--notes {input.notes} --out {params.out} > {log} 2>&1"
+        "srbp report --metrics {input.metrics:q} --predictions {input.predictions:q} "
+        "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
+        "--figure3-ratios {input.figure3:q} --benchmarks {params.benchmarks:q} "
+        "--notes {input.notes:q} --out {params.out:q} > {log:q} 2>&1"

@@ -17,50 +17,14 @@ properties:
     description: address of a distributed scheduler; null = local scheduler per job
   datasets:
     type: object
-    description: dataset name -> settings
+    description: >-
+      dataset name -> settings; the settings of each kind (sbu, synthetic, ...) are declared
+      by the kind itself (srbp.datasets.registry) and checked when the study plan is built
+    minProperties: 1
+    propertyNames:
+      pattern: "^[A-Za-z0-9_]+$"
     additionalProperties:
-      type: object
-      properties:
-        kind:
-          type: string
-          enum: [sbu, synthetic]
-        enabled:
-          type: boolean
-          default: true
-        root:
-          type: [string, "null"]
-          description: release folder (kind sbu)
-        seed:
-          type: integer
-        n_participants:
-          type: integer
-          minimum: 2
-        n_sets:
-          type: [integer, "null"]
-          minimum: 1
-        sequences_per_class:
-          type: integer
-          minimum: 1
-        noise_m:
-          type: number
-          minimum: 0
-          description: joint noise (standard deviation per coordinate), metres
-        fps:
-          type: number
-          exclusiveMinimum: 0
-        min_frames:
-          type: integer
-          minimum: 2
-        max_frames:
-          type: integer
-          minimum: 2
-        folds:
-          type: object
-          description: group -> fold, overriding or extending the dataset's own split
-          additionalProperties:
-            type: integer
-            minimum: 1
-      additionalProperties: false
+      type: [object, "null"]
   features:
     type: object
     description: feature-set name -> definition
@@ -203,6 +167,16 @@ properties:
           type: integer
           minimum: 1
         default: []
+      step_representation:
+        type: string
+        description: >-
+          the representation evaluated at each step (Figure 2's series); default in
+          srbp.study.DEFAULTS
+      step_feature_set:
+        type: string
+        description: >-
+          the feature set of step_representation whose step varies (kind srbp); default in
+          srbp.study.DEFAULTS
     additionalProperties: false
   report:
     type: object
@@ -211,5 +185,15 @@ properties:
       figure3_dataset:
         type: [string, "null"]
         default: null
+        description: dataset whose sequences Figure 3 shows; null = the first real one
+      figure3_representations:
+        type: [array, "null"]
+        default: null
+        description: >-
+          representations drawn in Figure 3; null = the configured ones of the defaults in
+          srbp.study.DEFAULTS
+        items:
+          type: string
     additionalProperties: false
+additionalProperties: false
 required: [datasets, features, representations, evaluation]

@@ -1,0 +1,89 @@
+"""What a dataset kind declares: its settings, its capture groups, and the code that reads them.
+
+A *kind* is a capture format or generator (``sbu``, ``synthetic``). Each kind is one module that
+defines a subclass of :class:`DatasetKind` and an instance ``KIND``; the registry
+(:mod:`srbp.datasets.registry`) maps the kind's name to that module. Everything the study
+plan (:mod:`srbp.study`) and the workflow need to know about a kind is declared here, in one
+place:
+
+``settings``
+    the JSON-schema ``properties`` of the kind's own settings of a ``datasets.<name>`` entry
+    (the common ones, ``kind``, ``enabled`` and ``folds``, are :data:`COMMON_SETTINGS`); an
+    entry with another key, or a value of the wrong type, is a one-line ``ConfigError``.
+``layout_settings``
+    the settings that decide *which* groups exist or their folds, not what a group holds;
+    every other setting (and ``kind``) is passed to the group's ingest job, so changing it
+    reruns every group's ingest, and changing a layout setting reruns only the index.
+``sources``
+    the package files (globs relative to ``srbp/``) that read or generate its frames: their
+    digest keys its ingest jobs, so an edit there reruns the ingest of this kind only.
+``groups`` / ``group_inputs`` / ``read_group`` / ``folds``
+    list the groups (sorted), the source files of one group (its ingest job's inputs; empty
+    for generated data), read one group into :class:`~srbp.frames.Capture` objects, and give
+    the dataset's own group -> fold split.
+``unavailable``
+    ``None`` when the dataset can be used, else the reason it is skipped (e.g. its folder does
+    not exist); a skipped dataset is logged, not an error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+if TYPE_CHECKING:
+    from srbp.datasets.registry import DatasetSpec
+    from srbp.frames import Capture
+
+#: settings every kind takes (JSON-schema ``properties``)
+COMMON_SETTINGS: Mapping[str, Any] = {
+    "kind": {"type": "string", "description": "dataset kind (default: the dataset's name)"},
+    "enabled": {"type": "boolean", "default": True,
+                "description": "false = leave the dataset out of the run"},
+    "folds": {
+        "type": "object",
+        "description": "group -> fold, overriding or extending the dataset's own split",
+        "additionalProperties": {"type": "integer", "minimum": 1},
+    },
+}
+#: common settings that never decide a group's content
+COMMON_LAYOUT_SETTINGS = ("enabled", "folds")
+
+
+class DatasetKind:
+    """Base class of a dataset kind; subclasses set the class attributes and the methods."""
+
+    name: ClassVar[str]
+    description: ClassVar[str]
+    settings: ClassVar[Mapping[str, Any]]
+    layout_settings: ClassVar[tuple[str, ...]] = ()
+    sources: ClassVar[tuple[str, ...]]
+    #: data generated inside the package (no download): a run with only such datasets says so
+    embedded: ClassVar[bool] = False
+
+    def schema(self) -> dict[str, Any]:
+        """JSON schema of one ``datasets.<name>`` entry of this kind (common + own settings)."""
+        return {"type": "object", "properties": {**COMMON_SETTINGS, **self.settings},
+                "additionalProperties": False}
+
+    def group_content(self, entry: Mapping[str, Any]) -> dict[str, Any]:
+        """The settings of ``entry`` that decide a group's content (the ingest job's spec)."""
+        skip = set(COMMON_LAYOUT_SETTINGS) | set(self.layout_settings)
+        return {k: v for k, v in entry.items() if k not in skip}
+
+    def unavailable(self, spec: DatasetSpec) -> str | None:
+        """Why the dataset cannot be used in this run (it is then skipped), or ``None``."""
+        return None
+
+    def groups(self, spec: DatasetSpec) -> list[str]:
+        raise NotImplementedError
+
+    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+        return []
+
+    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+        raise NotImplementedError
+
+    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+        return {}

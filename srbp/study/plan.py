@@ -1,0 +1,584 @@
+"""The study plan: what the workflow computes, derived from the validated configuration.
+
+:func:`build_plan` turns the configuration (``config/config.yaml`` after schema validation) into
+one immutable :class:`Plan`; the workflow (``workflow/rules/*.smk``) only maps the plan to rules.
+See :mod:`srbp.study` for the overview and how to extend it.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from srbp.datasets.registry import DatasetSpec, kind_of
+from srbp.errors import ConfigError
+from srbp.study import digests
+
+#: defaults of the configuration keys that name parts of the study (the config may override)
+DEFAULTS: Mapping[str, Any] = MappingProxyType({
+    # the step sweep varies `step` of this feature set inside this representation; the
+    # representation's name is also Figure 2's series
+    "step_representation": "srbp_paper",
+    "step_feature_set": "srbp_limb",
+    # Figure 3's representations, those of them that are configured (an explicit list must
+    # name configured representations)
+    "figure3_representations": ("jd", "srbp_body", "srbp_limb"),
+})
+
+
+def _frozen(value: Any) -> Any:
+    """A read-only deep copy of JSON-like ``value`` (mappings become MappingProxyType)."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: _frozen(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(_frozen(v) for v in value)
+    return value
+
+
+def _thawed(value: Any) -> Any:
+    """A plain (JSON-serialisable) copy of a value made by :func:`_frozen`."""
+    if isinstance(value, Mapping):
+        return {k: _thawed(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return [_thawed(v) for v in value]
+    return value
+
+
+def step_name(step: float) -> str:
+    """``0.09 -> '9cm'``, ``0.075 -> '7p5cm'``: the wildcard-safe suffix of a step-sweep point."""
+    return f"{step * 100:g}cm".replace(".", "p")
+
+
+# ---------------------------------------------------------------------------- plan parts
+@dataclass(frozen=True)
+class DatasetPlan:
+    """A dataset in use: its parsed spec, its config entry as given, its capture groups."""
+
+    name: str
+    kind: str
+    spec: DatasetSpec
+    entry: Mapping[str, Any]
+    groups: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class SkippedDataset:
+    """A configured dataset left out of this run, and why (``enabled: false`` or unavailable)."""
+
+    name: str
+    reason: str
+    disabled: bool = False
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One evaluation (one ``eval/<dataset>/<name>/`` folder).
+
+    ``reps``: representations joined in distance space; ``window``: DTW window (``None`` = the
+    configured default); ``C``: a fixed C (``None`` = chosen by inner CV from the grid);
+    ``step``: the sampling step of a step-sweep point; ``sweep``/``point``: the C or window
+    sweep (``"C"``/``"window"``) and its point (``"C0.1"``, ``"w3"``).
+    """
+
+    name: str
+    reps: tuple[str, ...]
+    window: int | None = None
+    C: float | None = None
+    step: float | None = None
+    sweep: str | None = None
+    point: str | None = None
+
+
+@dataclass(frozen=True)
+class Figure3:
+    """Figure 3's dataset and the representations whose similarity matrices it draws."""
+
+    dataset: str
+    representations: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class CodeDigests:
+    """Digests of the source files of each stage (see :mod:`srbp.study.digests`)."""
+
+    ingest: Mapping[str, str]  # dataset kind -> digest
+    features: Mapping[str, str]  # feature kind -> digest
+    dtw: str
+    evaluate: str
+    report: str
+
+
+# ---------------------------------------------------------------------------- the plan
+@dataclass(frozen=True)
+class Plan:
+    """Everything the workflow runs, and the paths and arguments of its jobs.
+
+    Mappings are read-only and ordered as the configuration orders them (the order of a batch's
+    evaluations is the order of its command line).
+    """
+
+    results: str
+    datasets: Mapping[str, DatasetPlan]
+    skipped: tuple[SkippedDataset, ...]
+    #: messages for the run's log (skipped datasets, embedded data only)
+    warnings: tuple[str, ...]
+    #: feature-set name -> definition (configured ones, then the step sweep's)
+    features: Mapping[str, Mapping[str, Any]]
+    #: representation name -> definition (``features``, optional ``scales``, ``transforms``,
+    #: ``weights``; configured ones, then the step sweep's)
+    representations: Mapping[str, Mapping[str, Any]]
+    #: step (m) -> the representation evaluated at that step
+    step_sweep: Mapping[float, str]
+    #: Figure 2's series name (the step sweep's base representation)
+    step_series: str
+    evaluations: Mapping[str, Evaluation]
+    #: the rows of Table 1 (and the representations of the C and window sweeps)
+    main: tuple[str, ...]
+    #: C / window sweep point (``C0.1``, ``w3``) -> its evaluations, one job per point
+    sweep_points: Mapping[str, tuple[str, ...]]
+    #: representations that exist only as points of the step sweep (one job each)
+    step_only: tuple[str, ...]
+    #: batch name (``representations``, ``combinations``) -> its evaluations (one job each)
+    batches: Mapping[str, tuple[str, ...]]
+    #: candidates of the nested selection: every evaluation whose C is chosen by inner CV
+    selection_candidates: tuple[str, ...]
+    figure3: Figure3
+    dtw_window: int | None
+    dtw_tile_size: int
+    threads: int
+    dask_scheduler: str | None
+    evaluation: Mapping[str, Any] = field(repr=False)
+    code: CodeDigests = field(repr=False)
+
+    # ------------------------------------------------------------------ datasets
+    def ingest_code(self, dataset: str) -> str:
+        """Digest of the code that reads (or generates) and writes ``dataset``'s frames."""
+        return self.code.ingest[self.datasets[dataset].kind]
+
+    def group_inputs(self, dataset: str, group: str) -> list[str]:
+        """Source files of one group (its ingest job's inputs; empty for generated data)."""
+        return [str(p) for p in self.datasets[dataset].spec.group_inputs(group)]
+
+    def ingest_spec_json(self, dataset: str) -> str:
+        """The dataset's settings that decide one group's content (the ingest job's spec)."""
+        d = self.datasets[dataset]
+        content = kind_of(d.kind).group_content(_thawed(d.entry))
+        return json.dumps(content, sort_keys=True)
+
+    def dataset_spec_json(self, dataset: str) -> str:
+        """The dataset's whole config entry (the index job's spec: groups and folds)."""
+        return json.dumps(_thawed(self.datasets[dataset].entry), sort_keys=True)
+
+    # ------------------------------------------------------------------ paths
+    def frames_file(self, dataset: str, group: str) -> str:
+        return f"{self.results}/frames/{dataset}/{group}.parquet"
+
+    def frames_files(self, dataset: str) -> list[str]:
+        return [self.frames_file(dataset, g) for g in self.datasets[dataset].groups]
+
+    def index_file(self, dataset: str) -> str:
+        return f"{self.results}/index/{dataset}.parquet"
+
+    def feature_dir(self, dataset: str, fset: str) -> str:
+        """Folder of a feature set's per-group files (the output of one features job)."""
+        return f"{self.results}/features/{dataset}/{fset}"
+
+    def is_foldwise(self, rep: str) -> bool:
+        """A representation whose block weights are fitted per fold (one matrix per fold)."""
+        return self.representations[rep].get("weights", "fixed") == "train"
+
+    def matrix_name(self, rep: str, window: int | None = None) -> str:
+        """Folder name of a matrix: the representation, plus ``.w<window>`` off the default."""
+        return rep if window in (None, self.dtw_window) else f"{rep}.w{window}"
+
+    def split_matrix(self, name: str) -> tuple[str, int | None]:
+        """``'jd.w6' -> ('jd', 6)``; ``'jd' -> ('jd', the configured default window)``."""
+        rep, _, window = name.partition(".w")
+        return rep, int(window) if window else self.dtw_window
+
+    def matrix_dir(self, dataset: str, rep: str, window: int | None = None) -> str:
+        """Output folder of a matrix (per-fold matrices live under ``dtw_folds/``)."""
+        stage = "dtw_folds" if self.is_foldwise(rep) else "dtw"
+        return f"{self.results}/{stage}/{dataset}/{self.matrix_name(rep, window)}"
+
+    def eval_file(self, dataset: str, evaluation: str, kind: str) -> str:
+        """``kind`` = ``metrics`` (JSON) or ``predictions`` (Parquet) of one evaluation."""
+        name = {"metrics": "metrics.json", "predictions": "predictions.parquet"}[kind]
+        return f"{self.results}/eval/{dataset}/{evaluation}/{name}"
+
+    def selected_file(self, dataset: str) -> str:
+        return f"{self.results}/eval/{dataset}/selected.json"
+
+    @property
+    def figure3_ratios(self) -> str:
+        return f"{self.results}/report/figure3_ratios.json"
+
+    # ------------------------------------------------------------------ features and DTW
+    def feature_code(self, fset: str) -> str:
+        return self.code.features[self.features[fset]["kind"]]
+
+    def feature_spec_json(self, fset: str) -> str:
+        return json.dumps(_thawed(self.features[fset]), sort_keys=True)
+
+    def feature_outputs(self, dataset: str, folder: str) -> list[str]:
+        """The per-group files a features job writes into ``folder``."""
+        return [f"{folder}/{g}.parquet" for g in self.datasets[dataset].groups]
+
+    def dtw_inputs(self, dataset: str, matrix: str) -> dict[str, str]:
+        """``block<k>`` -> the feature folder of the k-th feature set joined by the matrix."""
+        rep, _ = self.split_matrix(matrix)
+        return {f"block{k}": self.feature_dir(dataset, fset)
+                for k, fset in enumerate(self.representations[rep]["features"])}
+
+    def dtw_feature_args(self, dataset: str, matrix: str) -> str:
+        """``--features <folder>/*.parquet`` per block (folder shell-quoted, glob not)."""
+        return " ".join(f"--features {shlex.quote(folder)}/*.parquet"
+                        for folder in self.dtw_inputs(dataset, matrix).values())
+
+    def dtw_options(self, matrix: str) -> str:
+        """``srbp dtw`` options of a matrix: name, scales, transforms, window."""
+        rep, window = self.split_matrix(matrix)
+        r = self.representations[rep]
+        opts = f"--name {rep}"
+        if r.get("scales"):
+            opts += " --scales " + " ".join(str(s) for s in r["scales"])
+        transforms = r.get("transforms")
+        if transforms and set(transforms) != {"none"}:
+            opts += " --transforms " + " ".join(transforms)
+        if window:
+            opts += f" --window {window}"
+        return opts
+
+    def scheduler_arg(self) -> str:
+        return f"--scheduler {shlex.quote(self.dask_scheduler)}" if self.dask_scheduler else ""
+
+    # ------------------------------------------------------------------ evaluations
+    def eval_matrices(self, dataset: str, evaluation: str) -> tuple[list[str], str | None]:
+        """(shared matrix folders, the per-fold matrix folder or ``None``) of an evaluation."""
+        ev = self.evaluations[evaluation]
+        shared = [self.matrix_dir(dataset, r, ev.window) for r in ev.reps
+                  if not self.is_foldwise(r)]
+        folds = [self.matrix_dir(dataset, r, ev.window) for r in ev.reps if self.is_foldwise(r)]
+        return shared, (folds[0] if folds else None)
+
+    def eval_matrix_args(self, dataset: str, evaluation: str) -> str:
+        """``--matrix`` for shared matrices, ``--fold-matrices`` for a per-fold one (quoted)."""
+        shared, folds = self.eval_matrices(dataset, evaluation)
+        args = ("--matrix " + " ".join(shlex.quote(m) for m in shared)) if shared else ""
+        return args + (f" --fold-matrices {shlex.quote(folds)}" if folds else "")
+
+    def many_inputs(self, dataset: str, evaluations: list[str] | tuple[str, ...]) -> dict:
+        """Index and every matrix folder (once) that the evaluations read."""
+        mats: list[str] = []
+        for e in evaluations:
+            shared, folds = self.eval_matrices(dataset, e)
+            mats += [m for m in [*shared, *([folds] if folds else [])] if m not in mats]
+        return {"index": self.index_file(dataset), "matrices": mats}
+
+    def many_json(self, dataset: str, evaluations: list[str] | tuple[str, ...]) -> str:
+        """``srbp evaluate --many`` JSON (shell-quoted): one entry per evaluation."""
+        items = []
+        for e in evaluations:
+            shared, folds = self.eval_matrices(dataset, e)
+            item: dict[str, Any] = {"name": e, "matrix": shared,
+                                    "out_predictions": self.eval_file(dataset, e, "predictions"),
+                                    "out_metrics": self.eval_file(dataset, e, "metrics")}
+            if folds:
+                item["fold_matrices"] = folds
+            step = self.evaluations[e].step
+            if step is not None:
+                item["step"] = step
+                item["tags"] = {"series": self.step_series}
+            items.append(item)
+        return shlex.quote(json.dumps(items, sort_keys=True))
+
+    def evaluate_options(self, evaluation: str | None = None) -> str:
+        """``srbp evaluate`` options of an evaluation (``None``: one with C by inner CV)."""
+        ev = self.evaluations[evaluation] if evaluation else Evaluation("", ())
+        cfg = self.evaluation
+        opts = "--classifiers " + " ".join(cfg["classifiers"])
+        if ev.C is not None:
+            opts += f" --C {ev.C} --C-select fixed"
+        else:
+            opts += " --C-grid " + " ".join(str(c) for c in cfg["C_grid"]) + " --C-select inner_cv"
+        if "svm_rbf_dtw" in cfg["classifiers"]:
+            opts += " --sigma-grid " + " ".join(str(s) for s in cfg.get("sigma_grid", [1]))
+        if ev.step is not None:
+            opts += f" --step {ev.step} --tag series={self.step_series}"
+        if ev.window is not None:
+            opts += f" --tag window={ev.window}"
+        return opts
+
+    # ------------------------------------------------------------------ report
+    def table_evaluations(self) -> list[str]:
+        """Evaluations of Table 1 (all but the C and window sweep points)."""
+        return [e for e, v in self.evaluations.items() if v.sweep is None]
+
+    def report_inputs(self) -> dict[str, list[str]]:
+        table = self.table_evaluations()
+        ds = list(self.datasets)
+        return {
+            "metrics": [self.eval_file(d, e, "metrics") for d in ds for e in table]
+            + [self.selected_file(d) for d in ds],
+            "predictions": [self.eval_file(d, e, "predictions") for d in ds for e in table],
+            "param_sweep": [self.eval_file(d, e, "metrics") for d in ds
+                            for e, v in self.evaluations.items() if v.sweep is not None],
+            "sweep": [self.eval_file(d, r, "metrics") for d in ds
+                      for r in self.step_sweep.values()],
+            "figure3": [self.figure3_ratios] if self.figure3.representations else [],
+        }
+
+    def figure3_inputs(self) -> dict[str, list[str] | str]:
+        d, reps = self.figure3.dataset, self.figure3.representations
+        return {
+            "index": self.index_file(d),
+            "matrices": [self.matrix_dir(d, r) for r in reps],
+            "features": [self.feature_dir(d, fs) for r in reps
+                         for fs in self.representations[r]["features"]],
+        }
+
+    def figure3_args(self) -> str:
+        """``srbp figure3`` arguments: index, per representation its features and matrix."""
+        d, reps = self.figure3.dataset, self.figure3.representations
+        feats = " ".join(
+            shlex.quote(f"{r}=" + ",".join(f"{self.feature_dir(d, fs)}/*.parquet"
+                                           for fs in self.representations[r]["features"]))
+            for r in reps)
+        mats = " ".join(shlex.quote(f"{r}={self.matrix_dir(d, r)}") for r in reps)
+        return (f"--index {shlex.quote(self.index_file(d))} --fig3-features {feats} "
+                f"--fig3-matrices {mats}")
+
+    def all_outputs(self) -> list[str]:
+        """Targets of the default rule: the summary, every index and every evaluation."""
+        out = [f"{self.results}/report/summary.md"]
+        for name in self.datasets:
+            out.append(self.index_file(name))
+            out += [self.eval_file(name, e, "metrics") for e in self.evaluations]
+        return out
+
+
+# ---------------------------------------------------------------------------- building it
+def _datasets(config: Mapping[str, Any]):
+    active: dict[str, DatasetPlan] = {}
+    skipped: list[SkippedDataset] = []
+    warnings: list[str] = []
+    for name, entry in (config.get("datasets") or {}).items():
+        entry = dict(entry or {})
+        spec = DatasetSpec.from_dict(name, entry)
+        if not entry.get("enabled", True):
+            skipped.append(SkippedDataset(name, "enabled: false", disabled=True))
+            continue
+        kind = kind_of(spec.kind)
+        # the schema's defaults (as Snakemake's validation sets them for the other keys)
+        for key, prop in kind.schema()["properties"].items():
+            if "default" in prop:
+                entry.setdefault(key, prop["default"])
+        why = kind.unavailable(spec)
+        if why is not None:
+            skipped.append(SkippedDataset(name, why))
+            warnings.append(f"dataset {name!r} is not used: {why}")
+            continue
+        active[name] = DatasetPlan(name=name, kind=spec.kind, spec=spec, entry=_frozen(entry),
+                                   groups=tuple(spec.groups()))
+    if not active:
+        raise ConfigError("no dataset is enabled in the configuration")
+    if all(kind_of(d.kind).embedded for d in active.values()):
+        warnings.append(
+            f"this run uses the embedded {', '.join(active)} dataset only (no real data "
+            "configured); to add SBU, download its release and set datasets.sbu.root in "
+            "config/config.yaml (see README)")
+    return active, tuple(skipped), tuple(warnings)
+
+
+def _plain(rep: Mapping[str, Any]) -> tuple:
+    """A representation's definition up to defaults (no scales, all transforms none, fixed)."""
+    transforms = rep.get("transforms")
+    return (tuple(rep["features"]), tuple(rep.get("scales") or ()),
+            tuple(transforms) if transforms and set(transforms) != {"none"} else (),
+            rep.get("weights", "fixed"))
+
+
+def _step_sweep(config, features, reps):
+    """Add the feature sets and representations of the step sweep; step -> representation.
+
+    A sweep point whose feature set equals a configured one reuses it, and one whose
+    representation equals a configured one is that representation (no duplicate jobs).
+    """
+    sweeps = config.get("sweeps") or {}
+    steps = sweeps.get("step") or []
+    base_rep = sweeps.get("step_representation") or DEFAULTS["step_representation"]
+    base_fs = sweeps.get("step_feature_set") or DEFAULTS["step_feature_set"]
+    if not steps:
+        return {}, base_rep
+    if base_rep not in reps:
+        raise ConfigError(f"sweeps.step_representation: unknown representation {base_rep!r}")
+    if base_fs not in reps[base_rep]["features"]:
+        raise ConfigError(f"sweeps.step_feature_set: {base_fs!r} is not a feature set of "
+                          f"representation {base_rep!r} (sweeps.step_representation)")
+    if features.get(base_fs, {}).get("kind") != "srbp":
+        raise ConfigError(f"sweeps.step_feature_set: feature set {base_fs!r} has no step "
+                          "(only kind srbp samples its bones)")
+    by_spec = {json.dumps(v, sort_keys=True): k for k, v in features.items()}
+    template = reps[base_rep]
+    sweep: dict[float, str] = {}
+    for step in steps:
+        spec = {**features[base_fs], "step": float(step)}
+        key = json.dumps(spec, sort_keys=True)
+        fname = by_spec.get(key)
+        if fname is None:
+            fname = f"{base_fs}_{step_name(step)}"
+            if fname in features:
+                raise ConfigError(f"feature set {fname!r} is the name the step sweep gives its "
+                                  f"{step} m point; rename it")
+            features[fname] = spec
+            by_spec[key] = fname
+        rep = {"features": [fname if f == base_fs else f for f in template["features"]]}
+        for k in ("scales", "transforms"):
+            if template.get(k) is not None:
+                rep[k] = list(template[k])
+        if template.get("weights", "fixed") != "fixed":
+            rep["weights"] = template["weights"]
+        rname = next((k for k, v in reps.items() if _plain(v) == _plain(rep)), None)
+        if rname is None:
+            rname = f"{base_rep}_{step_name(step)}"
+            if rname in reps:
+                raise ConfigError(f"representation {rname!r} is the name the step sweep gives "
+                                  f"its {step} m point; rename it")
+            reps[rname] = rep
+        sweep[float(step)] = rname
+    return sweep, base_rep
+
+
+def _check_representations(features, reps) -> None:
+    for rname, rep in reps.items():
+        for f in rep["features"]:
+            if f not in features:
+                raise ConfigError(f"representation {rname!r} names unknown feature set {f!r}")
+        for key in ("scales", "transforms"):
+            if rep.get(key) is not None and len(rep[key]) != len(rep["features"]):
+                raise ConfigError(f"representation {rname!r}: {len(rep[key])} {key} for "
+                                  f"{len(rep['features'])} feature sets")
+        if rep.get("weights") == "train" and rep.get("scales") is not None:
+            raise ConfigError(f"representation {rname!r}: `scales` cannot be combined with "
+                              "`weights: train` (the weights fitted per fold replace the scales)")
+
+
+def _evaluations(config, reps, step_sweep, dtw_window) -> dict[str, Evaluation]:
+    cfg = config["evaluation"]
+    sweeps = config.get("sweeps") or {}
+    ev: dict[str, dict[str, Any]] = {rep: {"reps": (rep,)} for rep in reps}
+    for name, members in (cfg.get("combinations") or {}).items():
+        if name in ev:
+            raise ConfigError(f"combination {name!r} has the name of a representation; rename it")
+        for rep in members:
+            if rep not in reps:
+                raise ConfigError(f"combination {name!r} names unknown representation {rep!r}")
+        ev[name] = {"reps": tuple(members)}
+    for step, rep in step_sweep.items():
+        ev[rep]["step"] = step
+    for name in cfg["main"]:
+        if name not in ev:
+            raise ConfigError(f"evaluation.main names unknown representation {name!r}")
+    for name in cfg["main"]:
+        for c in sweeps.get("C") or []:
+            ev[f"{name}.C{c:g}"] = {"reps": ev[name]["reps"], "C": float(c), "sweep": "C",
+                                    "point": f"C{c:g}"}
+        for w in sweeps.get("window") or []:
+            if w != dtw_window:
+                ev[f"{name}.w{w}"] = {"reps": ev[name]["reps"], "window": int(w),
+                                      "sweep": "window", "point": f"w{w}"}
+    out = {name: Evaluation(name=name, **v) for name, v in ev.items()}
+    for e in out.values():
+        if sum(reps[r].get("weights", "fixed") == "train" for r in e.reps) > 1:
+            raise ConfigError(f"evaluation {e.name!r}: at most one per-fold representation "
+                              "(weights: train) can be joined")
+    return out
+
+
+def _figure3(config, datasets, reps) -> Figure3:
+    report = config.get("report") or {}
+    dataset = report.get("figure3_dataset")
+    if dataset is None:
+        real = [d for d, p in datasets.items() if not kind_of(p.kind).embedded]
+        dataset = (real or list(datasets))[0]
+    elif dataset not in datasets:
+        raise ConfigError(f"report.figure3_dataset: dataset {dataset!r} is not in use "
+                          f"(in use: {', '.join(datasets)})")
+    names = report.get("figure3_representations")
+    if names is None:
+        names = [r for r in DEFAULTS["figure3_representations"] if r in reps]
+    for r in names:
+        if r not in reps:
+            raise ConfigError(f"report.figure3_representations: unknown representation {r!r}")
+        if reps[r].get("weights", "fixed") == "train":
+            raise ConfigError(f"report.figure3_representations: {r!r} has per-fold matrices "
+                              "(weights: train); Figure 3 needs one matrix")
+    return Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)))
+
+
+def _code(kinds) -> CodeDigests:
+    return CodeDigests(
+        ingest=_frozen({k: digests.code_digest((*digests.INGEST_COMMON, *kind_of(k).sources))
+                        for k in kinds}),
+        features=_frozen({k: digests.code_digest((*digests.FEATURE_COMMON, *files))
+                          for k, files in digests.FEATURE_KIND_FILES.items()}),
+        dtw=digests.code_digest(digests.DTW_FILES),
+        evaluate=digests.code_digest(digests.EVALUATE_FILES),
+        report=digests.code_digest(digests.REPORT_FILES),
+    )
+
+
+def build_plan(config: Mapping[str, Any]) -> Plan:
+    """The plan of a validated configuration (see ``workflow/schemas/config.schema.yaml``).
+
+    Lists the capture groups of every dataset in use (SBU: its set folders). Raises a one-line
+    :class:`~srbp.errors.ConfigError` naming the key for a collision, an unknown reference or a
+    combination that does not fit.
+    """
+    datasets, skipped, warnings = _datasets(config)
+    features = {k: dict(v) for k, v in config["features"].items()}
+    reps = {k: dict(v) for k, v in config["representations"].items()}
+    step_sweep, step_series = _step_sweep(config, features, reps)
+    _check_representations(features, reps)
+    dtw = config.get("dtw") or {}
+    dtw_window = dtw.get("window")
+    evaluations = _evaluations(config, reps, step_sweep, dtw_window)
+    main = tuple(dict.fromkeys(config["evaluation"]["main"]))
+    points: dict[str, list[str]] = {}
+    for e, v in evaluations.items():
+        if v.point is not None:
+            points.setdefault(v.point, []).append(e)
+    step_only = tuple(r for r in step_sweep.values() if r not in config["representations"])
+    batches = {
+        "representations": [e for e, v in evaluations.items()
+                            if v.sweep is None and e in reps and e not in step_only],
+        "combinations": [e for e, v in evaluations.items() if v.sweep is None and e not in reps],
+    }
+    return Plan(
+        results=str(config.get("results", "results")),
+        datasets=MappingProxyType(datasets),
+        skipped=skipped,
+        warnings=warnings,
+        features=_frozen(features),
+        representations=_frozen(reps),
+        step_sweep=MappingProxyType(step_sweep),
+        step_series=step_series,
+        evaluations=MappingProxyType(evaluations),
+        main=main,
+        sweep_points=MappingProxyType({p: tuple(es) for p, es in points.items()}),
+        step_only=step_only,
+        batches=MappingProxyType({b: tuple(es) for b, es in batches.items() if es}),
+        selection_candidates=tuple(e for e, v in evaluations.items() if v.C is None),
+        figure3=_figure3(config, datasets, reps),
+        dtw_window=dtw_window,
+        dtw_tile_size=int(dtw.get("tile_size", 256)),
+        threads=int(config.get("threads", 1)),
+        dask_scheduler=config.get("dask_scheduler"),
+        evaluation=_frozen(dict(config["evaluation"])),
+        code=_code({d.kind for d in datasets.values()}),
+    )
+
