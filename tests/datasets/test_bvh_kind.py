@@ -1,0 +1,353 @@
+"""Dataset kind ``bvh`` on the six real CMU takes: loading, units, T-pose, partner alignment,
+closest approaches, the 18_01/19_01 world frames, one file with several ROOTs, round trip,
+and the errors that need a dataset config (missing joints, short partners, ...)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from srbp.datasets import bvh as bvh_kind
+from srbp.errors import CaptureError, ConfigError
+from srbp.frames import read_captures, write_frames
+
+REPO = Path(__file__).resolve().parents[2]
+TAKES = {"s18s19": ("18_01", "19_01"), "s20s21": ("20_11", "21_11"),
+         "s22s23": ("22_07", "23_07")}
+
+
+def cmu_options(root: Path, **changes) -> dict:
+    """The shipped CMU dataset config (config/cmu_pairs.yaml), root pointed at ``root``."""
+    cfg = yaml.safe_load((REPO / "config" / "cmu_pairs.yaml").read_text())
+    opts = dict(cfg["datasets"]["cmu"])
+    opts["root"] = str(root)
+    opts.update(changes)
+    return opts
+
+
+def settings(root: Path, **changes) -> bvh_kind.BvhSettings:
+    return bvh_kind.BvhSettings.from_options("cmu", cmu_options(root, **changes))
+
+
+def read_all(s: bvh_kind.BvhSettings) -> dict:
+    return {g: c for g in s.groups() for c in bvh_kind.read_group(s, g)}
+
+
+def _per_file(root: Path, take: str, topology: str, drop: list[int], fps: float | None = None):
+    """One file alone, as a one-person sequence on its own topology."""
+    opts = {"root": str(root), "topology": topology, "units": "cmu", "drop_frames": drop,
+            "sequences": [{"sequence": "x", "group": "g", "label": "l", "file_A": f"{take}.bvh"}]}
+    if fps:
+        opts["fps"] = fps
+    s = bvh_kind.BvhSettings.from_options("one", opts)
+    return bvh_kind.read_group(s, "g")[0], s.output_topology
+
+
+def test_config_reads_all_six_on_kinect15(cmu_root: Path) -> None:
+    s = settings(cmu_root)
+    assert s.groups() == ["s18s19", "s20s21", "s22s23"]
+    assert s.output_topology.name == "kinect15"
+    caps = read_all(s)
+    for group, cap in caps.items():
+        assert cap.positions.shape[1:] == (2, 15, 3)
+        assert cap.fps == 15
+        assert cap.persons == ("A", "B")
+        assert cap.participants == tuple(f"s{t[:2]}" for t in TAKES[group])
+        assert np.isfinite(cap.positions).all()
+    # 120 fps -> 15 fps: one frame in eight (232 / 302 / 302 frames span 231 / 301 / 301 steps)
+    assert {g: c.n_frames for g, c in caps.items()} == {"s18s19": 38, "s20s21": 29,
+                                                        "s22s23": 38}
+    assert {c.label for c in caps.values()} == {"handshake", "high_five", "comforting"}
+    assert s.fold_map() == {"s18s19": 1, "s20s21": 2, "s22s23": 3}
+
+
+@pytest.mark.parametrize("take", ["18_01", "19_01", "20_11", "21_11", "22_07", "23_07"])
+def test_each_file_units_tpose_rigid(cmu_root: Path, take: str) -> None:
+    """Hip height 0.8-1.1 m, no jump > 0.2 m between frames (T-pose gone), rigid bones."""
+    amc = take == "18_01"
+    cap, topo = _per_file(cmu_root, take, "cmu31_amc" if amc else "cmu31_mb",
+                          [] if amc else [0], fps=120)
+    pos = cap.positions[:, 0].astype(np.float64)
+    assert cap.n_frames == 303 if take in ("18_01", "19_01", "22_07", "23_07") else 232
+    hip = pos[:, topo.joint_index(topo.root[0]), 1]
+    assert 0.8 <= np.median(hip) <= 1.1
+    jumps = np.linalg.norm(np.diff(pos, axis=0), axis=-1)
+    assert jumps.max() < 0.2
+    lengths = np.linalg.norm(pos[:, topo.child_index] - pos[:, topo.parent_index], axis=-1)
+    assert np.ptp(lengths, axis=0).max() < 5e-6  # float32 frames (metres): ~1e-7 relative
+    if not amc:  # keeping the T-pose frame shows the jump the drop removes
+        kept, _ = _per_file(cmu_root, take, "cmu31_mb", [], fps=120)
+        assert np.linalg.norm(np.diff(kept.positions[:2, 0], axis=0), axis=-1).max() > 0.5
+
+
+def _closest(cap, topo) -> tuple[float, str, str, int]:
+    a = cap.positions[:, 0].astype(np.float64)
+    b = cap.positions[:, 1].astype(np.float64)
+    d = np.linalg.norm(a[:, :, None] - b[:, None, :], axis=-1)
+    t, i, j = np.unravel_index(int(d.argmin()), d.shape)
+    return float(d.min()), topo[0].joints[i], topo[1].joints[j], int(t)
+
+
+def _pair(cmu_root: Path, group: str):
+    """A MotionBuilder-style pair on its own 31 joints (no map), 120 fps, T-pose dropped."""
+    a, b = TAKES[group]
+    s = bvh_kind.BvhSettings.from_options("cmu", {
+        "root": str(cmu_root), "topology": "cmu31_mb", "units": "cmu", "drop_frames": [0],
+        "sequences": [{"sequence": "x", "group": group, "label": "l", "file_A": f"{a}.bvh",
+                       "file_B": f"{b}.bvh"}]})
+    t = s.output_topology
+    return bvh_kind.read_group(s, group)[0], (t, t)
+
+
+@pytest.mark.parametrize(("group", "distance", "joint_a", "joint_b"), [
+    ("s20s21", 0.126, "RightHandIndex1", "RightHand"),   # high five: a hand joint of each
+    ("s22s23", 0.149, "RightHandIndex1", "LeftArm"),     # a hand of 22 on 23's shoulder joint
+])
+def test_closest_approach(cmu_root: Path, group: str, distance: float, joint_a: str,
+                          joint_b: str) -> None:
+    cap, topo = _pair(cmu_root, group)
+    d, ja, jb, _ = _closest(cap, topo)
+    assert d == pytest.approx(distance, abs=0.0015)
+    assert (ja, jb) == (joint_a, joint_b)
+
+
+def test_handshake_worlds_differ_by_a_constant_shift(cmu_root: Path) -> None:
+    """18_01 (CMU's amc2bvh) and 19_01 (MotionBuilder-style) are not in one world frame.
+
+    Aligned as the README says (18_01 frame k = 19_01 frame k + 1), the two right hands move
+    together during the shake (their vertical velocities correlate at 0.95, best at this
+    alignment) but stay about 0.39 m apart along a constant vector, mostly along Z (the line
+    between the subjects): a shift between the two conversions' world frames, not a gap in the
+    motion. The reader does not correct it (nothing in the files says how).
+    """
+    opts = {"root": str(cmu_root), "topology": ["cmu31_mb", "cmu31_amc"], "units": "cmu",
+            "map_to": "kinect15", "drop_frames": [0],
+            "files": {"18_01.bvh": {"fps": 120, "drop_frames": []}},
+            "sequences": [{"sequence": "x", "group": "g", "label": "l",
+                           "file_A": "18_01.bvh", "file_B": "19_01.bvh"}]}
+    s = bvh_kind.BvhSettings.from_options("cmu", opts)
+    cap = bvh_kind.read_group(s, "g")[0]
+    k = s.output_topology.joint_index("r_hand")
+    ha = cap.positions[:, 0, k].astype(np.float64)
+    hb = cap.positions[:, 1, k].astype(np.float64)
+    shake = slice(75, 210)
+    gap = ha[shake] - hb[shake]
+    assert np.linalg.norm(gap, axis=1).min() > 0.3            # never closer than 0.3 m
+    mean, std = gap.mean(axis=0), gap.std(axis=0)
+    assert 0.33 < abs(mean[2]) < 0.45 and std.max() < 0.04    # constant, mostly along Z
+    assert abs(mean[1]) < 0.05                                # same floor and up axis
+
+    def corr(lag: int) -> float:
+        va = np.diff(ha[75:210, 1])
+        vb = np.diff(hb[75 + lag:210 + lag, 1])
+        return float(np.corrcoef(va, vb)[0, 1])
+
+    scores = {lag: corr(lag) for lag in range(-6, 7)}
+    assert max(scores, key=scores.get) == 0 and scores[0] > 0.9
+
+
+def _two_root_file(cmu_root: Path, out: Path) -> None:
+    """20_11 and 21_11 written into one file with two ROOTs (joint names namespaced)."""
+    parts = []
+    motion = []
+    for prefix, take in (("A:", "20_11"), ("B:", "21_11")):
+        text = (cmu_root / f"{take}.bvh").read_text()
+        head, tail = text.split("MOTION", 1)
+        head = head.replace("HIERARCHY", "", 1)
+        for kw in ("ROOT ", "JOINT "):
+            head = head.replace(kw, kw + prefix)
+        parts.append(head.strip("\r\n"))
+        motion.append(tail.strip().splitlines()[2:])
+    lines = [a.strip() + " " + b.strip() for a, b in zip(*motion, strict=True)]
+    out.write_text("HIERARCHY\r\n" + "\r\n".join(parts) + "\r\nMOTION\r\nFrames: 233\r\n"
+                   "Frame Time: .0083333\r\n" + "\r\n".join(lines) + "\r\n")
+
+
+def test_one_file_with_two_roots_equals_two_files(cmu_root: Path, tmp_path: Path) -> None:
+    two = tmp_path / "20_21_11.bvh"
+    _two_root_file(cmu_root, two)
+    base = {"topology": "cmu31_mb", "units": "cmu", "drop_frames": [0], "map_to": "kinect15"}
+    one_file = bvh_kind.BvhSettings.from_options("d", {
+        **base, "root": str(tmp_path),
+        "sequences": [{"sequence": "x", "group": "g", "label": "l", "file": two.name}]})
+    per_person = bvh_kind.BvhSettings.from_options("d", {
+        **base, "root": str(cmu_root),
+        "sequences": [{"sequence": "x", "group": "g", "label": "l", "file_A": "20_11.bvh",
+                       "file_B": "21_11.bvh"}]})
+    a = bvh_kind.read_group(one_file, "g")[0]
+    b = bvh_kind.read_group(per_person, "g")[0]
+    assert a.persons == b.persons == ("A", "B")
+    np.testing.assert_array_equal(a.positions, b.positions)
+
+
+def test_round_trip_through_frames_parquet(cmu_root: Path, tmp_path: Path) -> None:
+    s = settings(cmu_root)
+    caps = bvh_kind.read_group(s, "s20s21")
+    path = write_frames(caps, tmp_path / "s20s21.parquet", s.output_topology)
+    back = list(read_captures(path))
+    assert [c.sequence_id for c in back] == ["cmu/s20s21/high_five"]
+    np.testing.assert_array_equal(back[0].positions, caps[0].positions)
+    np.testing.assert_array_equal(back[0].source_frames, caps[0].source_frames)
+    assert back[0].persons == caps[0].persons
+
+
+def test_offset_aligns_partners(cmu_root: Path) -> None:
+    """offset_B = 1 on top of the T-pose drop: B's frame k+2 of the file meets A's k+1."""
+    s = settings(cmu_root, fps_out=None, map_to="kinect15")
+    base = bvh_kind.read_group(s, "s20s21")[0]
+    seqs = [{"sequence": "x", "group": "g", "label": "l", "file_A": "20_11.bvh",
+             "file_B": "21_11.bvh", "offset_B": 1}]
+    shifted = bvh_kind.read_group(settings(cmu_root, fps_out=None, sequences=seqs), "g")[0]
+    assert shifted.n_frames == base.n_frames - 1
+    np.testing.assert_array_equal(shifted.positions[:, 0], base.positions[:-1, 0])
+    np.testing.assert_array_equal(shifted.positions[:, 1], base.positions[1:, 1])
+    assert shifted.repairs == ["20_11.bvh: last 1 frame(s) beyond the shortest partner's "
+                               "recording left out"]
+
+
+# --------------------------------------------------------------------------- errors
+def _copy(cmu_root: Path, tmp_path: Path, edit=None, take: str = "21_11") -> Path:
+    for t in ("20_11", "21_11"):
+        (tmp_path / f"{t}.bvh").write_bytes((cmu_root / f"{t}.bvh").read_bytes())
+    if edit:
+        p = tmp_path / f"{take}.bvh"
+        p.write_bytes(edit(p.read_bytes().decode()).encode())
+    return tmp_path
+
+
+def _pair_settings(root: Path, **seq) -> bvh_kind.BvhSettings:
+    entry = {"sequence": "x", "group": "g", "label": "l", "file_A": "20_11.bvh",
+             "file_B": "21_11.bvh", **seq}
+    return bvh_kind.BvhSettings.from_options("d", {
+        "root": str(root), "topology": "cmu31_mb", "units": "cmu", "drop_frames": [0],
+        "map_to": "kinect15", "sequences": [entry]})
+
+
+def test_error_joint_the_topology_needs(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path, lambda t: t.replace("RightHand\r", "RightPalm\r"))
+    with pytest.raises(CaptureError) as info:
+        bvh_kind.read_group(_pair_settings(root), "g")
+    msg = str(info.value)
+    assert msg.startswith(f"{root / '21_11.bvh'}:2: the hierarchy of ROOT 'Hips' lacks joints: "
+                          "map cmu31_mb-to-kinect15 needs 'RightHand'")
+
+
+def test_error_partner_shorter_than_offset(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path)
+    with pytest.raises(CaptureError, match=r"21_11\.bvh: partner file too short: offset 232 of "
+                                           r"person B .* needs at least 233 frames, the file "
+                                           r"has 232 after drop_frames"):
+        bvh_kind.read_group(_pair_settings(root, offset_B=232), "g")
+
+
+def test_error_partners_at_different_rates(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path, lambda t: t.replace("Frame Time: .0083333",
+                                                         "Frame Time: 0.033333"))
+    with pytest.raises(CaptureError, match=r"different frame rates \(20_11\.bvh 120 fps, "
+                                           r"21_11\.bvh 30 fps\)"):
+        bvh_kind.read_group(_pair_settings(root), "g")
+
+
+def test_error_drop_frames_outside_file(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path)
+    s = bvh_kind.BvhSettings.from_options("d", {
+        **cmu_options(root), "sequences": [{"sequence": "x", "group": "g", "label": "l",
+                                            "file_A": "20_11.bvh", "file_B": "21_11.bvh"}],
+        "files": {"21_11.bvh": {"drop_frames": [0, 233]}}})
+    with pytest.raises(CaptureError, match=r"21_11\.bvh:188: drop_frames names frame 233 but "
+                                           r"the file holds 233 frames"):
+        bvh_kind.read_group(s, "g")
+
+
+def test_error_segment_outside_recording(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path)
+    with pytest.raises(CaptureError, match=r"segment 200\.\.300 of sequence 'x' .* outside"):
+        bvh_kind.read_group(_pair_settings(root, start=200, stop=300), "g")
+
+
+def test_error_two_roots_in_a_per_person_file(cmu_root: Path, tmp_path: Path) -> None:
+    _two_root_file(cmu_root, tmp_path / "20_11.bvh")
+    (tmp_path / "21_11.bvh").write_bytes((cmu_root / "21_11.bvh").read_bytes())
+    with pytest.raises(CaptureError, match=r"20_11\.bvh: holds 2 ROOT hierarchies; a "
+                                           r"per-person file"):
+        bvh_kind.read_group(_pair_settings(tmp_path), "g")
+
+
+def test_error_bad_file_names_the_file(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path, lambda t: t.replace("Frames: 233", "Frames: 234"))
+    with pytest.raises(CaptureError, match=r"21_11\.bvh:186: 'Frames: 234' but the MOTION "
+                                           r"section holds 233 frame lines"):
+        bvh_kind.read_group(_pair_settings(root), "g")
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"units": None}, r"datasets\.cmu\.units: say the files' length unit"),
+    ({"units": "furlong"}, r"datasets\.cmu\.units: unknown unit 'furlong'"),
+    ({"topology": None}, r"datasets\.cmu\.topology: name the files' skeleton"),
+    ({"map_to": None}, r"datasets\.cmu\.map_to: the topologies give different skeletons"),
+    ({"fps_out": 0}, r"datasets\.cmu\.fps_out: must be a number > 0"),
+    ({"drop_frames": [-1]}, r"datasets\.cmu\.drop_frames: must be a list of frame indices"),
+    ({"manifest": "m.csv"}, r"datasets\.cmu: give the sequences either inline"),
+    ({"colour": "red"}, r"datasets\.cmu: unknown setting\(s\) colour"),
+    ({"files": {"18_01.bvh": {"fps": 120, "scale": 2}}},
+     r"datasets\.cmu\.files\.18_01\.bvh: takes fps and drop_frames only"),
+])
+def test_config_errors(cmu_root: Path, changes: dict, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        s = settings(cmu_root, **changes)
+        bvh_kind.read_group(s, "s18s19")
+        _ = s.output_topology
+
+
+@pytest.mark.parametrize(("entry", "message"), [
+    ({"group": "g", "label": "l", "file_A": "a.bvh"}, r"sequence '' must be letters"),
+    ({"sequence": "x", "group": "g", "file_A": "a.bvh"}, r"\[0\]: no label"),
+    ({"sequence": "x", "group": "g", "label": "l"}, r"no file: give 'file' or one file_<P>"),
+    ({"sequence": "x", "group": "g", "label": "l", "file": "a", "file_A": "b"},
+     r"either 'file' .* or file_<P>"),
+    ({"sequence": "x", "group": "g", "label": "l", "file_A": "a", "offset_A": -1},
+     r"offset_A must be an integer >= 0"),
+    ({"sequence": "x", "group": "g", "label": "l", "file_A": "a", "offset_B": 1},
+     r"person 'B' has offset/participant but no file_B"),
+    ({"sequence": "x", "group": "g", "label": "l", "file_A": "a", "weight": 1},
+     r"unknown key 'weight'"),
+])
+def test_sequence_errors(cmu_root: Path, entry: dict, message: str) -> None:
+    with pytest.raises(ConfigError, match=r"datasets\.cmu\.sequences" + ".*" + message):
+        _ = settings(cmu_root, sequences=[entry]).takes
+
+
+# --------------------------------------------------------------------------- through the CLI
+def test_cli_ingest_bad_file_exit_2_nothing_written(cmu_root: Path, tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture) -> None:
+    """`srbp ingest` of a group with a bad file: one line naming file and line, exit 2, no
+    output; the other groups of the dataset still ingest."""
+    import json
+
+    from srbp.cli import main
+
+    root = tmp_path / "takes"
+    root.mkdir()
+    for t in ("18_01", "19_01", "20_11", "21_11", "22_07", "23_07"):
+        (root / f"{t}.bvh").write_bytes((cmu_root / f"{t}.bvh").read_bytes())
+    bad = root / "21_11.bvh"
+    bad.write_bytes(bad.read_bytes().replace(b"Frames: 233", b"Frames: 2330"))
+    spec = json.dumps({"kind": "bvh", **cmu_options(root)})
+    out = tmp_path / "frames" / "s20s21.parquet"
+    rc = main(["ingest", "--dataset", "cmu", "--spec", spec, "--group", "s20s21",
+               "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert err[-1] == (f"srbp ingest: error: {bad}:186: 'Frames: 2330' but the MOTION section "
+                       "holds 233 frame lines")
+    assert not out.exists()
+    assert not out.parent.exists() or not any(out.parent.iterdir())  # no temporary left
+    good = tmp_path / "frames" / "s22s23.parquet"
+    assert main(["ingest", "--dataset", "cmu", "--spec", spec, "--group", "s22s23",
+                 "--out", str(good)]) == 0
+    caps = list(read_captures(good))
+    assert [c.sequence_id for c in caps] == ["cmu/s22s23/comforting"]
+    assert caps[0].positions.shape == (38, 2, 15, 3)
