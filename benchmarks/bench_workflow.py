@@ -9,6 +9,9 @@ scratch folder (nothing is reused from an earlier run) and reports:
   files (job-seconds; with 2 cores, wall >= job-seconds / 2).
 
 ``--sbu DIR`` configures SBU (``datasets.sbu.root``) and disables the synthetic dataset;
+``--configfile FILE`` merges a second config file's ``datasets`` (e.g. ``config/cmu_pairs.yaml``,
+the CMU BVH takes, which also disables the synthetic dataset; a relative ``root`` is taken
+from the repository);
 ``--set KEY=VALUE`` overrides a top-level config value (``--set threads=2``) and
 ``--synthetic KEY=VALUE`` a value of the synthetic dataset (``--synthetic n_sets=21``).
 The numba cache of the DTW kernel is the installed package's, as on a user's second run;
@@ -21,8 +24,9 @@ The machine is a shared VM whose speed drifts (the same CPU-bound loop has taken
 recorded beside the wall time (``calibration_loop_s``), so that runs can be compared.
 
 Prints the figures and writes them to ``benchmarks/results/workflow_<dataset>.json``.
-Run: ``python benchmarks/bench_workflow.py`` and
-``python benchmarks/bench_workflow.py --sbu ../shared/data/sbu_clean``.
+Run: ``python benchmarks/bench_workflow.py``,
+``python benchmarks/bench_workflow.py --sbu ../shared/data/sbu_clean`` and
+``python benchmarks/bench_workflow.py --configfile config/cmu_pairs.yaml``.
 """
 
 from __future__ import annotations
@@ -87,6 +91,8 @@ def _count_jobs(log: str) -> dict[str, int]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sbu", type=Path, help="SBU release folder (then synthetic is off)")
+    ap.add_argument("--configfile", type=Path,
+                    help="a second config file whose datasets are merged in")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--synthetic", action="append", default=[], metavar="KEY=VALUE")
@@ -108,6 +114,16 @@ def main() -> int:
         dataset = "sbu"
         cfg["datasets"]["synthetic"]["enabled"] = False
         cfg["datasets"]["sbu"]["root"] = str(args.sbu.resolve())
+    if args.configfile is not None:
+        extra = yaml.safe_load(args.configfile.read_text()) or {}
+        for name, entry in (extra.get("datasets") or {}).items():
+            entry = dict(entry)
+            root = entry.get("root")
+            if root and not Path(root).is_absolute():
+                entry["root"] = str((REPO / root).resolve())
+            cfg["datasets"][name] = {**cfg["datasets"].get(name, {}), **entry}
+        used = [n for n, e in extra.get("datasets", {}).items() if e.get("enabled", True)]
+        dataset = "_".join(used) or dataset
 
     work = Path(tempfile.mkdtemp(prefix="srbp-bench-workflow-"))
     try:
@@ -134,7 +150,7 @@ def main() -> int:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
 
-    target = TARGET_S[dataset]
+    target = TARGET_S.get(dataset)
     report = {
         "dataset": dataset,
         "command": f"snakemake --cores {args.cores} (fresh results/)",
@@ -145,7 +161,7 @@ def main() -> int:
         "synthetic": cfg["datasets"]["synthetic"] if dataset == "synthetic" else None,
         "wall_seconds": round(wall, 1),
         "target_seconds": target,
-        "target_met": wall < target,
+        "target_met": None if target is None else wall < target,
         "jobs": jobs,
         "jobs_total": sum(jobs.values()),
         "per_rule": per_rule,
@@ -158,8 +174,9 @@ def main() -> int:
     RESULTS.mkdir(parents=True, exist_ok=True)
     out = RESULTS / f"workflow_{dataset}{'_cold' if args.cold_numba else ''}.json"
     out.write_text(json.dumps(report, indent=1) + "\n")
-    print(f"{dataset}: {wall:.1f} s wall for {report['jobs_total']} jobs "
-          f"(target < {target:.0f} s: {'met' if report['target_met'] else 'NOT met'}); "
+    verdict = "no target" if target is None else (
+        f"target < {target:.0f} s: {'met' if report['target_met'] else 'NOT met'}")
+    print(f"{dataset}: {wall:.1f} s wall for {report['jobs_total']} jobs ({verdict}); "
           f"job-seconds {report['job_seconds_total']}; calibration loop {calib[0]:.3f} s "
           f"before, {calib[1]:.3f} s after")
     for rule, r in per_rule.items():
