@@ -351,3 +351,25 @@ def test_cli_ingest_bad_file_exit_2_nothing_written(cmu_root: Path, tmp_path: Pa
     caps = list(read_captures(good))
     assert [c.sequence_id for c in caps] == ["cmu/s22s23/comforting"]
     assert caps[0].positions.shape == (38, 2, 15, 3)
+
+
+def test_manifest_gives_the_same_captures(cmu_root: Path, tmp_path: Path) -> None:
+    """The sequences from a manifest CSV (srbp.datasets.manifest) equal the inline ones."""
+    inline = settings(cmu_root)
+    csv = tmp_path / "cmu.csv"
+    csv.write_text(
+        "sequence,group,label,file_A,participant_A,file_B,participant_B\n"
+        "handshake,s18s19,handshake,18_01.bvh,s18,19_01.bvh,s19\n"
+        "high_five,s20s21,high_five,20_11.bvh,s20,21_11.bvh,s21\n"
+        "comforting,s22s23,comforting,22_07.bvh,s22,23_07.bvh,s23\n")
+    opts = cmu_options(cmu_root, manifest=str(csv))
+    opts.pop("sequences")
+    from_csv = bvh_kind.BvhSettings.from_options("cmu", opts)
+    assert from_csv.groups() == inline.groups()
+    assert from_csv.fold_map() == inline.fold_map()
+    for g in inline.groups():
+        a, b = bvh_kind.read_group(inline, g)[0], bvh_kind.read_group(from_csv, g)[0]
+        assert (a.sequence_id, a.label, a.participants) == (b.sequence_id, b.label,
+                                                            b.participants)
+        np.testing.assert_array_equal(a.positions, b.positions)
+    assert from_csv.group_files("s20s21") == [cmu_root / "20_11.bvh", cmu_root / "21_11.bvh"]
