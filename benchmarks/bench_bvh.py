@@ -8,8 +8,9 @@ measures the frames per second of
    joint on every frame (bvhio's way to world positions);
 
 each the best of ``--repeat`` passes over all six files (imports excluded), and the largest
-difference between the two (metres, 1 unit = 5.644 cm). Prints the figures and writes them to
-``benchmarks/results/bvh.json``. Run: ``python benchmarks/bench_bvh.py``.
+difference between the two (metres, 1 unit = 5.644 cm), with the calibration loop of
+``bench_workflow.py`` before and after (the shared machine's speed drifts). Prints the
+figures and writes them to ``benchmarks/results/bvh.json``. Run: ``python benchmarks/bench_bvh.py``.
 """
 
 from __future__ import annotations
@@ -48,6 +49,19 @@ def with_bvhio(path: Path) -> np.ndarray:
     return out
 
 
+def calibration_loop() -> float:
+    """Seconds of the fixed pure-Python loop of ``bench_workflow.py`` (best of 3): the
+    machine's speed at the time (about 0.21 s when it runs at its usual speed)."""
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        s = 0
+        for i in range(5_000_000):
+            s += i * i
+        best = min(best, time.perf_counter() - t)
+    return round(best, 3)
+
+
 def best_pass(fn, paths: list[Path], repeat: int) -> tuple[float, list[np.ndarray]]:
     best, result = float("inf"), []
     for _ in range(repeat):
@@ -65,8 +79,10 @@ def main() -> int:
     paths = [args.cmu / f"{t}.bvh" for t in TAKES]
     ours(paths[0])
     with_bvhio(paths[0])  # warm both
+    calib = [calibration_loop()]
     t_ours, pos_ours = best_pass(ours, paths, args.repeat)
     t_lib, pos_lib = best_pass(with_bvhio, paths, args.repeat)
+    calib.append(calibration_loop())
     frames = sum(p.shape[0] for p in pos_ours)
     diff = max(float(np.abs(a - b).max()) for a, b in zip(pos_ours, pos_lib, strict=True))
     result = {
@@ -81,6 +97,7 @@ def main() -> int:
         "speedup": round(t_lib / t_ours, 1),
         "max_difference_m": float(f"{diff * CMU_UNIT_M:.3g}"),
         "repeat": args.repeat,
+        "calibration_loop_s": {"before": calib[0], "after": calib[1]},
         "command": "python benchmarks/bench_bvh.py",
     }
     OUT.parent.mkdir(parents=True, exist_ok=True)
