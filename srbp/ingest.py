@@ -37,11 +37,14 @@ def ingest_group(
 ) -> dict:
     """Read (or generate) one capture group and write its frames file atomically.
 
+    The frames' topology is the kind's (:meth:`DatasetKind.frames_topology`, e.g. a BVH
+    dataset's ``map_to`` target) when it names one, else ``topology``.
+
     Returns a summary dict (sequences, frames, repairs, seconds). Raises
     :class:`srbp.errors.CaptureError` on bad input, before anything is written.
     """
     t0 = time.perf_counter()
-    topo = load_topology(topology)
+    topo = spec.kind_impl.frames_topology(spec) or load_topology(topology)
     captures = spec.read_group(group)
     repairs = sum(len(c.repairs) for c in captures)
     write_frames(captures, out, topo, extra_meta={"dataset": spec.name, "group": group,

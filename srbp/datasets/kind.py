@@ -21,6 +21,9 @@ place:
     list the groups (sorted), the source files of one group (its ingest job's inputs; empty
     for generated data), read one group into :class:`~srbp.frames.Capture` objects, and give
     the dataset's own group -> fold split.
+``frames_topology``
+    the topology of the frames the kind writes, when it is not the ingest's default
+    (``kinect15``): a capture format whose skeleton the config names.
 ``unavailable``
     ``None`` when the dataset can be used, else the reason it is skipped (e.g. its folder does
     not exist); a skipped dataset is logged, not an error.
@@ -35,6 +38,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 if TYPE_CHECKING:
     from srbp.datasets.registry import DatasetSpec
     from srbp.frames import Capture
+    from srbp.topology import Topology
 
 #: settings every kind takes (JSON-schema ``properties``)
 COMMON_SETTINGS: Mapping[str, Any] = {
@@ -87,3 +91,8 @@ class DatasetKind:
 
     def folds(self, spec: DatasetSpec) -> dict[str, int]:
         return {}
+
+    def frames_topology(self, spec: DatasetSpec) -> Topology | None:
+        """The topology of the frames this kind writes (e.g. its ``map_to`` target); ``None``:
+        the ingest's default (``srbp ingest --topology``, kinect15)."""
+        return None

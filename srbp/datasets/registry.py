@@ -8,6 +8,9 @@ dataset's name when that is a kind):
     (:mod:`srbp.datasets.sbu`).
 ``synthetic``
     the embedded procedural generator; groups are its sets (:mod:`srbp.datasets.synthetic`).
+``bvh``
+    Biovision Hierarchy motion-capture takes (one file per person or one ``ROOT`` per person);
+    groups are the sequences' ``group`` values (:mod:`srbp.datasets.bvh`).
 
 **Adding a kind**: write one module that defines a :class:`~srbp.datasets.kind.DatasetKind`
 subclass and an instance ``KIND`` (its settings' schema, layout settings, source files, and how
@@ -32,6 +35,7 @@ from srbp.frames import Capture
 KINDS: dict[str, str] = {
     "sbu": "srbp.datasets.sbu",
     "synthetic": "srbp.datasets.synthetic",
+    "bvh": "srbp.datasets.bvh",
 }
 
 

@@ -67,7 +67,7 @@ def test_sbu_with_missing_folder_is_skipped_and_a_real_one_used(tmp_path: Path) 
     ({"kind": "sbu", "rot": "/x"}, "datasets.d: unknown setting(s) rot for kind 'sbu'"),
     ({"kind": "synthetic", "n_sets": "ten"}, "datasets.d.n_sets: 'ten' is not of type"),
     ({"kind": "synthetic", "folds": {"p01p02": 0}}, "datasets.d.folds.p01p02: 0 is less than"),
-    ({"kind": "bvh"}, "datasets.d: unknown kind 'bvh'"),
+    ({"kind": "motion"}, "datasets.d: unknown kind 'motion'"),
     ({}, "datasets.d: unknown kind None"),
 ])
 def test_bad_dataset_entries_are_one_line_config_errors(entry, message) -> None:

@@ -1,0 +1,52 @@
+"""The CMU BVH takes (``config/cmu_pairs.yaml``) through the real Snakemake workflow: one bad
+file stops only its group (``--keep-going``), then every group's frames, the index and
+features. (The whole study on them: ``benchmarks/bench_workflow.py --configfile``.)"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import yaml
+
+from srbp.frames import read_captures
+from tests.workflow.conftest import REPO, Workflow
+
+
+def test_cmu_takes_keep_going_then_frames_index_features(
+    workflow: Workflow, cmu_root: Path, tmp_path: Path
+) -> None:
+    takes = tmp_path / "cmu"
+    takes.mkdir()
+    for f in cmu_root.glob("*.bvh"):
+        (takes / f.name).write_bytes(f.read_bytes())
+    bad = takes / "23_07.bvh"
+    good = bad.read_bytes()
+    bad.write_bytes(good.replace(b"Frames: 304", b"Frames: 305"))
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    extra = yaml.safe_load((REPO / "config" / "cmu_pairs.yaml").read_text())["datasets"]
+    cfg["datasets"]["synthetic"]["enabled"] = False
+    cfg["datasets"]["cmu"] = {**extra["cmu"], "root": str(takes)}
+    workflow.configure(datasets=cfg["datasets"])
+
+    res = workflow.run("ingest_all", "--keep-going", check=False)
+    assert res.returncode != 0
+    frames = workflow.path("results/frames/cmu")
+    assert sorted(p.name for p in frames.iterdir()) == ["s18s19.parquet", "s20s21.parquet"]
+    log = workflow.path("results/logs/ingest/cmu/s22s23.log").read_text()
+    errors = [ln for ln in log.splitlines() if ": error: " in ln]
+    assert errors == [f"srbp ingest: error: {bad}:186: 'Frames: 305' but the MOTION section "
+                      "holds 304 frame lines"], log
+
+    bad.write_bytes(good)
+    workflow.run("ingest_all", "results/features/cmu/jd", "results/features/cmu/srbp_limb")
+    index = pq.read_table(workflow.path("results/index/cmu.parquet")).to_pandas()
+    assert list(index["sequence_id"]) == ["cmu/s18s19/handshake", "cmu/s20s21/high_five",
+                                          "cmu/s22s23/comforting"]
+    assert list(index["n_frames"]) == [38, 29, 38]
+    assert list(index["fold"]) == [1, 2, 3]
+    assert list(index["participants"]) == ["s18,s19", "s20,s21", "s22,s23"]
+    cap = next(read_captures(frames / "s20s21.parquet"))
+    assert cap.positions.shape == (29, 2, 15, 3) and cap.fps == 15
+    jd = pq.read_table(workflow.path("results/features/cmu/jd/s20s21.parquet"))
+    assert jd.num_rows == 29 and jd.num_columns == 2 + 30 * 29 // 2
