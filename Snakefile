@@ -1,26 +1,9 @@
-# srbp: SRBP motion retrieval and classification pipeline.
-# Run: snakemake --cores 2   (see README.md for the stages, outputs and configuration)
-
-from snakemake.utils import min_version, validate
-
-min_version("8.0")
+# srbp: the entry point (`snakemake --cores 2` from this folder). The workflow is defined in
+# workflow/Snakefile, the Snakemake workflow catalog's standard layout.
 
 
-configfile: "config/config.yaml"
+include: "workflow/Snakefile"
 
 
-validate(config, "workflow/schemas/config.schema.yaml")
-
-
-include: "workflow/rules/common.smk"
-include: "workflow/rules/ingest.smk"
-include: "workflow/rules/features.smk"
-include: "workflow/rules/dtw.smk"
-include: "workflow/rules/evaluate.smk"
-include: "workflow/rules/report.smk"
-
-
-rule all:
-    input:
-        all_outputs(),
-    default_target: True
+# an included file's default target does not carry over to the including one
+workflow.default_target = "all"

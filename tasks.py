@@ -2,7 +2,7 @@
 """Set-up and entry points that work on a fresh machine with only Python >= 3.11 and pip.
 
     python3 tasks.py reproduce [snakemake args...]   # venv + install + `snakemake --cores 2`
-    python3 tasks.py test [pytest args...]           # venv + install + ruff + lint + pytest
+    python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest
 
 The virtual environment is ``.venv`` beside this file (``SRBP_VENV`` overrides it); it is
 created when missing and re-installed when ``pyproject.toml`` changes.
@@ -63,6 +63,7 @@ def test(args: list[str]) -> int:
     ensure_venv()
     for cmd in (
         [str(BIN / "ruff"), "check", "."],
+        [str(BIN / "snakefmt"), "--check", "."],
         [str(BIN / "snakemake"), "--lint"],
     ):
         if _run(cmd, env=_env()) != 0:

@@ -11,6 +11,8 @@ import pytest
 import yaml
 
 REPO = Path(__file__).resolve().parents[2]
+#: the small configuration that runs every rule (`snakemake --directory .test`)
+TEST_CONFIG = REPO / ".test" / "config" / "config.yaml"
 
 
 class Workflow:
@@ -20,8 +22,9 @@ class Workflow:
         self.workdir = workdir
         (workdir / "config").mkdir(parents=True, exist_ok=True)
 
-    def configure(self, **overrides) -> dict:
-        cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    def configure(self, base: Path = REPO / "config" / "config.yaml", **overrides) -> dict:
+        """Write ``base`` (default: the repository's config) with top-level ``overrides``."""
+        cfg = yaml.safe_load(base.read_text())
         cfg.update(overrides)
         (self.workdir / "config" / "config.yaml").write_text(yaml.safe_dump(cfg))
         return cfg

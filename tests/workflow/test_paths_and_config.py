@@ -8,34 +8,19 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.workflow.conftest import Workflow
+from tests.workflow.conftest import TEST_CONFIG, Workflow
 
 pytestmark = pytest.mark.slow
 
-#: every rule of the workflow, on 40 sequences with cheap settings
-EVERY_RULE = {
-    "datasets": {"synthetic": {"seed": 1, "n_sets": 5, "sequences_per_class": 1},
-                 "sbu": {"root": None}},
-    "features": {"rp": {"kind": "rp"}, "jd": {"kind": "jd"},
-                 "srbp_limb": {"kind": "srbp", "level": "limb", "pairs": "inter",
-                               "step": 0.09}},
-    "representations": {"jd": {"features": ["jd"]}, "rp": {"features": ["rp"]},
-                        "srbp_paper": {"features": ["rp", "srbp_limb"]},
-                        "tw": {"features": ["rp", "jd"], "weights": "train"}},
-    "evaluation": {"classifiers": ["svm_linear", "nn1"], "C_grid": [1],
-                   "combinations": {"jd+tw": ["jd", "tw"]}, "main": ["jd"]},
-    "sweeps": {"step": [0.15], "C": [1], "window": [4]},
-    "report": {"figure3_representations": ["jd"]},
-}
-
 
 def test_results_path_with_spaces_without_an_activated_venv(tmp_path: Path) -> None:
-    """Issue 14.3 and issue 10.5: every job runs, every output lands inside the results path."""
+    """Issue 14.3 and issue 10.5: every rule runs (the .test config), every output lands inside
+    the results path."""
     outside = tmp_path / "out"
     outside.mkdir()
     results = outside / "res with space"
     wf = Workflow(tmp_path / "work")
-    wf.configure(**EVERY_RULE, results=str(results))
+    wf.configure(TEST_CONFIG, results=str(results))
     # as a new user runs it: .venv/bin/snakemake (the default of Workflow.run) with the
     # venv's bin/ not on PATH
     env = {k: v for k, v in os.environ.items() if k != "VIRTUAL_ENV"}
@@ -55,8 +40,7 @@ def test_results_path_with_spaces_without_an_activated_venv(tmp_path: Path) -> N
     # Issue 14.8: every sweep empty (valid per the schema): the report is rewritten, no
     # Figure 2 is declared, table1.csv and summary.md stay
     before = (results / "report" / "table1.csv").stat().st_mtime_ns
-    wf.configure(**{**EVERY_RULE, "sweeps": {"step": [], "C": [], "window": []}},
-                 results=str(results))
+    wf.configure(TEST_CONFIG, sweeps={"step": [], "C": [], "window": []}, results=str(results))
     jobs = wf.dry_run_jobs()
     assert jobs.get("report") == 1 and "evaluate_sweep" not in jobs
     wf.run(env=env)

@@ -24,6 +24,7 @@ _ISOLATED = {DeploymentMethod.CONDA, DeploymentMethod.APPTAINER}
 if not _ISOLATED & set(workflow.deployment_settings.deployment_method):
     put_srbp_on_path()
 
+
 wildcard_constraints:
     dataset="[A-Za-z0-9_]+",
     group="[A-Za-z0-9_.-]+",

@@ -7,6 +7,13 @@ rule dtw:
         unpack(dtw_inputs),
     output:
         directory(f"{RESULTS}/dtw/{{dataset}}/{{matrix}}"),
+    log:
+        f"{RESULTS}/logs/dtw/{{dataset}}/{{matrix}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/dtw/{{dataset}}/{{matrix}}.tsv"
+    conda:
+        "../envs/srbp.yaml"
+    threads: PLAN.threads
     params:
         features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
         options=lambda wc: PLAN.dtw_options(wc.matrix),
@@ -14,13 +21,6 @@ rule dtw:
         cache=lambda wc: f"{RESULTS}/cache/dtw/{wc.dataset}/{wc.matrix}",
         scheduler=PLAN.scheduler_arg(),
         code=PLAN.code.dtw,
-    threads: PLAN.threads
-    log:
-        f"{RESULTS}/logs/dtw/{{dataset}}/{{matrix}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/dtw/{{dataset}}/{{matrix}}.tsv"
-    conda:
-        "../envs/srbp.yaml"
     shell:
         "srbp dtw {params.features} {params.options} --out {output:q} "
         "--cache {params.cache:q} --tile-size {params.tile} "
@@ -35,19 +35,19 @@ rule dtw_folds:
         index=f"{RESULTS}/index/{{dataset}}.parquet",
     output:
         directory(f"{RESULTS}/dtw_folds/{{dataset}}/{{matrix}}"),
-    params:
-        features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
-        options=lambda wc: PLAN.dtw_options(wc.matrix),
-        tile=PLAN.dtw_tile_size,
-        scheduler=PLAN.scheduler_arg(),
-        code=PLAN.code.dtw,
-    threads: PLAN.threads
     log:
         f"{RESULTS}/logs/dtw_folds/{{dataset}}/{{matrix}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/dtw_folds/{{dataset}}/{{matrix}}.tsv"
     conda:
         "../envs/srbp.yaml"
+    threads: PLAN.threads
+    params:
+        features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
+        options=lambda wc: PLAN.dtw_options(wc.matrix),
+        tile=PLAN.dtw_tile_size,
+        scheduler=PLAN.scheduler_arg(),
+        code=PLAN.code.dtw,
     shell:
         "srbp dtw-folds --index {input.index:q} {params.features} {params.options} "
         "--out {output:q} --tile-size {params.tile} --threads {threads} {params.scheduler} "

@@ -7,23 +7,23 @@
 
 
 rule evaluate:
-    wildcard_constraints:
-        evaluation=SINGLE_EVALUATIONS,
     input:
         unpack(eval_inputs),
     output:
         metrics=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/metrics.json",
         predictions=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/predictions.parquet",
-    params:
-        matrices=lambda wc: PLAN.eval_matrix_args(wc.dataset, wc.evaluation),
-        options=lambda wc: PLAN.evaluate_options(wc.evaluation),
-        code=PLAN.code.evaluate,
     log:
         f"{RESULTS}/logs/evaluate/{{dataset}}/{{evaluation}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/evaluate/{{dataset}}/{{evaluation}}.tsv"
+    wildcard_constraints:
+        evaluation=SINGLE_EVALUATIONS,
     conda:
         "../envs/srbp.yaml"
+    params:
+        matrices=lambda wc: PLAN.eval_matrix_args(wc.dataset, wc.evaluation),
+        options=lambda wc: PLAN.evaluate_options(wc.evaluation),
+        code=PLAN.code.evaluate,
     shell:
         "srbp evaluate --index {input.index:q} {params.matrices} "
         "--name {wildcards.evaluation} {params.options} "
@@ -44,16 +44,16 @@ for _batch in PLAN.batches:
         output:
             metrics=batch_outputs(_batch, "metrics"),
             predictions=batch_outputs(_batch, "predictions"),
-        params:
-            many=lambda wc, b=_batch: PLAN.many_json(wc.dataset, PLAN.batches[b]),
-            options=PLAN.evaluate_options(),
-            code=PLAN.code.evaluate,
         log:
             f"{RESULTS}/logs/evaluate_{_batch}/{{dataset}}.log",
         benchmark:
             f"{RESULTS}/benchmarks/evaluate_{_batch}/{{dataset}}.tsv"
         conda:
             "../envs/srbp.yaml"
+        params:
+            many=lambda wc, b=_batch: PLAN.many_json(wc.dataset, PLAN.batches[b]),
+            options=PLAN.evaluate_options(),
+            code=PLAN.code.evaluate,
         shell:
             "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
             "> {log:q} 2>&1"
@@ -69,16 +69,16 @@ rule evaluate_sweep:
     output:
         metrics=sweep_outputs("metrics"),
         predictions=sweep_outputs("predictions"),
-    params:
-        many=lambda wc: PLAN.many_json(wc.dataset, PLAN.sweep_points[wc.point]),
-        options=lambda wc: PLAN.evaluate_options(PLAN.sweep_points[wc.point][0]),
-        code=PLAN.code.evaluate,
     log:
         f"{RESULTS}/logs/evaluate_sweep/{{dataset}}/{{point}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/evaluate_sweep/{{dataset}}/{{point}}.tsv"
     conda:
         "../envs/srbp.yaml"
+    params:
+        many=lambda wc: PLAN.many_json(wc.dataset, PLAN.sweep_points[wc.point]),
+        options=lambda wc: PLAN.evaluate_options(PLAN.sweep_points[wc.point][0]),
+        code=PLAN.code.evaluate,
     shell:
         "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
         "> {log:q} 2>&1"
@@ -91,12 +91,12 @@ rule select:
         lambda wc: [eval_file(wc.dataset, e, "metrics") for e in PLAN.selection_candidates],
     output:
         f"{RESULTS}/eval/{{dataset}}/selected.json",
-    params:
-        code=PLAN.code.evaluate,
     log:
         f"{RESULTS}/logs/select/{{dataset}}.log",
     conda:
         "../envs/srbp.yaml"
+    params:
+        code=PLAN.code.evaluate,
     shell:
         "srbp select --metrics {input:q} --out {output:q} > {log:q} 2>&1"
 

@@ -10,19 +10,19 @@ rule features:
         frames_files,
     output:
         directory(f"{RESULTS}/features/{{dataset}}/{{fset}}"),
-    params:
-        spec=lambda wc: PLAN.feature_spec_json(wc.fset),
-        outs=lambda wc, output: PLAN.feature_outputs(wc.dataset, output[0]),
-        cache=lambda wc: f"{RESULTS}/cache/features/{wc.dataset}/{wc.fset}",
-        code=lambda wc: PLAN.feature_code(wc.fset),
-        scheduler=PLAN.scheduler_arg(),
-    threads: PLAN.threads
     log:
         f"{RESULTS}/logs/features/{{dataset}}/{{fset}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/features/{{dataset}}/{{fset}}.tsv"
     conda:
         "../envs/srbp.yaml"
+    threads: PLAN.threads
+    params:
+        spec=lambda wc: PLAN.feature_spec_json(wc.fset),
+        outs=lambda wc, output: PLAN.feature_outputs(wc.dataset, output[0]),
+        cache=lambda wc: f"{RESULTS}/cache/features/{wc.dataset}/{wc.fset}",
+        code=lambda wc: PLAN.feature_code(wc.fset),
+        scheduler=PLAN.scheduler_arg(),
     shell:
         "srbp features --frames {input:q} --out {params.outs:q} --name {wildcards.fset} "
         "--spec {params.spec:q} --cache {params.cache:q} --cache-key {params.code} "

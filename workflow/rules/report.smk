@@ -6,8 +6,6 @@ rule figure3:
     input:
         **PLAN.figure3_inputs(),
     output:
-        ratios=PLAN.figure3_ratios,
-        table=f"{RESULTS}/report/figure3_ratios.csv",
         **{
             f"figure3_{kind}_{rep}": report_figure(
                 f"{RESULTS}/report/figure3_{kind}_{rep}.png",
@@ -18,16 +16,18 @@ rule figure3:
             for kind in ("pose", "sequence")
             for rep in PLAN.figure3.representations
         },
-    params:
-        figure3=PLAN.figure3_args(),
-        out=lambda wc, output: os.path.dirname(output.ratios),
-        code=PLAN.code.report,
+        ratios=PLAN.figure3_ratios,
+        table=f"{RESULTS}/report/figure3_ratios.csv",
     log:
         f"{RESULTS}/logs/figure3/figure3.log",
     benchmark:
         f"{RESULTS}/benchmarks/figure3/figure3.tsv"
     conda:
         "../envs/srbp.yaml"
+    params:
+        figure3=PLAN.figure3_args(),
+        out=lambda wc, output: os.path.dirname(output.ratios),
+        code=PLAN.code.report,
     shell:
         "srbp figure3 {params.figure3} --out {params.out:q} > {log:q} 2>&1"
 
@@ -37,8 +37,6 @@ rule report:
         **PLAN.report_inputs(),
         notes=NOTES,
     output:
-        summary=report_figure(f"{RESULTS}/report/summary.md", "summary", "Summary"),
-        table=report_figure(f"{RESULTS}/report/table1.csv", "table1", "Table 1"),
         # Figure 2 exists only when the step sweep has points
         **(
             {
@@ -59,14 +57,16 @@ rule report:
             for d in PLAN.datasets
             for e in PLAN.evaluation["main"]
         },
-    params:
-        benchmarks=f"{RESULTS}/benchmarks",
-        out=lambda wc, output: os.path.dirname(output.summary),
-        code=PLAN.code.report,
+        summary=report_figure(f"{RESULTS}/report/summary.md", "summary", "Summary"),
+        table=report_figure(f"{RESULTS}/report/table1.csv", "table1", "Table 1"),
     log:
         f"{RESULTS}/logs/report/report.log",
     conda:
         "../envs/srbp.yaml"
+    params:
+        benchmarks=f"{RESULTS}/benchmarks",
+        out=lambda wc, output: os.path.dirname(output.summary),
+        code=PLAN.code.report,
     shell:
         "srbp report --metrics {input.metrics:q} --predictions {input.predictions:q} "
         "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
