@@ -14,6 +14,7 @@ import hashlib
 import os
 import subprocess
 import sys
+import time
 import venv
 from pathlib import Path
 
@@ -44,14 +45,45 @@ def ensure_venv() -> None:
         print(f"creating virtual environment {VENV}", flush=True)
         venv.create(VENV, with_pip=True)
     py = str(BIN / "python")
+    print(f"installing srbp and its dependencies into {VENV} (once; about 2 minutes on a "
+          "fresh machine)", flush=True)
     steps = [
-        [py, "-m", "pip", "install", "--quiet", "--upgrade", "pip"],
-        [py, "-m", "pip", "install", "--quiet", "-e", f"{ROOT}[test]"],
+        [py, "-m", "pip", "install", "--progress-bar", "off", "--upgrade", "pip"],
+        [py, "-m", "pip", "install", "--progress-bar", "off", "-e", f"{ROOT}[test]"],
     ]
+    t0 = time.monotonic()
     for cmd in steps:
-        if _run(cmd, env=_env()) != 0:
-            sys.exit("installation failed")
+        if _install_step(cmd, t0) != 0:
+            sys.exit("installation failed (pip's output is above)")
+    print(f"installed in {time.monotonic() - t0:.0f} s", flush=True)
     STAMP.write_text(want + "\n")
+
+
+#: pip output lines worth a line of progress (one per package, then the final summary).
+_PROGRESS = ("Collecting ", "Installing collected packages", "Successfully installed",
+             "Obtaining ", "Building ")
+
+
+def _install_step(cmd: list[str], t0: float) -> int:
+    """Run one pip command, printing one short line per package it collects (with the time).
+
+    pip's full output is kept and printed if the command fails.
+    """
+    print("+", " ".join(cmd), flush=True)
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    assert proc.stdout is not None
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        if line.startswith(_PROGRESS):
+            text = line.strip()
+            text = text if len(text) <= 100 else text[:97] + "..."
+            print(f"  [{time.monotonic() - t0:5.0f} s] {text}", flush=True)
+    rc = proc.wait()
+    if rc != 0:
+        sys.stdout.write("".join(lines))
+    return rc
 
 
 def reproduce(args: list[str]) -> int:

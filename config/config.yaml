@@ -86,7 +86,10 @@ representations:
 
 dtw:
   window: null           # Sakoe-Chiba window in frames (dtaidistance convention); null = none
-  tile_size: 256         # sequences per side of a tile (one Dask task each)
+  # sequences per side of a tile (one Dask task each); auto = one tile up to 256 sequences on
+  # one thread, else about 4 tiles per worker thread (local threads or the distributed
+  # cluster's), 32..256 a side. The layout never changes a distance.
+  tile_size: auto
 
 # Cross-subject evaluation (5 folds: train on four, test on the fifth). Nothing is fitted on
 # the test fold: scalers, kernel widths and C see the training folds only.

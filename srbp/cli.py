@@ -32,19 +32,56 @@ STAGES: dict[str, tuple[str, str]] = {
 }
 
 
+#: The configuration a dataset's entry is read from when ``--spec`` is not given.
+DEFAULT_CONFIG = "config/config.yaml"
+
+
 def _dataset_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dataset", required=True, help="dataset name (e.g. sbu, synthetic)")
     p.add_argument(
         "--spec",
-        default="{}",
-        help="JSON of the dataset's config entry (kind, root, generator settings, folds)",
+        nargs="+",
+        default=None,
+        metavar="SPEC",
+        help="the dataset's config entry (kind, root, generator settings, folds) as JSON, YAML "
+        "or KEY=VALUE words, e.g. --spec root=/data/sbu_clean or --spec '{n_sets: 10}'; "
+        "default: the entry datasets.<dataset> of --config",
+    )
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help=f"workflow configuration to read the dataset's entry from when --spec is not "
+        f"given (default: {DEFAULT_CONFIG} when it exists, so that a command run by hand in "
+        "the repository sees what the workflow runs; else the built-in defaults)",
     )
 
 
 def _spec(args: argparse.Namespace):
-    from srbp.datasets.registry import DatasetSpec
+    """The dataset of ``--dataset``: from ``--spec``, else from the config's entry."""
+    from pathlib import Path
 
-    return DatasetSpec.from_dict(args.dataset, json.loads(args.spec))
+    from srbp.cliutil import parse_spec
+    from srbp.datasets.registry import DatasetSpec
+    from srbp.errors import ConfigError
+
+    if args.spec is not None:
+        return DatasetSpec.from_dict(args.dataset, parse_spec(args.spec))
+    path = args.config or (DEFAULT_CONFIG if Path(DEFAULT_CONFIG).is_file() else None)
+    if path is None:
+        log.info("dataset %r: built-in defaults (no --spec, no %s)", args.dataset, DEFAULT_CONFIG)
+        return DatasetSpec.from_dict(args.dataset, {})
+    import yaml
+
+    try:
+        cfg = yaml.safe_load(Path(path).read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    entry = (cfg.get("datasets") or {}).get(args.dataset)
+    if entry is None:
+        raise ConfigError(f"{path}: no entry datasets.{args.dataset} (give --spec)")
+    log.info("dataset %r: settings from %s", args.dataset, path)
+    return DatasetSpec.from_dict(args.dataset, entry)
 
 
 def _cmd_ingest(args: argparse.Namespace) -> int:
@@ -111,7 +148,14 @@ def build_parser(
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     handlers: dict[str, Callable] = {}
 
-    p = sub.add_parser("ingest", help="read one capture group and write its frames Parquet file")
+    p = sub.add_parser(
+        "ingest", help="read one capture group and write its frames Parquet file",
+        description="Read every capture of one group (an SBU set folder, or a generated "
+        "synthetic set) and write its frames Parquet file (one row per sequence, frame, person "
+        "and joint; metres) atomically; prints a JSON summary. A capture that cannot be read "
+        "stops the command with one line naming the file and line (exit status 2).",
+        epilog="example: srbp ingest --dataset sbu --spec root=../shared/data/sbu_clean "
+        "--group s01s02 --out frames/s01s02.parquet")
     _dataset_args(p)
     p.add_argument("--group", required=True, help="capture group (an SBU set folder)")
     p.add_argument("--out", required=True, help="frames Parquet file to write")
@@ -119,18 +163,32 @@ def build_parser(
     p.add_argument("--summary", help="also write the job summary (JSON) here")
     handlers["ingest"] = _cmd_ingest
 
-    p = sub.add_parser("index", help="write a dataset's sequence index from its frames files")
+    p = sub.add_parser(
+        "index", help="write a dataset's sequence index from its frames files",
+        description="Write the index Parquet file of a dataset (one row per sequence: label, "
+        "group, fold, frames, persons, participants, repairs, source, checksum) from its "
+        "frames files; a group without a fold gets fold = null and is named in the log.")
     _dataset_args(p)
     p.add_argument("--frames", nargs="+", required=True, help="frames Parquet files")
     p.add_argument("--out", required=True, help="index Parquet file to write")
     handlers["index"] = _cmd_index
 
-    p = sub.add_parser("groups", help="list a dataset's capture groups")
+    p = sub.add_parser(
+        "groups", help="list a dataset's capture groups",
+        description="Print the capture groups (SBU set folders, synthetic sets) of a dataset, "
+        "one a line, with the settings of --spec or, by default, of the workflow's config "
+        "(so the synthetic default lists the 10 sets the default run uses).")
     _dataset_args(p)
     handlers["groups"] = _cmd_groups
 
-    p = sub.add_parser("topology", help="print a topology (built-in name or YAML file) or a map")
-    p.add_argument("name", nargs="?", default="kinect15")
+    p = sub.add_parser(
+        "topology", help="print a topology (built-in name or YAML file) or a map",
+        description="Print a skeleton topology as YAML: joints, bones (parent-child), limb "
+        "groups, root joints and vertical axis (other skeletons are YAML files with the same "
+        "keys); with --map, the map from it to another topology; --list names the built-in "
+        "topologies and maps.")
+    p.add_argument("name", nargs="?", default="kinect15",
+                   help="built-in name or YAML file (default kinect15)")
     p.add_argument("--map", metavar="TARGET",
                    help="print the map from NAME to TARGET (a topology or a map file) instead")
     p.add_argument("--list", action="store_true", help="list the built-in topologies and maps")

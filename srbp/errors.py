@@ -31,5 +31,9 @@ class ConfigError(SrbpError):
     """The configuration names something that does not exist or does not fit."""
 
 
+class SchedulerError(SrbpError):
+    """A ``distributed`` scheduler does not answer, or has no worker within the bounded wait."""
+
+
 class DTWInputError(SrbpError, ValueError):
     """Bad DTW input (NaN, empty or mis-shaped sequence, bad window); names the sequence."""

@@ -180,6 +180,11 @@ def _people_type(text: str):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def tile_size(text: str) -> int | str:
+    """argparse type of ``--tile-size``: ``auto`` or an integer >= 1."""
+    return "auto" if text == "auto" else positive_int(text)
+
+
 def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset") -> None:
     """The options ``srbp dtw`` and ``srbp dtw-folds`` share (features, window, threads, ...)."""
     p.add_argument(
@@ -219,8 +224,14 @@ def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset
         "`permutation`); or groups of interchangeable people, e.g. A,B/C,D",
     )
     p.add_argument("--threads", type=positive_int, default=1, help="threads (local scheduler)")
-    p.add_argument("--tile-size", type=positive_int, default=256, help="sequences per tile side")
-    p.add_argument("--scheduler", default=None, help="distributed scheduler address (optional)")
+    p.add_argument("--tile-size", type=tile_size, default="auto",
+                   help="sequences per tile side (one Dask task per tile), or auto (default): "
+                   "one tile up to 256 sequences on one thread, else about 4 tiles per worker "
+                   "thread of the local or distributed scheduler, 32..256 a side; the layout "
+                   "never changes a distance")
+    p.add_argument("--scheduler", default=None,
+                   help="distributed scheduler address (tcp://host:8786); waits at most "
+                   "SRBP_SCHEDULER_TIMEOUT (60) s for it and a worker. Default: local threads")
     p.add_argument(
         "--previous",
         type=Path,
@@ -251,11 +262,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``dtw`` subcommand to ``subparsers``; dispatch to :func:`run`."""
-    p = subparsers.add_parser(
-        "dtw",
-        help="DTW distance matrix of a feature set (tiled Parquet dataset)",
-        description=__doc__.split("\n\n")[0],
-    )
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, "dtw", "DTW distance matrix of a feature set (tiled Parquet "
+                   "dataset)", __doc__)
     add_arguments(p)
     return p
 

@@ -34,11 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``dtw-folds`` subcommand to ``subparsers``; dispatch to :func:`run`."""
-    p = subparsers.add_parser(
-        "dtw-folds",
-        help="DTW matrices per fold, block weights fitted on training folds",
-        description=__doc__.split("\n\n")[0],
-    )
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, "dtw-folds",
+                   "DTW matrices per fold, block weights fitted on training folds", __doc__)
     add_arguments(p)
     return p
 

@@ -35,7 +35,9 @@ from numba import njit
 
 #: Version of the DTW definition and kernel: stored distances are reused only under the same
 #: value.  Bump it whenever the results of the kernel may change.
-DTW_CODE_VERSION = "srbp-dtw-1"
+#: 2: every tile of a matrix centres its Gram product on the matrix's frame mean (was the
+#: tile's), so that distances do not depend on the tile layout (rounding-level change).
+DTW_CODE_VERSION = "srbp-dtw-2"
 
 #: Target bound on the relative error of one accepted BLAS-derived local cost.
 CELL_RTOL = 1e-10

@@ -142,6 +142,7 @@ def compute_pairs(
     n_jobs: int = 1,
     stats: DTWStats | None = None,
     limit_blas: bool = True,
+    center: np.ndarray | None = None,
 ) -> np.ndarray:
     """DTW distances between all sequences of ``q`` and ``r``.
 
@@ -159,8 +160,11 @@ def compute_pairs(
         raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
-    all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
-    mu = all_frames.mean(axis=0)
+    if center is None:
+        all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
+        mu = all_frames.mean(axis=0)
+    else:
+        mu = np.asarray(center, dtype=np.float64)
     qc = q.frames - mu
     q_norm = np.einsum("ij,ij->i", qc, qc)
     if symmetric:

@@ -101,6 +101,7 @@ class MatrixResult:
     reuse_note: str = ""
     tile_seconds: list[float] = field(default_factory=list)
     compacted: bool = False  # the part files were merged into one
+    tile_size: int = 0  # the tile side used (sequences)
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,35 @@ def plan_tiles(n_old: int, n_new: int, tile_size: int) -> list[_Tile]:
     return tiles
 
 
+#: Bounds of an automatic tile side (sequences): below the minimum a tile's Dask task and
+#: Parquet file cost more than its distances; the maximum bounds a task's memory.
+AUTO_TILE_MIN = 32
+AUTO_TILE_MAX = 256
+#: Tiles per worker thread an automatic layout aims for (several, so that tiles of unequal
+#: cost still balance across the workers).
+AUTO_TILES_PER_WORKER = 4
+
+
+def auto_tile_size(n_sequences: int, workers: int) -> int:
+    """Tile side for ``n_sequences`` on ``workers`` worker threads (``dtw.tile_size: auto``).
+
+    One worker: one tile up to :data:`AUTO_TILE_MAX` sequences (no parallelism to gain, least
+    overhead). More: the smallest number of blocks ``b`` whose ``b (b + 1) / 2`` tiles give
+    every worker :data:`AUTO_TILES_PER_WORKER` tiles, so a 282-sequence matrix on 8 workers
+    runs as 36 tasks instead of 3; the side is kept within :data:`AUTO_TILE_MIN` ..
+    :data:`AUTO_TILE_MAX`. The layout never changes a distance: each pair is computed alone.
+    """
+    if n_sequences < 1:
+        return AUTO_TILE_MAX
+    workers = max(1, int(workers))
+    want = 1 if workers == 1 else AUTO_TILES_PER_WORKER * workers
+    blocks = 1
+    while blocks * (blocks + 1) // 2 < want:
+        blocks += 1
+    side = -(-n_sequences // blocks)
+    return max(AUTO_TILE_MIN, min(AUTO_TILE_MAX, side))
+
+
 def _tile_name(key: MatrixKey, q_ids: Sequence[str], r_ids: Sequence[str]) -> str:
     h = hashlib.sha256(json.dumps([key.as_dict(), list(q_ids), list(r_ids)]).encode())
     return f"tile-{h.hexdigest()[:20]}.parquet"
@@ -148,13 +178,15 @@ def compute_tile(
     n_jobs: int = 1,
     limit_blas: bool = True,
     perms: np.ndarray | None = None,
+    center: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Compute one tile and write its part file atomically; returns its work counts.
 
     ``q_data`` / ``r_data`` are ``(frames (F, d), offsets (n + 1,), ids)``; ``r_data=None``
     means a diagonal tile (all pairs within ``q_data``); ``perms`` (P, d) column permutations
-    for people unordered (the table then has the column ``permutation``). Runs in a Dask
-    worker.
+    for people unordered (the table then has the column ``permutation``). ``center`` (d,): the
+    frame mean of the whole matrix, which every tile's Gram product is centred on, so that no
+    distance depends on which tile computed it (people ordered). Runs in a Dask worker.
     """
     t0 = time.perf_counter()
     q = pack_from(q_data)
@@ -164,7 +196,7 @@ def compute_tile(
     r_ids = q_data[2] if symmetric else r_data[2]
     if perms is None:
         D = compute_pairs(q, r, symmetric, window, n_jobs=n_jobs, stats=stats,
-                          limit_blas=limit_blas)
+                          limit_blas=limit_blas, center=center)
         table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric)
     else:
         from srbp.dtw.people import inverse_indices
@@ -250,7 +282,7 @@ def compute_matrix_dataset(
     seqs: Sequence[np.ndarray],
     out: str | Path,
     key: MatrixKey,
-    tile_size: int = 256,
+    tile_size: int | str = 256,
     n_jobs: int = 1,
     scheduler: Any = None,
     previous: str | Path | None = None,
@@ -265,25 +297,56 @@ def compute_matrix_dataset(
     ids, seqs : unique sequence ids and their (T_i, d) float64 arrays (no NaN).
     out : target directory (replaced when complete; see :mod:`srbp.dtw.store`).
     key : feature set, parameter digest and window the distances are keyed by.
-    tile_size : sequences per tile side; memory per task ~ tile_size^2 distances plus the frames
-        of two tiles.
+    tile_size : sequences per tile side, or ``"auto"`` (:func:`auto_tile_size`: from the number
+        of sequences and of worker threads); memory per task ~ tile_size^2 distances plus the
+        frames of two tiles. The layout does not change any distance.
     n_jobs : threads of the local threaded scheduler (ignored with ``scheduler``).
     scheduler : ``None`` for the local threaded scheduler, a ``distributed`` scheduler address
-        (str) or a ``distributed.Client``.
+        (str; waited for at most :func:`srbp.parallel.scheduler_timeout`, with a worker) or a
+        ``distributed.Client``.
     previous : an earlier complete dataset whose distances are reused when keyed the same.
-    progress : print progress to stderr.
+    progress : print progress to stderr (with the scheduler used).
     max_parts : when the matrix would have more part files than this (after many incremental
         runs), they are merged into one (:func:`srbp.dtw.store.compact_parts`).
     perms : people unordered: ``(P, d)`` column permutations (row 0 the identity, the rows a
         group: :func:`srbp.dtw.people.representation_permutations`); ``key.people`` must then
         describe them.
     """
+    if scheduler is None:
+        return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, None, previous,
+                                       progress, max_parts, perms)
+    from srbp.parallel import connect
+
+    own = isinstance(scheduler, str)
+    client = connect(scheduler) if own else scheduler
+    try:
+        return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, client,
+                                       previous, progress, max_parts, perms)
+    finally:
+        if own:
+            client.close()
+
+
+def _compute_matrix_dataset(
+    ids: Sequence[str],
+    seqs: Sequence[np.ndarray],
+    out: str | Path,
+    key: MatrixKey,
+    tile_size: int | str,
+    n_jobs: int,
+    client: Any,
+    previous: str | Path | None,
+    progress: bool,
+    max_parts: int,
+    perms: np.ndarray | None,
+) -> MatrixResult:
+    """:func:`compute_matrix_dataset` with its ``distributed`` client (``None``: local)."""
     t_start = time.perf_counter()
     window = validate_window(key.window) or None
     if (perms is None) != (key.people is None):
         raise ValueError("perms and key.people go together (people unordered)")
-    if tile_size < 1:
-        raise ValueError(f"tile_size must be >= 1, got {tile_size}")
+    if tile_size != "auto" and int(tile_size) < 1:
+        raise ValueError(f"tile_size must be >= 1 or 'auto', got {tile_size}")
     if len(set(ids)) != len(ids) or len(ids) != len(seqs):
         raise ValueError("ids must be unique and match seqs one to one")
     # absolute: tasks may run in worker processes with another working directory
@@ -292,12 +355,20 @@ def compute_matrix_dataset(
     staging.mkdir(parents=True, exist_ok=True)
     meta = {"kind": "dtw_distance_matrix", **key.as_dict(), "layout": "long, both halves"}
 
+    if client is None:
+        workers, where = n_jobs, f"local threads x{n_jobs}"
+    else:
+        from srbp.parallel import describe_client
+
+        workers, where = sum(client.nthreads().values()), describe_client(client)
     prev_path = Path(previous).absolute() if previous is not None else None
     reuse_ids, note = _reusable(prev_path, key, ids)
     reuse_set = set(reuse_ids)
     order = sorted(reuse_set) + sorted(i for i in ids if i not in reuse_set)
     pos = {s: k for k, s in enumerate(ids)}
     packed = pack([seqs[pos[s]] for s in order])
+    # one centre for every tile: the tile layout (tile_size, workers) never changes a distance
+    center = packed.frames.mean(axis=0) if len(order) else None
     result = MatrixResult(path=out, ids=sorted(ids), reuse_note=note)
 
     parts: list[str] = []
@@ -324,7 +395,10 @@ def compute_matrix_dataset(
         n = len(reuse_ids)
         result.pairs_reused = n * (n - 1) // 2
 
-    tiles = plan_tiles(len(reuse_ids), len(order) - len(reuse_ids), tile_size)
+    if tile_size == "auto":
+        tile_size = auto_tile_size(len(order), workers)
+    result.tile_size = int(tile_size)
+    tiles = plan_tiles(len(reuse_ids), len(order) - len(reuse_ids), int(tile_size))
     result.tiles_total = len(tiles)
     blocks: dict[tuple[int, int], Any] = {}
 
@@ -348,8 +422,8 @@ def compute_matrix_dataset(
     prog = _Progress(len(todo), total_pairs, progress)
     if progress:
         print(
-            f"dtw: {len(ids)} sequences, {note}; {len(todo)} tiles to compute "
-            f"({result.tiles_resumed} resumed), {total_pairs} pairs",
+            f"dtw: {len(ids)} sequences, {note}; {len(todo)} tiles of {tile_size} to compute "
+            f"({result.tiles_resumed} resumed), {total_pairs} pairs, on {where}",
             file=sys.stderr,
         )
 
@@ -361,7 +435,7 @@ def compute_matrix_dataset(
         prog.done(res["evaluations"])
 
     if todo:
-        distributed = scheduler is not None
+        distributed = client is not None
         # unique per call: jobs sharing one distributed cluster must never share a task key
         # (the scheduler would hand one job's tile to the other, whose file is never written)
         run = uuid.uuid4().hex
@@ -369,13 +443,13 @@ def compute_matrix_dataset(
         tasks = [
             dask.delayed(compute_tile, pure=False)(
                 block(t.rows), None if t.symmetric else block(t.cols), window, meta,
-                str(staging / name), inner, distributed, perms,
+                str(staging / name), inner, distributed, perms, center,
                 dask_key_name=f"dtw-tile-{k}-{run}",
             )
             for k, (t, name) in enumerate(todo)
         ]  # fmt: skip
         if distributed:
-            _run_distributed(tasks, scheduler, on_tile)
+            _run_distributed(tasks, client, on_tile)
         else:
             with threadpool_limits(limits=1, user_api="blas"), _TileCallback(on_tile):
                 dask.compute(*tasks, scheduler=local_get("threads"),
@@ -405,18 +479,12 @@ def compute_matrix_dataset(
     return result
 
 
-def _run_distributed(tasks: list, scheduler: Any, on_tile: Callable[[dict], None]) -> None:
-    from distributed import Client, as_completed
+def _run_distributed(tasks: list, client: Any, on_tile: Callable[[dict], None]) -> None:
+    from distributed import as_completed
 
-    own = isinstance(scheduler, str)
-    client = Client(scheduler) if own else scheduler
-    try:
-        futures = client.compute(tasks)
-        for fut in as_completed(futures):
-            on_tile(fut.result())
-    finally:
-        if own:
-            client.close()
+    futures = client.compute(tasks)
+    for fut in as_completed(futures):
+        on_tile(fut.result())
 
 
 def _swap_into_place(staging: Path, out: Path) -> None:

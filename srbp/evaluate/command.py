@@ -1,5 +1,15 @@
 """``srbp evaluate``: cross-validated classification and retrieval of one representation.
 
+    srbp evaluate --index results/index/sbu.parquet --matrix results/dtw/sbu/jd --name jd \\
+        --out-predictions jd.parquet --out-metrics jd.json
+
+By default it runs the study's protocol, the defaults of the workflow's configuration
+(``evaluation:`` in ``config/config.yaml``; :data:`STUDY_PROTOCOL`): the classifiers
+``svm_linear nn1 svm_rbf_dtw``, C chosen per outer fold by inner leave-one-training-fold-out
+CV over ``0.01 0.1 1 10 100``, and the RBF width multiplier s over ``0.5 1 2``. It prints the
+protocol it uses. ``--C 1`` (alone) fixes C instead; ``--C-grid``, ``--sigma-grid`` and
+``--classifiers`` replace the grids and the classifiers.
+
 ``--many JSON`` runs several such evaluations with the same options in one process (the
 workflow's batches: every representation, every combination, each C or window sweep point over
 the main representations); a matrix that several of them use is read once.
@@ -53,6 +63,15 @@ from srbp.io.atomic import write_json_atomic as write_json
 from srbp.io.parquet import with_metadata, write_atomic
 
 log = logging.getLogger(__name__)
+
+#: The defaults of ``srbp evaluate``: the study's protocol, equal to the ``evaluation:`` block
+#: of the shipped ``config/config.yaml`` (tested), so that an evaluation run by hand gives the
+#: workflow's figures.
+STUDY_PROTOCOL: dict[str, Any] = {
+    "classifiers": ["svm_linear", "nn1", "svm_rbf_dtw"],
+    "C_grid": [0.01, 0.1, 1.0, 10.0, 100.0],
+    "sigma_grid": [0.5, 1.0, 2.0],
+}
 
 PREDICTION_DOCS: dict[str, str] = {
     "sequence_id": "tested sequence",
@@ -267,8 +286,10 @@ def _tag(text: str) -> tuple[str, Any]:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``evaluate`` subcommand."""
-    p = subparsers.add_parser(
-        "evaluate", help="cross-validated classification + retrieval of one representation")
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, "evaluate",
+                   "cross-validated classification + retrieval of one representation", __doc__)
     p.add_argument("--index", required=True, help="dataset index Parquet file")
     p.add_argument("--matrix", nargs="+", default=[],
                    help="DTW matrix file(s); several are joined into ONE representation")
@@ -284,16 +305,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "fold_matrices (optional), out_predictions, out_metrics, and "
                         "optionally step and tags (an object), which override --step and "
                         "add to --tag; replaces --name, --matrix, --fold-matrices, --out-*")
-    p.add_argument("--classifiers", nargs="+", default=["svm_linear"], choices=CLASSIFIERS)
-    p.add_argument("--C", type=float, default=1.0, help="fixed SVM C (default 1.0)")
-    p.add_argument("--C-grid", dest="C_grid", type=float, nargs="+",
-                   help="candidate C values for --C-select inner_cv")
+    study = STUDY_PROTOCOL
+    p.add_argument("--classifiers", nargs="+", default=list(study["classifiers"]),
+                   choices=CLASSIFIERS,
+                   help=f"default: the study's {' '.join(study['classifiers'])}")
+    p.add_argument("--C", type=float, default=None,
+                   help="fixed SVM C (with no --C-select: fixed C instead of the inner CV)")
+    p.add_argument("--C-grid", dest="C_grid", type=float, nargs="+", default=None,
+                   help="candidate C values of the inner CV (default: the study's "
+                        f"{' '.join(f'{c:g}' for c in study['C_grid'])})")
     p.add_argument("--C-select", dest="C_select", choices=("fixed", "inner_cv"), default=None,
                    help="fixed (use --C) or inner_cv (leave-one-training-fold-out over "
-                        "--C-grid); default: inner_cv when --C-grid is given, else fixed")
+                        "--C-grid); default: fixed when --C is given, else inner_cv")
     p.add_argument("--sigma-grid", dest="sigma_grid", type=float, nargs="+", default=None,
                    help="svm_rbf_dtw width multipliers s (sigma = s x median training "
-                        "distance), chosen with C by the inner CV; default 1")
+                        "distance), chosen with C by the inner CV (default: the study's "
+                        f"{' '.join(f'{s:g}' for s in study['sigma_grid'])})")
     p.add_argument("--k", dest="ks", type=int, nargs="+", default=list(DEFAULT_KS),
                    help="retrieval precision cut-offs (default 1 5 10)")
     p.add_argument("--step", type=float, help="feature-point sampling step (m), for sweeps")
@@ -403,11 +430,39 @@ def targets(args: argparse.Namespace) -> list[Target]:
                    args.out_metrics)]
 
 
+def resolve_protocol(args: argparse.Namespace) -> str:
+    """Fill the study's defaults into ``args`` (C grid, sigma grid, C) and say which apply.
+
+    Returns the C selection (``fixed`` or ``inner_cv``); logs one line naming the protocol and
+    whether it is the study's (the workflow's defaults) or not.
+    """
+    C_select = args.C_select or ("fixed" if args.C is not None and args.C_grid is None
+                                 else "inner_cv")
+    if C_select == "fixed" and args.C is None:
+        raise ConfigError("--C-select fixed needs --C")
+    if args.C is None:
+        args.C = 1.0
+    if args.C_grid is None and C_select == "inner_cv":
+        args.C_grid = list(STUDY_PROTOCOL["C_grid"])
+    if args.sigma_grid is None and "svm_rbf_dtw" in args.classifiers:
+        args.sigma_grid = list(STUDY_PROTOCOL["sigma_grid"])
+    study = (C_select == "inner_cv"
+             and list(args.classifiers) == STUDY_PROTOCOL["classifiers"]
+             and [float(c) for c in args.C_grid] == STUDY_PROTOCOL["C_grid"]
+             and [float(s) for s in args.sigma_grid or []] == STUDY_PROTOCOL["sigma_grid"])
+    how = (f"C by inner CV over {' '.join(f'{c:g}' for c in args.C_grid)}"
+           if C_select == "inner_cv" else f"fixed C = {args.C:g}")
+    if "svm_rbf_dtw" in args.classifiers:
+        how += f", s over {' '.join(f'{s:g}' for s in args.sigma_grid)}"
+    log.info("protocol: %s; %s (%s)", " ".join(args.classifiers), how,
+             "the study's, as the workflow runs it" if study
+             else "NOT the study's protocol: the workflow's figures differ")
+    return C_select
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute ``srbp evaluate``: every target, in order, each output written atomically."""
-    C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
-    if C_select == "inner_cv" and not args.C_grid:
-        raise ConfigError("--C-select inner_cv needs --C-grid")
+    C_select = resolve_protocol(args)
     todo = targets(args)
     index = pq.read_table(args.index).to_pandas()
     matrices: dict[str, tuple[list[str], np.ndarray]] = {}

@@ -18,11 +18,10 @@ log = logging.getLogger(__name__)
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``select`` subcommand."""
-    p = subparsers.add_parser(
-        "select",
-        help="nested model selection (inner CV) across evaluations",
-        description=__doc__.split("\n\n")[0],
-    )
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, "select", "nested model selection (inner CV) across evaluations",
+                   __doc__)
     p.add_argument("--metrics", nargs="+", required=True, help="metrics JSONs of one dataset")
     p.add_argument("--out", required=True, help="metrics JSON of the selection to write")
     p.add_argument("--name", default="selected",

@@ -1,17 +1,22 @@
-"""The ``srbp features`` subcommand: one feature set of one capture group.
+"""``srbp features``: one feature set of one or more capture groups.
 
     srbp features --frames results/frames/sbu/s01s02.parquet \\
         --out results/features/sbu/srbp_limb/s01s02.parquet --name srbp_limb \\
         --spec '{"kind": "srbp", "level": "limb", "pairs": "inter", "step": 0.09}' --threads 2
 
-Several groups in one process: ``--frames F1 F2 ... --out O1 O2 ...`` (pairwise). With
-``--cache DIR`` a group whose frames file, feature set and ``--cache-key`` are unchanged is
-served from the cache (a hard link) instead of being recomputed: the workflow runs one job per
-feature set over all groups (a process per group would cost more than the features), and a new
-capture group then costs only its own features.
+    srbp features --kind jd --velocity --frames results/frames/sbu/*.parquet \\
+        --out-dir results/features/sbu/jd_vel --name jd_vel
 
-``--spec`` may be replaced by ``--kind`` (plus ``--step/--level/--pairs`` for srbp). Heavy
-modules are imported in :func:`run` only, so registering the subcommand costs nothing.
+Several groups in one process: ``--frames F1 F2 ... --out O1 O2 ...`` (pairwise), or
+``--out-dir DIR`` (one file per frames file, same file name). The feature set is ``--spec``
+(JSON, YAML or ``KEY=VALUE`` words: ``--spec kind=srbp step=0.05``) or ``--kind`` with
+``--step/--level/--pairs`` (srbp) and ``--velocity`` (any kind).
+
+``--cache DIR``: a folder of reusable results kept across runs. A group whose frames file
+(its bytes), feature set and ``--cache-key`` are unchanged is served from ``DIR`` (a hard link)
+instead of being recomputed, and every computed group is stored there. The workflow runs one
+job per feature set over all groups (a process per group would cost more than the features),
+and a new capture group then costs only its own features.
 """
 
 from __future__ import annotations
@@ -30,25 +35,32 @@ NAME = "features"
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``features`` subcommand to an ``argparse`` subparsers object."""
-    p = subparsers.add_parser(
-        NAME,
-        help="compute one feature set (rp, jd, srbp) of one frames file",
-        description="Compute one feature set for every sequence of a frames Parquet file and "
-        "write a features Parquet file (atomically).",
-    )
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, NAME, "compute one feature set (rp, jd, srbp) of capture groups",
+                   __doc__)
     p.add_argument("--frames", required=True, nargs="+",
                    help="frames Parquet file(s), one per capture group")
-    p.add_argument("--out", required=True, nargs="+",
-                   help="features Parquet file(s) to write, one per --frames file")
-    p.add_argument("--cache", help="folder of reusable results (see the module docstring)")
+    out = p.add_mutually_exclusive_group(required=True)
+    out.add_argument("--out", nargs="+",
+                     help="features Parquet file(s) to write, one per --frames file")
+    out.add_argument("--out-dir", dest="out_dir",
+                     help="folder to write one features file per --frames file (same name)")
+    p.add_argument("--cache", metavar="DIR",
+                   help="folder of reusable results: a group whose frames file, feature set "
+                   "and --cache-key are unchanged is linked from it instead of recomputed")
     p.add_argument("--cache-key", default="",
                    help="extra text of the cache key (e.g. a digest of the code)")
     p.add_argument("--name", help="feature-set name stored in the metadata (default: the kind)")
-    p.add_argument("--spec", help='feature-set JSON, e.g. \'{"kind": "srbp", "step": 0.09}\'')
+    p.add_argument("--spec", nargs="+", metavar="SPEC",
+                   help="feature set as JSON, YAML or KEY=VALUE words, e.g. "
+                   "'{\"kind\": \"srbp\", \"step\": 0.09}' or kind=srbp step=0.09")
     p.add_argument("--kind", choices=("rp", "jd", "srbp"), help="feature kind (without --spec)")
     p.add_argument("--step", type=float, help="srbp: feature-point spacing, metres (0.09)")
     p.add_argument("--level", choices=("limb", "body"), help="srbp: part level (limb)")
     p.add_argument("--pairs", choices=("inter", "intra", "all"), help="srbp: pairs (inter)")
+    p.add_argument("--velocity", action="store_true", default=None,
+                   help="any kind: the per-frame rate of change of its values instead")
     p.add_argument("--threads", type=int, default=1, help="Dask workers in this job (1)")
     p.add_argument(
         "--scheduler",
@@ -62,21 +74,28 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def spec_from_args(args: argparse.Namespace) -> dict:
-    """The feature-set dict from ``--spec`` or ``--kind/--step/--level/--pairs``."""
-    extra = {k: getattr(args, k) for k in ("step", "level", "pairs") if getattr(args, k, None)}
+    """The feature-set dict from ``--spec`` or ``--kind/--step/--level/--pairs/--velocity``."""
+    from srbp.cliutil import parse_spec
+
+    extra = {k: getattr(args, k) for k in ("step", "level", "pairs", "velocity")
+             if getattr(args, k, None)}
     if args.spec:
         if args.kind:
             raise ConfigError("give either --spec or --kind, not both")
-        try:
-            spec = json.loads(args.spec)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"--spec is not valid JSON: {exc}") from None
-        if not isinstance(spec, dict):
-            raise ConfigError("--spec must be a JSON object")
-        return {**spec, **extra}
+        return {**parse_spec(args.spec), **extra}
     if not args.kind:
-        raise ConfigError("give --spec JSON or --kind")
+        raise ConfigError("give --spec or --kind")
     return {"kind": args.kind, **extra}
+
+
+def out_paths(args: argparse.Namespace) -> list[str]:
+    """The output file of each ``--frames`` file (``--out``, or ``--out-dir``/<frames name>)."""
+    if args.out_dir is None:
+        return list(args.out)
+    names = [Path(f).name for f in args.frames]
+    if len(set(names)) != len(names):
+        raise ConfigError("--out-dir: two --frames files have the same name; give --out")
+    return [str(Path(args.out_dir) / n) for n in names]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
         from srbp.topology import load
 
         topology = load(args.topology)
+    args.out = out_paths(args)
     if len(args.frames) != len(args.out):
         raise ConfigError(f"{len(args.frames)} --frames files but {len(args.out)} --out files")
     for frames in args.frames:

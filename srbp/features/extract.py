@@ -122,12 +122,16 @@ def _run_local(
 
 
 def _run_distributed(
-    tasks: list[tuple], address: str, report: Callable[[int], None]
+    tasks: list[tuple], address: str, report: Callable[[int], None],
+    say: Callable[[str], None] = log.info,
 ) -> list[tuple]:
-    from distributed import Client, as_completed
+    from distributed import as_completed
+
+    from srbp.parallel import connect, describe_client
 
     run = uuid.uuid4().hex  # unique per call: jobs sharing a cluster never share a task key
-    with Client(address) as client:
+    with connect(address) as client:
+        say(f"features: {len(tasks)} sequences on {describe_client(client)}")
         futures = [
             client.submit(sequence_features, *args, key=f"srbp-features-{i}-{run}")
             for i, args in enumerate(tasks)
@@ -258,7 +262,7 @@ def extract_groups(
         used = "inline" if threads == 1 and scheduler is None else f"{scheduler or 'threads'}"
         used += f" x{threads}"
     else:
-        results = _run_distributed(tasks, scheduler, report)
+        results = _run_distributed(tasks, scheduler, report, say)
         used = f"distributed {scheduler}"
     compute_s = time.perf_counter() - t0
     out = []

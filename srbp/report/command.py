@@ -237,8 +237,12 @@ def _figure3_arguments(p: argparse.ArgumentParser) -> None:
 
 def register_figure3(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``figure3`` subcommand (Figure 3 alone; it needs no evaluation)."""
-    p = subparsers.add_parser(
-        "figure3", help="Figure 3: similarity matrices of poses and sequences, with ratios")
+    from srbp.cliutil import subcommand
+    from srbp.report import figure3_command
+
+    p = subcommand(subparsers, "figure3",
+                   "Figure 3: similarity matrices of poses and sequences, with ratios",
+                   figure3_command.__doc__)
     _figure3_arguments(p)
     p.add_argument("--out", required=True, help="output folder")
 
@@ -256,7 +260,10 @@ def run_figure3(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``report`` subcommand."""
-    p = subparsers.add_parser("report", help="Table 1, figures and summary from evaluations")
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, "report", "Table 1, figures and summary from evaluations",
+                   __doc__)
     p.add_argument("--metrics", nargs="+", required=True, help="metrics JSONs of evaluate")
     p.add_argument("--predictions", nargs="*", default=[], help="predictions Parquets")
     p.add_argument("--sweep-metrics", nargs="*", default=[],

@@ -216,3 +216,51 @@ def test_concurrent_jobs_on_one_cluster_keep_their_own_tiles(tmp_path: Path, dat
     for _, out, s in jobs:
         _, D = read_matrix(out)
         assert np.allclose(D, distance_matrix(s), rtol=1e-12, atol=0)
+
+
+def test_tile_layout_never_changes_a_distance(tmp_path: Path, data) -> None:
+    """Bit-identical matrices for any tile side (each pair is computed alone)."""
+    ids, seqs = data
+    mats = []
+    for size in (1, 4, 7, 29, 256, "auto"):
+        compute_matrix_dataset(ids, seqs, tmp_path / f"m{size}", KEY, tile_size=size, n_jobs=2,
+                               progress=False)
+        mats.append(read_matrix(tmp_path / f"m{size}"))
+    for got_ids, D in mats[1:]:
+        assert got_ids == mats[0][0]
+        assert np.array_equal(D, mats[0][1])
+
+
+@pytest.mark.parametrize(("n", "workers", "side"), [
+    (80, 1, 80), (282, 1, 256), (1000, 1, 256),   # one thread: as large as allowed
+    (282, 2, 71), (282, 8, 36),                   # 4 blocks = 10 tiles, 8 blocks = 36 tiles
+    (80, 2, 32), (10, 16, 32), (5000, 64, 218),    # 23 blocks = 276 tiles
+])
+def test_auto_tile_size(n: int, workers: int, side: int) -> None:
+    from srbp.dtw.tiles import auto_tile_size
+
+    assert auto_tile_size(n, workers) == side
+
+
+def test_auto_tiles_give_every_worker_work(tmp_path: Path, data, capsys) -> None:
+    ids, seqs = data
+    res = compute_matrix_dataset(ids, seqs, tmp_path / "m", KEY, tile_size="auto", n_jobs=1)
+    assert res.tiles_total == 1 and res.tile_size == 32
+    res = compute_matrix_dataset(ids * 1, seqs, tmp_path / "m2", KEY, tile_size="auto", n_jobs=2)
+    assert "on local threads x2" in capsys.readouterr().err
+
+
+def test_scheduler_without_worker_fails_in_bounded_time(tmp_path: Path, data, monkeypatch
+                                                       ) -> None:
+    """A scheduler with no worker: one line naming it after SRBP_SCHEDULER_TIMEOUT, no hang."""
+    distributed = pytest.importorskip("distributed")
+    from srbp.errors import SchedulerError
+
+    ids, seqs = data
+    monkeypatch.setenv("SRBP_SCHEDULER_TIMEOUT", "2")
+    with distributed.LocalCluster(n_workers=0, processes=False,
+                                  dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        with pytest.raises(SchedulerError, match=f"scheduler {address}: no worker joined "
+                           "within 2 s"):
+            compute_matrix_dataset(ids, seqs, tmp_path / "m", KEY, scheduler=address)

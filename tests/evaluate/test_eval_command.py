@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 from pathlib import Path
 
 import duckdb
@@ -13,6 +14,7 @@ import polars as pl
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import yaml
 
 from srbp.evaluate import command
 from srbp.io.parquet import read_metadata
@@ -108,16 +110,46 @@ def test_evaluate_cli_writes_predictions_and_metrics(files):
     assert 0 < m["retrieval"]["mAP"] <= 1
 
 
-def test_evaluate_cli_fixed_c_default(files):
+def test_evaluate_cli_defaults_to_the_study_protocol(files, caplog):
+    """By hand, with no protocol option, ``srbp evaluate`` runs what the workflow runs."""
     tmp, _, m1, _ = files
     met = tmp / "m.json"
-    assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1),
-                 "--name", "a", "--out-predictions", str(tmp / "p.parquet"),
-                 "--out-metrics", str(met)]) == 0
+    with caplog.at_level(logging.INFO, logger="srbp.evaluate.command"):
+        assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1),
+                     "--name", "a", "--out-predictions", str(tmp / "p.parquet"),
+                     "--out-metrics", str(met)]) == 0
+    m = json.loads(met.read_text())
+    assert list(m["classifiers"]) == ["svm_linear", "nn1", "svm_rbf_dtw"]
+    assert m["parameters"]["C_select"] == "inner_cv"
+    assert m["parameters"]["C_grid"] == [0.01, 0.1, 1.0, 10.0, 100.0]
+    assert m["parameters"]["sigma_grid"] == [0.5, 1.0, 2.0]
+    assert "the study's, as the workflow runs it" in caplog.text
+
+
+def test_study_protocol_is_the_configs_default():
+    """The command's defaults are the ``evaluation:`` block of the shipped configuration."""
+    cfg = yaml.safe_load((Path(__file__).parents[2] / "config" / "config.yaml").read_text())
+    ev = cfg["evaluation"]
+    assert {
+        "classifiers": ev["classifiers"],
+        "C_grid": [float(c) for c in ev["C_grid"]],
+        "sigma_grid": [float(s) for s in ev["sigma_grid"]],
+    } == command.STUDY_PROTOCOL
+
+
+def test_evaluate_cli_fixed_c_says_it_is_not_the_study(files, caplog):
+    tmp, _, m1, _ = files
+    met = tmp / "m.json"
+    with caplog.at_level(logging.INFO, logger="srbp.evaluate.command"):
+        assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1),
+                     "--name", "a", "--classifiers", "svm_linear", "--C", "1",
+                     "--out-predictions", str(tmp / "p.parquet"),
+                     "--out-metrics", str(met)]) == 0
     m = json.loads(met.read_text())
     assert list(m["classifiers"]) == ["svm_linear"]
     assert m["parameters"]["C_select"] == "fixed" and m["parameters"]["C"] == 1.0
     assert set(m["classifiers"]["svm_linear"]["C_per_fold"].values()) == {1.0}
+    assert "NOT the study's protocol" in caplog.text
 
 
 def test_evaluate_cli_records_the_sigma_choice_and_select_reads_it(files):
@@ -126,7 +158,8 @@ def test_evaluate_cli_records_the_sigma_choice_and_select_reads_it(files):
 
     tmp, _, m1, m2 = files
     outs = {}
-    for name, extra in (("wide", ["--sigma-grid", "2", "0.5", "1"]), ("median", [])):
+    for name, extra in (("wide", ["--sigma-grid", "2", "0.5", "1"]),
+                        ("median", ["--sigma-grid", "1"])):
         met = tmp / name / "metrics.json"
         assert _run(["evaluate", "--index", str(tmp / "index.parquet"), "--matrix", str(m1),
                      str(m2), "--name", name, "--classifiers", "svm_linear", "svm_rbf_dtw",

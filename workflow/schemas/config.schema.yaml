@@ -99,9 +99,15 @@ properties:
         minimum: 1
         default: null
       tile_size:
-        type: integer
-        minimum: 1
-        default: 256
+        description: >-
+          sequences per tile side (one Dask task per tile), or auto: from the number of
+          sequences and of worker threads (srbp.dtw.tiles.auto_tile_size)
+        oneOf:
+          - type: integer
+            minimum: 1
+          - type: string
+            enum: [auto]
+        default: auto
     additionalProperties: false
   evaluation:
     type: object
