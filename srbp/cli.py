@@ -29,6 +29,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "select": ("srbp.evaluate.select_command", "nested model selection across evaluations"),
     "report": ("srbp.report.command", "tables, figures and summary of the study"),
     "figure3": ("srbp.report.figure3_command", "Figure 3: pose and sequence similarity matrices"),
+    "show": ("srbp.show", "draw a sequence's skeletons over time (key poses PNG, or GIF)"),
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -11,6 +12,7 @@ import duckdb
 import polars as pl
 import pyarrow.parquet as pq
 import pytest
+import yaml
 
 from srbp.io.parquet import column_descriptions, read_metadata
 
@@ -116,3 +118,50 @@ def test_missing_input_file_is_one_clear_line(tmp_path: Path) -> None:
     assert res.returncode == 2
     assert f"{missing}: no such file or folder" in res.stderr
     assert "Traceback" not in res.stderr
+
+
+ALL_COMMANDS = ("ingest", "index", "groups", "topology", "features", "dtw", "dtw-folds",
+                "evaluate", "select", "report", "figure3", "show")
+
+
+@pytest.mark.parametrize("command", ALL_COMMANDS)
+def test_every_subcommand_describes_itself_in_plain_text(command: str) -> None:
+    from srbp.cli import build_parser
+
+    parser, _ = build_parser(command)
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    p = sub.choices[command]
+    assert p.description and len(p.description) > 40, command
+    text = p.format_help()
+    for markup in ("``", ":func:", ":mod:", ":class:", "::\n", "see the module docstring"):
+        assert markup not in text, (command, markup)
+
+
+def test_spec_takes_json_yaml_and_key_value() -> None:
+    from srbp.cliutil import parse_spec
+    from srbp.errors import ConfigError
+
+    want = {"root": "/data/sbu", "folds": {"s08s01": 3}, "n_sets": None}
+    assert parse_spec(['{"root": "/data/sbu", "folds": {"s08s01": 3}, "n_sets": null}']) == want
+    assert parse_spec(["{root: /data/sbu, folds: {s08s01: 3}, n_sets: null}"]) == want
+    assert parse_spec(["root=/data/sbu", "folds={s08s01: 3}", "n_sets=null"]) == want
+    with pytest.raises(ConfigError, match="--spec 'root'"):
+        parse_spec(["root"])
+
+
+def test_groups_lists_what_the_config_runs(tmp_path: Path) -> None:
+    """In the repository, ``srbp groups --dataset synthetic`` reads config/config.yaml."""
+    repo = Path(__file__).parents[1]
+    cfg = yaml.safe_load((repo / "config" / "config.yaml").read_text())
+    n_sets = cfg["datasets"]["synthetic"]["n_sets"]
+    res = subprocess.run([*SRBP, "groups", "--dataset", "synthetic"], cwd=repo,
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert len(res.stdout.split()) == n_sets == 10
+    assert "settings from config/config.yaml" in res.stderr
+    res = subprocess.run([*SRBP, "groups", "--dataset", "synthetic", "--spec", "n_sets=null"],
+                         cwd=repo, capture_output=True, text=True)
+    assert len(res.stdout.split()) == 21
+    res = subprocess.run([*SRBP, "groups", "--dataset", "synthetic"], cwd=tmp_path,
+                         capture_output=True, text=True)  # no config here: built-in defaults
+    assert len(res.stdout.split()) == 21 and "built-in defaults" in res.stderr

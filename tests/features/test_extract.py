@@ -183,3 +183,39 @@ def test_cli_hook(group, tmp_path, capsys):
     bad = ["features", "--frames", str(frames), "--out", str(out2), "--kind", "rp", "--step", "1"]
     assert main(bad) == 2
     assert "takes no step" in capsys.readouterr().err
+
+
+def test_cli_velocity_out_dir_and_spec_forms(group, tmp_path):
+    """``--kind jd --velocity`` equals the velocity spec; ``--out-dir`` names files by group;
+    ``--spec`` takes JSON, YAML and KEY=VALUE words alike."""
+    frames, _ = group
+    by_kind = tmp_path / "kind"
+    assert main(["features", "--frames", str(frames), "--out-dir", str(by_kind), "--kind", "jd",
+                 "--velocity", "--name", "jd_vel"]) == 0
+    written = by_kind / frames.name
+    assert written.is_file()
+    assert read_metadata(written)["params_digest"] == params_digest(
+        {"kind": "jd", "velocity": True})
+    for k, spec in enumerate((['{"kind": "jd", "velocity": true}'], ["{kind: jd, velocity: true}"],
+                              ["kind=jd", "velocity=true"])):
+        out = tmp_path / f"spec{k}.parquet"
+        assert main(["features", "--frames", str(frames), "--out", str(out), "--name", "jd_vel",
+                     "--spec", *spec]) == 0
+        assert same_data(pq.read_table(out), pq.read_table(written))
+
+
+def test_scheduler_without_worker_fails_in_bounded_time(group, tmp_path, monkeypatch, capsys):
+    distributed = pytest.importorskip("distributed")
+    frames, _ = group
+    monkeypatch.setenv("SRBP_SCHEDULER_TIMEOUT", "2")
+    out = tmp_path / "never.parquet"
+    with distributed.LocalCluster(n_workers=0, processes=False,
+                                  dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert main(["features", "--frames", str(frames), "--out", str(out), "--kind", "jd",
+                     "--scheduler", address]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == (f"srbp features: error: scheduler {address}: no worker joined within "
+                       f"2 s; start one with `dask worker {address}` (SRBP_SCHEDULER_TIMEOUT "
+                       "sets the wait)")
+    assert not out.exists()
