@@ -85,7 +85,9 @@ def write_confusions(pred: pd.DataFrame, classifier: str, representations: Seque
 
 
 def sweep_points(metrics: Sequence[Mapping[str, Any]], classifier: str) -> pd.DataFrame:
-    """Figure-2 points: ``dataset, representation, series, step, accuracy_pct, pooled_pct``."""
+    """Figure-2 points: ``dataset, representation, series, step, accuracy_pct, pooled_pct,
+    fold_std_pct, fold_min_pct, fold_max_pct`` (the spread of the per-fold accuracies: their
+    population standard deviation, minimum and maximum)."""
     rows = []
     for m in metrics:
         step = m.get("step", None)
@@ -97,13 +99,17 @@ def sweep_points(metrics: Sequence[Mapping[str, Any]], classifier: str) -> pd.Da
         if block is None:
             raise ConfigError(f"{m.get('_path')}: no results for classifier {classifier}")
         unordered = tables.people_of(m) == "unordered"
+        folds = [100.0 * a for a in block["accuracy_per_fold"].values() if a is not None]
         rows.append({"dataset": m["dataset"], "representation": m["representation"],
                      "series": f"{m['dataset']} / "
                                f"{(m.get('tags') or {}).get('series', m['representation'])}"
                                + (", people unordered" if unordered else ""),
                      "step": float(step),
                      "accuracy_pct": 100.0 * block["accuracy_mean_of_folds"],
-                     "pooled_pct": 100.0 * block["accuracy_pooled"]})
+                     "pooled_pct": 100.0 * block["accuracy_pooled"],
+                     "fold_std_pct": float(np.std(folds)) if folds else float("nan"),
+                     "fold_min_pct": min(folds, default=float("nan")),
+                     "fold_max_pct": max(folds, default=float("nan"))})
     return pd.DataFrame(rows).sort_values(["series", "step"]).reset_index(drop=True)
 
 
@@ -133,8 +139,9 @@ def _figure3_one(name: str, level: str, ids: Sequence[str], D: np.ndarray,
     r = similarity.within_between_ratio(S, labels[order])
     what = "representative pose" if level == "pose" else "whole sequence (DTW)"
     png = figures.plot_similarity(
-        S, labels[order], f"{name}: {what}\nwithin/between similarity = {r.ratio:.3f}",
-        out / f"figure3_{level}_{_safe(name)}.png")
+        similarity.row_rank(S), labels[order],
+        f"{name}: {what}\nwithin/between similarity = {r.ratio:.3f}",
+        out / f"figure3_{level}_{_safe(name)}.png", scale_label=similarity.ROW_RANK_LABEL)
     return {"name": name, "level": level, "n": len(ids), "mean_within": r.mean_within,
             "mean_between": r.mean_between, "ratio": r.ratio,
             "median_distance": similarity.median_scale(D), "png": png.name, **extra}
@@ -285,7 +292,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="figure3_ratios.json of a Figure 3 written by srbp figure3: its files "
                         "are listed in the summary")
     p.add_argument("--benchmarks", help="folder of Snakemake benchmark TSVs (column s)")
-    p.add_argument("--notes", help="markdown file pasted into the Notes section of summary.md")
+    p.add_argument("--notes", help="markdown file (on the gap to the paper) pasted into the "
+                   "Notes section of summary.md when a dataset of the run is one of the paper's")
     p.add_argument("--out", required=True, help="output folder")
 
 
@@ -302,12 +310,15 @@ def run(args: argparse.Namespace) -> int:
 
     metrics = tables.load_metrics(args.metrics)
     t1 = tables.table1_frame(metrics, row_map, set_map)
+    pred = concat_predictions(args.predictions) if args.predictions else None
+    release = tables.release_differences(metrics, pred, set_map)
+    for note in release:
+        log.warning("%s", note)
     written.append(write_csv(t1, out / "table1.csv"))
-    written.append(write_text_atomic(tables.table1_markdown(t1, args.classifier),
+    written.append(write_text_atomic(tables.table1_markdown(t1, args.classifier, release),
                                      out / "table1.md"))
 
-    if args.predictions:
-        pred = concat_predictions(args.predictions)
+    if pred is not None:
         table = with_metadata(pa.Table.from_pandas(pred, preserve_index=False),
                               {"kind": "predictions", "sources": list(args.predictions)})
         written.append(write_atomic(table, out / "predictions.parquet"))
@@ -339,6 +350,6 @@ def run(args: argparse.Namespace) -> int:
     notes = Path(args.notes).read_text() if args.notes else None
     names = [p.name for p in written] + ["summary.md"]
     write_text_atomic(tables.summary_markdown(metrics, t1, args.classifier, timings, notes,
-                                              names), out / "summary.md")
+                                              names, release), out / "summary.md")
     log.info("report: %d files under %s", len(names), out)
     return 0

@@ -53,11 +53,16 @@ def plot_sweep(points: pd.DataFrame, path: str | Path,
                paper_point: tuple[float, float] | None = PAPER_FIG2_POINT) -> Path:
     """Figure 2: accuracy (%) against sampling step (m), one line per (dataset, series).
 
-    ``points`` needs ``step``, ``accuracy_pct`` and ``series`` columns.
+    ``points`` needs ``step``, ``accuracy_pct`` and ``series`` columns; with ``fold_min_pct``
+    and ``fold_max_pct`` a band shows the range of the per-fold accuracies.
     """
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
     for name, g in points.sort_values("step").groupby("series", sort=True):
-        ax.plot(g["step"], g["accuracy_pct"], marker="o", label=str(name))
+        (line,) = ax.plot(g["step"], g["accuracy_pct"], marker="o", label=str(name))
+        if {"fold_min_pct", "fold_max_pct"} <= set(g.columns):
+            ax.fill_between(g["step"], g["fold_min_pct"], g["fold_max_pct"],
+                            color=line.get_color(), alpha=0.15, linewidth=0,
+                            label=f"{name}: range of the folds")
     if paper_point is not None:
         ax.scatter([paper_point[0]], [paper_point[1]], marker="*", s=160, color="red",
                    zorder=5, label=f"paper: {paper_point[1]:.2f}% at {paper_point[0]:g} m")
@@ -70,8 +75,9 @@ def plot_sweep(points: pd.DataFrame, path: str | Path,
 
 
 def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
-                    path: str | Path) -> Path:
-    """Similarity matrix (already ordered by class) with red squares around class blocks."""
+                    path: str | Path, scale_label: str = "similarity") -> Path:
+    """Matrix of values in 0..1 (already ordered by class) with red squares around class
+    blocks and a colour bar labelled ``scale_label``."""
     lab = list(map(str, labels_in_order))
     n = len(lab)
     fig, ax = plt.subplots(figsize=(5.5, 5.0))
@@ -87,6 +93,7 @@ def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
             start = i
     ax.set_xticks(ticks, names, rotation=45, ha="right", fontsize=7)
     ax.set_yticks(ticks, names, fontsize=7)
-    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    bar = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    bar.set_label(scale_label, fontsize=7)
     ax.set_title(title, fontsize=9)
     return _save(fig, path)

@@ -5,6 +5,12 @@ off-diagonal distances (``i < j``) of the matrix; items are ordered by class, th
 The summary number is the ratio of the mean within-class similarity to the mean between-class
 similarity, both over off-diagonal pairs only (the diagonal, always 1, is left out).
 
+The images show each row on its own scale, the per-row rank (:func:`row_rank`): in row i, the
+sequence most similar to i is 1 and the least similar 0, so that every class's block is
+visible however far apart the classes are (one global bandwidth, the median, makes the
+closest class, hugging in SRBP, saturate black and the rest white). The ratios are computed on
+the similarities, not on the ranks.
+
 Representative pose of a sequence (``pose_choice``):
 
 ``middle``
@@ -62,6 +68,30 @@ def similarity_from_distances(D: np.ndarray) -> np.ndarray:
     """(N, N) similarity ``exp(-D^2 / median^2)`` of a symmetric distance matrix ``D``."""
     D = np.asarray(D, dtype=np.float64)
     return np.exp(-(D / median_scale(D)) ** 2)
+
+
+#: Colour-bar label of the Figure 3 images.
+ROW_RANK_LABEL = "rank within the row (1 = most similar to the row's item, 0 = least)"
+
+
+def row_rank(S: np.ndarray) -> np.ndarray:
+    """(N, N) per-row rank of a similarity matrix, scaled to 0..1; the diagonal is 1.
+
+    ``R[i, j]`` = (rank of ``S[i, j]`` among row i's off-diagonal entries, ties averaged, 0 for
+    the least similar) / (N - 2). Rows are ranked separately, so ``R`` is not symmetric; it
+    depends only on the order of distances within each row (not on any bandwidth).
+    """
+    from scipy.stats import rankdata
+
+    S = np.asarray(S, dtype=np.float64)
+    n = S.shape[0]
+    R = np.ones((n, n))
+    if n < 3:
+        return R
+    off = ~np.eye(n, dtype=bool)
+    vals = S[off].reshape(n, n - 1)
+    R[off] = ((rankdata(vals, axis=1) - 1.0) / (n - 2)).ravel()
+    return R
 
 
 def euclidean_distances(X: np.ndarray) -> np.ndarray:

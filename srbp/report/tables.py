@@ -76,6 +76,15 @@ def load_metrics(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
     return out
 
 
+def natural_key(text: str) -> tuple:
+    """Sort key reading digit runs as numbers: ``srbp_paper_3cm`` before ``srbp_paper_11cm``,
+    ``C0.1`` before ``C1`` before ``C10``; text that is no number sorts after numbers."""
+    parts: list = []
+    for k, piece in enumerate(re.split(r"(\d+(?:\.\d+)?)", str(text))):
+        parts.append((0, float(piece), "") if k % 2 else (1, 0.0, piece))
+    return tuple(parts)
+
+
 def _pct(x: float | None) -> float:
     return float("nan") if x is None else 100.0 * float(x)
 
@@ -130,16 +139,18 @@ def table1_frame(
         return df
     prow_rank = {r: i for i, r in enumerate(PAPER_TABLE1)}
     set_rank = {d: i for i, d in enumerate(set_map)}
+    rep_rank = {r: i for i, r in enumerate(sorted(set(df["base"]), key=natural_key))}
     df["_r"] = df["paper_row"].map(lambda r: prow_rank.get(r, len(prow_rank)))
+    df["_n"] = df["base"].map(rep_rank)
     df["_d"] = df["dataset"].map(lambda d: set_rank.get(d, len(set_rank)))
     df["_p"] = (df["people"] == "unordered").astype(int)
-    df = df.sort_values(["_r", "base", "_p", "_d", "dataset", "classifier"], kind="stable")
+    df = df.sort_values(["_r", "_n", "_p", "_d", "dataset", "classifier"], kind="stable")
     dup = df.duplicated(["representation", "dataset", "classifier"], keep="last")
     if dup.any():
         log.warning("%d duplicate (representation, dataset, classifier) rows; kept the last",
                     int(dup.sum()))
         df = df[~dup]
-    return df.drop(columns=["_r", "_d", "_p"]).reset_index(drop=True)
+    return df.drop(columns=["_r", "_n", "_d", "_p"]).reset_index(drop=True)
 
 
 def _fmt(x: Any, digits: int = 2) -> str:
@@ -160,8 +171,15 @@ def _dataset_title(ds: str, pset: str | None) -> str:
     return f"{pset} ({ds})" if pset else ds
 
 
-def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear") -> str:
-    """Markdown of Table 1 for ``classifier``, then per-fold details and other classifiers."""
+def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
+                    release_notes: Sequence[str] | None = None) -> str:
+    """Markdown of Table 1 for ``classifier``, then per-fold details and other classifiers.
+
+    The paper's columns appear only for datasets the paper reports on; ``release_notes``
+    (:func:`release_differences`) are printed above the table. Other classifiers are set
+    beside ``classifier`` on the same representation and data (like with like), not beside
+    the paper's figure, which is a linear SVM's.
+    """
     lines = [f"# Table 1 — recognition accuracy (%), classifier `{classifier}`", "",
              "Ours = mean of the per-fold accuracies; gap = ours − paper.", ""]
     main = df[df["classifier"] == classifier]
@@ -176,16 +194,24 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear") -> str:
                         "with B; *people unordered* takes the smaller DTW distance over the "
                         "permutations of the reference's people (who is A in a file is "
                         "arbitrary). Same folds, same classifiers.", ""]
+    # the paper's columns only for a dataset the paper reports on (a paper set)
+    compared = {d: bool(main.loc[main["dataset"] == d, "paper_pct"].notna().any())
+                for d in datasets}
+    if not any(compared.values()):
+        lines += ["No dataset of this run is one of the paper's (SBU Set 1 / Set 2): only our "
+                  "figures are shown.", ""]
+    for note in release_notes or []:
+        lines += [f"**Not the official release.** {note}", ""]
     header = ["Method", "representation"]
     for d in datasets:
         t = _dataset_title(d, sets[d])
         if both:
-            header += [f"{t}: ours, {PEOPLE_TITLES['ordered']}",
-                       f"{t}: ours, {PEOPLE_TITLES['unordered']}", f"{t}: paper",
-                       f"{t}: gap, {PEOPLE_TITLES['ordered']}",
-                       f"{t}: gap, {PEOPLE_TITLES['unordered']}"]
+            ours = [f"{t}: ours, {PEOPLE_TITLES['ordered']}",
+                    f"{t}: ours, {PEOPLE_TITLES['unordered']}"]
+            header += ours + ([f"{t}: paper", f"{t}: gap, {PEOPLE_TITLES['ordered']}",
+                               f"{t}: gap, {PEOPLE_TITLES['unordered']}"] if compared[d] else [])
         else:
-            header += [f"{t}: ours", f"{t}: paper", f"{t}: gap"]
+            header += [f"{t}: ours", f"{t}: paper", f"{t}: gap"] if compared[d] else [f"{t}: ours"]
     body = []
     key = "base" if "base" in main.columns else "representation"
     for rep in dict.fromkeys(main[key]):
@@ -202,7 +228,7 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear") -> str:
             paper = next((c["paper_pct"] for c in cells.values() if c is not None), None)
             ours = [None if cells[p] is None else cells[p]["accuracy_pct"] for p in protocols]
             gaps = [None if cells[p] is None else cells[p]["gap_pct"] for p in protocols]
-            row += [*ours, paper, *gaps]
+            row += [*ours, paper, *gaps] if compared[d] else ours
         body.append(row)
     lines += _md_table(header, body)
     fold_cols = sorted((c for c in df.columns if c.startswith("fold_")),
@@ -219,15 +245,71 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear") -> str:
                                  for _, r in sub.iterrows()])
     others = df[df["classifier"] != classifier]
     if not others.empty:
-        lines += ["", "## Other classifiers (mean of folds / pooled, %)", ""]
+        base = main.set_index(["representation", "dataset"])["accuracy_pct"]
+        lines += ["", f"## Other classifiers (mean of folds / pooled, %), beside `{classifier}`",
+                  "", f"Same representation, same data, same folds; the difference is to "
+                  f"`{classifier}` (the paper's figures are a linear SVM's, so they are "
+                  "compared in the table above only).", ""]
+        rows = []
+        for _, r in others.iterrows():
+            ref = base.get((r["representation"], r["dataset"]))
+            rows.append([r["representation"], r["dataset"], r["classifier"],
+                         r["accuracy_pct"], r["accuracy_pooled_pct"], ref,
+                         None if ref is None else r["accuracy_pct"] - ref])
         lines += _md_table(["representation", "dataset", "classifier", "mean", "pooled",
-                            "paper", "gap"],
-                           [[r["representation"], r["dataset"], r["classifier"],
-                             r["accuracy_pct"], r["accuracy_pooled_pct"], r["paper_pct"],
-                             r["gap_pct"]] for _, r in others.iterrows()])
+                            f"{classifier} mean", f"− {classifier}"], rows)
     lines += ["", "Retrieval (mAP, P@k, fractions) queries sequences of other capture groups "
               "only; it does not depend on the classifier.", ""]
     return "\n".join(lines)
+
+
+def release_differences(
+    metrics: Sequence[Mapping[str, Any]],
+    predictions: pd.DataFrame | None = None,
+    set_map: Mapping[str, str] | None = None,
+) -> list[str]:
+    """How each dataset compared with a paper set differs from the official SBU release.
+
+    From the tested sequences (``predictions``: ``sequence_id`` = ``<dataset>/<set>/...`` and
+    ``fold``) and the sequences left without a fold (``metrics``): sets beyond the official 21
+    in the cross-validation, official sets missing, sets on another fold than the official one,
+    and sets ingested without a fold. One sentence per dataset that differs; none when the
+    data are the release's.
+    """
+    from srbp.datasets.sbu import fold_of_set
+
+    set_map = DEFAULT_SET_MAP if set_map is None else set_map
+    official = fold_of_set()
+    notes = []
+    for ds in sorted({m["dataset"] for m in metrics if m["dataset"] in set_map}):
+        parts = []
+        if predictions is not None and not predictions.empty:
+            sub = predictions[predictions["dataset"] == ds]
+            folds = (sub.assign(group=sub["sequence_id"].str.split("/").str[1])
+                     .groupby("group")["fold"].first())
+            added = sorted(set(folds.index) - set(official))
+            missing = sorted(set(official) - set(folds.index))
+            moved = sorted(g for g, f in folds.items() if g in official and int(f) != official[g])
+            if added:
+                parts.append(f"{len(added)} set(s) beyond the official release are in the "
+                             "cross-validation (" + ", ".join(
+                                 f"{g} in fold {int(folds[g])}" for g in added) + ")")
+            if missing:
+                parts.append(f"{len(missing)} official set(s) are missing "
+                             f"({', '.join(missing)})")
+            if moved:
+                parts.append("set(s) on another fold than the official one (" + ", ".join(
+                    f"{g}: {int(folds[g])} instead of {official[g]}" for g in moved) + ")")
+        left = sorted({str(sid).split("/")[1] for m in metrics if m["dataset"] == ds
+                       for sid in m.get("sequences_without_fold", []) if "/" in str(sid)})
+        if left:
+            parts.append(f"set(s) {', '.join(left)} were ingested without a fold and left out "
+                         "of the cross-validation")
+        if parts:
+            notes.append(f"{ds} ({set_map[ds]}) is not the official release: "
+                         + "; ".join(parts) + f". Its figures are not the paper's "
+                         f"{set_map[ds]} protocol as such.")
+    return notes
 
 
 def confusion_matrix(true: Sequence[str], pred: Sequence[str], classes: Sequence[str]
@@ -275,9 +357,9 @@ def stage_timings(bench: pd.DataFrame) -> pd.DataFrame:
     if bench.empty:
         return pd.DataFrame(columns=["stage", "jobs", "total_s", "max_s", "max_rss_mb"])
     g = bench.groupby("stage", sort=True)
-    return pd.DataFrame({
-        "jobs": g.size(), "total_s": g["seconds"].sum(), "max_s": g["seconds"].max(),
-        "max_rss_mb": g["max_rss_mb"].max(),
+    return pd.DataFrame({  # rounded: benchmark seconds have 2 decimals, RSS 0.01 MB
+        "jobs": g.size(), "total_s": g["seconds"].sum().round(2),
+        "max_s": g["seconds"].max().round(2), "max_rss_mb": g["max_rss_mb"].max().round(2),
     }).reset_index()
 
 
@@ -288,11 +370,14 @@ def summary_markdown(
     timings: pd.DataFrame | None = None,
     notes: str | None = None,
     outputs: Sequence[str] = (),
+    release_notes: Sequence[str] | None = None,
 ) -> str:
     """The summary skeleton: what ran, on which data, parameters, timings, paper vs ours.
 
-    Only numbers are generated; explanations come from ``notes`` (the lead's markdown),
-    else a placeholder is left.
+    Only numbers are generated; explanations come from ``notes`` (the lead's markdown on the
+    gap to the paper, pasted only when a dataset of the run is one the paper reports on),
+    else a placeholder is left. ``release_notes`` (:func:`release_differences`) flag data that
+    differ from the official release where they are compared with the paper.
     """
     lines = ["# SRBP reproduction — summary", "", "## What was run", ""]
     lines += _md_table(
@@ -309,15 +394,27 @@ def summary_markdown(
         for k, v in first.items():
             if all(m["parameters"].get(k) == v for m in metrics):
                 lines.append(f"- `{k}`: {v}")
-    lines += ["", f"## Paper vs ours (classifier `{classifier}`, accuracy %)", ""]
     main = table1[table1["classifier"] == classifier] if not table1.empty else table1
-    lines += _md_table(
-        ["paper row", "representation", "people", "dataset", "paper set", "paper",
-         "ours (mean)", "ours (pooled)", "gap"],
-        [[r["paper_row"], r["representation"], r.get("people", "ordered"), r["dataset"],
-          r["paper_set"], r["paper_pct"], r["accuracy_pct"], r["accuracy_pooled_pct"],
-          r["gap_pct"]]
-         for _, r in main.iterrows()])
+    compared = bool(not main.empty and main["paper_pct"].notna().any())
+    if compared:
+        lines += ["", f"## Paper vs ours (classifier `{classifier}`, accuracy %)", ""]
+        for note in release_notes or []:
+            lines += [f"**Not the official release.** {note}", ""]
+        lines += _md_table(
+            ["paper row", "representation", "people", "dataset", "paper set", "paper",
+             "ours (mean)", "ours (pooled)", "gap"],
+            [[r["paper_row"], r["representation"], r.get("people", "ordered"), r["dataset"],
+              r["paper_set"], r["paper_pct"], r["accuracy_pct"], r["accuracy_pooled_pct"],
+              r["gap_pct"]]
+             for _, r in main.iterrows()])
+    else:
+        lines += ["", f"## Ours (classifier `{classifier}`, accuracy %)", "",
+                  "No dataset of this run is one the paper reports on (its Table 1 is on SBU; "
+                  "see the README, \"Adding the SBU Kinect Interaction dataset\").", ""]
+        lines += _md_table(
+            ["representation", "dataset", "ours (mean)", "ours (pooled)"],
+            [[r["representation"], r["dataset"], r["accuracy_pct"], r["accuracy_pooled_pct"]]
+             for _, r in main.iterrows()])
     lines += ["", "## Stage timings (Snakemake benchmarks)", ""]
     if timings is None or timings.empty:
         lines.append("No benchmark folder given.")
@@ -327,6 +424,9 @@ def summary_markdown(
                            .itertuples(index=False))
     if outputs:
         lines += ["", "## Files", ""] + [f"- `{o}`" for o in outputs]
+    if notes and not compared:
+        notes = ("The notes on the gap to the paper (`--notes`) concern the SBU runs; this run "
+                 "has no SBU dataset, so they are left out.")
     lines += ["", "## Notes", "", notes.strip() if notes else "_(to be written by the lead)_", ""]
     return "\n".join(lines)
 
@@ -375,8 +475,9 @@ def param_sweep_frame(
     df = pd.DataFrame(rows)
     if df.empty:
         return df
-    return df.sort_values(["dataset", "evaluation", "parameter", "value"],
-                          kind="stable").reset_index(drop=True)
+    return df.sort_values(["dataset", "evaluation", "parameter", "value"], kind="stable",
+                          key=lambda col: col.map(natural_key) if col.name == "value"
+                          else col).reset_index(drop=True)
 
 
 def param_sweep_markdown(df: pd.DataFrame) -> str:

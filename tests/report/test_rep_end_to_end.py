@@ -205,6 +205,9 @@ def test_figures_2_and_3_data(report_dir):
     f2 = pd.read_csv(out / "figure2.csv")
     assert f2["step"].tolist() == [0.05, 0.09, 0.12]
     assert f2["accuracy_pct"].between(0, 100).all()
+    # the per-fold spread of every point
+    assert (f2["fold_min_pct"] <= f2["accuracy_pct"]).all()
+    assert (f2["accuracy_pct"] <= f2["fold_max_pct"]).all() and (f2["fold_std_pct"] >= 0).all()
     f3 = pd.read_csv(out / "figure3_ratios.csv")
     assert set(zip(f3["name"], f3["level"], strict=True)) == {
         (n, lv) for n in FEATURE_SETS for lv in ("pose", "sequence")}

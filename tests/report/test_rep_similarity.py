@@ -99,3 +99,17 @@ def test_unordered_pose_distances_take_the_closer_people_order():
     np.fill_diagonal(brute, 0)
     np.testing.assert_allclose(D, brute, atol=1e-12)
     assert D[1, 3] == pytest.approx(0, abs=1e-7) and euclidean_distances(X)[1, 3] > 0.5
+
+
+def test_row_rank_shows_every_row_on_its_own_scale():
+    from srbp.report.similarity import row_rank
+
+    S = np.array([[1.0, 0.9, 0.8, 0.1],
+                  [0.9, 1.0, 1e-9, 2e-9],   # a row of tiny similarities still spans 0..1
+                  [0.8, 1e-9, 1.0, 0.5],
+                  [0.1, 2e-9, 0.5, 1.0]])
+    R = row_rank(S)
+    assert np.all(np.diag(R) == 1.0)
+    np.testing.assert_allclose(R[0], [1.0, 1.0, 0.5, 0.0])
+    np.testing.assert_allclose(R[1], [1.0, 1.0, 0.0, 0.5])
+    assert R.min() == 0.0 and R.max() == 1.0

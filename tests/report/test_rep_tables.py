@@ -115,3 +115,74 @@ def test_table1_both_people_protocols_side_by_side():
     assert "65.00" in extra and "75.00" in extra
     # without unordered rows the table keeps its one-protocol layout
     assert "people unordered" not in table1_markdown(table1_frame(ms[1:2]))
+
+
+def _with_classifier(m: dict, clf: str, per_fold: dict[str, float]) -> dict:
+    mean = float(np.mean(list(per_fold.values())))
+    m["classifiers"][clf] = {**m["classifiers"]["svm_linear"], "accuracy_per_fold": per_fold,
+                             "accuracy_mean_of_folds": mean, "accuracy_pooled": mean}
+    return m
+
+
+def test_extra_rows_sort_numerically():
+    ms = [_metrics(f"srbp_paper_{cm}cm", "sbu", {"1": 0.5}) for cm in (11, 3, 5, 13)]
+    assert list(table1_frame(ms)["representation"]) == [
+        "srbp_paper_3cm", "srbp_paper_5cm", "srbp_paper_11cm", "srbp_paper_13cm"]
+    from srbp.report.tables import natural_key
+
+    assert sorted(["10", "inner CV", "0.1", "1"], key=natural_key) == ["0.1", "1", "10",
+                                                                      "inner CV"]
+
+
+def test_other_classifiers_are_compared_with_the_linear_svm_not_the_paper():
+    m = _with_classifier(_metrics("jd", "sbu", {"1": 0.8, "2": 1.0}), "nn1",
+                         {"1": 0.7, "2": 0.8})
+    md = table1_markdown(table1_frame([m]))
+    other = md[md.index("## Other classifiers"):]
+    assert "| jd | sbu | nn1 | 75.00 | 75.00 | 90.00 | -15.00 |" in other
+    assert "88.89" not in other  # the paper's linear-SVM figure is not set beside 1-NN
+
+
+def test_synthetic_only_shows_only_what_applies():
+    ms = [_metrics("jd", "synthetic", {"1": 0.8, "2": 1.0}),
+          _metrics("srbp_paper", "synthetic", {"1": 0.9, "2": 1.0})]
+    t = table1_frame(ms)
+    md = table1_markdown(t)
+    header = next(line for line in md.splitlines() if line.startswith("| Method"))
+    assert header == "| Method | representation | synthetic: ours |"
+    assert "| —" not in md.split("## Per fold")[0]
+    summary = summary_markdown(ms, t, "svm_linear", notes="SBU: the gap is ...")
+    assert "Paper vs ours" not in summary and "SBU: the gap is" not in summary
+    assert "| jd | synthetic | 90.00 | 90.00 |" in summary
+    sbu = [_metrics("jd", "sbu", {"1": 0.8, "2": 1.0})]
+    assert "SBU: the gap is" in summary_markdown(sbu, table1_frame(sbu), "svm_linear",
+                                                 notes="SBU: the gap is ...")
+
+
+def test_a_dataset_with_an_added_set_is_flagged_beside_the_paper():
+    from srbp.datasets.sbu import fold_of_set
+    from srbp.report.tables import release_differences
+
+    official = fold_of_set()
+    ids = [f"sbu/{g}/01/001" for g in official] + ["sbu/s08s01/01/001"]
+    folds = [official[g] for g in official] + [3]
+    pred = pd.DataFrame({"sequence_id": ids, "dataset": "sbu", "fold": folds})
+    m = _metrics("jd", "sbu", {"1": 0.8, "2": 1.0})
+    assert release_differences([m], pred[:-1]) == []
+    notes = release_differences([m], pred)
+    assert len(notes) == 1 and "s08s01 in fold 3" in notes[0] and "Set 1" in notes[0]
+    m["sequences_without_fold"] = ["sbu/s08s02/01/001"]
+    notes = release_differences([m], pred[:-1])
+    assert "s08s02 were ingested without a fold" in notes[0]
+    md = table1_markdown(table1_frame([m]), release_notes=notes)
+    assert "**Not the official release.**" in md
+    assert "**Not the official release.**" in summary_markdown(
+        [m], table1_frame([m]), "svm_linear", release_notes=notes)
+
+
+def test_timings_are_rounded(tmp_path):
+    (tmp_path / "features").mkdir()
+    for k, s in enumerate((20.1, 20.95)):
+        (tmp_path / "features" / f"j{k}.tsv").write_text(f"s\tmax_rss\n{s}\t100.123\n")
+    st = stage_timings(read_benchmarks(tmp_path))
+    assert st.loc[0, "total_s"] == 41.05 and "41.05," in st.to_csv(index=False)
