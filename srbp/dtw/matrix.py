@@ -25,6 +25,11 @@ from srbp.errors import DTWInputError
 #: (the product block is at most ``BLOCK_Q_FRAMES * BLOCK_R_FRAMES * 8`` bytes = 16 MiB).
 BLOCK_Q_FRAMES = 512
 BLOCK_R_FRAMES = 4096
+#: Sequences of one grid group: BLAS products never span two groups of this many consecutive
+#: sequences, so that a distance does not depend on which other sequences share its tile
+#: (a BLAS result depends on the shape of the product it is part of). Tiles whose side is a
+#: multiple of it (``srbp.dtw.tiles``) therefore give bit-identical matrices.
+GRID_SEQUENCES = 32
 
 
 @dataclass
@@ -124,6 +129,17 @@ def _groups(lengths: np.ndarray, max_frames: int) -> list[tuple[int, int]]:
     return out
 
 
+def _grid_groups(lengths: np.ndarray, max_frames: int) -> list[tuple[int, int]]:
+    """Groups of :data:`GRID_SEQUENCES` consecutive sequences, each split by :func:`_groups`
+    into parts of at most ``max_frames`` frames: the split depends on a grid group's own
+    sequences only."""
+    out = []
+    for g0 in range(0, len(lengths), GRID_SEQUENCES):
+        g1 = min(g0 + GRID_SEQUENCES, len(lengths))
+        out += [(g0 + a, g0 + b) for a, b in _groups(lengths[g0:g1], max_frames)]
+    return out
+
+
 def _run_blocks(tasks: list, n_jobs: int) -> None:
     if n_jobs == 1 or len(tasks) <= 1:
         for t in tasks:
@@ -149,6 +165,9 @@ def compute_pairs(
     If ``symmetric`` (``q`` and ``r`` are the same set), only pairs ``i < j`` are computed and
     mirrored, and the diagonal is 0.  Returns (q.n, r.n) float64 distances (feature units).
     ``limit_blas=False`` leaves the BLAS thread count to the caller (already limited).
+    ``center`` (d,): the frame mean the products are centred on (default: the mean of the
+    frames of ``q`` and ``r``); a tiled matrix passes the whole matrix's, so that with the
+    grid groups (:data:`GRID_SEQUENCES`) no distance depends on the tile layout.
     """
     if n_jobs < 1:
         raise ValueError(f"n_jobs must be >= 1, got {n_jobs}")
@@ -172,8 +191,8 @@ def compute_pairs(
     else:
         rc = r.frames - mu
         r_norm = np.einsum("ij,ij->i", rc, rc)
-    q_groups = _groups(q.lengths(), BLOCK_Q_FRAMES)
-    r_groups = _groups(r.lengths(), BLOCK_R_FRAMES)
+    q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
+    r_groups = _grid_groups(r.lengths(), BLOCK_R_FRAMES)
 
     def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
         qi = np.arange(qg[0], qg[1])

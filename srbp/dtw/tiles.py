@@ -39,6 +39,7 @@ from threadpoolctl import threadpool_limits
 
 from srbp.dtw.kernel import DTW_CODE_VERSION
 from srbp.dtw.matrix import (
+    GRID_SEQUENCES,
     DTWStats,
     Packed,
     compute_pairs,
@@ -136,8 +137,10 @@ def plan_tiles(n_old: int, n_new: int, tile_size: int) -> list[_Tile]:
 
 
 #: Bounds of an automatic tile side (sequences): below the minimum a tile's Dask task and
-#: Parquet file cost more than its distances; the maximum bounds a task's memory.
-AUTO_TILE_MIN = 32
+#: Parquet file cost more than its distances; the maximum bounds a task's memory. Automatic
+#: sides are multiples of :data:`srbp.dtw.matrix.GRID_SEQUENCES` (32), which keeps every
+#: distance bit-identical whatever the layout.
+AUTO_TILE_MIN = GRID_SEQUENCES
 AUTO_TILE_MAX = 256
 #: Tiles per worker thread an automatic layout aims for (several, so that tiles of unequal
 #: cost still balance across the workers).
@@ -147,21 +150,21 @@ AUTO_TILES_PER_WORKER = 4
 def auto_tile_size(n_sequences: int, workers: int) -> int:
     """Tile side for ``n_sequences`` on ``workers`` worker threads (``dtw.tile_size: auto``).
 
-    One worker: one tile up to :data:`AUTO_TILE_MAX` sequences (no parallelism to gain, least
-    overhead). More: the smallest number of blocks ``b`` whose ``b (b + 1) / 2`` tiles give
-    every worker :data:`AUTO_TILES_PER_WORKER` tiles, so a 282-sequence matrix on 8 workers
-    runs as 36 tasks instead of 3; the side is kept within :data:`AUTO_TILE_MIN` ..
-    :data:`AUTO_TILE_MAX`. The layout never changes a distance: each pair is computed alone.
+    One worker: :data:`AUTO_TILE_MAX` (one tile up to 256 sequences: no parallelism to gain,
+    least overhead). More: the largest multiple of 32 in 32..256 whose ``b (b + 1) / 2`` tiles
+    (``b`` blocks) give every worker :data:`AUTO_TILES_PER_WORKER` tiles, or 32 if none does;
+    so a 282-sequence matrix runs as 3 tasks on one thread, 15 on 2 and 45 on 8. The layout
+    never changes a distance (see :data:`srbp.dtw.matrix.GRID_SEQUENCES`).
     """
-    if n_sequences < 1:
-        return AUTO_TILE_MAX
     workers = max(1, int(workers))
-    want = 1 if workers == 1 else AUTO_TILES_PER_WORKER * workers
-    blocks = 1
-    while blocks * (blocks + 1) // 2 < want:
-        blocks += 1
-    side = -(-n_sequences // blocks)
-    return max(AUTO_TILE_MIN, min(AUTO_TILE_MAX, side))
+    if workers == 1 or n_sequences < 1:
+        return AUTO_TILE_MAX
+    want = AUTO_TILES_PER_WORKER * workers
+    for side in range(AUTO_TILE_MAX, AUTO_TILE_MIN - 1, -GRID_SEQUENCES):
+        blocks = -(-n_sequences // side)
+        if blocks * (blocks + 1) // 2 >= want:
+            return side
+    return AUTO_TILE_MIN
 
 
 def _tile_name(key: MatrixKey, q_ids: Sequence[str], r_ids: Sequence[str]) -> str:
@@ -299,7 +302,8 @@ def compute_matrix_dataset(
     key : feature set, parameter digest and window the distances are keyed by.
     tile_size : sequences per tile side, or ``"auto"`` (:func:`auto_tile_size`: from the number
         of sequences and of worker threads); memory per task ~ tile_size^2 distances plus the
-        frames of two tiles. The layout does not change any distance.
+        frames of two tiles. Any multiple of 32 (and ``"auto"``) gives the same bits; other
+        sides may change distances in the last bit (BLAS results depend on product shapes).
     n_jobs : threads of the local threaded scheduler (ignored with ``scheduler``).
     scheduler : ``None`` for the local threaded scheduler, a ``distributed`` scheduler address
         (str; waited for at most :func:`srbp.parallel.scheduler_timeout`, with a worker) or a

@@ -218,23 +218,28 @@ def test_concurrent_jobs_on_one_cluster_keep_their_own_tiles(tmp_path: Path, dat
         assert np.allclose(D, distance_matrix(s), rtol=1e-12, atol=0)
 
 
-def test_tile_layout_never_changes_a_distance(tmp_path: Path, data) -> None:
-    """Bit-identical matrices for any tile side (each pair is computed alone)."""
-    ids, seqs = data
+def test_tile_layout_never_changes_a_distance(tmp_path: Path) -> None:
+    """Bit-identical matrices for every tile side that is a multiple of 32 (and auto), on
+    high-dimensional features (JD-like, 435 values), where BLAS products of other shapes
+    differ in the last bit."""
+    rng = np.random.default_rng(4)
+    seqs = walks(rng, 70, 435, 5, 30)
+    ids = [f"s{i:02d}" for i in range(70)]
     mats = []
-    for size in (1, 4, 7, 29, 256, "auto"):
-        compute_matrix_dataset(ids, seqs, tmp_path / f"m{size}", KEY, tile_size=size, n_jobs=2,
-                               progress=False)
+    for size in (256, 32, 64, "auto"):
+        compute_matrix_dataset(ids, seqs, tmp_path / f"m{size}", KEY, tile_size=size,
+                               n_jobs=3 if size == "auto" else 1, progress=False)
         mats.append(read_matrix(tmp_path / f"m{size}"))
     for got_ids, D in mats[1:]:
         assert got_ids == mats[0][0]
         assert np.array_equal(D, mats[0][1])
+    assert np.array_equal(distance_matrix(seqs), mats[0][1])  # in memory: the same bits
 
 
 @pytest.mark.parametrize(("n", "workers", "side"), [
-    (80, 1, 80), (282, 1, 256), (1000, 1, 256),   # one thread: as large as allowed
-    (282, 2, 71), (282, 8, 36),                   # 4 blocks = 10 tiles, 8 blocks = 36 tiles
-    (80, 2, 32), (10, 16, 32), (5000, 64, 218),    # 23 blocks = 276 tiles
+    (80, 1, 256), (282, 1, 256), (5000, 1, 256),  # one thread: as large as allowed
+    (282, 2, 64), (282, 8, 32),                   # 5 blocks = 15 tiles, 9 blocks = 45 tiles
+    (80, 2, 32), (10, 16, 32), (5000, 64, 224),   # 23 blocks = 276 tiles
 ])
 def test_auto_tile_size(n: int, workers: int, side: int) -> None:
     from srbp.dtw.tiles import auto_tile_size
@@ -245,8 +250,9 @@ def test_auto_tile_size(n: int, workers: int, side: int) -> None:
 def test_auto_tiles_give_every_worker_work(tmp_path: Path, data, capsys) -> None:
     ids, seqs = data
     res = compute_matrix_dataset(ids, seqs, tmp_path / "m", KEY, tile_size="auto", n_jobs=1)
-    assert res.tiles_total == 1 and res.tile_size == 32
-    res = compute_matrix_dataset(ids * 1, seqs, tmp_path / "m2", KEY, tile_size="auto", n_jobs=2)
+    assert res.tiles_total == 1 and res.tile_size == 256
+    res = compute_matrix_dataset(ids, seqs, tmp_path / "m2", KEY, tile_size="auto", n_jobs=2)
+    assert res.tile_size == 32 and res.tiles_total == 1  # 30 sequences: one block of 32
     assert "on local threads x2" in capsys.readouterr().err
 
 
