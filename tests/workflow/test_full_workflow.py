@@ -11,6 +11,7 @@ import polars as pl
 import pytest
 import yaml
 
+from tests.test_readme import run_readme_examples
 from tests.workflow.conftest import REPO, Workflow
 
 pytestmark = pytest.mark.slow
@@ -79,7 +80,19 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert {"jd+srbp_paper_log/svm_rbf_dtw", "srbp_paper_log/svm_linear"} <= set(
         selected["candidates"])
 
-    # complete: nothing to do
+    # the README's examples, run on this run's outputs (tests/test_readme.py)
+    ns = run_readme_examples(workflow.workdir)
+    assert ns["pos"].ndim == 4 and ns["pos"].shape[1:] == (2, 15, 3)
+    assert ns["D"].shape == (4, 4) and not ns["nearest"].empty
+    by_hand = json.loads(workflow.path("by_hand/jd.json").read_text())
+    ran = json.loads((res / "eval" / "synthetic" / "jd" / "metrics.json").read_text())
+    for clf, block in ran["classifiers"].items():  # by hand = the study's protocol
+        assert by_hand["classifiers"][clf]["accuracy_per_fold"] == block["accuracy_per_fold"]
+    assert workflow.path("by_hand/hugging.png").is_file()
+    assert workflow.path("by_hand/punching.gif").is_file()
+    assert len(list(workflow.path("by_hand/jd_vel").glob("*.parquet"))) == 5
+
+    # complete: nothing to do (the examples wrote under by_hand/ only)
     assert workflow.dry_run_jobs() == {}
 
     # the HTML report of the run, with the figures and their captions
