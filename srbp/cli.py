@@ -30,6 +30,8 @@ STAGES: dict[str, tuple[str, str]] = {
     "report": ("srbp.report.command", "tables, figures and summary of the study"),
     "figure3": ("srbp.report.figure3_command", "Figure 3: pose and sequence similarity matrices"),
     "show": ("srbp.show", "draw a sequence's skeletons over time (key poses PNG, or GIF)"),
+    "summary": ("srbp.report.run_summary",
+                "end-of-run summary: report files, Table 1's main rows, the logs' warnings"),
 }
 
 

@@ -121,7 +121,7 @@ def test_missing_input_file_is_one_clear_line(tmp_path: Path) -> None:
 
 
 ALL_COMMANDS = ("ingest", "index", "groups", "topology", "features", "dtw", "dtw-folds",
-                "evaluate", "select", "report", "figure3", "show")
+                "evaluate", "select", "report", "figure3", "show", "summary")
 
 
 @pytest.mark.parametrize("command", ALL_COMMANDS)

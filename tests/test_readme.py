@@ -43,7 +43,7 @@ def run_readme_examples(workdir: Path) -> dict:
     os.chdir(workdir)
     try:
         for k, body in enumerate(readme_blocks("python")):
-            exec(compile(body, f"README.md python block {k}", "exec"), namespace)  # noqa: S102
+            exec(compile(body, f"README.md python block {k}", "exec"), namespace)
     finally:
         os.chdir(cwd)
     return namespace

@@ -1,0 +1,127 @@
+"""``srbp summary``: the end of a run on the terminal (the workflow's ``onsuccess`` prints it).
+
+    srbp summary --results results [--html report.html]
+
+Where the report is (``summary.md``, ``table1.md``, the HTML report or the command that builds
+it), the main rows of Table 1 (the paper's rows, the table's classifier) and every warning in
+the job logs of the results (``<results>/logs/**/*.log``: groups without a fold, NaN frames,
+excluded sequences, repaired captures, data that differ from the official release, ...), each
+message once with the log it came from, so that nothing that matters stays hidden in a log.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+#: A warning line of a job log (the package's logging format).
+_WARNING = re.compile(r"\bWARNING\s+(?P<logger>[\w.]+):\s*(?P<message>.*)$")
+#: At most this many distinct warnings are printed (the rest are counted).
+MAX_WARNINGS = 30
+
+
+@dataclass(frozen=True)
+class Warning_:
+    """One distinct warning message and the job logs that carry it."""
+
+    message: str
+    logs: tuple[str, ...]
+
+
+def collect_warnings(logs: str | Path) -> list[Warning_]:
+    """Distinct warning messages of every ``*.log`` under ``logs`` (sorted by first log)."""
+    seen: dict[str, list[str]] = {}
+    root = Path(logs)
+    for path in sorted(root.rglob("*.log")) if root.is_dir() else []:
+        try:
+            text = path.read_text(errors="replace")
+        except OSError:
+            continue
+        for line in text.splitlines():
+            m = _WARNING.search(line)
+            if m:
+                where = seen.setdefault(m["message"].strip(), [])
+                rel = str(path.relative_to(root))
+                if rel not in where:
+                    where.append(rel)
+    return [Warning_(msg, tuple(where)) for msg, where in seen.items()]
+
+
+def _pct(x) -> str:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return "—"
+    return "—" if math.isnan(v) else f"{v:.2f}"
+
+
+def table1_rows(table1_csv: str | Path, classifier: str = "svm_linear") -> list[str]:
+    """Lines of Table 1's main rows: the paper's rows for ``classifier``, ours beside theirs."""
+    import pandas as pd
+
+    path = Path(table1_csv)
+    if not path.is_file():
+        return [f"(no {path})"]
+    df = pd.read_csv(path)
+    main = df[(df["classifier"] == classifier) & df["paper_row"].notna()]
+    if main.empty:
+        main = df[df["classifier"] == classifier]
+    lines = [f"  {'representation':<16} {'dataset':<11} {'ours':>6} {'paper':>6} {'gap':>6}"]
+    for _, r in main.iterrows():
+        lines.append(f"  {r['representation']:<16} {r['dataset']:<11} {_pct(r['accuracy_pct']):>6}"
+                     f" {_pct(r['paper_pct']):>6} {_pct(r['gap_pct']):>6}")
+    return lines
+
+
+def terminal_summary(results: str | Path, html: str | Path = "report.html",
+                     classifier: str = "svm_linear") -> str:
+    """The end-of-run text: report files, Table 1's main rows, the warnings of the job logs."""
+    results = Path(results)
+    report = results / "report"
+    html = Path(html)
+    lines = ["", "=" * 72, f"srbp: the study's results are in {results}/", ""]
+    for name, what in (("summary.md", "what ran, paper vs ours, timings, notes"),
+                       ("table1.md", "Table 1, per fold, other classifiers"),
+                       ("sweeps.md", "accuracy against C and DTW window")):
+        if (report / name).is_file():
+            lines.append(f"  {report / name}  ({what})")
+    lines.append(f"  {html}  (HTML report with figures)" if html.is_file() else
+                 f"  HTML report: snakemake --report {html}")
+    lines += ["", f"Table 1, classifier {classifier}, accuracy % (mean of folds):",
+              *table1_rows(report / "table1.csv", classifier)]
+    warnings = collect_warnings(results / "logs")
+    lines.append("")
+    if not warnings:
+        lines.append(f"No warnings in the job logs ({results}/logs/).")
+    else:
+        lines.append(f"Warnings in the job logs ({len(warnings)} distinct, "
+                     f"{results}/logs/):")
+        for w in warnings[:MAX_WARNINGS]:
+            more = f" (+{len(w.logs) - 1} more)" if len(w.logs) > 1 else ""
+            lines.append(f"  - {w.message}  [{w.logs[0]}{more}]")
+        if len(warnings) > MAX_WARNINGS:
+            lines.append(f"  ... and {len(warnings) - MAX_WARNINGS} more: grep -r WARNING "
+                         f"{results}/logs")
+    lines += ["=" * 72, ""]
+    return "\n".join(lines)
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``summary`` subcommand."""
+    from srbp.cliutil import subcommand
+
+    p = subcommand(subparsers, "summary", "print the end-of-run summary (report files, "
+                   "Table 1's main rows, every warning of the job logs)", __doc__)
+    p.add_argument("--results", default="results", help="results folder (default results)")
+    p.add_argument("--html", default="report.html", help="HTML report path (report.html)")
+    p.add_argument("--classifier", default="svm_linear", help="Table 1's classifier")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the summary to stdout."""
+    print(terminal_summary(args.results, args.html, args.classifier))
+    return 0
