@@ -2,6 +2,7 @@
 """Set-up and entry points that work on a fresh machine with only Python >= 3.11 and pip.
 
     python3 tasks.py reproduce [snakemake args...]   # venv + install + `snakemake --cores 2`
+                                                     # (--quiet rules: no job headers)
     python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest
 
 The virtual environment is ``.venv`` beside this file (``SRBP_VENV`` overrides it); it is
@@ -86,9 +87,17 @@ def _install_step(cmd: list[str], t0: float) -> int:
     return rc
 
 
+#: Snakemake options of ``reproduce`` unless the caller chooses its own output options: one
+#: progress line per finished job instead of a header listing every input of every job (the
+#: full details stay in each job's log and in ``.snakemake/log/``).
+QUIET = ["--quiet", "rules"]
+
+
 def reproduce(args: list[str]) -> int:
     ensure_venv()
-    return _run([str(BIN / "snakemake"), "--cores", "2", *args], env=_env())
+    own = any(a.startswith(("--quiet", "--verbose", "-p", "--printshellcmds")) for a in args)
+    return _run([str(BIN / "snakemake"), "--cores", "2", *([] if own else QUIET), *args],
+                env=_env())
 
 
 def test(args: list[str]) -> int:
