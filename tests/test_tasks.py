@@ -26,7 +26,7 @@ def test_install_prints_one_line_per_package(tasks, capsys) -> None:
     assert tasks._install_step(fake_pip, time.monotonic()) == 0
     out = capsys.readouterr().out
     assert "Collecting numpy>=1.26" in out and "Successfully installed numpy-2.0" in out
-    assert "] Collecting" in out and "]   Downloading" not in out  # progress, not all of pip
+    assert "] Collecting" in out and "] Downloading" not in out  # progress, not all of pip
     failing = [sys.executable, "-c", "print('ERROR: no such package'); raise SystemExit(1)"]
     assert tasks._install_step(failing, time.monotonic()) == 1
     assert "ERROR: no such package" in capsys.readouterr().out  # full output on failure
