@@ -148,7 +148,7 @@ class Plan:
     selection_candidates: tuple[str, ...]
     figure3: Figure3
     dtw_window: int | None
-    dtw_tile_size: int
+    dtw_tile_size: int | str  # sequences per tile side, or "auto" (srbp.dtw.tiles)
     threads: int
     dask_scheduler: str | None
     evaluation: Mapping[str, Any] = field(repr=False)
@@ -575,7 +575,7 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
         selection_candidates=tuple(e for e, v in evaluations.items() if v.C is None),
         figure3=_figure3(config, datasets, reps),
         dtw_window=dtw_window,
-        dtw_tile_size=int(dtw.get("tile_size", 256)),
+        dtw_tile_size=(lambda t: t if t == "auto" else int(t))(dtw.get("tile_size", "auto")),
         threads=int(config.get("threads", 1)),
         dask_scheduler=config.get("dask_scheduler"),
         evaluation=_frozen(dict(config["evaluation"])),

@@ -29,7 +29,12 @@ def _log_json(path: Path) -> dict:
 
 def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> None:
     workflow.configure(**SMALL)
-    workflow.run()
+    done = workflow.run()
+    # the end of the run on the terminal: where the results are, Table 1, the warnings
+    terminal = done.stdout + done.stderr
+    assert "srbp: the study's results are in results/" in terminal
+    assert "results/report/summary.md" in terminal and "Table 1, classifier svm_linear" in terminal
+    assert "Warnings in the job logs" in terminal or "No warnings in the job logs" in terminal
     run_log = "".join(p.read_text() for p in workflow.path(".snakemake/log").glob("*.log"))
     assert "this run uses the embedded synthetic dataset only" in run_log
     assert "to add SBU, download its release and set datasets.sbu.root" in run_log
@@ -99,7 +104,8 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     workflow.run("--report", "report.html")
     html = workflow.path("report.html").read_text()
     for text in ("figure3_sequence_srbp_limb.png", "figure2_accuracy_vs_step.png",
-                 "ordered by class with the class blocks", "Table 1"):
+                 "ordered by class with the class blocks", "Table 1", "sweeps.md",
+                 "against the Sakoe-Chiba DTW window"):
         assert text in html, text
 
     # one more sweep value runs only its own chain

@@ -3,6 +3,7 @@
 # Every path in a shell command is quoted ({output:q}, or shlex.quote in the plan's arguments).
 
 import os
+import shlex
 import re
 from pathlib import Path
 

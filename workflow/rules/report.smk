@@ -47,6 +47,17 @@ rule report:
             if PLAN.step_sweep
             else {}
         ),
+        **(
+            {
+                "sweeps": report(
+                    f"{RESULTS}/report/sweeps.md",
+                    caption="../report/sweeps.rst",
+                    category="Sweeps",
+                )
+            }
+            if PLAN.report_inputs()["param_sweep"]
+            else {}
+        ),
         **{
             f"confusion_{d}_{e}": report_figure(
                 f"{RESULTS}/report/confusion_{d}_{e}.png",
@@ -72,3 +83,9 @@ rule report:
         "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
         "--figure3-ratios {input.figure3:q} --benchmarks {params.benchmarks:q} "
         "--notes {input.notes:q} --out {params.out:q} > {log:q} 2>&1"
+
+
+onsuccess:
+    # The end of the run on the terminal: where the report is, Table 1's main rows and every
+    # warning of the job logs (srbp summary); it never fails the run.
+    shell(f"srbp summary --results {shlex.quote(str(RESULTS))} || true")
