@@ -136,10 +136,17 @@ class Manifest:
     path: Path
     rows: list[ManifestRow] = field(default_factory=list)
     labelled: bool = True
+    #: group -> the first problem of one of its rows (``strict=False``)
+    errors: dict[str, CaptureError] = field(default_factory=dict)
+
+    def check(self, group: str) -> None:
+        """Raise the first problem of ``group``'s rows, if any."""
+        if group in self.errors:
+            raise self.errors[group]
 
     def groups(self) -> list[str]:
-        """Capture groups, sorted."""
-        return sorted({r.group for r in self.rows})
+        """Capture groups, sorted (with the groups of rows that have a problem)."""
+        return sorted({r.group for r in self.rows} | set(self.errors))
 
     def rows_of(self, group: str) -> list[ManifestRow]:
         """Rows of one group, in manifest order."""
@@ -150,8 +157,9 @@ class Manifest:
         return sorted({f.path for r in self.rows_of(group) for f in r.files})
 
     def fold_map(self) -> dict[str, int]:
-        """Group -> fold, for the groups whose rows give one."""
-        return {r.group: r.fold for r in self.rows if r.fold is not None}
+        """Group -> fold, for the groups whose rows give one (and have no problem)."""
+        return {r.group: r.fold for r in self.rows
+                if r.fold is not None and r.group not in self.errors}
 
     def labels(self) -> list[str]:
         """Class names used, sorted."""
@@ -176,13 +184,16 @@ def load(
     labelled: bool = True,
     persons: Iterable[str] | None = None,
     check_files: bool = True,
+    strict: bool = True,
 ) -> Manifest:
     """Read and validate a manifest CSV.
 
     ``base`` is the folder relative file paths start from (default: the manifest's folder).
     ``persons``, if given, lists the allowed person names of ``file_<P>`` columns. With
     ``check_files`` every named file must exist. Raises :class:`CaptureError`
-    (``<manifest>:<line>: ...``) on the first problem.
+    (``<manifest>:<line>: ...``) on the first problem; with ``strict=False`` a problem of a
+    row whose group is known is kept for that group instead (:meth:`Manifest.check`), so that
+    the other groups can still be read (problems of the header stay errors).
     """
     path = Path(path)
     base_dir = Path(base).expanduser() if base is not None else path.parent
@@ -252,86 +263,92 @@ def load(
         line = reader.line_num
         if not any(c.strip() for c in row):
             continue
-        if len(row) != len(header):
-            raise CaptureError(path, f"{len(row)} cells, the header has {len(header)}",
-                               line=line)
-        cells = [c.strip() for c in row]
+        group_cell = row[col["group"]].strip() if col["group"] < len(row) else ""
+        try:
+            if len(row) != len(header):
+                raise CaptureError(path, f"{len(row)} cells, the header has {len(header)}",
+                                   line=line)
+            cells = [c.strip() for c in row]
 
-        def cell(name: str, cells: list[str] = cells) -> str:
-            return cells[col[name]] if name in col else ""
+            def cell(name: str, cells: list[str] = cells) -> str:
+                return cells[col[name]] if name in col else ""
 
-        def name_cell(name: str, line: int = line) -> str:
-            value = cell(name)
-            if not value:
-                raise CaptureError(path, f"column {name!r} is empty", line=line)
-            if not NAME_PATTERN.match(value):
-                raise CaptureError(path, f"column {name!r}: {value!r} may hold only letters, "
-                                   "digits, '_', '.' and '-'", line=line)
-            return value
+            def name_cell(name: str, line: int = line) -> str:
+                value = cell(name)
+                if not value:
+                    raise CaptureError(path, f"column {name!r} is empty", line=line)
+                if not NAME_PATTERN.match(value):
+                    raise CaptureError(path, f"column {name!r}: {value!r} may hold only letters, "
+                                       "digits, '_', '.' and '-'", line=line)
+                return value
 
-        sequence, group = name_cell("sequence"), name_cell("group")
-        label = cell("label") if labelled else ""
-        if labelled and not label:
-            raise CaptureError(path, "column 'label' is empty (the dataset is labelled; set "
-                               "labelled: false for captures without labels)", line=line)
-        key = (group, sequence)
-        if key in keys:
-            raise CaptureError(path, f"sequence {sequence!r} of group {group!r} already listed "
-                               f"on line {keys[key]}", line=line)
-        keys[key] = line
-        fold = start = stop = None
-        fps = None
-        if cell("fold"):
-            fold = _int_cell(path, line, "fold", cell("fold"), 1)
-            if group in group_fold and group_fold[group][0] != fold:
-                first_fold, first_line = group_fold[group]
-                raise CaptureError(path, f"group {group!r} has fold {fold} here and fold "
-                                   f"{first_fold} on line {first_line}", line=line)
-            group_fold.setdefault(group, (fold, line))
-        if cell("start"):
-            start = _int_cell(path, line, "start", cell("start"), 0)
-        if cell("stop"):
-            stop = _int_cell(path, line, "stop", cell("stop"), 1)
-        if start is not None and stop is not None and stop <= start:
-            raise CaptureError(path, f"segment {start}..{stop} is empty (stop must exceed start)",
-                               line=line)
-        if cell("fps"):
-            try:
-                fps = float(cell("fps"))
-            except ValueError:
-                fps = math.nan
-            if not (math.isfinite(fps) and fps > 0):
-                raise CaptureError(path, f"column 'fps': {cell('fps')!r} is not a positive "
-                                   "number", line=line)
+            sequence, group = name_cell("sequence"), name_cell("group")
+            label = cell("label") if labelled else ""
+            if labelled and not label:
+                raise CaptureError(path, "column 'label' is empty (the dataset is labelled; set "
+                                   "labelled: false for captures without labels)", line=line)
+            key = (group, sequence)
+            if key in keys:
+                raise CaptureError(path, f"sequence {sequence!r} of group {group!r} already listed "
+                                   f"on line {keys[key]}", line=line)
+            keys[key] = line
+            fold = start = stop = None
+            fps = None
+            if cell("fold"):
+                fold = _int_cell(path, line, "fold", cell("fold"), 1)
+                if group in group_fold and group_fold[group][0] != fold:
+                    first_fold, first_line = group_fold[group]
+                    raise CaptureError(path, f"group {group!r} has fold {fold} here and fold "
+                                       f"{first_fold} on line {first_line}", line=line)
+                group_fold.setdefault(group, (fold, line))
+            if cell("start"):
+                start = _int_cell(path, line, "start", cell("start"), 0)
+            if cell("stop"):
+                stop = _int_cell(path, line, "stop", cell("stop"), 1)
+            if start is not None and stop is not None and stop <= start:
+                raise CaptureError(path, f"segment {start}..{stop} is empty (stop must exceed "
+                                   "start)", line=line)
+            if cell("fps"):
+                try:
+                    fps = float(cell("fps"))
+                except ValueError:
+                    fps = math.nan
+                if not (math.isfinite(fps) and fps > 0):
+                    raise CaptureError(path, f"column 'fps': {cell('fps')!r} is not a positive "
+                                       "number", line=line)
 
-        def resolve(name: str, line: int = line) -> Path:
-            value = cell(name)
-            if not value:
-                raise CaptureError(path, f"column {name!r} is empty", line=line)
-            p = Path(value).expanduser()
-            p = p if p.is_absolute() else base_dir / p
-            if check_files and not p.is_file():
-                raise CaptureError(path, f"file {value!r} ({p}) does not exist", line=line)
-            return p
+            def resolve(name: str, line: int = line) -> Path:
+                value = cell(name)
+                if not value:
+                    raise CaptureError(path, f"column {name!r} is empty", line=line)
+                p = Path(value).expanduser()
+                p = p if p.is_absolute() else base_dir / p
+                if check_files and not p.is_file():
+                    raise CaptureError(path, f"file {value!r} ({p}) does not exist", line=line)
+                return p
 
-        if "file" in col:
-            files: tuple[PersonFile, ...] = (PersonFile(path=resolve("file")),)
-        else:
-            entries = []
-            for person in per_person:
-                offset = 0
-                oname = f"offset_{person}"
-                if cell(oname):
-                    offset = _int_cell(path, line, oname, cell(oname), 0)
-                entries.append(PersonFile(path=resolve(f"file_{person}"), person=person,
-                                          offset=offset,
-                                          participant=cell(f"participant_{person}")))
-            files = tuple(entries)
-        manifest.rows.append(ManifestRow(
-            manifest=path, line=line, sequence=sequence, group=group, label=label,
-            files=files, fold=fold, start=start, stop=stop, fps=fps,
-        ))
-    if not manifest.rows:
+            if "file" in col:
+                files: tuple[PersonFile, ...] = (PersonFile(path=resolve("file")),)
+            else:
+                entries = []
+                for person in per_person:
+                    offset = 0
+                    oname = f"offset_{person}"
+                    if cell(oname):
+                        offset = _int_cell(path, line, oname, cell(oname), 0)
+                    entries.append(PersonFile(path=resolve(f"file_{person}"), person=person,
+                                              offset=offset,
+                                              participant=cell(f"participant_{person}")))
+                files = tuple(entries)
+            manifest.rows.append(ManifestRow(
+                manifest=path, line=line, sequence=sequence, group=group, label=label,
+                files=files, fold=fold, start=start, stop=stop, fps=fps,
+            ))
+        except CaptureError as exc:
+            if strict or not NAME_PATTERN.match(group_cell):
+                raise
+            manifest.errors.setdefault(group_cell, exc)
+    if not manifest.rows and not manifest.errors:
         raise CaptureError(path, "manifest lists no sequences (only a header)")
     # a group's fold, once given, holds for all of its rows
     folds = manifest.fold_map()

@@ -116,3 +116,23 @@ def test_resolve_folds_order_of_precedence():
     assert mf.resolve_folds(groups) == {"g1": 1, "g2": 2, "g3": 3}      # leave-one-group-out
     assert mf.resolve_folds(groups, config_folds={"g1": 1, "g2": 1}) == {"g1": 1, "g2": 1}
     assert mf.resolve_folds(groups, {"g1": 4}, {"g1": 1, "g3": 2}) == {"g1": 4, "g3": 2}
+
+
+def test_non_strict_keeps_a_rows_problem_for_its_group(tmp_path):
+    path = _write(tmp_path, "sequence,group,label,fold,file\n"
+                            "s1,g1,wave,1,a.csv\n"
+                            "s2,g2,wave,2,gone.csv\n"
+                            "s3,g2,wave,2,b.csv\n"
+                            "s4,g3,,3,b.csv\n")
+    with pytest.raises(CaptureError, match=r"manifest.csv:3: file 'gone.csv'"):
+        mf.load(path)
+    m = mf.load(path, strict=False)
+    assert m.groups() == ["g1", "g2", "g3"] and m.fold_map() == {"g1": 1}
+    m.check("g1")
+    with pytest.raises(CaptureError, match=r"manifest.csv:3: file 'gone.csv'"):
+        m.check("g2")
+    with pytest.raises(CaptureError, match=r"manifest.csv:5: column 'label' is empty"):
+        m.check("g3")
+    bad_group = _write(tmp_path, "sequence,group,label,file\ns1,g 1,wave,a.csv\n")
+    with pytest.raises(CaptureError, match=r"manifest.csv:2: column 'group'"):
+        mf.load(bad_group, strict=False)
