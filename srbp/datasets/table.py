@@ -525,8 +525,11 @@ def _wide_columns(raw: RawTable, cfg: TableConfig, jmap: _JointMap,
         return persons, cols
     template = cfg.coordinates or ""
     regex = re.escape(template)
-    for f in ("person", "joint", "axis"):
-        regex = regex.replace(re.escape("{" + f + "}"), f"(?P<{f}>.+?)")
+    known = sorted({*jmap.topo, *jmap.rename}, key=len, reverse=True)
+    groups = {"person": ("|".join(map(re.escape, cfg.persons)) if cfg.persons else ".+?"),
+              "joint": "|".join(map(re.escape, known)), "axis": "[xyzXYZ]"}
+    for f, rx_f in groups.items():
+        regex = regex.replace(re.escape("{" + f + "}"), f"(?P<{f}>{rx_f})", 1)
     rx = re.compile(f"^{regex}$")
     found: dict[tuple[str, int, int], int] = {}
     person_order: list[str] = []
@@ -793,33 +796,53 @@ def _pattern_regex(pattern: str) -> tuple[re.Pattern[str], str, list[str]]:
     return re.compile(f"^{regex}$"), glob, names
 
 
-def discover(cfg: TableConfig, group: str | None = None) -> list[SequenceSource]:
-    """Every sequence of the dataset (or of one group), from the path pattern or manifest."""
-    if cfg.manifest is not None:
-        m = manifest_mod.load(cfg.manifest, base=cfg.root, labelled=cfg.labelled,
-                              persons=cfg.persons)
-        return [SequenceSource(sequence_id=r.sequence_id(cfg.name), group=r.group,
-                               label=_label(cfg, r.label, r.where), files=r.files, row=r)
-                for r in m.rows if group is None or r.group == group]
+def load_manifest(cfg: TableConfig) -> manifest_mod.Manifest:
+    """The dataset's manifest, a row's problem kept for its group (not raised here)."""
+    assert cfg.manifest is not None
+    return manifest_mod.load(cfg.manifest, base=cfg.root, labelled=cfg.labelled,
+                             persons=cfg.persons, strict=False)
+
+
+def _pattern_files(cfg: TableConfig, group: str | None) -> list[tuple[Path, dict[str, str]]]:
+    """Files matching the path pattern (of one group, or all), with their fields."""
     root = cfg.root
     if root is None or not root.is_dir():
         raise ConfigError(f"datasets.{cfg.name}.root: folder {str(root)!r} does not exist")
     pattern = cfg.files or ""
-    names = _pattern_regex(pattern)[2]
     if group is not None:  # only the group's files: its name in the pattern
         if not manifest_mod.NAME_PATTERN.match(group):
             raise ConfigError(f"datasets.{cfg.name}: {group!r} is not a group name")
         pattern = pattern.replace("{group}", group)
     regex, glob, _ = _pattern_regex(pattern)
-    per_seq: dict[tuple[str, ...], dict[str, Any]] = {}
+    out = []
     for path in sorted(root.glob(glob)):
-        rel = path.relative_to(root).as_posix()
-        m = regex.match(rel)
-        if not m or not path.is_file():
-            continue
-        fields = m.groupdict()
-        if group is not None:
-            fields["group"] = group
+        m = regex.match(path.relative_to(root).as_posix())
+        if m and path.is_file():
+            fields = m.groupdict()
+            if group is not None:
+                fields["group"] = group
+            elif not manifest_mod.NAME_PATTERN.match(fields["group"]):
+                raise CaptureError(path, f"group {fields['group']!r} (from the path pattern) "
+                                   "may hold only letters, digits, '_', '.' and '-'")
+            out.append((path, fields))
+    return out
+
+
+def discover(cfg: TableConfig, group: str) -> list[SequenceSource]:
+    """The sequences of one group, from the path pattern or the manifest.
+
+    Problems of this group's files or manifest rows raise :class:`CaptureError`; those of
+    other groups do not.
+    """
+    if cfg.manifest is not None:
+        m = load_manifest(cfg)
+        m.check(group)
+        return [SequenceSource(sequence_id=r.sequence_id(cfg.name), group=r.group,
+                               label=_label(cfg, r.label, r.where), files=r.files, row=r)
+                for r in m.rows_of(group)]
+    names = _pattern_regex(cfg.files or "")[2]
+    per_seq: dict[tuple[str, ...], dict[str, Any]] = {}
+    for path, fields in _pattern_files(cfg, group):
         key = tuple(fields[n] for n in names if n != "person")
         entry = per_seq.setdefault(key, {"fields": fields, "files": {}})
         person = fields.get("person")
@@ -829,20 +852,14 @@ def discover(cfg: TableConfig, group: str | None = None) -> list[SequenceSource]
         entry["files"][person] = path
     out = []
     for key, entry in per_seq.items():
-        fields = entry["fields"]
-        group = fields["group"]
-        if not manifest_mod.NAME_PATTERN.match(group):
-            raise CaptureError(next(iter(entry["files"].values())), f"group {group!r} may hold "
-                               "only letters, digits, '_', '.' and '-'")
-        where = str(next(iter(entry["files"].values())))
-        label = _label(cfg, fields.get("label", ""), where) if cfg.labelled else ""
-        files_by_person = entry["files"]
+        fields, files_by_person = entry["fields"], entry["files"]
+        first = next(iter(files_by_person.values()))
+        label = _label(cfg, fields.get("label", ""), str(first))
         if "person" in names:
             persons = list(cfg.persons) if cfg.persons else sorted(files_by_person)
             missing = [p for p in persons if p not in files_by_person]
             if missing:
-                raise CaptureError(next(iter(files_by_person.values())),
-                                   f"sequence {'/'.join(key)} has no file for person "
+                raise CaptureError(first, f"sequence {'/'.join(key)} has no file for person "
                                    f"{missing[0]!r} (pattern {cfg.files!r})")
             files = tuple(manifest_mod.PersonFile(path=files_by_person[p], person=p)
                           for p in persons)
@@ -865,10 +882,17 @@ def _label(cfg: TableConfig, raw_label: str, where: str) -> str:
 
 
 def list_groups(cfg: TableConfig) -> list[str]:
-    return sorted({s.group for s in discover(cfg)})
+    """Capture groups, sorted (from the manifest, or the ``{group}`` field of the files)."""
+    if cfg.manifest is not None:
+        return load_manifest(cfg).groups()
+    return sorted({fields["group"] for _, fields in _pattern_files(cfg, None)})
 
 
 def group_files(cfg: TableConfig, group: str) -> list[Path]:
+    """Source files of one group (its ingest job's inputs; those that exist)."""
+    if cfg.manifest is not None:
+        m = load_manifest(cfg)
+        return sorted({f.path for r in m.rows_of(group) for f in r.files if f.path.is_file()})
     return sorted({f.path for s in discover(cfg, group) for f in s.files})
 
 
@@ -949,8 +973,7 @@ def folds(cfg: TableConfig, config_folds: Mapping[str, int]) -> dict[str, int]:
     groups = list_groups(cfg)
     manifest_folds = {}
     if cfg.manifest is not None:
-        manifest_folds = manifest_mod.load(cfg.manifest, base=cfg.root, labelled=cfg.labelled,
-                                           persons=cfg.persons).fold_map()
+        manifest_folds = load_manifest(cfg).fold_map()
         clash = sorted(g for g in manifest_folds if g in config_folds
                        and config_folds[g] != manifest_folds[g])
         if clash:
