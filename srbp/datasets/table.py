@@ -130,7 +130,6 @@ class TableConfig:
     fps: float | None = None
     labels: Mapping[str, str] = field(default_factory=dict)
     labelled: bool = True
-    topology: str = "kinect15"
 
     @classmethod
     def from_options(cls, name: str, options: Mapping[str, Any]) -> TableConfig:
@@ -231,7 +230,7 @@ class TableConfig:
             offset=tuple(float(_ratio(v, f"{w}.offset")[0]) for v in offset),
             up=up, fps=float(fps) if fps is not None else None,
             labels={str(k): str(v) for k, v in get("labels", {}).items()},
-            labelled=bool(get("labelled", True)), topology=str(get("topology", "kinect15")),
+            labelled=bool(get("labelled", True)),
         )
 
     def format_of(self, path: Path) -> str:
@@ -489,10 +488,14 @@ def to_metres(values: np.ndarray, cfg: TableConfig, unit: tuple[float, float]) -
 class _JointMap:
     """Source joint name -> topology joint index."""
 
-    def __init__(self, cfg: TableConfig, topo_joints: Sequence[str]) -> None:
+    def __init__(self, cfg: TableConfig, topo_joints: Sequence[str],
+                 required: Sequence[str] | None = None) -> None:
         self.topo = list(topo_joints)
         self.index = {j: k for k, j in enumerate(self.topo)}
         self.rename = cfg.joint_names
+        need = set(self.topo if required is None else required)
+        #: topology joint index -> whether the file must have it (else NaN when absent)
+        self.required = [j in need for j in self.topo]
 
     def __call__(self, name: str) -> int | None:
         return self.index.get(self.rename.get(name, name))
@@ -518,7 +521,7 @@ def _wide_columns(raw: RawTable, cfg: TableConfig, jmap: _JointMap,
                 for p in range(P):
                     base = cfg.leading + (p * n_src + j) * 3
                     cols[p, t] = (base, base + 1, base + 2)
-        missing = [jmap.topo[t] for t in range(J) if cols[0, t, 0] < 0]
+        missing = [jmap.topo[t] for t in range(J) if cols[0, t, 0] < 0 and jmap.required[t]]
         if missing:
             raise ConfigError(f"datasets.{cfg.name}.joints: no column for topology joint(s) "
                               f"{', '.join(missing)} (rename with joint_names)")
@@ -557,12 +560,14 @@ def _wide_columns(raw: RawTable, cfg: TableConfig, jmap: _JointMap,
         person_order = sorted(person_order)
     if not person_order:
         raise raw.error(None, f"no column matches the template {template!r} with a joint of "
-                        f"topology {cfg.topology}; columns: {_short(raw.names)}")
+                        f"the topology; columns: {_short(raw.names)}")
     cols = np.full((len(person_order), J, 3), -1, np.int64)
     for p, person in enumerate(person_order):
         for t in range(J):
             for a in range(3):
                 k = found.get((person, t, a))
+                if k is None and not jmap.required[t]:
+                    continue
                 if k is None:
                     want = template.replace("{person}", person).replace(
                         "{joint}", jmap.topo[t]).replace("{axis}", AXES[a])
@@ -637,8 +642,9 @@ def read_wide(raw: RawTable, cfg: TableConfig, jmap: _JointMap, person_hint: str
     persons, cols = _wide_columns(raw, cfg, jmap, person_hint)
     P, J = cols.shape[:2]
     flat = cols.reshape(-1)
-    needed = sorted(set(flat.tolist()))
+    needed = sorted(set(flat.tolist()) - {-1})
     values = raw.float_block(needed, "coordinate")
+    values[-1] = np.full(raw.n_rows, np.nan)  # a joint the output does not need, absent
     pos = np.stack([values[k] for k in flat], axis=1).reshape(raw.n_rows, P, J, 3)
     numbers, fps = _frames_of(raw, cfg, fps)
     rows = np.arange(raw.n_rows)
@@ -720,6 +726,7 @@ def read_long(raw: RawTable, cfg: TableConfig, jmap: _JointMap, person_hint: str
     flat[key] = np.stack([x[use] for x in xyz], axis=1)
     have = np.zeros(T * P * J, bool)
     have[key] = True
+    have |= np.tile(~np.array(jmap.required, bool), T * P)
     if not have.all():
         miss = int(np.flatnonzero(~have)[0])
         t, rest = divmod(miss, P * J)
@@ -740,20 +747,21 @@ def _fmt(v: float) -> str:
 
 
 def read_file(path: Path, cfg: TableConfig, topo_joints: Sequence[str],
-              person: str | None = None, fps: float | None = None) -> FileFrames:
+              person: str | None = None, fps: float | None = None,
+              required: Sequence[str] | None = None) -> FileFrames:
     """Read one table file: every person in it, or the one person ``person`` of the sequence.
 
     Positions come back in metres, +Y up, in the order of ``topo_joints``.
     """
     raw = read_raw(path, cfg)
-    jmap = _JointMap(cfg, topo_joints)
+    jmap = _JointMap(cfg, topo_joints, required)
     unit = _unit(raw, cfg)
     fps = fps if fps is not None else cfg.fps
     reader = read_long if cfg.layout == "long" else read_wide
     numbers, pos, persons, fps, repairs = reader(raw, cfg, jmap, person, fps)
     with np.errstate(over="ignore", invalid="ignore"):
         pos_m = to_metres(pos, cfg, unit).astype(np.float32)
-    bad = np.argwhere(~np.isfinite(pos_m))
+    bad = np.argwhere(~np.isfinite(pos_m) & np.array(jmap.required)[None, None, :, None])
     if bad.size:
         t, p, j, a = bad[0]
         raise CaptureError(path, f"frame {numbers[t]}: {'xyz'[a]} of joint {topo_joints[j]!r} "
@@ -897,7 +905,7 @@ def group_files(cfg: TableConfig, group: str) -> list[Path]:
 
 
 def read_sequence(src: SequenceSource, cfg: TableConfig, topo_joints: Sequence[str],
-                  cache: dict | None = None) -> Capture:
+                  cache: dict | None = None, required: Sequence[str] | None = None) -> Capture:
     """Read, align (per-person offsets) and cut (segment) one sequence."""
     cache = {} if cache is None else cache
     row_fps = src.row.fps if src.row is not None else None
@@ -905,7 +913,8 @@ def read_sequence(src: SequenceSource, cfg: TableConfig, topo_joints: Sequence[s
     for f in src.files:
         key = (f.path, f.person)
         if key not in cache:
-            cache[key] = read_file(f.path, cfg, topo_joints, person=f.person, fps=row_fps)
+            cache[key] = read_file(f.path, cfg, topo_joints, person=f.person, fps=row_fps,
+                                   required=required)
         parts.append(cache[key])
     fps_values = {p.fps for p in parts}
     fps = next(iter(fps_values))
@@ -949,15 +958,20 @@ def read_sequence(src: SequenceSource, cfg: TableConfig, topo_joints: Sequence[s
     )
 
 
-def read_group(cfg: TableConfig, group: str, topo_joints: Sequence[str]) -> list[Capture]:
-    """Every sequence of one group, sorted by sequence id; persons must agree in number."""
+def read_group(cfg: TableConfig, group: str, topo_joints: Sequence[str],
+               required: Sequence[str] | None = None) -> list[Capture]:
+    """Every sequence of one group, sorted by sequence id; persons must agree in number.
+
+    Positions are in the order of ``topo_joints``; a joint not in ``required`` (default: all)
+    may be absent from the files (its positions are then NaN: a topology map does not read it).
+    """
     sources = sorted(discover(cfg, group), key=lambda s: s.sequence_id)
     if not sources:
         raise ConfigError(f"datasets.{cfg.name}: no sequence of group {group!r}")
     cache: dict = {}
     caps = []
     for src in sources:
-        cap = read_sequence(src, cfg, topo_joints, cache)
+        cap = read_sequence(src, cfg, topo_joints, cache, required)
         for r in cap.repairs:
             log.warning("%s: repaired: %s", cap.source, r)
         if caps and cap.n_persons != caps[0].n_persons:

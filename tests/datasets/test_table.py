@@ -12,6 +12,7 @@ import pytest
 
 from srbp.datasets import sbu
 from srbp.datasets import table as tb
+from srbp.errors import CaptureError
 from srbp.frames import captures_to_table
 from srbp.topology import load as load_topology
 
@@ -215,3 +216,23 @@ def test_folds_config_then_leave_one_group_out(tmp_path):
                fps=30)
     assert tb.folds(cfg, {}) == {"g1": 1, "g2": 2, "g3": 3}
     assert tb.folds(cfg, {"g1": 1, "g2": 1, "g3": 2}) == {"g1": 1, "g2": 1, "g3": 2}
+
+
+def test_joints_a_map_does_not_need_may_be_absent(tmp_path):
+    pos = _positions(3, 1, seed=8)
+    keep = [j for j in JOINTS if j != "neck"]
+    head = ["frame"] + [f"{j}.{a}" for j in keep for a in "xyz"]
+    path = tmp_path / "g" / "l" / "s.csv"
+    path.parent.mkdir(parents=True)
+    path.write_text("\n".join([",".join(head)] + [",".join(
+        [str(t), *(repr(pos[t, 0, JOINTS.index(j), a].item()) for j in keep for a in range(3))])
+        for t in range(3)]))
+    cfg = _cfg(root=str(tmp_path), files="{group}/{label}/{sequence}.csv",
+               coordinates="{joint}.{axis}", columns={"frame": "frame"}, fps=30)
+    with pytest.raises(CaptureError, match=r"s.csv: missing column 'neck.x' \(joint 'neck'"):
+        tb.read_group(cfg, "g", JOINTS)
+    (cap,) = tb.read_group(cfg, "g", JOINTS, required=keep)
+    k = JOINTS.index("neck")
+    assert np.isnan(cap.positions[:, 0, k]).all()
+    np.testing.assert_array_equal(np.delete(cap.positions, k, axis=2),
+                                  np.delete(pos, k, axis=2).astype(np.float32))
