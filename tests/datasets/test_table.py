@@ -9,6 +9,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import yaml
 
 from srbp.datasets import sbu
 from srbp.datasets import table as tb
@@ -19,14 +20,22 @@ from srbp.topology import load as load_topology
 TOPO = load_topology("kinect15")
 JOINTS = TOPO.joints
 
-#: The SBU release as a `table` dataset (also shown in the README, "Your own captures").
-SBU_AS_TABLE = {
-    "files": "{group}/{label}/{sequence}/skeleton_pos.txt",
-    "format": "csv", "header": False, "layout": "wide",
-    "columns": {"frame": 1}, "leading": 1, "persons": 2, "joints": list(sbu.JOINTS),
-    "scale": [-2560, -1920, "10000/7.8125"], "offset": [1280, 960, 0], "units": "mm",
-    "fps": 15, "labels": dict(sbu.CLASS_FOLDERS),
-}
+REPO = Path(__file__).resolve().parents[2]
+
+
+def readme_sbu_as_table() -> dict:
+    """The `sbu_as_table` config shown in the README ("Your own captures"), as a dict."""
+    text = (REPO / "README.md").read_text()
+    block = text[text.index("  sbu_as_table:\n"):]
+    block = block[: block.index("```")]
+    entry = yaml.safe_load("datasets:\n" + block)["datasets"]["sbu_as_table"]
+    assert entry.pop("kind") == "table"
+    entry.pop("root")
+    return entry
+
+
+#: The SBU release as a `table` dataset (the README's config).
+SBU_AS_TABLE = readme_sbu_as_table()
 
 
 def _cfg(name: str = "mine", **options) -> tb.TableConfig:
@@ -58,7 +67,9 @@ def _write_long(path: Path, pos: np.ndarray, persons, factor: float = 1.0,
 
 # ------------------------------------------------------------------ real data: SBU as a table
 def test_sbu_as_table_gives_the_sbu_readers_frames_exactly(sbu_root):
-    cfg = _cfg("sbu", root=str(sbu_root), **SBU_AS_TABLE)
+    options = dict(SBU_AS_TABLE)
+    assert options.pop("folds") == sbu.fold_of_set()
+    cfg = _cfg("sbu", root=str(sbu_root), **options)
     groups = tb.list_groups(cfg)
     assert groups == sbu.list_groups(sbu_root) and len(groups) == 21
     n = 0
