@@ -897,11 +897,12 @@ def list_groups(cfg: TableConfig) -> list[str]:
 
 
 def group_files(cfg: TableConfig, group: str) -> list[Path]:
-    """Source files of one group (its ingest job's inputs; those that exist)."""
+    """Source files of one group (its ingest job's inputs; those that exist). Never raises
+    for a problem of the group's content: that is its ingest job's error."""
     if cfg.manifest is not None:
         m = load_manifest(cfg)
         return sorted({f.path for r in m.rows_of(group) for f in r.files if f.path.is_file()})
-    return sorted({f.path for s in discover(cfg, group) for f in s.files})
+    return sorted(path for path, _ in _pattern_files(cfg, group))
 
 
 def read_sequence(src: SequenceSource, cfg: TableConfig, topo_joints: Sequence[str],
