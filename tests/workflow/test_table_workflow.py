@@ -1,0 +1,61 @@
+"""A `kind: table` dataset through the real Snakemake workflow: a three-person table made of
+real SBU people, one bad group with --keep-going, then RP, JD and SRBP features."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import yaml
+
+from tests.datasets.test_table_three_persons import (
+    SOURCES,
+    three_person_sequences,
+    write_trio_table,
+)
+from tests.workflow.conftest import REPO, Workflow
+
+
+def test_three_person_table_dataset_keep_going_then_features(
+    workflow: Workflow, sbu_root: Path, tmp_path: Path
+) -> None:
+    seqs = three_person_sequences(sbu_root)
+    data = tmp_path / "trio"
+    entry = {"kind": "table", **write_trio_table(data, seqs)}
+    # a third group, a copy of the first, then damaged: a NaN coordinate on line 4
+    shutil.copytree(data / "grp1", data / "grp3")
+    bad = next((data / "grp3").rglob("*.csv"))
+    good_text = bad.read_text()
+    lines = good_text.splitlines()
+    parts = lines[3].split(",")
+    parts[5] = "nan"
+    lines[3] = ",".join(parts)
+    bad.write_text("\n".join(lines) + "\n")
+    datasets = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["datasets"]
+    datasets["synthetic"]["enabled"] = False
+    workflow.configure(datasets={**datasets, "trio": entry})
+
+    res = workflow.run("ingest_all", "--keep-going", check=False)
+    assert res.returncode != 0
+    frames = workflow.path("results/frames/trio")
+    assert sorted(p.name for p in frames.iterdir()) == ["grp1.parquet", "grp2.parquet"]
+    log = workflow.path("results/logs/ingest/trio/grp3.log").read_text()
+    errors = [ln for ln in log.splitlines() if ": error: " in ln]
+    assert errors == [f"srbp ingest: error: {bad}:4: coordinate (column "
+                      f"'p1:neck:x') is not finite (nan)"], log
+
+    bad.write_text(good_text)
+    targets = [f"results/features/trio/{f}" for f in ("rp", "jd", "srbp_limb")]
+    workflow.run("ingest_all", *targets)
+    index = pq.read_table(workflow.path("results/index/trio.parquet")).to_pandas()
+    assert sorted(index["group"]) == ["grp1", "grp2", "grp3"]
+    assert set(index["n_persons"]) == {3}
+    assert dict(zip(index["group"], index["fold"], strict=True)) == {
+        "grp1": 1, "grp2": 2, "grp3": 3}                     # leave-one-group-out
+    n_frames = {name: len(pos) for name, pos in seqs.items()}
+    assert len(SOURCES) == 2
+    for fset, n_cols in (("rp", 3 * 14 * 3), ("jd", 45 * 44 // 2), ("srbp_limb", 3 * 36)):
+        table = pq.read_table(workflow.path(f"results/features/trio/{fset}/grp2.parquet"))
+        assert table.num_columns == 2 + n_cols, fset
+        assert table.num_rows == n_frames["t2"]
