@@ -11,6 +11,10 @@ dataset's name when that is a kind):
 ``bvh``
     Biovision Hierarchy motion-capture takes (one file per person or one ``ROOT`` per person);
     groups are the sequences' ``group`` values (:mod:`srbp.datasets.bvh`).
+``table``
+    joint tables (delimited text or Parquet, long or wide) found by a path pattern or listed
+    by a manifest; groups come from the ``{group}`` field or the manifest
+    (:mod:`srbp.datasets.table`).
 
 **Adding a kind**: write one module that defines a :class:`~srbp.datasets.kind.DatasetKind`
 subclass and an instance ``KIND`` (its settings' schema, layout settings, source files, and how
@@ -36,6 +40,7 @@ KINDS: dict[str, str] = {
     "sbu": "srbp.datasets.sbu",
     "synthetic": "srbp.datasets.synthetic",
     "bvh": "srbp.datasets.bvh",
+    "table": "srbp.datasets.table",
 }
 
 

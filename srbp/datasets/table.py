@@ -38,13 +38,17 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from srbp.datasets import manifest as manifest_mod
+from srbp.datasets.kind import DatasetKind
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
+
+if TYPE_CHECKING:
+    from srbp.datasets.registry import DatasetSpec
 
 log = logging.getLogger(__name__)
 
@@ -998,3 +1002,93 @@ def folds(cfg: TableConfig, config_folds: Mapping[str, int]) -> dict[str, int]:
                               f"{cfg.manifest}")
     return manifest_mod.resolve_folds(groups, manifest_folds, dict(config_folds))
 
+
+# ---------------------------------------------------------------------- the dataset kind
+#: JSON-schema properties of a ``kind: table`` entry's own settings (see the README)
+SETTINGS: dict[str, Any] = {
+    "root": {"type": ["string", "null"],
+             "description": "folder of the files (the path pattern starts here; manifest paths "
+                            "too, when set); the dataset is used when it exists"},
+    "files": {"type": "string",
+              "description": "path pattern with fields {group} {label} {sequence} {person}"},
+    "manifest": {"type": "string", "description": "manifest CSV (instead of `files`)"},
+    "format": {"enum": list(FORMATS), "description": "default: from the file extension"},
+    "delimiter": {"type": "string", "minLength": 1, "maxLength": 1},
+    "header": {"type": "boolean", "description": "text files: a header line (default true)"},
+    "skip_rows": {"type": "integer", "minimum": 0, "description": "lines before the header"},
+    "layout": {"enum": ["long", "wide"]},
+    "columns": {"type": "object", "description": "role -> column name or 1-based position",
+                "propertyNames": {"enum": list(ROLES)},
+                "additionalProperties": {"type": ["string", "integer"]}},
+    "coordinates": {"type": "string", "description": "wide: '{person}_{joint}_{axis}' template"},
+    "joints": {"type": "array", "items": {"type": "string"},
+               "description": "wide by position: the joints in column order"},
+    "leading": {"type": "integer", "minimum": 0,
+                "description": "wide by position: columns before the coordinates"},
+    "persons": {"type": ["integer", "array"], "items": {"type": "string"},
+                "description": "a count, or the source's person names (order = A, B, ...)"},
+    "joint_names": {"type": "object", "additionalProperties": {"type": "string"},
+                    "description": "source joint name -> topology joint name"},
+    "units": {"type": ["string", "number"], "description": "m, cm, mm, inch or metres per unit"},
+    "scale": {"type": "array", "minItems": 3, "maxItems": 3,
+              "items": {"type": ["number", "string"]}},
+    "offset": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "number"}},
+    "up": {"type": "string", "description": "the source's up axis: +x -x +y -y +z -z"},
+    "fps": {"type": "number", "exclusiveMinimum": 0},
+    "labels": {"type": "object", "additionalProperties": {"type": "string"},
+               "description": "label in the path or manifest -> class name"},
+    "labelled": {"type": "boolean", "description": "false: ingested, not evaluated"},
+    "topology": {"type": "string", "description": "the files' skeleton (default kinect15)"},
+    "map_to": {"type": ["string", "null"], "description": "topology (or map) to express it on"},
+    "fps_out": {"type": ["number", "null"], "exclusiveMinimum": 0,
+                "description": "resample to this frame rate"},
+}
+
+
+class TableKind(DatasetKind):
+    """Kind ``table``: delimited text or Parquet files found by a path pattern or manifest."""
+
+    name = "table"
+    description = "joint tables (CSV, TSV, whitespace, Parquet; long or wide)"
+    settings: ClassVar[dict[str, Any]] = SETTINGS
+    sources = ("datasets/table.py", "datasets/manifest.py")
+
+    @staticmethod
+    def config(spec: DatasetSpec) -> TableConfig:
+        own = {k: v for k, v in spec.options.items() if k in SETTINGS}
+        return TableConfig.from_options(spec.name, own)
+
+    def unavailable(self, spec: DatasetSpec) -> str | None:
+        root, manifest = spec.options.get("root"), spec.options.get("manifest")
+        if root and not Path(root).expanduser().is_dir():
+            return f"folder {root!r} does not exist"
+        if manifest and not Path(manifest).expanduser().is_file():
+            return f"manifest {manifest!r} does not exist"
+        if not root and not manifest:
+            return f"neither datasets.{spec.name}.root nor .manifest is set"
+        return None
+
+    def groups(self, spec: DatasetSpec) -> list[str]:
+        return list_groups(self.config(spec))
+
+    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+        return group_files(self.config(spec), group)
+
+    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+        from srbp.datasets.skeleton import SkeletonOptions
+
+        opts = SkeletonOptions.from_options(spec.name, spec.options)
+        caps = read_group(self.config(spec), group, opts.topology.joints,
+                          required=opts.required_joints)
+        return [opts.apply(c, where=c.source) for c in caps]
+
+    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+        return folds(self.config(spec), spec.folds)
+
+    def frames_topology(self, spec: DatasetSpec):
+        from srbp.datasets.skeleton import SkeletonOptions
+
+        return SkeletonOptions.from_options(spec.name, spec.options).output_topology
+
+
+KIND = TableKind()

@@ -247,3 +247,29 @@ def test_joints_a_map_does_not_need_may_be_absent(tmp_path):
     assert np.isnan(cap.positions[:, 0, k]).all()
     np.testing.assert_array_equal(np.delete(cap.positions, k, axis=2),
                                   np.delete(pos, k, axis=2).astype(np.float32))
+
+
+# ------------------------------------------------------------------ the registered kind
+def test_kind_table_is_registered_validated_and_skipped_when_absent(tmp_path, sbu_root):
+    from srbp.datasets.registry import DatasetSpec
+    from srbp.errors import ConfigError
+
+    text = (REPO / "README.md").read_text()
+    block = text[text.index("  sbu_as_table:\n"):]
+    entry = yaml.safe_load("datasets:\n" + block[: block.index("```")])["datasets"][
+        "sbu_as_table"]
+    spec = DatasetSpec.from_dict("sbu", {**entry, "root": str(sbu_root)})
+    assert spec.kind == "table" and spec.kind_impl.unavailable(spec) is None
+    assert spec.groups() == sbu.list_groups(sbu_root)
+    assert spec.group_inputs("s01s02") == sbu.group_files(sbu_root / "s01s02")
+    assert spec.fold_map() == sbu.fold_of_set()
+    ours = spec.read_group("s02s01")
+    theirs = sbu.read_group(sbu_root / "s02s01", dataset="sbu")
+    assert captures_to_table(ours, TOPO).equals(captures_to_table(theirs, TOPO))
+
+    gone = DatasetSpec.from_dict("mine", {**entry, "root": str(tmp_path / "absent")})
+    assert "does not exist" in gone.kind_impl.unavailable(gone)
+    with pytest.raises(ConfigError, match=r"datasets.mine: unknown setting\(s\) colums"):
+        DatasetSpec.from_dict("mine", {**entry, "colums": {}})
+    with pytest.raises(ConfigError, match=r"datasets.mine.layout"):
+        DatasetSpec.from_dict("mine", {**entry, "layout": "tall"})
