@@ -39,6 +39,7 @@ def test_three_person_table_dataset_keep_going_then_features(
     res = workflow.run("ingest_all", "--keep-going", check=False)
     assert res.returncode != 0
     frames = workflow.path("results/frames/trio")
+    assert frames.is_dir(), res.stderr[-3000:]
     assert sorted(p.name for p in frames.iterdir()) == ["grp1.parquet", "grp2.parquet"]
     log = workflow.path("results/logs/ingest/trio/grp3.log").read_text()
     errors = [ln for ln in log.splitlines() if ": error: " in ln]
