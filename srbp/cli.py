@@ -32,6 +32,10 @@ STAGES: dict[str, tuple[str, str]] = {
     "show": ("srbp.show", "draw a sequence's skeletons over time (key poses PNG, or GIF)"),
     "summary": ("srbp.report.run_summary",
                 "end-of-run summary: report files, Table 1's main rows, the logs' warnings"),
+    "model": ("srbp.query.model_command",
+              "train an evaluation's classifiers on every labelled sequence and persist them"),
+    "query": ("srbp.query.command",
+              "nearest library sequences and predicted class of new captures"),
 }
 
 

@@ -180,6 +180,41 @@ class Prepared:
     #: the SVM fitted last on these inputs (reused along an ascending C grid, see
     #: :meth:`OneVsAllSVC.fit`); not part of the record
     last_model: OneVsAllSVC | None = field(default=None, repr=False)
+    #: ``svm_linear``: the fitted standardiser (what a persisted model stores)
+    scaler: DistanceScaler | None = field(default=None, repr=False)
+    #: ``svm_rbf_dtw``: kernel widths sigma_m; ``nn1``: the widths of its combined distance
+    widths: list[float] | None = field(default=None, repr=False)
+
+
+def rbf_kernel(blocks: Sequence[np.ndarray], widths: Sequence[float]) -> np.ndarray:
+    """``exp(-sum_m (D_m / w_m)^2)`` of distance blocks ``D_m`` (n, n_train), one per matrix.
+
+    The one kernel of ``svm_rbf_dtw``: cross-validation and persisted models
+    (:mod:`srbp.query.model`) both call it, so their kernel values are the same numbers.
+    """
+    sq = np.zeros(blocks[0].shape)
+    for D, w in zip(blocks, widths, strict=True):
+        sq += (D / w) ** 2
+    return np.exp(-sq)
+
+
+def nn1_decision(dist: np.ndarray, ytr: np.ndarray, n_classes: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """1-NN on distances ``dist`` (n, n_train) to training sequences of class codes ``ytr``.
+
+    Returns ``(decision (n, K), predicted codes (n,))``: decision of class k = minus the
+    distance to the nearest training sequence of k (``-inf`` when k has none); the prediction
+    is the nearest training sequence's class, ties to the first training column (the smallest
+    sequence id).
+    """
+    nearest = np.argmin(dist, axis=1)  # training indices are sorted by id: first = smallest
+    pred = ytr[nearest]
+    dec = np.full((dist.shape[0], n_classes), -np.inf)
+    for k in range(n_classes):
+        m = ytr == k
+        if m.any():
+            dec[:, k] = -dist[:, m].min(axis=1)
+    return dec, pred
 
 
 def prepare(name: str, matrices: Sequence[np.ndarray], split: Split,
@@ -195,25 +230,22 @@ def prepare(name: str, matrices: Sequence[np.ndarray], split: Split,
         rec = {"scaler_fitted_on": scaler.fitted_on,
                "scaler_mean_of_means": [float(m.mean()) for m in scaler.means]}
         return Prepared(name, split, scaler.transform(matrices, tr),
-                        scaler.transform(matrices, te), rec)
+                        scaler.transform(matrices, te), rec, scaler=scaler)
     if name == "svm_rbf_dtw":
         medians = training_widths(matrices, tr)
         widths = [float(sigma_scale) * m for m in medians]
 
         def kern(rows: np.ndarray) -> np.ndarray:
-            sq = np.zeros((len(rows), len(tr)))
-            for D, w in zip(matrices, widths, strict=True):
-                sq += (D[np.ix_(rows, tr)] / w) ** 2
-            return np.exp(-sq)
+            return rbf_kernel([D[np.ix_(rows, tr)] for D in matrices], widths)
 
         rec = {"sigma": widths, "sigma_scale": float(sigma_scale), "sigma_median": medians,
                "sigma_fitted_on": tr}
-        return Prepared(name, split, kern(tr), kern(te), rec)
+        return Prepared(name, split, kern(tr), kern(te), rec, widths=widths)
     if name == "nn1":
         widths = training_widths(matrices, tr) if len(matrices) > 1 else [1.0]
         rec = {"widths": widths, "widths_fitted_on": tr}
         return Prepared(name, split, np.empty((len(tr), 0)),
-                        combined_distance(matrices, widths, te, tr), rec)
+                        combined_distance(matrices, widths, te, tr), rec, widths=widths)
     raise ConfigError(f"unknown classifier {name!r}; choose from {', '.join(CLASSIFIERS)}")
 
 
@@ -226,15 +258,7 @@ def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
     """
     ytr = codes[prep.split.train]
     if prep.name == "nn1":
-        dist = prep.Xte
-        nearest = np.argmin(dist, axis=1)  # training indices are sorted by id: first = smallest
-        pred = ytr[nearest]
-        dec = np.full((dist.shape[0], n_classes), -np.inf)
-        for k in range(n_classes):
-            m = ytr == k
-            if m.any():
-                dec[:, k] = -dist[:, m].min(axis=1)
-        return dec, pred
+        return nn1_decision(prep.Xte, ytr, n_classes)
     kernel = "linear" if prep.name == "svm_linear" else "precomputed"
     model = OneVsAllSVC(n_classes, kernel=kernel, C=1.0 if C is None else C)
     model.fit(prep.Xtr, ytr, previous=prep.last_model)
@@ -254,6 +278,8 @@ class FoldResult:
     decision: np.ndarray
     C: float | None
     record: dict[str, Any] = field(default_factory=dict)
+    #: the classifier's inputs and fitted model (``last_model``), for persisting it
+    fitted: Prepared | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -355,7 +381,7 @@ def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
     prep = prepare(name, problem.matrices, split, 1.0 if s is None else s)
     dec, pred = decide(prep, problem.label_codes(), len(problem.classes), C)
     record.update(prep.record)
-    return FoldResult(split.fold, split.test, pred, dec, C, record)
+    return FoldResult(split.fold, split.test, pred, dec, C, record, fitted=prep)
 
 
 def check_fold_problems(problem: Problem, fold_problems: Mapping[int, Problem]) -> None:

@@ -1,0 +1,8 @@
+"""Retrieval and classification of new captures against a study's results.
+
+* :mod:`srbp.query.model`: classifiers trained on every labelled sequence, persisted as data
+  (JSON + NumPy arrays, digests checked on load; nothing pickled);
+* :mod:`srbp.query.search`: exact top-k DTW search with lower bounds and early abandoning;
+* :mod:`srbp.query.command`: ``srbp query`` (captures in, neighbours and prediction out);
+* :mod:`srbp.query.model_command`: ``srbp model`` (train and write a model).
+"""

@@ -1,0 +1,470 @@
+"""Persisted classifiers: trained on every labelled sequence, stored as data, checked on load.
+
+A model is one evaluation of a dataset (one or more DTW representations joined in distance
+space, as ``srbp evaluate`` joins them) with one fitted classifier per classifier name. It is
+trained exactly as one outer fold of the cross-validation trains (:func:`fit`): C and the RBF
+width multiplier are chosen by the same leave-one-training-fold-out inner CV
+(:func:`srbp.evaluate.classifiers.run_fold`), and the fitted standardiser, kernel widths and
+binary SVMs are the ones the cross-validation's code produces. Deciding a new sequence from its
+DTW distances to the training sequences (:meth:`Model.decide`) goes through the same functions
+(:class:`~srbp.evaluate.classifiers.OneVsAllSVC`, :func:`~srbp.evaluate.classifiers.rbf_kernel`,
+:func:`~srbp.evaluate.classifiers.nn1_decision`), so a model trained on a fold's training
+sequences predicts that fold as the cross-validation does (tested).
+
+Layout of a model folder (``results/models/<dataset>/<evaluation>/``)::
+
+    model.json      what the model is (see below) and a digest of itself
+    arrays/*.npy    NumPy arrays (read with allow_pickle=False), one file each
+
+``model.json``: ``format``, ``dataset``, ``evaluation``, ``classes`` (the decision columns'
+order), ``primary`` (the classifier whose prediction ``srbp query`` reports first),
+``people`` (the person-order protocol: ``ordered``, or ``unordered`` = distances minimised over
+person orderings), ``training_ids`` / ``training_labels`` (sorted by id: the order of every
+array's training axis), ``representations`` (per DTW matrix: its feature sets with their
+specs and parameter digests, transforms, scales, window, the matrix's digest and the DTW code
+version), ``code`` (digest of the classifier code, scikit-learn's version), ``classifiers``
+(per name: C, width multiplier s, widths, inner-CV scores, and its arrays), ``arrays`` (file
+name -> SHA-256, shape, dtype) and ``model_digest`` (SHA-256 of the canonical JSON of every
+other key).
+
+Arrays: ``svm_linear``: per matrix ``mean_m`` / ``std_m`` (n_train,) standardisation
+statistics (distance units), ``xtr`` (n_train, M n_train) the standardised training rows (the
+linear kernel's other side); per class ``support_k`` (n_sv,) int64 training indices,
+``dual_k`` (n_sv,) float64 dual coefficients ``y_i alpha_i``; ``intercepts`` (K,) float64
+(``+inf`` / ``-inf`` for a class that holds all / none of the training sequences).
+``svm_rbf_dtw``: the same per-class arrays and intercepts (the kernel widths are in the JSON).
+``nn1``: ``codes`` (n_train,) int64 class codes of the training sequences.
+
+Loading (:func:`load`) refuses, with one line naming the file: a ``model.json`` whose digest
+does not match its content (edited by hand), an array whose SHA-256, shape or dtype differs
+(edited or truncated), classifier code other than the installed code, a DTW code version other
+than the installed one, or a feature set whose digest the installed feature code would compute
+differently. :func:`check_library` refuses library feature files whose digests differ.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from srbp.errors import SrbpError
+
+FORMAT = "srbp-model/1"
+MODEL_FILE = "model.json"
+ARRAYS = "arrays"
+#: person-order protocols a dataset can declare
+PEOPLE = ("ordered", "unordered")
+#: source files (relative to the package) whose content defines the classifiers
+CLASSIFIER_SOURCES = ("evaluate/protocol.py", "evaluate/classifiers.py",
+                      "evaluate/binary_svm.py", "query/model.py")
+
+
+class ModelError(SrbpError):
+    """A model folder that cannot be used (missing, edited, or trained on other code/features)."""
+
+
+def classifier_code_digest() -> str:
+    """SHA-256 (16 hex digits) of the classifier sources :data:`CLASSIFIER_SOURCES`."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for rel in CLASSIFIER_SOURCES:
+        h.update(rel.encode())
+        h.update((root / rel).read_bytes())
+    return h.hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- representation
+@dataclass(frozen=True)
+class FeatureRef:
+    """One feature set of a representation: its config name and normalised spec."""
+
+    name: str
+    spec: dict[str, Any]
+
+    @property
+    def params_digest(self) -> str:
+        """The digest the installed feature code gives this spec."""
+        from srbp.features.featuresets import params_digest
+
+        return params_digest(self.spec)
+
+
+@dataclass(frozen=True)
+class Representation:
+    """What one DTW matrix compares: feature sets joined frame by frame (see ``srbp dtw``).
+
+    ``transforms`` and ``scales`` one per feature set; ``window`` the Sakoe-Chiba window in
+    frames (None: no band).
+    """
+
+    name: str
+    features: tuple[FeatureRef, ...]
+    transforms: tuple[str, ...]
+    scales: tuple[float, ...]
+    window: int | None = None
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Representation:
+        """From the ``representations`` entry of a model spec or ``model.json``."""
+        from srbp.features.featuresets import FeatureSpec
+
+        if d.get("weights") not in (None, "none"):
+            raise ModelError(f"representation {d.get('name')!r}: weights {d['weights']!r} "
+                             "(fitted per fold) cannot be persisted yet")
+        feats = tuple(FeatureRef(str(f["name"]), FeatureSpec.from_dict(f["spec"]).to_dict())
+                      for f in d["features"])
+        n = len(feats)
+        transforms = tuple(d.get("transforms") or ["none"] * n)
+        scales = tuple(float(s) for s in (d.get("scales") or [1.0] * n))
+        if len(transforms) != n or len(scales) != n:
+            raise ModelError(f"representation {d.get('name')!r}: {len(transforms)} transforms "
+                             f"and {len(scales)} scales for {n} feature sets")
+        w = d.get("window")
+        return cls(str(d["name"]), feats, transforms, scales, None if w is None else int(w))
+
+    def digest(self) -> str:
+        """The matrix digest ``srbp dtw`` gives this representation
+        (:func:`srbp.dtw.command.join_digest` of the feature digests, scales and transforms)."""
+        from srbp.dtw.command import join_digest
+
+        metas = [{"params_digest": f.params_digest} for f in self.features]
+        return join_digest(metas, list(self.scales), list(self.transforms))
+
+    def to_dict(self) -> dict[str, Any]:
+        from srbp.dtw.kernel import DTW_CODE_VERSION
+
+        return {
+            "name": self.name,
+            "features": [{"name": f.name, "spec": f.spec, "params_digest": f.params_digest}
+                         for f in self.features],
+            "transforms": list(self.transforms),
+            "scales": list(self.scales),
+            "window": self.window,
+            "matrix_digest": self.digest(),
+            "dtw_code_version": DTW_CODE_VERSION,
+        }
+
+
+# --------------------------------------------------------------------------- fitted classifiers
+@dataclass
+class Fitted:
+    """One persisted classifier: its parameters (JSON) and arrays (name -> ndarray)."""
+
+    name: str
+    params: dict[str, Any]
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def _fitted_from_fold(name: str, fr: Any, n_classes: int, codes_train: np.ndarray) -> Fitted:
+    """A :class:`Fitted` from a :class:`~srbp.evaluate.classifiers.FoldResult`."""
+    from srbp.evaluate.binary_svm import BinarySVM
+
+    prep = fr.fitted
+    params: dict[str, Any] = {"C": fr.C}
+    inner = fr.record.get("inner_cv")
+    if inner is not None:
+        params["inner_cv_mean_accuracy"] = {str(c): v for c, v in inner["scores"].items()}
+    arrays: dict[str, np.ndarray] = {}
+    if name == "nn1":
+        params["widths"] = list(prep.widths)
+        arrays["codes"] = np.asarray(codes_train, dtype=np.int64)
+        return Fitted(name, params, arrays)
+    if name == "svm_linear":
+        for m, (mu, sd) in enumerate(zip(prep.scaler.means, prep.scaler.stds, strict=True)):
+            arrays[f"mean_{m}"] = np.asarray(mu, dtype=np.float64)
+            arrays[f"std_{m}"] = np.asarray(sd, dtype=np.float64)
+        arrays["xtr"] = np.ascontiguousarray(prep.Xtr, dtype=np.float64)
+    else:
+        params["widths"] = list(prep.widths)
+        params["sigma_scale"] = fr.record["sigma_scale"]
+    intercepts = np.empty(n_classes)
+    for k, m in enumerate(prep.last_model.models):
+        if isinstance(m, BinarySVM):
+            arrays[f"support_{k}"] = np.asarray(m.support, dtype=np.int64)
+            arrays[f"dual_{k}"] = np.asarray(m.dual_coef, dtype=np.float64)
+            intercepts[k] = m.intercept
+        else:
+            intercepts[k] = float(m)
+    arrays["intercepts"] = intercepts
+    return Fitted(name, params, arrays)
+
+
+def fit(problem: Any, classifiers: Sequence[str], train: np.ndarray | None = None,
+        C_grid: Sequence[float] | None = None, sigma_grid: Sequence[float] | None = None,
+        C: float = 1.0) -> dict[str, Fitted]:
+    """Fit every classifier on ``problem``'s sequences ``train`` (default: all with a fold).
+
+    As one outer fold of :func:`srbp.evaluate.classifiers.cross_validate` does: C (from
+    ``C_grid``, else the fixed ``C``) and the RBF width multiplier (from ``sigma_grid``) by
+    leave-one-training-fold-out inner CV over the folds of ``train``.
+    """
+    from srbp.evaluate.classifiers import run_fold
+    from srbp.evaluate.protocol import NO_FOLD, Split
+
+    train = (np.flatnonzero(problem.folds != NO_FOLD) if train is None
+             else np.sort(np.asarray(train, dtype=np.int64)))
+    split = Split(fold=0, train=train, test=np.empty(0, dtype=np.int64))
+    codes = problem.label_codes()
+    out = {}
+    for name in classifiers:
+        fr = run_fold(name, problem, split, C=C, C_grid=C_grid,
+                      C_select="inner_cv" if C_grid else "fixed", sigma_grid=sigma_grid)
+        out[name] = _fitted_from_fold(name, fr, len(problem.classes), codes[train])
+    return out
+
+
+# --------------------------------------------------------------------------- the model
+@dataclass
+class Model:
+    """A loaded (or freshly trained) model: ``meta`` is ``model.json``'s content."""
+
+    meta: dict[str, Any]
+    fitted: dict[str, Fitted]
+
+    @property
+    def classes(self) -> list[str]:
+        return list(self.meta["classes"])
+
+    @property
+    def training_ids(self) -> list[str]:
+        return list(self.meta["training_ids"])
+
+    @property
+    def representations(self) -> list[Representation]:
+        return [Representation.from_dict(r) for r in self.meta["representations"]]
+
+    def decide(self, blocks: Sequence[np.ndarray], classifier: str | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """Decision values (n, K) and predicted class codes (n,) of new sequences.
+
+        ``blocks``: one (n, n_train) float64 array per representation (in the order of
+        :attr:`representations`): DTW distances of the new sequences to the training
+        sequences (in :attr:`training_ids` order). ``classifier`` defaults to ``primary``.
+        """
+        from srbp.evaluate.binary_svm import BinarySVM
+        from srbp.evaluate.classifiers import OneVsAllSVC, nn1_decision, rbf_kernel
+
+        name = classifier or self.meta["primary"]
+        if name not in self.fitted:
+            raise ModelError(f"the model has no classifier {name!r} "
+                             f"(has {', '.join(self.fitted)})")
+        f = self.fitted[name]
+        n_train = len(self.training_ids)
+        blocks = [np.asarray(b, dtype=np.float64) for b in blocks]
+        if len(blocks) != len(self.meta["representations"]) or any(
+                b.ndim != 2 or b.shape[1] != n_train for b in blocks):
+            raise ModelError(f"expected {len(self.meta['representations'])} distance blocks "
+                             f"of (n, {n_train}), got {[b.shape for b in blocks]}")
+        K = len(self.classes)
+        if name == "nn1":
+            dist = np.zeros(blocks[0].shape)
+            for b, w in zip(blocks, f.params["widths"], strict=True):
+                dist += b / w
+            return nn1_decision(dist, f.arrays["codes"], K)
+        kernel = "linear" if name == "svm_linear" else "precomputed"
+        svm = OneVsAllSVC(K, kernel=kernel, C=f.params["C"])
+        svm.models = [BinarySVM(f.arrays[f"support_{k}"], f.arrays[f"dual_{k}"], float(b))
+                      if f"support_{k}" in f.arrays else float(b)
+                      for k, b in enumerate(f.arrays["intercepts"])]
+        if name == "svm_linear":
+            svm._Xtr = f.arrays["xtr"]
+            X = np.hstack([(b - f.arrays[f"mean_{m}"]) / f.arrays[f"std_{m}"]
+                           for m, b in enumerate(blocks)])
+        else:
+            X = rbf_kernel(blocks, f.params["widths"])
+        dec = svm.decision_function(X)
+        return dec, np.argmax(dec, axis=1)
+
+
+def build(problem: Any, fitted: Mapping[str, Fitted], representations: Sequence[Representation],
+          dataset: str, evaluation: str, people: str = "ordered", primary: str | None = None,
+          train: np.ndarray | None = None, extra: Mapping[str, Any] | None = None) -> Model:
+    """A :class:`Model` from :func:`fit`'s output and what it was trained on."""
+    from srbp.evaluate.protocol import NO_FOLD
+
+    if people not in PEOPLE:
+        raise ModelError(f"people must be one of {PEOPLE}, not {people!r}")
+    train = (np.flatnonzero(problem.folds != NO_FOLD) if train is None
+             else np.sort(np.asarray(train, dtype=np.int64)))
+    try:
+        import sklearn
+
+        sk = sklearn.__version__
+    except ImportError:  # pragma: no cover - a dependency
+        sk = None
+    meta = {
+        "format": FORMAT,
+        "dataset": dataset,
+        "evaluation": evaluation,
+        "classes": list(problem.classes),
+        "primary": primary or next(iter(fitted)),
+        "people": people,
+        "training_ids": [problem.ids[i] for i in train],
+        "training_labels": [str(problem.labels[i]) for i in train],
+        "training_groups": [str(problem.groups[i]) for i in train],
+        "representations": [r.to_dict() for r in representations],
+        "code": {"classifiers": classifier_code_digest(), "scikit_learn": sk},
+        "classifiers": {n: f.params for n, f in fitted.items()},
+        **dict(extra or {}),
+    }
+    if meta["primary"] not in fitted:
+        raise ModelError(f"primary classifier {meta['primary']!r} was not fitted")
+    return Model(meta, dict(fitted))
+
+
+# --------------------------------------------------------------------------- files
+def _canonical(obj: Any) -> bytes:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
+
+
+def _json_safe(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _json_safe(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else repr(float(x))
+    return x
+
+
+def _npy_bytes(a: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(a), allow_pickle=False)
+    return buf.getvalue()
+
+
+def save(model: Model, out: str | Path) -> Path:
+    """Write ``model`` to folder ``out`` (replaced as a whole: readers never see a mixture)."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        (tmp / ARRAYS).mkdir()
+        listing: dict[str, Any] = {}
+        meta = _json_safe(dict(model.meta))
+        for name, f in model.fitted.items():
+            files = {}
+            for key, a in f.arrays.items():
+                fname = f"{name}.{key}.npy"
+                data = _npy_bytes(a)
+                (tmp / ARRAYS / fname).write_bytes(data)
+                listing[fname] = {"sha256": hashlib.sha256(data).hexdigest(),
+                                  "shape": list(a.shape), "dtype": str(a.dtype)}
+                files[key] = fname
+            meta["classifiers"][name] = {**_json_safe(f.params), "arrays": files}
+        meta["arrays"] = listing
+        meta["model_digest"] = hashlib.sha256(_canonical(meta)).hexdigest()
+        (tmp / MODEL_FILE).write_text(json.dumps(meta, indent=1) + "\n")
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, old)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+    return out
+
+
+def _float(x: Any) -> Any:
+    """Undo :func:`_json_safe` for non-finite floats ('inf', '-inf', 'nan')."""
+    if isinstance(x, str) and x in ("inf", "-inf", "nan"):
+        return float(x)
+    return x
+
+
+def load(path: str | Path) -> Model:
+    """Read and check a model folder (see the module docstring for what is refused)."""
+    from srbp.dtw.kernel import DTW_CODE_VERSION
+
+    path = Path(path)
+    mfile = path / MODEL_FILE
+    try:
+        meta = json.loads(mfile.read_text())
+    except FileNotFoundError:
+        raise ModelError(f"{mfile}: no such model (train it with srbp model, or the "
+                         "workflow's models rule)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ModelError(f"{mfile}: not a readable model file ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise ModelError(f"{mfile}: not a {FORMAT} model file")
+    stored = meta.pop("model_digest", None)
+    if stored != hashlib.sha256(_canonical(meta)).hexdigest():
+        raise ModelError(f"{mfile}: content does not match its model_digest (edited by hand?); "
+                         "retrain the model")
+    code = classifier_code_digest()
+    if meta["code"]["classifiers"] != code:
+        raise ModelError(f"{mfile}: trained by other classifier code (digest "
+                         f"{meta['code']['classifiers']}, installed {code}); retrain the model")
+    for rep in meta["representations"]:
+        if rep["dtw_code_version"] != DTW_CODE_VERSION:
+            raise ModelError(f"{mfile}: representation {rep['name']}: DTW code version "
+                             f"{rep['dtw_code_version']}, installed {DTW_CODE_VERSION}")
+        for f in rep["features"]:
+            now = FeatureRef(f["name"], f["spec"]).params_digest
+            if now != f["params_digest"]:
+                raise ModelError(f"{mfile}: feature set {f['name']}: trained on digest "
+                                 f"{f['params_digest']}, the installed feature code gives "
+                                 f"{now}; retrain the model")
+    listing = meta["arrays"]
+    fitted = {}
+    for name, params in meta["classifiers"].items():
+        params = dict(params)
+        files = params.pop("arrays")
+        arrays = {}
+        for key, fname in files.items():
+            arrays[key] = _load_array(path / ARRAYS / fname, listing.get(fname), mfile)
+        fitted[name] = Fitted(name, {k: _float(v) for k, v in params.items()}, arrays)
+    meta["model_digest"] = stored
+    return Model(meta, fitted)
+
+
+def _load_array(p: Path, entry: Mapping[str, Any] | None, mfile: Path) -> np.ndarray:
+    if entry is None:
+        raise ModelError(f"{mfile}: array {p.name} is not listed")
+    try:
+        data = p.read_bytes()
+    except OSError:
+        raise ModelError(f"{p}: array file missing or unreadable") from None
+    if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+        raise ModelError(f"{p}: SHA-256 differs from {mfile.name} (edited or truncated)")
+    try:
+        a = np.load(io.BytesIO(data), allow_pickle=False)
+    except ValueError as exc:
+        raise ModelError(f"{p}: not a NumPy array file ({exc})") from None
+    if list(a.shape) != entry["shape"] or str(a.dtype) != entry["dtype"]:
+        raise ModelError(f"{p}: shape {a.shape} / dtype {a.dtype} differ from {mfile.name}")
+    return a
+
+
+def check_library(model: Model, feature_metas: Mapping[str, Mapping[str, Any]],
+                  where: str = "library") -> None:
+    """Refuse library feature files whose digest differs from the model's.
+
+    ``feature_metas``: feature-set name -> its files' metadata (``params_digest``).
+    """
+    for rep in model.meta["representations"]:
+        for f in rep["features"]:
+            meta = feature_metas.get(f["name"])
+            if meta is None:
+                raise ModelError(f"{where}: no features {f['name']!r} for model "
+                                 f"{model.meta['evaluation']}")
+            if meta["params_digest"] != f["params_digest"]:
+                raise ModelError(f"{where}: features {f['name']} have digest "
+                                 f"{meta['params_digest']}, the model was trained on "
+                                 f"{f['params_digest']}; retrain the model")

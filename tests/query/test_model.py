@@ -1,0 +1,97 @@
+"""Persisted models: same classifier as the cross-validation, refused when edited."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from srbp.evaluate.classifiers import cross_validate
+from srbp.evaluate.protocol import fold_splits
+from srbp.query import model as qm
+from tests.evaluate.conftest import as_problem, clustered
+
+REPS = [qm.Representation.from_dict({"name": "toy", "features": [{"name": "jd",
+                                                                 "spec": {"kind": "jd"}}]})]
+GRID = [0.01, 0.1, 1, 10, 100]
+SIGMAS = [0.5, 1, 2]
+
+
+def _problem(n_matrices: int = 1, seed: int = 0):
+    index, D = clustered(n_groups=10, spread=1.0, seed=seed)
+    mats = [D]
+    for k in range(1, n_matrices):
+        mats.append(clustered(n_groups=10, spread=0.7, seed=seed + 10 * k)[1])
+    return as_problem(index, *mats)
+
+
+@pytest.mark.parametrize("n_matrices", [1, 2])
+@pytest.mark.parametrize("name", ["svm_linear", "svm_rbf_dtw", "nn1"])
+def test_model_predicts_a_fold_as_the_cross_validation(tmp_path, name, n_matrices):
+    problem = _problem(n_matrices)
+    cv = cross_validate(problem, name, C_grid=GRID, C_select="inner_cv", sigma_grid=SIGMAS)
+    reps = REPS * n_matrices
+    for sp, fr in zip(fold_splits(problem.folds), cv.folds, strict=True):
+        fitted = qm.fit(problem, [name], train=sp.train, C_grid=GRID, sigma_grid=SIGMAS)
+        model = qm.build(problem, fitted, reps, "toy", "toy", train=sp.train)
+        model = qm.load(qm.save(model, tmp_path / f"m{sp.fold}"))  # through the files
+        blocks = [D[np.ix_(sp.test, sp.train)] for D in problem.matrices]
+        dec, pred = model.decide(blocks)
+        assert np.array_equal(pred, fr.predicted)
+        np.testing.assert_allclose(dec, fr.decision, rtol=1e-12, atol=1e-12)
+        assert model.fitted[name].params["C"] == fr.C
+        assert model.training_ids == [problem.ids[i] for i in sp.train]
+
+
+def _saved(tmp_path):
+    problem = _problem()
+    fitted = qm.fit(problem, ["svm_linear", "svm_rbf_dtw"], C_grid=GRID, sigma_grid=SIGMAS)
+    return qm.save(qm.build(problem, fitted, REPS, "toy", "toy"), tmp_path / "model")
+
+
+def test_hand_edited_model_json_is_refused(tmp_path):
+    path = _saved(tmp_path)
+    meta = json.loads((path / "model.json").read_text())
+    meta["classifiers"]["svm_linear"]["C"] = 1234.0
+    (path / "model.json").write_text(json.dumps(meta))
+    with pytest.raises(qm.ModelError, match="model_digest"):
+        qm.load(path)
+
+
+def test_changed_array_digest_or_truncated_array_is_refused(tmp_path):
+    path = _saved(tmp_path)
+    arr = sorted((path / "arrays").glob("svm_linear.xtr.npy"))[0]
+    arr.write_bytes(arr.read_bytes()[:-8])
+    with pytest.raises(qm.ModelError, match="truncated"):
+        qm.load(path)
+    path = _saved(tmp_path)
+    meta = json.loads((path / "model.json").read_text())
+    name = next(iter(meta["arrays"]))
+    meta["arrays"][name]["sha256"] = "0" * 64
+    (path / "model.json").write_text(json.dumps(meta))
+    with pytest.raises(qm.ModelError):
+        qm.load(path)
+
+
+def test_other_code_or_features_are_refused(tmp_path, monkeypatch):
+    path = _saved(tmp_path)
+    monkeypatch.setattr(qm, "classifier_code_digest", lambda: "0123456789abcdef")
+    with pytest.raises(qm.ModelError, match="other classifier code"):
+        qm.load(path)
+    monkeypatch.undo()
+    model = qm.load(path)
+    with pytest.raises(qm.ModelError, match="digest"):
+        qm.check_library(model, {"jd": {"params_digest": "ffffffffffffffff"}})
+    from srbp.features import featuresets
+
+    monkeypatch.setitem(featuresets.CODE_VERSION, "jd", "2")
+    with pytest.raises(qm.ModelError, match="installed feature code"):
+        qm.load(path)
+
+
+def test_nothing_pickled(tmp_path):
+    path = _saved(tmp_path)
+    for f in (path / "arrays").iterdir():
+        a = np.load(f, allow_pickle=False)
+        assert a.dtype != object
