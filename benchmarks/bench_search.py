@@ -1,0 +1,162 @@
+"""Exact top-k DTW search at library scale (``srbp.query.search.topk``) against brute force.
+
+Library: N generated sequences of SBU's shape. Each is a real SBU SRBP-limb feature sequence
+(``<results>/features/sbu/srbp_limb/*.parquet``, d = 36, inter-person limb pairs; 282
+sequences) re-timed to a random length of 10-46 frames by a random monotone warp, scaled by a
+random factor in [0.8, 1.25] and perturbed by Gaussian noise of 10 % of each column's standard
+deviation (seeded): sequences with SBU's value distribution and class structure, without
+featurising 200,000 captures. Stored as float32.
+
+Queries: ``--queries`` real SBU sequences (seeded choice), each with 5 % noise; person order
+swapped as a second column permutation (A <-> B: the 36 limb pairs A.x~B.y become B.x~A.y,
+i.e. the transposed 6 x 6 limb grid), so each query is searched as the person-order invariant
+distance (the minimum over both orderings), 2 x N DTW pairs.
+
+Measured, on ``--threads`` numba threads: per query, the warm time of ``topk`` (best of 3 after
+one warm-up call), the share of DTW computations the bounds pruned (not started) and of full
+DTWs avoided (pruned or abandoned early); for the first ``--brute`` queries the brute-force
+time (``all_distances``: every DTW computed, same threads) and a check that both give the same
+top k (indices equal, distances to 1e-12 relative); the library's memory (frames, offsets,
+ranges); and, on 2,000 sequences, float32 against float64 storage (relative difference of the
+top-k distances).
+
+Run: ``python benchmarks/bench_search.py --results /path/to/results [--n 200000]
+[--threads 2] [--queries 5] [--brute 2]``; prints the figures and writes
+``benchmarks/results/search.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+OUT = REPO / "benchmarks" / "results" / "search.json"
+
+
+def generate(real: list[np.ndarray], n: int, seed: int = 20261216) -> list[np.ndarray]:
+    """``n`` re-timed, scaled, noisy copies of the ``real`` sequences (see the docstring)."""
+    rng = np.random.default_rng(seed)
+    sd = np.concatenate(real).std(axis=0)
+    out = []
+    for _ in range(n):
+        base = real[int(rng.integers(len(real)))]
+        T = int(rng.integers(10, 47))
+        steps = rng.gamma(4.0, 1.0, T)
+        t = np.cumsum(steps) - steps[0]
+        t = t / t[-1] * (len(base) - 1) if t[-1] > 0 else np.zeros(T)
+        x = np.stack([np.interp(t, np.arange(len(base)), base[:, k])
+                      for k in range(base.shape[1])], axis=1)
+        x = x * rng.uniform(0.8, 1.25) + rng.normal(0.0, 1.0, x.shape) * (0.1 * sd)
+        out.append(x)
+    return out
+
+
+def swap_persons(columns: list[str]) -> np.ndarray:
+    """Column permutation that exchanges persons A and B in ``A.x~B.y`` names."""
+    pos = {c: i for i, c in enumerate(columns)}
+    perm = []
+    for c in columns:
+        a, b = c.split("~")
+        x, y = a.split(".", 1)[1], b.split(".", 1)[1]
+        perm.append(pos[f"A.{y}~B.{x}"])
+    return np.asarray(perm, dtype=np.int64)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--results", type=Path, default=REPO / "results")
+    ap.add_argument("--n", type=int, default=200_000)
+    ap.add_argument("--k", type=int, default=10)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--queries", type=int, default=5)
+    ap.add_argument("--brute", type=int, default=2)
+    args = ap.parse_args()
+
+    import numba
+    import pyarrow.parquet as pq
+
+    from srbp.dtw.store import load_feature_sequences
+    from srbp.query.search import Library, all_distances, topk
+
+    numba.set_num_threads(args.threads)
+    files = sorted((args.results / "features" / "sbu" / "srbp_limb").glob("*.parquet"))
+    if not files:
+        raise SystemExit(f"no SBU srbp_limb features under {args.results}")
+    ids, real, _ = load_feature_sequences(files)
+    columns = [c for c in pq.read_schema(files[0]).names if c not in ("sequence_id", "frame")]
+    perms = [np.arange(len(columns)), swap_persons(columns)]
+    t0 = time.perf_counter()
+    seqs = generate(real, args.n)
+    lib = Library.from_sequences(seqs, dtype=np.float32)
+    del seqs
+    gen_s = time.perf_counter() - t0
+    lengths = lib.lengths()
+    print(f"library: {lib.n} sequences, d = {lib.dim}, {int(lengths.sum())} frames "
+          f"(lengths {lengths.min()}-{lengths.max()}), {lib.nbytes / 2**20:.1f} MiB float32 "
+          f"(generated in {gen_s:.1f} s)")
+    rng = np.random.default_rng(7)
+    picks = rng.choice(len(real), size=args.queries, replace=False)
+    sd = np.concatenate(real).std(axis=0)
+    queries = [real[i] + rng.normal(0.0, 1.0, real[i].shape) * (0.05 * sd) for i in picks]
+
+    t = time.perf_counter()
+    topk(lib, queries[0], args.k, perms=perms)
+    first_s = time.perf_counter() - t
+    rows = []
+    for qi, (i, q) in enumerate(zip(picks, queries, strict=True)):
+        times = []
+        for _ in range(3 if qi else 2):
+            t = time.perf_counter()
+            res = topk(lib, q, args.k, perms=perms)
+            times.append(time.perf_counter() - t)
+        row = {"query": ids[i], "frames": len(q), "warm_s": round(min(times), 4),
+               **{k: (round(v, 4) if isinstance(v, float) else v)
+                  for k, v in res.stats.items() if k != "seconds"}}
+        if qi < args.brute:
+            t = time.perf_counter()
+            d, _which = all_distances(lib, q, perms=perms)
+            row["brute_force_s"] = round(time.perf_counter() - t, 3)
+            order = np.lexsort((np.arange(lib.n), d))[: args.k]
+            row["equal_to_brute_force"] = bool(
+                np.array_equal(order, res.index)
+                and np.allclose(d[order], res.distance, rtol=1e-12, atol=0))
+        rows.append(row)
+        print(json.dumps(row))
+    # float32 against float64 storage on a smaller library
+    small = generate(real, 2000, seed=5)
+    r64 = topk(Library.from_sequences(small, dtype=np.float64), queries[0], args.k, perms=perms)
+    r32 = topk(Library.from_sequences(small, dtype=np.float32), queries[0], args.k, perms=perms)
+    rel = float(np.max(np.abs(r32.distance - r64.distance) / r64.distance))
+    warm = [r["warm_s"] for r in rows]
+    summary = {
+        "benchmark": "bench_search",
+        "n_sequences": lib.n, "dim": lib.dim, "frames": int(lengths.sum()), "k": args.k,
+        "permutations": len(perms), "threads": args.threads,
+        "library_mib_float32": round(lib.nbytes / 2**20, 1),
+        "first_call_s_incl_compile_or_cache_load": round(first_s, 3),
+        "warm_s_median": float(np.median(warm)), "warm_s_max": float(np.max(warm)),
+        "share_dtw_pruned_median": float(np.median([r["share_dtw_pruned"] for r in rows])),
+        "share_full_dtw_avoided_median": float(np.median(
+            [r["share_full_dtw_avoided"] for r in rows])),
+        "brute_force_s": [r["brute_force_s"] for r in rows if "brute_force_s" in r],
+        "all_equal_to_brute_force": all(r.get("equal_to_brute_force", True) for r in rows),
+        "float32_vs_float64_max_rel_diff": rel,
+        "float32_vs_float64_same_top_k": bool(np.array_equal(r32.index, r64.index)),
+        "queries": rows,
+        "machine": {"python": platform.python_version(), "cpus": numba.config.NUMBA_NUM_THREADS,
+                    "numba": numba.__version__},
+        "command": "python benchmarks/bench_search.py --results <results with SBU features>",
+    }
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(json.dumps(summary, indent=1) + "\n")
+    print(json.dumps({k: v for k, v in summary.items() if k != "queries"}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,520 @@
+"""Exact top-k DTW search over a library of sequences: lower bounds first, then early abandoning.
+
+The distance is the one of :mod:`srbp.dtw` (squared Euclidean local cost, steps (i-1, j),
+(i, j-1), (i-1, j-1), both ends anchored, square root of the minimal cumulative cost;
+dtaidistance's window convention), minimised over a list of *column permutations* of the
+query (person orderings: a feature column of person A is the matching column of person B in
+the swapped order; the identity alone = ordered people). The search is the UCR-suite recipe
+(Rakthanmanon et al., KDD 2012), adapted to multivariate sequences of different lengths:
+
+1. **LB_Kim** for every library sequence: the first and the last cells are on every warping
+   path, so ``c(q_0, b_0) + c(q_last, b_last)`` bounds the cumulative cost from below
+   (one cell if both sequences have one frame). The k sequences with the smallest LB_Kim are
+   searched first, which gives a k-th best distance to prune against.
+2. **LB_Keogh** (query envelope): every frame ``j`` of a library sequence is matched to some
+   query frame ``i`` allowed by the window; with ``U_j`` / ``L_j`` the per-dimension maximum /
+   minimum of those query frames, ``sum_j sum_k (distance of b_jk to [L_jk, U_jk])^2`` is a
+   lower bound (without a window the envelope is the query's range). Envelopes are computed
+   once per distinct library length. Computed for every sequence whose LB_Kim does not already
+   exceed the k-th best, abandoned as soon as it does.
+3. The remaining sequences are visited in ascending lower-bound order; the visit stops once the
+   bound exceeds the current k-th best. DTW runs row by row over the library sequence's frames
+   and **abandons early** once the row minimum plus the LB_Keogh terms of the rows still to do
+   exceeds the k-th best.
+
+Every bound is scaled by ``1 - 1e-9`` before it prunes (a margin for rounding), and a sequence
+is pruned only when its bound is strictly above the k-th best, so the result is exactly the
+brute-force top k (ties: smaller library index first); tested against :func:`brute_force`.
+Library frames may be stored as float32 (half the memory): the distances are then those of
+the float32 values, within ~1e-7 relative of the float64 ones.
+
+Parallelism: the bound passes run on ``numba`` threads (``numba.set_num_threads``); the DTW
+visit is sequential (it is what the bounds make small).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+from srbp.dtw.kernel import _band
+from srbp.dtw.matrix import validate_window
+from srbp.errors import DTWInputError
+
+#: bounds are multiplied by this before they prune (rounding margin)
+LB_MARGIN = 1.0 - 1e-9
+
+
+@dataclass
+class Library:
+    """Sequences stacked for search: ``frames`` (F, d) float32 or float64, ``offsets`` (n + 1,)
+    int64 (sequence ``s`` is ``frames[offsets[s]:offsets[s + 1]]``)."""
+
+    frames: np.ndarray
+    offsets: np.ndarray
+    ids: list[str] | None = None
+    #: (n, d) per-sequence, per-dimension minimum and maximum (same dtype as ``frames``)
+    seq_min: np.ndarray | None = None
+    seq_max: np.ndarray | None = None
+    _length_ids: np.ndarray | None = field(default=None, repr=False)
+    _lengths: np.ndarray | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_sequences(cls, seqs: Sequence[np.ndarray], ids: Sequence[str] | None = None,
+                       dtype: type = np.float32) -> Library:
+        """Stack ``seqs`` ((T_i, d) arrays, finite, T_i >= 1) as ``dtype``."""
+        if not len(seqs):
+            raise DTWInputError("the library holds no sequence")
+        d = np.asarray(seqs[0]).shape[1]
+        lengths = np.array([len(s) for s in seqs], dtype=np.int64)
+        offsets = np.zeros(len(seqs) + 1, dtype=np.int64)
+        np.cumsum(lengths, out=offsets[1:])
+        frames = np.empty((offsets[-1], d), dtype=dtype)
+        for i, s in enumerate(seqs):
+            s = np.asarray(s)
+            if s.ndim != 2 or s.shape[1] != d or len(s) == 0:
+                raise DTWInputError(f"library sequence {i}: shape {s.shape}, expected (T, {d})")
+            frames[offsets[i]:offsets[i + 1]] = s
+        if not np.isfinite(frames).all():
+            raise DTWInputError("library sequences contain NaN or infinite values")
+        return cls.from_packed(frames, offsets, ids)
+
+    @classmethod
+    def from_packed(cls, frames: np.ndarray, offsets: np.ndarray,
+                    ids: Sequence[str] | None = None) -> Library:
+        """From stacked ``frames`` (F, d) and ``offsets`` (n + 1,) (not copied)."""
+        offsets = np.asarray(offsets, dtype=np.int64)
+        if (np.diff(offsets) < 1).any():
+            raise DTWInputError("library sequences must have at least one frame")
+        mn = np.minimum.reduceat(frames, offsets[:-1], axis=0)
+        mx = np.maximum.reduceat(frames, offsets[:-1], axis=0)
+        return cls(frames, offsets, list(ids) if ids is not None else None, mn, mx)
+
+    @property
+    def n(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def dim(self) -> int:
+        return int(self.frames.shape[1])
+
+    @property
+    def nbytes(self) -> int:
+        """Memory of the stacked frames, offsets and per-sequence ranges, bytes."""
+        return int(self.frames.nbytes + self.offsets.nbytes + self.seq_min.nbytes
+                   + self.seq_max.nbytes)
+
+    def lengths(self) -> np.ndarray:
+        if self._lengths is None:
+            self._lengths = np.diff(self.offsets)
+        return self._lengths
+
+    def length_ids(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(distinct lengths (m,), index of each sequence's length (n,))``."""
+        if self._length_ids is None:
+            self._length_ids = np.unique(self.lengths(), return_inverse=True)[1].astype(np.int64)
+        return np.unique(self.lengths()), self._length_ids
+
+    def sequence(self, i: int) -> np.ndarray:
+        return self.frames[self.offsets[i]:self.offsets[i + 1]]
+
+
+@dataclass
+class SearchResult:
+    """Top k: ``index`` (k,) library indices by ascending distance, ``distance`` (k,) float64,
+    ``perm`` (k,) index of the matching column permutation; work counts in ``stats``."""
+
+    index: np.ndarray
+    distance: np.ndarray
+    perm: np.ndarray
+    stats: dict[str, float]
+
+
+# --------------------------------------------------------------------------- numba kernels
+@njit(cache=True, nogil=True)
+def _envelopes(q: np.ndarray, lengths: np.ndarray, window: int, up: np.ndarray,
+               lo: np.ndarray) -> None:
+    """Query envelope per library length: ``up[m, j]`` / ``lo[m, j]`` (d,) = max / min of the
+    query frames a library frame ``j`` of a sequence of length ``lengths[m]`` may match."""
+    ta = q.shape[0]
+    d = q.shape[1]
+    for m in range(lengths.shape[0]):
+        tb = lengths[m]
+        for j in range(tb):
+            i0, i1 = _band(j, tb, ta, window)
+            for k in range(d):
+                hi = q[i0, k]
+                lw = q[i0, k]
+                for i in range(i0 + 1, i1 + 1):
+                    v = q[i, k]
+                    if v > hi:
+                        hi = v
+                    if v < lw:
+                        lw = v
+                up[m, j, k] = hi
+                lo[m, j, k] = lw
+
+
+@njit(cache=True, nogil=True)
+def _cost(a: np.ndarray, ia: int, b: np.ndarray, ib: int) -> float:
+    s = 0.0
+    for k in range(a.shape[1]):
+        diff = b[ib, k] - a[ia, k]
+        s += diff * diff
+    return s
+
+
+@njit(cache=True, parallel=True)
+def _lb_kim(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
+    """``out[p, c]``: LB_Kim of permuted query ``qs[p]`` (T, d) against library sequence c."""
+    n = offsets.shape[0] - 1
+    ta = qs.shape[1]
+    for c in prange(n):
+        s = offsets[c]
+        e = offsets[c + 1] - 1
+        for p in range(qs.shape[0]):
+            q = qs[p]
+            v = _cost(q, 0, frames, s)
+            if ta > 1 or e > s:
+                v += _cost(q, ta - 1, frames, e)
+            out[p, c] = v
+
+
+@njit(cache=True, nogil=True)
+def _keogh_row(frames: np.ndarray, f: int, up: np.ndarray, lo: np.ndarray, m: int,
+               j: int) -> float:
+    s = 0.0
+    for k in range(frames.shape[1]):
+        v = frames[f, k]
+        if v > up[m, j, k]:
+            diff = v - up[m, j, k]
+            s += diff * diff
+        elif v < lo[m, j, k]:
+            diff = lo[m, j, k] - v
+            s += diff * diff
+    return s
+
+
+@njit(cache=True, nogil=True)
+def _lb_range(q: np.ndarray, mn: np.ndarray, mx: np.ndarray, c: int, thr: float,
+              margin: float) -> float:
+    """LB of the query frames against library sequence c's overall range [mn_c, mx_c]
+    (every query frame is matched to some frame of c), abandoned above ``thr``."""
+    acc = 0.0
+    for i in range(q.shape[0]):
+        for k in range(q.shape[1]):
+            v = q[i, k]
+            if v > mx[c, k]:
+                diff = v - mx[c, k]
+                acc += diff * diff
+            elif v < mn[c, k]:
+                diff = mn[c, k] - v
+                acc += diff * diff
+        if acc * margin > thr:
+            break
+    return acc
+
+
+@njit(cache=True, parallel=True)
+def _lb(qs: np.ndarray, kim: np.ndarray, frames: np.ndarray, offsets: np.ndarray,
+        mn: np.ndarray, mx: np.ndarray, lid: np.ndarray, up: np.ndarray, lo: np.ndarray,
+        thr: float, margin: float, out: np.ndarray, keogh_done: np.ndarray,
+        range_done: np.ndarray) -> None:
+    """``out[c]`` = min over permutations of max(LB_Kim, LB_range, LB_Keogh) * margin; each
+    later bound is skipped (or abandoned) once the bound so far exceeds ``thr``."""
+    n = offsets.shape[0] - 1
+    P = kim.shape[0]
+    for c in prange(n):
+        best = np.inf
+        s = offsets[c]
+        tb = offsets[c + 1] - s
+        m = lid[c]
+        done = 0
+        rdone = 0
+        for p in range(P):
+            v = kim[p, c]
+            if v * margin <= thr:
+                r = _lb_range(qs[p], mn, mx, c, thr, margin)
+                rdone += 1
+                if r > v:
+                    v = r
+            if v * margin <= thr:
+                acc = 0.0
+                for j in range(tb):
+                    acc += _keogh_row(frames, s + j, up[p], lo[p], m, j)
+                    if acc * margin > thr:
+                        break
+                if acc > v:
+                    v = acc
+                done += 1
+            if v < best:
+                best = v
+        out[c] = best * margin
+        keogh_done[c] = done
+        range_done[c] = rdone
+
+
+@njit(cache=True, nogil=True)
+def _dtw_abandon(q: np.ndarray, frames: np.ndarray, s: int, tb: int, up: np.ndarray,
+                 lo: np.ndarray, m: int, window: int, thr: float, margin: float,
+                 row: np.ndarray, prev: np.ndarray, cur: np.ndarray) -> float:
+    """Cumulative DTW cost of library frames ``s .. s + tb - 1`` against ``q`` (rows = library
+    frames, columns = query frames: the same cells and sums as :func:`srbp.dtw.kernel.
+    dtw_direct`, transposed), ``inf`` once it certainly exceeds ``thr``."""
+    ta = q.shape[0]
+    inf = np.inf
+    # row[j] = sum of the LB_Keogh terms of library rows j+1 .. tb-1
+    acc = 0.0
+    for j in range(tb - 1, -1, -1):
+        row[j] = acc
+        acc += _keogh_row(frames, s + j, up, lo, m, j)
+    prev[: ta + 1] = inf
+    prev[0] = 0.0
+    for j in range(tb):
+        i0, i1 = _band(j, tb, ta, window)
+        cur[: ta + 1] = inf
+        rmin = inf
+        for i in range(i0, i1 + 1):
+            c = 0.0
+            for k in range(q.shape[1]):
+                diff = q[i, k] - frames[s + j, k]
+                c += diff * diff
+            best = prev[i]
+            if prev[i + 1] < best:
+                best = prev[i + 1]
+            if cur[i] < best:
+                best = cur[i]
+            v = c + best
+            cur[i + 1] = v
+            if v < rmin:
+                rmin = v
+        if (rmin + row[j] * margin) > thr:
+            return inf
+        prev, cur = cur, prev
+        prev[0] = inf
+    return prev[ta]
+
+
+@njit(cache=True, parallel=True)
+def _dtw_batch(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, lid: np.ndarray,
+               up: np.ndarray, lo: np.ndarray, window: int, cands: np.ndarray, thr: float,
+               margin: float, cost: np.ndarray, perm: np.ndarray, started: np.ndarray,
+               completed: np.ndarray) -> None:
+    """For each candidate ``cands[b]``: the minimal cumulative DTW cost over the permuted
+    queries, or ``inf`` when every permutation certainly exceeds ``thr`` (early abandoning);
+    ``perm[b]`` the permutation that gave it; per-candidate DTW counts."""
+    ta = qs.shape[1]
+    for b in prange(cands.shape[0]):
+        c = cands[b]
+        s = offsets[c]
+        tb = offsets[c + 1] - s
+        row = np.empty(tb + 1)
+        prev = np.empty(ta + 1)
+        cur = np.empty(ta + 1)
+        best = np.inf
+        bp = -1
+        n_started = 0
+        n_done = 0
+        for p in range(qs.shape[0]):
+            t = thr if best > thr else best
+            n_started += 1
+            v = _dtw_abandon(qs[p], frames, s, tb, up[p], lo[p], lid[c], window, t, margin,
+                             row, prev, cur)
+            if v == np.inf:
+                continue
+            n_done += 1
+            if v < best:
+                best = v
+                bp = p
+        cost[b] = best
+        perm[b] = bp
+        started[b] = n_started
+        completed[b] = n_done
+
+
+class _TopK:
+    """The k best (squared cost, index, permutation) seen so far, ties by index."""
+
+    def __init__(self, k: int) -> None:
+        self.k = k
+        self.cost = np.full(k, np.inf)
+        self.index = np.full(k, np.iinfo(np.int64).max, dtype=np.int64)
+        self.perm = np.full(k, -1, dtype=np.int64)
+
+    @property
+    def threshold(self) -> float:
+        return float(self.cost[-1])
+
+    def merge(self, cost: np.ndarray, index: np.ndarray, perm: np.ndarray) -> None:
+        keep = np.isfinite(cost)
+        c = np.concatenate([self.cost, cost[keep]])
+        i = np.concatenate([self.index, index[keep]])
+        p = np.concatenate([self.perm, perm[keep]])
+        order = np.lexsort((i, c))[: self.k]
+        self.cost, self.index, self.perm = c[order], i[order], p[order]
+
+
+# --------------------------------------------------------------------------- API
+def _queries(query: np.ndarray, perms: Sequence[np.ndarray] | None, d: int) -> np.ndarray:
+    q = np.asarray(query, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != d or len(q) == 0:
+        raise DTWInputError(f"query of shape {q.shape}, the library has dimension {d}")
+    if not np.isfinite(q).all():
+        raise DTWInputError("query contains NaN or infinite values")
+    if perms is None:
+        perms = [np.arange(d)]
+    out = []
+    for p in perms:
+        p = np.asarray(p, dtype=np.int64)
+        if sorted(p.tolist()) != list(range(d)):
+            raise DTWInputError(f"a person permutation must permute the {d} columns")
+        out.append(q[:, p])
+    return np.ascontiguousarray(np.stack(out))
+
+
+def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = None,
+         perms: Sequence[np.ndarray] | None = None) -> SearchResult:
+    """The exact ``k`` nearest library sequences of ``query`` (T, d) under DTW.
+
+    ``perms``: column permutations of the query (default: the identity); the distance to a
+    library sequence is the minimum over them, and ``SearchResult.perm`` says which matched.
+    ``window``: Sakoe-Chiba window in frames (dtaidistance convention), None = no band.
+    """
+    t0 = time.perf_counter()
+    w = validate_window(window)
+    qs = _queries(query, perms, library.dim)
+    n = library.n
+    k = min(int(k), n)
+    if k < 1:
+        raise DTWInputError(f"k must be >= 1, got {k}")
+    P, _ta, d = qs.shape
+    lengths, lid = library.length_ids()
+    maxlen = int(lengths.max())
+    up = np.empty((P, len(lengths), maxlen, d))
+    lo = np.empty((P, len(lengths), maxlen, d))
+    for p in range(P):
+        _envelopes(qs[p], lengths, w, up[p], lo[p])
+    kim = np.empty((P, n))
+    _lb_kim(qs, library.frames, library.offsets, kim)
+    kim_min = kim.min(axis=0)
+    counts = np.zeros(2, dtype=np.int64)  # DTW started, completed
+    top = _TopK(k)
+
+    def run(cands: np.ndarray, thr: float) -> None:
+        B = len(cands)
+        cost = np.empty(B)
+        perm = np.empty(B, dtype=np.int64)
+        started = np.empty(B, dtype=np.int64)
+        completed = np.empty(B, dtype=np.int64)
+        _dtw_batch(qs, library.frames, library.offsets, lid, up, lo, w, cands, thr,
+                   LB_MARGIN, cost, perm, started, completed)
+        counts[0] += started.sum()
+        counts[1] += completed.sum()
+        top.merge(cost, cands, perm)
+
+    # seed: the k smallest LB_Kim, searched exactly (nothing to abandon against yet)
+    seed = np.argsort(kim_min, kind="stable")[:k].astype(np.int64)
+    run(seed, np.inf)
+    thr = top.threshold
+    lb = np.empty(n)
+    keogh_done = np.empty(n, dtype=np.int64)
+    range_done = np.empty(n, dtype=np.int64)
+    _lb(qs, kim, library.frames, library.offsets, library.seq_min, library.seq_max, lid, up,
+        lo, thr, LB_MARGIN, lb, keogh_done, range_done)
+    lb[seed] = np.inf  # already visited
+    cand = np.flatnonzero(lb <= thr)
+    order = cand[np.argsort(lb[cand], kind="stable")].astype(np.int64)
+    # visit in ascending bound order, in batches (run in parallel with the threshold of the
+    # batch's start: a looser threshold only prunes less); stop once the bound exceeds it
+    pos, batch = 0, 32
+    while pos < len(order):
+        thr = top.threshold
+        chunk = order[pos:pos + batch]
+        chunk = chunk[lb[chunk] <= thr]
+        if not len(chunk):
+            break
+        run(chunk, thr)
+        pos += batch
+        batch = min(batch * 2, 2048)
+    pairs = n * P
+    stats = {
+        "sequences": n,
+        "permutations": P,
+        "pairs": pairs,
+        "lb_range_computed": int(range_done.sum()),
+        "lb_keogh_computed": int(keogh_done.sum()),
+        "dtw_started": int(counts[0]),
+        "dtw_abandoned": int(counts[0] - counts[1]),
+        "dtw_completed": int(counts[1]),
+        "share_dtw_pruned": 1.0 - float(counts[0]) / pairs,
+        "share_full_dtw_avoided": 1.0 - float(counts[1]) / pairs,
+        "seconds": time.perf_counter() - t0,
+    }
+    return SearchResult(top.index, np.sqrt(top.cost), top.perm, stats)
+
+
+@njit(cache=True, parallel=True)
+def _all_costs(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, window: int,
+               out: np.ndarray, which: np.ndarray) -> None:
+    n = offsets.shape[0] - 1
+    ta = qs.shape[1]
+    for c in prange(n):
+        prev = np.empty(ta + 1)
+        cur = np.empty(ta + 1)
+        s = offsets[c]
+        tb = offsets[c + 1] - s
+        best = np.inf
+        bp = -1
+        for p in range(qs.shape[0]):
+            q = qs[p]
+            prev[:] = np.inf
+            prev[0] = 0.0
+            for j in range(tb):
+                i0, i1 = _band(j, tb, ta, window)
+                cur[:] = np.inf
+                for i in range(i0, i1 + 1):
+                    v = 0.0
+                    for k in range(q.shape[1]):
+                        diff = q[i, k] - frames[s + j, k]
+                        v += diff * diff
+                    b = prev[i]
+                    if prev[i + 1] < b:
+                        b = prev[i + 1]
+                    if cur[i] < b:
+                        b = cur[i]
+                    cur[i + 1] = v + b
+                prev, cur = cur, prev
+                prev[0] = np.inf
+            if prev[ta] < best:
+                best = prev[ta]
+                bp = p
+        out[c] = best
+        which[c] = bp
+
+
+def all_distances(library: Library, query: np.ndarray, window: int | None = None,
+                  perms: Sequence[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Brute force: DTW of ``query`` to every library sequence, minimised over ``perms``.
+
+    Returns ``(distances (n,) float64, matching permutation (n,) int64)``; no bound, no
+    abandoning (the reference :func:`topk` is tested against, and its benchmark's baseline).
+    """
+    qs = _queries(query, perms, library.dim)
+    out = np.empty(library.n)
+    which = np.empty(library.n, dtype=np.int64)
+    _all_costs(qs, library.frames, library.offsets, validate_window(window), out, which)
+    return np.sqrt(out), which
+
+
+def brute_force(library: Library, query: np.ndarray, k: int = 10, window: int | None = None,
+                perms: Sequence[np.ndarray] | None = None) -> SearchResult:
+    """Top k from :func:`all_distances` (ties: smaller index first)."""
+    t0 = time.perf_counter()
+    d, which = all_distances(library, query, window, perms)
+    order = np.lexsort((np.arange(library.n), d))[: min(k, library.n)]
+    return SearchResult(order, d[order], which[order],
+                        {"seconds": time.perf_counter() - t0})

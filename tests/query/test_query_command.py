@@ -1,0 +1,127 @@
+"""``srbp query`` on the real mini library: neighbours, prediction, outputs, bad captures."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import duckdb
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from srbp.cli import main
+from srbp.query.engine import Engine
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_library_sequence_finds_itself_and_is_classified(library, sbu_root):
+    """A capture that is in the library: distance 0 to itself, its distances equal the
+    stored DTW matrix's row, and the model's decision is the model's on that row."""
+    eng = Engine(library, "sbu", "jd+rp", k=5)
+    seq = "sbu/s01s02/04/001"
+    a = eng.answer(sbu_root / "s01s02" / "04" / "001")
+    assert a.neighbours[0]["sequence_id"] == seq and a.neighbours[0]["distance"] == 0.0
+    assert a.neighbours[0]["label"] == "pushing" and a.neighbours[0]["group"] == "s01s02"
+    from srbp.evaluate.command import read_matrix
+
+    for r, d in zip(eng.reps, a.distances, strict=True):
+        ids, D = read_matrix(library / "dtw" / "sbu" / r.rep.name)
+        np.testing.assert_allclose(d, D[ids.index(seq)], rtol=1e-9, atol=1e-9)
+    dec, _ = eng.model.decide([D_row[eng.train_pos][None, :] for D_row in a.distances])
+    assert a.predictions["svm_linear"]["decision"] == dict(zip(eng.model.classes,
+                                                               dec[0].tolist(), strict=True))
+    assert set(a.predictions) == {"svm_linear", "svm_rbf_dtw", "nn1"}
+
+
+def test_query_command_outputs(library, sbu_root, tmp_path, capsys):
+    caps = [str(sbu_root / "s03s04" / "01" / "001"),
+            str(sbu_root / "s03s04" / "06" / "001" / "skeleton_pos.txt")]
+    out = tmp_path / "a.parquet"
+    rc = main(["query", *caps, "--library", str(library), "--dataset", "sbu", "--model", "jd",
+               "--k", "4", "--out", str(out), "--plot", str(tmp_path / "q.png")])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "rank" in text and "svm_linear" in text
+    t = pq.read_table(out)
+    assert t.num_rows == 8 and pq.read_schema(out).field("distance").metadata
+    df = duckdb.sql(f"select capture, count(*) n, min(distance) d from '{out}' "
+                    "group by capture").df()
+    assert sorted(df["n"]) == [4, 4] and (df["d"] > 0).all()
+    assert (tmp_path / "q.png").read_bytes()[:8] == PNG
+    assert (tmp_path / "q-2.png").read_bytes()[:8] == PNG
+    js = tmp_path / "a.json"
+    assert main(["query", caps[0], "--library", str(library), "--dataset", "sbu",
+                 "--model", "jd", "--out", str(js)]) == 0
+    got = json.loads(js.read_text())
+    assert got[0]["neighbours"][0]["rank"] == 1 and len(got[0]["neighbours"]) == 10
+    assert got[0]["prediction"] in got[0]["predictions"]["svm_linear"]["decision"]
+    prq = pd.read_parquet(out)
+    first = prq[prq["capture"] == caps[0]].sort_values("rank")
+    assert [n["sequence_id"] for n in got[0]["neighbours"][:4]] == list(first["sequence_id"])
+
+
+def test_a_rejected_capture_gets_one_line_and_the_others_are_answered(
+        library, sbu_root, tmp_path, capsys):
+    bad = tmp_path / "bad" / "001"
+    shutil.copytree(sbu_root / "s03s04" / "02" / "001", bad)
+    lines = (bad / "skeleton_pos.txt").read_text().splitlines(keepends=True)
+    parts = lines[6].split(",")
+    parts[20] = "nan"
+    lines[6] = ",".join(parts)
+    (bad / "skeleton_pos.txt").write_text("".join(lines))
+    out = tmp_path / "a.json"
+    rc = main(["query", str(bad), str(sbu_root / "s03s04" / "02" / "001"),
+               "--library", str(library), "--dataset", "sbu", "--model", "jd",
+               "--out", str(out)])
+    assert rc == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln]
+    assert err == [f"srbp query: error: {bad / 'skeleton_pos.txt'}:7: value 21 is not finite "
+                   "(nan)"]
+    assert len(json.loads(out.read_text())) == 1
+
+
+def test_missing_or_tampered_model_is_one_line(library, tmp_path, capsys):
+    assert main(["query", "x", "--library", str(library), "--dataset", "sbu",
+                 "--model", "nope"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no such model" in err[0]
+    lib = tmp_path / "results"
+    shutil.copytree(library, lib)
+    arr = next((lib / "models" / "sbu" / "jd" / "arrays").glob("svm_linear.xtr.npy"))
+    arr.write_bytes(arr.read_bytes()[:100])
+    assert main(["query", "x", "--library", str(lib), "--dataset", "sbu",
+                 "--model", "jd"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "truncated" in err[0]
+
+
+def test_library_features_other_than_the_model_are_refused(library, tmp_path, capsys):
+    lib = tmp_path / "results"
+    shutil.copytree(library, lib)
+    f = next((lib / "features" / "sbu" / "jd").glob("*.parquet"))
+    t = pq.read_table(f)
+    meta = json.loads(t.schema.metadata[b"srbp"])
+    meta["params_digest"] = "0" * 16
+    for g in (lib / "features" / "sbu" / "jd").glob("*.parquet"):
+        tg = pq.read_table(g)
+        pq.write_table(tg.replace_schema_metadata({b"srbp": json.dumps(meta).encode()}), g)
+    assert main(["query", "x", "--library", str(lib), "--dataset", "sbu",
+                 "--model", "jd"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "retrain the model" in err[0]
+
+
+@pytest.mark.parametrize("bad", ["missing", "folder"])
+def test_bad_capture_paths(library, tmp_path, capsys, bad):
+    p = tmp_path / "nothing"
+    if bad == "folder":
+        p.mkdir()
+    assert main(["query", str(p), "--library", str(library), "--dataset", "sbu",
+                 "--model", "jd"]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln]
+    assert len(err) == 1 and str(p) in err[0]
+    assert Path(p).name in err[0]
