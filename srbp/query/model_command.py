@@ -29,6 +29,7 @@ import json
 import logging
 import time
 from collections import Counter
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -72,21 +73,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="svm_rbf_dtw width multipliers (inner CV), default 1")
 
 
-def winner(selected: dict[str, Any]) -> tuple[str, str, dict[str, Any]]:
-    """``(evaluation, classifier, why)`` of the nested selection's most chosen candidate."""
+def winner(selected: dict[str, Any], allowed: Collection[str] | None = None
+           ) -> tuple[str, str, dict[str, Any]]:
+    """``(evaluation, classifier, why)`` of the nested selection's most chosen candidate.
+
+    ``allowed``: the evaluations that can be persisted; the most chosen of those wins (the
+    record says when the overall winner could not be, e.g. per-fold block weights).
+    """
     from srbp.evaluate.selection import SELECTED
 
     block = selected["classifiers"][SELECTED]
     choice = block["choice_per_fold"]
     score = block["inner_score_per_fold"]
     count = Counter(choice.values())
-    total = Counter()
+    total: Counter = Counter()
     for f, c in choice.items():
         total[c] += score[f]
-    best = min(count, key=lambda c: (-count[c], -total[c], c))
+
+    def key(c: str) -> tuple:
+        return (-count[c], -total[c], c)
+
+    overall = min(count, key=key)
+    ok = [c for c in count if allowed is None or c.rsplit("/", 1)[0] in allowed]
+    if not ok:
+        raise ConfigError(f"no candidate chosen by the nested selection can be persisted "
+                          f"(chosen: {', '.join(sorted(count))})")
+    best = min(ok, key=key)
     evaluation, classifier = best.rsplit("/", 1)
     why = {"rule": "chosen in the most outer folds (ties: sum of inner scores, then name)",
            "folds_chosen": count[best], "choice_per_fold": choice}
+    if best != overall:
+        why["overall_winner_not_persistable"] = overall
     return evaluation, classifier, why
 
 
@@ -119,8 +136,8 @@ def run(args: argparse.Namespace) -> int:
     extra: dict[str, Any] = {}
     if args.selected:
         selected = json.loads(Path(args.selected).read_text())
-        evaluation, classifier, why = winner(selected)
         cands = spec.get("candidates", {})
+        evaluation, classifier, why = winner(selected, set(cands))
         if evaluation not in cands:
             raise ConfigError(f"{args.selected}: winner {evaluation} is not among the spec's "
                               "candidates")

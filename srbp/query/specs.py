@@ -1,0 +1,82 @@
+"""Model specs (the input of ``srbp model --spec``) from the workflow's configuration.
+
+An evaluation of the configuration is a representation (``representations.<name>``) or a
+combination of them (``evaluation.combinations.<name>``); each representation names its
+feature sets (``features.<name>``), optional ``scales`` and ``transforms``; the DTW window is
+``dtw.window``. The spec lists, per representation, the feature specs, transforms, scales,
+window and the matrix folder ``<results>/dtw/<dataset>/<representation>``. The person-order
+protocol comes from the dataset's ``people`` entry (default ``ordered``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from srbp.errors import ConfigError
+
+
+def split_window(evaluation: str) -> tuple[str, int | None]:
+    """``jd.w3`` -> ``("jd", 3)`` (a window sweep point); ``jd`` -> ``("jd", None)``."""
+    base, _, w = evaluation.partition(".w")
+    return (base, int(w)) if w.isdigit() else (evaluation, None)
+
+
+def evaluation_representations(config: Mapping[str, Any], evaluation: str) -> list[str]:
+    """The representations an evaluation joins (one for a representation's own evaluation)."""
+    evaluation = split_window(evaluation)[0]
+    combos = config.get("evaluation", {}).get("combinations", {}) or {}
+    if evaluation in combos:
+        return list(combos[evaluation])
+    if evaluation in config.get("representations", {}):
+        return [evaluation]
+    raise ConfigError(f"evaluation {evaluation!r} is neither a representation nor a "
+                      "combination of the configuration")
+
+
+def persistable(config: Mapping[str, Any], evaluation: str) -> bool:
+    """False when a representation of the evaluation has per-fold weights (``weights:
+    train``: its distances exist only per outer fold, not for a model of all sequences), or
+    the evaluation is not in the configuration (a step-sweep point)."""
+    reps = config["representations"]
+    try:
+        names = evaluation_representations(config, evaluation)
+    except ConfigError:
+        return False
+    return all(reps[r].get("weights", "fixed") != "train" for r in names)
+
+
+def model_spec(config: Mapping[str, Any], results: str, dataset: str, evaluation: str
+               ) -> dict[str, Any]:
+    """The ``srbp model --spec`` object of ``evaluation`` on ``dataset``."""
+    reps = []
+    default = (config.get("dtw") or {}).get("window")
+    _, swept = split_window(evaluation)
+    window = default if swept is None else swept
+    suffix = "" if window in (None, default) else f".w{window}"
+    for r in evaluation_representations(config, evaluation):
+        entry = config["representations"][r]
+        if entry.get("weights", "fixed") == "train":
+            raise ConfigError(f"representation {r!r} has weights fitted per fold; it cannot "
+                              "be persisted as one model")
+        reps.append({
+            "name": r,
+            "matrix": f"{results}/dtw/{dataset}/{r}{suffix}",
+            "features": [{"name": f, "spec": dict(config["features"][f])}
+                         for f in entry["features"]],
+            "transforms": entry.get("transforms"),
+            "scales": entry.get("scales"),
+            "window": window,
+        })
+    people = (config.get("datasets", {}).get(dataset) or {}).get("people", "ordered")
+    return {"dataset": dataset, "evaluation": evaluation, "people": people,
+            "representations": reps}
+
+
+def selection_spec(config: Mapping[str, Any], results: str, dataset: str,
+                   candidates: list[str]) -> dict[str, Any]:
+    """The ``srbp model --selected`` spec: every persistable candidate's spec by name."""
+    specs = {e: model_spec(config, results, dataset, e) for e in candidates
+             if persistable(config, e)}
+    people = (config.get("datasets", {}).get(dataset) or {}).get("people", "ordered")
+    return {"dataset": dataset, "people": people, "candidates": specs}
