@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -82,6 +83,7 @@ def main() -> None:
         "fresh_process_s_best": round(min(fresh), 3),
         "fresh_process_s_worst": round(max(fresh), 3),
         "captures": [str(p) for p in picks],
+        "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
         "command": "python benchmarks/bench_query.py --results <results with SBU models>",
     }
     OUT.parent.mkdir(parents=True, exist_ok=True)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -151,6 +152,7 @@ def main() -> None:
         "queries": rows,
         "machine": {"python": platform.python_version(), "cpus": numba.config.NUMBA_NUM_THREADS,
                     "numba": numba.__version__},
+        "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
         "command": "python benchmarks/bench_search.py --results <results with SBU features>",
     }
     OUT.parent.mkdir(parents=True, exist_ok=True)
