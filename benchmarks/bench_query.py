@@ -30,6 +30,9 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_workflow import calibration_loop  # noqa: E402
+
 OUT = REPO / "benchmarks" / "results" / "query.json"
 
 
@@ -83,6 +86,7 @@ def main() -> None:
         "fresh_process_s_best": round(min(fresh), 3),
         "fresh_process_s_worst": round(max(fresh), 3),
         "captures": [str(p) for p in picks],
+        "calibration_loop_s (about 0.21 at the machine's usual speed)": calibration_loop(),
         "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
         "command": "python benchmarks/bench_query.py --results <results with SBU models>",
     }

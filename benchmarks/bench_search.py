@@ -31,12 +31,16 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_workflow import calibration_loop  # noqa: E402
+
 OUT = REPO / "benchmarks" / "results" / "search.json"
 
 
@@ -152,6 +156,7 @@ def main() -> None:
         "queries": rows,
         "machine": {"python": platform.python_version(), "cpus": numba.config.NUMBA_NUM_THREADS,
                     "numba": numba.__version__},
+        "calibration_loop_s (about 0.21 at the machine's usual speed)": calibration_loop(),
         "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
         "command": "python benchmarks/bench_search.py --results <results with SBU features>",
     }

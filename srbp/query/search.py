@@ -398,6 +398,7 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     lo = np.empty((P, len(lengths), maxlen, d))
     for p in range(P):
         _envelopes(qs[p], lengths, w, up[p], lo[p])
+    t_env = time.perf_counter()
     kim = np.empty((P, n))
     _lb_kim(qs, library.frames, library.offsets, kim)
     kim_min = kim.min(axis=0)
@@ -418,14 +419,17 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
 
     # seed: the k smallest LB_Kim, searched exactly (nothing to abandon against yet)
     seed = np.argsort(kim_min, kind="stable")[:k].astype(np.int64)
+    t_kim = time.perf_counter()
     run(seed, np.inf)
     thr = top.threshold
+    t_seed = time.perf_counter()
     lb = np.empty(n)
     keogh_done = np.empty(n, dtype=np.int64)
     range_done = np.empty(n, dtype=np.int64)
     _lb(qs, kim, library.frames, library.offsets, library.seq_min, library.seq_max, lid, up,
         lo, thr, LB_MARGIN, lb, keogh_done, range_done)
     lb[seed] = np.inf  # already visited
+    t_lb = time.perf_counter()
     cand = np.flatnonzero(lb <= thr)
     order = cand[np.argsort(lb[cand], kind="stable")].astype(np.int64)
     # visit in ascending bound order, in batches (run in parallel with the threshold of the
@@ -453,6 +457,11 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
         "share_dtw_pruned": 1.0 - float(counts[0]) / pairs,
         "share_full_dtw_avoided": 1.0 - float(counts[1]) / pairs,
         "seconds": time.perf_counter() - t0,
+        "seconds_envelopes": t_env - t0,
+        "seconds_lb_kim": t_kim - t_env,
+        "seconds_seed_dtw": t_seed - t_kim,
+        "seconds_lb_range_keogh": t_lb - t_seed,
+        "seconds_visit_dtw": time.perf_counter() - t_lb,
     }
     return SearchResult(top.index, np.sqrt(top.cost), top.perm, stats)
 
