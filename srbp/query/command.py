@@ -32,7 +32,8 @@ from srbp.errors import ConfigError, SrbpError
 log = logging.getLogger(__name__)
 
 ROW_DOCS: dict[str, str] = {
-    "capture": "the capture as named on the command line",
+    "capture": "the capture as named on the command line (with --frames: its sequence id)",
+    "checksum": "SHA-256 of the capture's source file",
     "n_frames": "frames of the capture",
     "rank": "neighbour rank, 1 = nearest",
     "sequence_id": "library sequence",
@@ -52,8 +53,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``query`` subcommand."""
     p = subparsers.add_parser("query", help="nearest library sequences and predicted class "
                               "of new captures", description=__doc__.split("\n\n")[0])
-    p.add_argument("captures", nargs="+", help="capture files or folders (SBU skeleton_pos.txt "
+    p.add_argument("captures", nargs="*", help="capture files or folders (SBU skeleton_pos.txt "
                    "or its sequence folder)")
+    p.add_argument("--frames", nargs="+", type=Path, default=[],
+                   help="ingested frames files (srbp ingest): every sequence is a capture")
+    p.add_argument("--previous", type=Path, default=None,
+                   help="an earlier --out Parquet file: captures answered there with the same "
+                        "checksum, model and library are copied, not recomputed")
     p.add_argument("--library", required=True, type=Path,
                    help="the results folder of the study (holding features/, index/, models/)")
     p.add_argument("--dataset", required=True, help="library dataset name (e.g. sbu)")
@@ -65,49 +71,63 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=1, help="numba threads of the DTW (1)")
 
 
-def answers_table(answers: list, model: str, classes: list[str]):  # -> pyarrow.Table
+def answers_frame(answers: list, model: str, classes: list[str]):  # -> pandas.DataFrame
     """One row per capture and neighbour rank (see :data:`ROW_DOCS`) + decision columns."""
+    import pandas as pd
+
+    rows = []
+    for a in answers:
+        prim = a.predictions[a.primary]
+        for nb in a.neighbours:
+            row = {"capture": a.source, "checksum": a.checksum, "n_frames": a.n_frames,
+                   **{k: nb[k] for k in ("rank", "sequence_id", "label", "group", "distance",
+                                         "representation", "person_order")},
+                   "model": model, "classifier": a.primary, "predicted_label": prim["label"]}
+            row.update({f"decision_{c}": prim["decision"][c] for c in classes})
+            rows.append(row)
+    cols = [*ROW_DOCS, *(f"decision_{c}" for c in classes)]
+    df = pd.DataFrame(rows, columns=cols)
+    return df.astype({"rank": "int32", "n_frames": "int32", "distance": "float64"})
+
+
+def answers_table(df, meta: dict[str, Any], classes: list[str]):  # -> pyarrow.Table
+    """The Arrow table of :func:`answers_frame`'s rows, documented, with ``meta``."""
     import pyarrow as pa
 
     from srbp.io.parquet import with_metadata
 
-    rows: dict[str, list] = {k: [] for k in ROW_DOCS}
-    dec: dict[str, list] = {c: [] for c in classes}
-    for a in answers:
-        prim = a.predictions[a.primary]
-        for nb in a.neighbours:
-            for k in ("rank", "sequence_id", "label", "group", "distance", "representation",
-                      "person_order"):
-                rows[k].append(nb[k])
-            rows["capture"].append(a.source)
-            rows["n_frames"].append(a.n_frames)
-            rows["model"].append(model)
-            rows["classifier"].append(a.primary)
-            rows["predicted_label"].append(prim["label"])
-            for c in classes:
-                dec[c].append(prim["decision"][c])
-    types = {"rank": pa.int32(), "n_frames": pa.int32(), "distance": pa.float64()}
-    arrays = {k: pa.array(v, type=types.get(k, pa.string())) for k, v in rows.items()}
-    arrays.update({f"decision_{c}": pa.array(v, type=pa.float64()) for c, v in dec.items()})
     docs = dict(ROW_DOCS)
     docs.update({f"decision_{c}": f"primary classifier's one-vs-all decision value of {c}"
                  for c in classes})
-    return with_metadata(pa.table(arrays), {"kind": "query_answers", "model": model,
-                                            "classes": classes}, docs)
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    return with_metadata(table, {"kind": "query_answers", "classes": classes, **meta}, docs)
 
 
-def write_answers(path: Path, answers: list, model: str, classes: list[str]) -> None:
-    """``--out``: JSON (a list of answers) or Parquet (:func:`answers_table`), atomically."""
-    if path.suffix == ".json":
-        from srbp.io.atomic import write_json_atomic
+def library_digest(engine: Any) -> str:
+    """Digest of what an answer depends on besides the capture: model, library ids, k."""
+    import hashlib
 
-        write_json_atomic([a.as_dict() for a in answers], path)
-    elif path.suffix == ".parquet":
-        from srbp.io.parquet import write_atomic
+    blob = json.dumps([engine.model.meta["model_digest"], engine.reps[0].ids, engine.k])
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
-        write_atomic(answers_table(answers, model, classes), path)
-    else:
-        raise ConfigError(f"--out {path}: give a .json or .parquet file")
+
+def reusable(previous: Path | None, digest: str):  # -> pandas.DataFrame | None
+    """The rows of an earlier answers file made with the same model, library and k."""
+    if previous is None or not previous.exists():
+        return None
+    import pandas as pd
+
+    from srbp.io.parquet import read_metadata
+
+    try:
+        meta = read_metadata(previous)
+    except Exception:  # an unreadable earlier file is only a lost shortcut
+        log.warning("%s: unreadable; every capture is answered anew", previous)
+        return None
+    if meta.get("library_digest") != digest:
+        log.info("%s: other model, library or k; every capture is answered anew", previous)
+        return None
+    return pd.read_parquet(previous)
 
 
 def print_answer(a: Any, out: Any = None) -> None:
@@ -132,38 +152,86 @@ def plot_path(base: Path, k: int, n: int) -> Path:
     return base if n == 1 or k == 0 else base.with_name(f"{base.stem}-{k + 1}{base.suffix}")
 
 
+def _frames_captures(files: list[Path]) -> list[tuple[str, Any]]:
+    """``(sequence id, capture with its checksum)`` of every sequence of ingested frames."""
+    from srbp.frames import read_captures
+    from srbp.io.parquet import read_metadata
+
+    out = []
+    for f in files:
+        sums = {s["sequence_id"]: s.get("checksum", "")
+                for s in read_metadata(f).get("sequences", [])}
+        for cap in read_captures(f):
+            cap.checksum = sums.get(cap.sequence_id, "")
+            out.append((cap.sequence_id, cap))
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     """Answer every capture; exit 2 if any was rejected (the others are still answered)."""
+    import time
+
     if args.k < 1:
         raise ConfigError(f"--k must be >= 1, got {args.k}")
+    if not args.captures and not args.frames:
+        raise ConfigError("name captures (files or folders) or --frames files")
     if args.out is not None and args.out.suffix not in (".json", ".parquet"):
         raise ConfigError(f"--out {args.out}: give a .json or .parquet file")
+    if args.previous is not None and (args.out is None or args.out.suffix != ".parquet"):
+        raise ConfigError("--previous needs a Parquet --out")
     import numba
 
     numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
     from srbp.query.engine import Engine
 
     engine = Engine(args.library, args.dataset, args.model, k=args.k)
-    answers, failed = [], 0
-    for path in args.captures:
+    digest = library_digest(engine)
+    old = reusable(args.previous, digest)
+    done = set() if old is None else set(zip(old["capture"], old["checksum"], strict=True))
+    answers, failed, reused = [], 0, []
+    todo: list[tuple[str, Any]] = [(str(p), None) for p in args.captures]
+    todo += _frames_captures(args.frames)
+    for name, cap in todo:
+        if cap is not None and (name, cap.checksum) in done:
+            reused.append(name)
+            continue
         try:
-            a = engine.answer(path)
+            a = (engine.answer(name) if cap is None
+                 else engine.answer_capture(cap, name, time.perf_counter()))
         except SrbpError as exc:
             print(f"srbp query: error: {exc}", file=sys.stderr)
             failed += 1
             continue
         answers.append(a)
         print_answer(a)
-    if args.out is not None and answers:
-        write_answers(args.out, answers, engine.evaluation, engine.model.classes)
+    classes = engine.model.classes
+    if args.out is not None and args.out.suffix == ".json" and answers:
+        from srbp.io.atomic import write_json_atomic
+
+        write_json_atomic([a.as_dict() for a in answers], args.out)
+    elif args.out is not None:
+        import pandas as pd
+
+        from srbp.io.parquet import write_atomic
+
+        df = answers_frame(answers, engine.evaluation, classes)
+        if reused:
+            df = pd.concat([old[old["capture"].isin(reused)], df], ignore_index=True)
+            df = df.sort_values(["capture", "rank"], kind="stable").reset_index(drop=True)
+        meta = {"model": engine.evaluation, "dataset": args.dataset,
+                "model_digest": engine.model.meta["model_digest"],
+                "library_digest": digest, "k": args.k,
+                "captures": len(answers) + len(reused), "new": len(answers),
+                "reused": len(reused), "rejected": failed}
+        write_atomic(answers_table(df, meta, classes), args.out)
     if args.plot is not None:
         from srbp.query.plot import plot_answer
 
         for k, a in enumerate(answers):
             plot_answer(engine, a, plot_path(args.plot, k, len(answers)))
-    log.info("query: %d answered, %d rejected; model %s; library loaded in %.2f s",
-             len(answers), failed, engine.evaluation, engine.load_seconds)
-    summary = {"answered": len(answers), "rejected": failed, "model": engine.evaluation,
-               "out": str(args.out) if args.out else None}
+    log.info("query: %d answered, %d reused, %d rejected; model %s; library loaded in %.2f s",
+             len(answers), len(reused), failed, engine.evaluation, engine.load_seconds)
+    summary = {"answered": len(answers), "reused": len(reused), "rejected": failed,
+               "model": engine.evaluation, "out": str(args.out) if args.out else None}
     print(json.dumps(summary))
     return 2 if failed else 0

@@ -54,9 +54,11 @@ class Answer:
     orderings: list[np.ndarray] = field(default_factory=list, repr=False)
     features: Any = field(default=None, repr=False)
     query_seqs: list[np.ndarray] = field(default_factory=list, repr=False)
+    checksum: str = ""
 
     def as_dict(self) -> dict[str, Any]:
-        return {"capture": self.source, "n_frames": self.n_frames, "primary": self.primary,
+        return {"capture": self.source, "checksum": self.checksum, "n_frames": self.n_frames,
+                "primary": self.primary,
                 "prediction": self.predictions[self.primary]["label"],
                 "predictions": self.predictions, "neighbours": self.neighbours,
                 "seconds": round(self.seconds, 4)}
@@ -180,13 +182,19 @@ class Engine:
 
     def answer(self, path: str | Path) -> Answer:
         """Read, featurise, search and classify one capture (raises on a rejected capture)."""
-        from srbp.dtw.command import join_sequences
-        from srbp.dtw.transforms import apply_transforms
-        from srbp.query.captures import featurise, read_capture
-        from srbp.query.search import all_distances
+        from srbp.query.captures import read_capture
 
         t0 = time.perf_counter()
-        cap = read_capture(path)
+        return self.answer_capture(read_capture(path), str(path), t0)
+
+    def answer_capture(self, cap: Any, name: str, t0: float | None = None) -> Answer:
+        """Featurise, search and classify one :class:`~srbp.frames.Capture` named ``name``."""
+        from srbp.dtw.command import join_sequences
+        from srbp.dtw.transforms import apply_transforms
+        from srbp.query.captures import featurise
+        from srbp.query.search import all_distances
+
+        t0 = time.perf_counter() if t0 is None else t0
         feats = featurise(cap, self.feature_sets, self.topology)
         dists, which, qseqs = [], [], []
         for r in self.reps:
@@ -219,10 +227,11 @@ class Engine:
         classes = self.model.classes
         names = [self.model.meta["primary"]] + [n for n in self.model.fitted
                                                 if n != self.model.meta["primary"]]
-        for name in names:
-            dec, pred = self.model.decide(blocks, name)
-            preds[name] = {"label": classes[int(pred[0])],
+        for clf in names:
+            dec, pred = self.model.decide(blocks, clf)
+            preds[clf] = {"label": classes[int(pred[0])],
                            "decision": {c: float(v) for c, v in zip(classes, dec[0],
                                                                     strict=True)}}
-        return Answer(str(path), cap.n_frames, neighbours, preds, names[0],
-                      time.perf_counter() - t0, dists, which, feats, qseqs)
+        return Answer(name, cap.n_frames, neighbours, preds, names[0],
+                      time.perf_counter() - t0, dists, which, feats, qseqs,
+                      checksum=cap.checksum)

@@ -125,3 +125,34 @@ def test_bad_capture_paths(library, tmp_path, capsys, bad):
     err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln]
     assert len(err) == 1 and str(p) in err[0]
     assert Path(p).name in err[0]
+
+
+def test_frames_input_and_previous_answers_are_reused(library, tmp_path, capsys):
+    """--frames answers every ingested sequence; --previous copies the unchanged ones."""
+    frames = sorted((library / "frames" / "sbu").glob("*.parquet"))
+    out1, out2 = tmp_path / "a1.parquet", tmp_path / "a2.parquet"
+    base = ["query", "--library", str(library), "--dataset", "sbu", "--model", "jd", "--k", "3"]
+    assert main([*base, "--frames", str(frames[0]), "--out", str(out1)]) == 0
+    first = pd.read_parquet(out1)
+    n0 = first["capture"].nunique()
+    assert n0 == len(first) // 3 and (first["checksum"].str.len() == 64).all()
+    assert (first.groupby("capture")["distance"].min() == 0.0).all()  # each finds itself
+    capsys.readouterr()
+    assert main([*base, "--frames", str(frames[0]), str(frames[1]), "--previous", str(out1),
+                 "--out", str(out2)]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    second = pd.read_parquet(out2)
+    assert summary["reused"] == n0 and summary["answered"] == second["capture"].nunique() - n0
+    from srbp.io.parquet import read_metadata
+
+    meta = read_metadata(out2)
+    assert meta["new"] == summary["answered"] and meta["reused"] == n0
+    again = second[second["capture"].isin(first["capture"])].reset_index(drop=True)
+    pd.testing.assert_frame_equal(again, first.sort_values(["capture", "rank"],
+                                                           ignore_index=True))
+    # another model: nothing is reused
+    capsys.readouterr()
+    assert main(["query", "--library", str(library), "--dataset", "sbu", "--model", "jd+rp",
+                 "--k", "3", "--frames", str(frames[0]), "--previous", str(out1),
+                 "--out", str(tmp_path / "a3.parquet")]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["reused"] == 0
