@@ -69,6 +69,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--C-grid", dest="C_grid", type=float, nargs="+", default=None,
                    help="candidate C values (inner CV); default: the fixed --C")
     p.add_argument("--C", type=float, default=1.0, help="fixed C without --C-grid")
+    p.add_argument("--C-select", dest="C_select", choices=("fixed", "inner_cv"), default=None,
+                   help="fixed (--C) or inner_cv (over --C-grid); default: inner_cv when "
+                        "--C-grid is given (the options of srbp evaluate)")
     p.add_argument("--sigma-grid", dest="sigma_grid", type=float, nargs="+", default=None,
                    help="svm_rbf_dtw width multipliers (inner CV), default 1")
 
@@ -128,6 +131,9 @@ def run(args: argparse.Namespace) -> int:
     from srbp.query import model as qm
 
     t0 = time.perf_counter()
+    C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
+    if C_select == "inner_cv" and not args.C_grid:
+        raise ConfigError("--C-select inner_cv needs --C-grid")
     spec = args.spec
     if not isinstance(spec, dict):
         raise ConfigError("--spec must be a JSON object")
@@ -156,8 +162,8 @@ def run(args: argparse.Namespace) -> int:
         _check_matrix(rep, r["matrix"])
     index = pq.read_table(args.index).to_pandas()
     problem = make_problem(index, [read_matrix(r["matrix"]) for r in reps_spec])
-    fitted = qm.fit(problem, classifiers, C_grid=args.C_grid, sigma_grid=args.sigma_grid,
-                   C=args.C)
+    fitted = qm.fit(problem, classifiers, C_grid=args.C_grid if C_select == "inner_cv" else None,
+                    sigma_grid=args.sigma_grid, C=args.C)
     model = qm.build(problem, fitted, reps, spec.get("dataset", problem.dataset), name,
                     people=spec.get("people", "ordered"), primary=primary, extra=extra)
     qm.save(model, args.out)

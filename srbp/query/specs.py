@@ -80,3 +80,40 @@ def selection_spec(config: Mapping[str, Any], results: str, dataset: str,
              if persistable(config, e)}
     people = (config.get("datasets", {}).get(dataset) or {}).get("people", "ordered")
     return {"dataset": dataset, "people": people, "candidates": specs}
+
+
+def plan_model_spec(plan: Any, dataset: str, evaluation: str) -> dict[str, Any]:
+    """:func:`model_spec` from a study plan (:class:`srbp.study.Plan`): its representations,
+    feature sets, matrix folders and the dataset's ``people`` entry."""
+    ev = plan.evaluations[evaluation]
+    config = {
+        "features": {k: dict(v) for k, v in plan.features.items()},
+        "representations": {k: {"features": list(v["features"]),
+                                **{key: list(v[key]) if isinstance(v[key], tuple) else v[key]
+                                   for key in ("scales", "transforms", "weights") if key in v}}
+                            for k, v in plan.representations.items()},
+        "evaluation": {"combinations": {split_window(evaluation)[0]: list(ev.reps)}},
+        "dtw": {"window": plan.dtw_window},
+        "datasets": {dataset: dict(plan.datasets[dataset].entry)},
+    }
+    spec = model_spec(config, plan.results, dataset, evaluation)
+    window = ev.window if ev.window is not None else plan.dtw_window
+    for rep in spec["representations"]:
+        rep["window"] = window
+        rep["matrix"] = plan.matrix_dir(dataset, rep["name"], ev.window)
+    return spec
+
+
+def plan_persistable(plan: Any, evaluation: str) -> bool:
+    """:func:`persistable` for an evaluation of a study plan."""
+    ev = plan.evaluations.get(evaluation)
+    return ev is not None and all(
+        plan.representations[r].get("weights", "fixed") != "train" for r in ev.reps)
+
+
+def plan_selection_spec(plan: Any, dataset: str) -> dict[str, Any]:
+    """:func:`selection_spec` from a study plan: every persistable selection candidate."""
+    cands = {e: plan_model_spec(plan, dataset, e) for e in plan.selection_candidates
+             if plan_persistable(plan, e)}
+    people = plan.datasets[dataset].entry.get("people", "ordered")
+    return {"dataset": dataset, "people": people, "candidates": cands}
