@@ -85,10 +85,6 @@ class Engine:
                  k: int = 10) -> None:
         import pyarrow.parquet as pq
 
-        from srbp.dtw.command import load_blocks
-        from srbp.dtw.store import feature_metadata
-        from srbp.query.search import Library
-
         t0 = time.perf_counter()
         self.results = Path(results)
         self.dataset = dataset
@@ -104,27 +100,25 @@ class Engine:
                               f"model; available: {', '.join(have) or 'none'}")
         self.model = qm.load(self.results / "models" / dataset / evaluation)
         self.evaluation = evaluation
-        metas, files = {}, {}
-        for rep in self.model.representations:
-            for f in rep.features:
-                files[f.name] = _feature_files(self.results, dataset, f.name)
-                metas[f.name] = feature_metadata(files[f.name])
-        qm.check_library(self.model, metas, where=str(self.results / "features" / dataset))
+        files = {f.name: _feature_files(self.results, dataset, f.name)
+                 for rep in self.model.representations for f in rep.features}
         self.feature_sets = [(f.name, f.spec) for r in self.model.representations
                              for f in r.features]
         self.topology = self._topology(files[self.feature_sets[0][0]][0])
-        index = pq.read_table(self.results / "index" / f"{dataset}.parquet").to_pandas()
-        self.index = index.set_index("sequence_id")
+        table = pq.read_table(self.results / "index" / f"{dataset}.parquet",
+                              columns=["sequence_id", "label", "group", "frames_file"])
+        cols = table.to_pydict()
+        self.index = {sid: {"label": lab, "group": grp, "frames_file": ff}
+                      for sid, lab, grp, ff in zip(cols["sequence_id"], cols["label"],
+                                                   cols["group"], cols["frames_file"],
+                                                   strict=True)}
         self.reps: list[LibraryRep] = []
         for rep in self.model.representations:
-            blocks = [files[f.name] for f in rep.features]
-            ids, seqs, _excluded, _, _ = load_blocks(blocks, list(rep.scales),
-                                                   list(rep.transforms))
-            cols = [[c for c in pq.read_schema(files[f.name][0]).names
-                     if c not in ("sequence_id", "frame")] for f in rep.features]
-            perms, roles, persons = self._perms(cols)
-            self.reps.append(LibraryRep(rep, ids, Library.from_sequences(
-                seqs, ids, dtype=np.float64), cols, perms, roles, persons))
+            ids, library, columns, metas = self._library(rep, files)
+            qm.check_library(self.model, metas, where=str(self.results / "features" / dataset),
+                             only=[f.name for f in rep.features])
+            perms, roles, persons = self._perms(columns)
+            self.reps.append(LibraryRep(rep, ids, library, columns, perms, roles, persons))
         ids0 = self.reps[0].ids
         if any(r.ids != ids0 for r in self.reps):
             raise ConfigError("the library's representations hold different sequences")
@@ -135,6 +129,37 @@ class Engine:
                                 f"sequences (e.g. {missing[0]}); retrain the model")
         self.train_pos = np.array([pos[s] for s in self.model.training_ids], dtype=np.int64)
         self.load_seconds = time.perf_counter() - t0
+
+    def _library(self, rep: qm.Representation, files: dict[str, list[Path]]
+                 ) -> tuple[list[str], Any, list[list[str]], dict]:
+        """``(ids, search library, columns per feature set, feature metadata)`` of one
+        representation's library: from the packed copy (:mod:`srbp.query.library_cache`) when
+        its feature files are unchanged, else read from them (and the copy written)."""
+        import pyarrow.parquet as pq
+
+        from srbp.dtw.command import load_blocks
+        from srbp.dtw.store import feature_metadata
+        from srbp.query import library_cache
+        from srbp.query.search import Library
+
+        blocks = [files[f.name] for f in rep.features]
+        folder = self.results / "cache" / "query" / self.dataset
+        key = library_cache.cache_key(rep.to_dict(), blocks)
+        hit = library_cache.load(folder, rep.name, key)
+        if hit is not None:
+            info, a = hit
+            lib = Library(a["frames"], a["offsets"], info["ids"], a["seq_min"], a["seq_max"])
+            return info["ids"], lib, info["columns"], info["metas"]
+        metas = {f.name: feature_metadata(files[f.name]) for f in rep.features}
+        ids, seqs, _, _, _ = load_blocks(blocks, list(rep.scales), list(rep.transforms))
+        columns = [[c for c in pq.read_schema(files[f.name][0]).names
+                    if c not in ("sequence_id", "frame")] for f in rep.features]
+        packed = Library.from_sequences(seqs, ids, dtype=np.float64)
+        library_cache.store(folder, rep.name, key, {"ids": ids, "columns": columns,
+                                                    "metas": metas},
+                            {"frames": packed.frames, "offsets": packed.offsets,
+                             "seq_min": packed.seq_min, "seq_max": packed.seq_max})
+        return ids, packed, columns, metas
 
     @staticmethod
     def _topology(path: Path):
@@ -214,7 +239,7 @@ class Engine:
         neighbours = []
         for rank, i in enumerate(order, start=1):
             sid = rep0.ids[i]
-            row = self.index.loc[sid] if sid in self.index.index else None
+            row = self.index.get(sid)
             neighbours.append({
                 "rank": rank, "sequence_id": sid,
                 "label": None if row is None else str(row["label"]),

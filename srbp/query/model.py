@@ -453,13 +453,16 @@ def _load_array(p: Path, entry: Mapping[str, Any] | None, mfile: Path) -> np.nda
 
 
 def check_library(model: Model, feature_metas: Mapping[str, Mapping[str, Any]],
-                  where: str = "library") -> None:
+                  where: str = "library", only: Sequence[str] | None = None) -> None:
     """Refuse library feature files whose digest differs from the model's.
 
-    ``feature_metas``: feature-set name -> its files' metadata (``params_digest``).
+    ``feature_metas``: feature-set name -> its files' metadata (``params_digest``);
+    ``only``: check these feature sets only (default: every one of the model).
     """
     for rep in model.meta["representations"]:
         for f in rep["features"]:
+            if only is not None and f["name"] not in only:
+                continue
             meta = feature_metas.get(f["name"])
             if meta is None:
                 raise ModelError(f"{where}: no features {f['name']!r} for model "

@@ -81,7 +81,7 @@ def plot_answer(engine, answer, out: str | Path) -> Path:
     nbs = answer.neighbours[:N_POSES]
     poses = []
     for nb in nbs:
-        row = engine.index.loc[nb["sequence_id"]]
+        row = engine.index[nb["sequence_id"]]
         path = _frames_file(engine.results, engine.dataset, str(row["frames_file"]))
         cap = next(c for c in read_captures(path, engine.topology)
                    if c.sequence_id == nb["sequence_id"])

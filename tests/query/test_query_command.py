@@ -156,3 +156,22 @@ def test_frames_input_and_previous_answers_are_reused(library, tmp_path, capsys)
                  "--k", "3", "--frames", str(frames[0]), "--previous", str(out1),
                  "--out", str(tmp_path / "a3.parquet")]) == 0
     assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["reused"] == 0
+
+
+def test_packed_library_copy_is_used_and_renewed(library, sbu_root, tmp_path):
+    """The second engine reads the packed copy; a changed feature file makes a new one."""
+    lib = tmp_path / "results"
+    shutil.copytree(library, lib)
+    capture = sbu_root / "s03s04" / "04" / "001"
+    first = Engine(lib, "sbu", "jd").answer(capture)
+    copies = sorted((lib / "cache" / "query" / "sbu").glob("jd.*.npz"))
+    assert len(copies) == 1
+    second = Engine(lib, "sbu", "jd").answer(capture)
+    assert second.neighbours == first.neighbours
+    np.testing.assert_array_equal(second.distances[0], first.distances[0])
+    f = next((lib / "features" / "sbu" / "jd").glob("*.parquet"))
+    f.write_bytes(f.read_bytes())  # same content, new modification time
+    third = Engine(lib, "sbu", "jd").answer(capture)
+    assert third.neighbours == first.neighbours
+    now = sorted((lib / "cache" / "query" / "sbu").glob("jd.*.npz"))
+    assert len(now) == 1 and now != copies
