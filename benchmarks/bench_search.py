@@ -55,8 +55,10 @@ def generate(real: list[np.ndarray], n: int, seed: int = 20261216) -> list[np.nd
         steps = rng.gamma(4.0, 1.0, T)
         t = np.cumsum(steps) - steps[0]
         t = t / t[-1] * (len(base) - 1) if t[-1] > 0 else np.zeros(T)
-        x = np.stack([np.interp(t, np.arange(len(base)), base[:, k])
-                      for k in range(base.shape[1])], axis=1)
+        i0 = np.minimum(np.floor(t).astype(np.int64), len(base) - 1)
+        i1 = np.minimum(i0 + 1, len(base) - 1)
+        frac = (t - i0)[:, None]
+        x = base[i0] * (1.0 - frac) + base[i1] * frac  # linear interpolation of every column
         x = x * rng.uniform(0.8, 1.25) + rng.normal(0.0, 1.0, x.shape) * (0.1 * sd)
         out.append(x)
     return out

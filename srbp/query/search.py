@@ -9,14 +9,17 @@ the swapped order; the identity alone = ordered people). The search is the UCR-s
 
 1. **LB_Kim** for every library sequence: the first and the last cells are on every warping
    path, so ``c(q_0, b_0) + c(q_last, b_last)`` bounds the cumulative cost from below
-   (one cell if both sequences have one frame). The k sequences with the smallest LB_Kim are
-   searched first, which gives a k-th best distance to prune against.
+   (one cell if both sequences have one frame). The ``SEED_FACTOR * k`` sequences with the
+   smallest LB_Kim are searched first, which gives a k-th best distance to prune against.
+   Then, for every sequence whose LB_Kim does not exceed it, the **range bound**: every query
+   frame is matched to some frame of the sequence, so the squared distance of each query
+   value to the sequence's per-dimension [min, max] range, summed, is a lower bound.
 2. **LB_Keogh** (query envelope): every frame ``j`` of a library sequence is matched to some
    query frame ``i`` allowed by the window; with ``U_j`` / ``L_j`` the per-dimension maximum /
    minimum of those query frames, ``sum_j sum_k (distance of b_jk to [L_jk, U_jk])^2`` is a
    lower bound (without a window the envelope is the query's range). Envelopes are computed
-   once per distinct library length. Computed for every sequence whose LB_Kim does not already
-   exceed the k-th best, abandoned as soon as it does.
+   once per distinct library length. Computed for every sequence whose bound so far does not
+   exceed the k-th best; each bound is abandoned as soon as it does.
 3. The remaining sequences are visited in ascending lower-bound order; the visit stops once the
    bound exceeds the current k-th best. DTW runs row by row over the library sequence's frames
    and **abandons early** once the row minimum plus the LB_Keogh terms of the rows still to do
@@ -47,6 +50,8 @@ from srbp.errors import DTWInputError
 
 #: bounds are multiplied by this before they prune (rounding margin)
 LB_MARGIN = 1.0 - 1e-9
+#: the search starts with the DTW of the SEED_FACTOR * k sequences of smallest LB_Kim
+SEED_FACTOR = 32
 
 
 @dataclass
@@ -417,8 +422,9 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
         counts[1] += completed.sum()
         top.merge(cost, cands, perm)
 
-    # seed: the k smallest LB_Kim, searched exactly (nothing to abandon against yet)
-    seed = np.argsort(kim_min, kind="stable")[:k].astype(np.int64)
+    # seed: the SEED_FACTOR * k smallest LB_Kim, searched exactly (nothing to abandon against
+    # yet; a few hundred DTWs give a k-th best close to the final one, so the bounds prune more)
+    seed = np.argsort(kim_min, kind="stable")[: min(n, SEED_FACTOR * k)].astype(np.int64)
     t_kim = time.perf_counter()
     run(seed, np.inf)
     thr = top.threshold
