@@ -12,6 +12,9 @@ best of 3 per capture after one warm-up, median over the captures; the library l
 as a new process (interpreter start, imports, numba cache load, library load, the answer),
 best and worst of ``--runs``.
 
+Also recorded: the CPU time (user + system) of each, which a shared machine's load inflates
+less than the wall time.
+
 Run: ``python benchmarks/bench_query.py --results /path/to/results [--model selected]
 [--captures 5] [--runs 3]``; prints the figures, writes ``benchmarks/results/query.json``.
 """
@@ -21,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -54,26 +58,31 @@ def main() -> None:
     t = time.perf_counter()
     engine = Engine(args.results, args.dataset, args.model)
     load_s = time.perf_counter() - t
-    warm = []
+    warm, warm_cpu = [], []
     for p in picks:
         engine.answer(p)
-        times = []
+        times, cpu = [], []
         for _ in range(3):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             a = engine.answer(p)
             times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
         warm.append(min(times))
+        warm_cpu.append(min(cpu))
         print(f"{p}: {a.predictions[a.primary]['label']}, nearest "
               f"{a.neighbours[0]['sequence_id']}, warm {min(times):.4f} s")
-    fresh = []
+    fresh, fresh_cpu = [], []
     cmd = [str(Path(sys.executable).parent / "srbp"), "query", str(picks[0]), "--library",
            str(args.results), "--dataset", args.dataset]
     if args.model:
         cmd += ["--model", args.model]
     for _ in range(args.runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
         fresh.append(time.perf_counter() - t)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        fresh_cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
     summary = {
         "benchmark": "bench_query",
         "library_sequences": len(engine.reps[0].ids),
@@ -83,7 +92,9 @@ def main() -> None:
         "library_load_s": round(load_s, 3),
         "warm_answer_s_median": round(statistics.median(warm), 4),
         "warm_answer_s_max": round(max(warm), 4),
+        "warm_answer_cpu_s_median": round(statistics.median(warm_cpu), 4),
         "fresh_process_s_best": round(min(fresh), 3),
+        "fresh_process_cpu_s_best": round(min(fresh_cpu), 3),
         "fresh_process_s_worst": round(max(fresh), 3),
         "captures": [str(p) for p in picks],
         "calibration_loop_s (about 0.21 at the machine's usual speed)": calibration_loop(),

@@ -18,7 +18,8 @@ DTWs avoided (pruned or abandoned early); for the first ``--brute`` queries the 
 time (``all_distances``: every DTW computed, same threads) and a check that both give the same
 top k (indices equal, distances to 1e-12 relative); the library's memory (frames, offsets,
 ranges); and, on 2,000 sequences, float32 against float64 storage (relative difference of the
-top-k distances).
+top-k distances). CPU times (all threads) are recorded too: a shared machine's load inflates
+them less than wall times.
 
 Run: ``python benchmarks/bench_search.py --results /path/to/results [--n 200000]
 [--threads 2] [--queries 5] [--brute 2]``; prints the figures and writes
@@ -117,12 +118,14 @@ def main() -> None:
     first_s = time.perf_counter() - t
     rows = []
     for qi, (i, q) in enumerate(zip(picks, queries, strict=True)):
-        times = []
+        times, cpu = [], []
         for _ in range(3 if qi else 2):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             res = topk(lib, q, args.k, perms=perms)
             times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
         row = {"query": ids[i], "frames": len(q), "warm_s": round(min(times), 4),
+               "warm_cpu_s_all_threads": round(min(cpu), 4),
                **{k: (round(v, 4) if isinstance(v, float) else v)
                   for k, v in res.stats.items() if k != "seconds"}}
         if qi < args.brute:
