@@ -17,7 +17,11 @@ its scale and the join (:mod:`srbp.dtw.transforms`; part of the matrix's paramet
 
 ``--cache DIR`` keeps a copy (hard links) of the finished matrix in ``DIR`` and reuses it on
 the next run: Snakemake deletes a job's declared outputs before it runs, so the reusable copy
-must live outside them.
+must live outside them. The copy is checked before it is reused (every part its manifest lists
+present, with the recorded row count); a damaged copy is logged and recomputed.
+
+Two processes writing one ``--out`` (or one ``--cache``) do not interleave: the second waits
+for the first's lock (logged), then writes its own complete matrix (:mod:`srbp.io.lock`).
 
 """
 
@@ -27,6 +31,7 @@ import argparse
 import hashlib
 import json
 import logging
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -271,32 +276,42 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Load the features, compute (or complete) the matrix, print a JSON summary; exit code."""
+    """Load the features, compute (or complete) the matrix, print a JSON summary; exit code.
+
+    With ``--cache``, the cache entry's lock is held from before it is read until its new copy
+    is in place, so concurrent jobs of one matrix never read a half-replaced entry; a damaged
+    entry (a listed part missing, a row count off) is not reused (logged) and is replaced.
+    """
     from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
+    from srbp.io.lock import exclusive
 
     blocks = [[Path(p) for p in block] for block in args.features]
     ids, seqs, excluded, feature_set, digest = load_blocks(blocks, args.scales, args.transforms)
     perms, people = people_arguments(blocks, args.people)
     key = MatrixKey(args.name or feature_set, digest, args.window, people=people)
-    previous = args.previous
-    if args.cache is not None and previous is None and args.cache.exists():
-        previous = args.cache
-    res = compute_matrix_dataset(
-        ids,
-        seqs,
-        args.out,
-        key,
-        tile_size=args.tile_size,
-        n_jobs=args.threads,
-        scheduler=args.scheduler,
-        previous=previous,
-        progress=not args.quiet,
-        perms=perms,
-    )
-    if args.cache is not None:
-        refresh_cache(res.path, args.cache)
+    with ExitStack() as stack:
+        if args.cache is not None:  # one writer of the cache at a time (others wait)
+            stack.enter_context(exclusive(args.cache, wait=True, what="DTW cache entry"))
+        previous = args.previous
+        if args.cache is not None and previous is None and args.cache.exists():
+            previous = args.cache
+        res = compute_matrix_dataset(
+            ids,
+            seqs,
+            args.out,
+            key,
+            tile_size=args.tile_size,
+            n_jobs=args.threads,
+            scheduler=args.scheduler,
+            previous=previous,
+            progress=not args.quiet,
+            perms=perms,
+            excluded=excluded,
+        )
+        if args.cache is not None:
+            refresh_cache(res.path, args.cache)
     summary = {
-        "out": str(res.path),
+        "out": str(args.out),
         **key.as_dict(),
         "transforms": args.transforms or ["none"] * len(blocks),
         "sequences": len(ids),

@@ -20,7 +20,11 @@ atomically.  Every file's Arrow schema carries, under the key ``b"srbp"``, JSON 
 ``feature_set``, ``params_digest``, ``dtw_code_version``, ``window`` (null = no band) and the
 tile shape.  ``_manifest.json``
 (ignored by Parquet readers because of the leading underscore) is written last and lists the
-sequence ids in matrix order, the metadata and the part files; it marks the matrix complete.
+sequence ids in matrix order, the metadata, the part files with their row counts
+(``part_rows``; ``n_rows`` = N^2 in all) and the sequences left out with the reason
+(``excluded``, see :func:`srbp.dtw.store.load_feature_sequences`); it marks the matrix
+complete. :func:`verify_matrix` checks that a manifest's promise holds (every listed part
+present with its recorded row count) before a stored matrix is reused.
 
 Reading without loading everything: ``duckdb.sql("select * from read_parquet('DIR/*.parquet')
 where query_id = 'x'")``, ``polars.scan_parquet('DIR/*.parquet')``,
@@ -176,9 +180,70 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
     return json.loads(p.read_text())
 
 
+def part_rows(directory: Path, names: Iterable[str]) -> dict[str, int]:
+    """Row count of each part file ``names`` of ``directory`` (from the Parquet footers)."""
+    return {n: pq.read_metadata(directory / n).num_rows for n in sorted(names)}
+
+
+def verify_matrix(path: str | Path) -> str | None:
+    """Why a stored matrix cannot be trusted, or ``None`` when it can.
+
+    Checks the manifest's promise without reading the distances: it exists, every part it
+    lists is present with the row count it records, and the rows add up to N^2 (both halves
+    and the diagonal). Manifests written before row counts were recorded are checked for the
+    presence of their parts and the N^2 total.
+    """
+    path = Path(path)
+    try:
+        man = read_manifest(path)
+    except FileNotFoundError:
+        return f"no {MANIFEST} (not complete)"
+    except ValueError as exc:
+        return f"{MANIFEST} is not valid JSON ({exc})"
+    names = list(man.get("parts") or [])
+    recorded = man.get("part_rows") or {}
+    total = 0
+    for name in names:
+        f = path / name
+        if not f.is_file():
+            return f"part {name} listed in {MANIFEST} is missing"
+        try:
+            rows = pq.read_metadata(f).num_rows
+        except (OSError, pa.ArrowException) as exc:
+            return f"part {name} is unreadable ({exc})"
+        if name in recorded and rows != recorded[name]:
+            return f"part {name} has {rows} rows, {MANIFEST} records {recorded[name]}"
+        total += rows
+    n = len(man.get("ids") or [])
+    if total != n * n:
+        return f"its parts hold {total} rows, a complete matrix of {n} sequences has {n * n}"
+    return None
+
+
 def part_files(path: str | Path) -> list[Path]:
-    """The Parquet part files of a matrix dataset, sorted by name."""
-    return sorted(Path(path).glob("*.parquet"))
+    """The Parquet part files of a matrix dataset, sorted by name: those its manifest lists
+    (:class:`~srbp.errors.DTWInputError` if one is missing), or every ``*.parquet`` file of
+    a folder without a manifest."""
+    path = Path(path)
+    try:
+        names = read_manifest(path).get("parts")
+    except FileNotFoundError:
+        names = None
+    if names is None:
+        return sorted(path.glob("*.parquet"))
+    missing = [n for n in names if not (path / n).is_file()]
+    if missing:
+        raise DTWInputError(f"{path}: part {missing[0]} listed in {MANIFEST} is missing "
+                            f"({len(missing)} of {len(names)} parts missing)")
+    return sorted(path / n for n in names)
+
+
+def read_excluded(path: str | Path) -> dict[str, str]:
+    """Sequences the matrix leaves out (id -> reason), as its manifest records them."""
+    try:
+        return dict(read_manifest(path).get("excluded") or {})
+    except FileNotFoundError:
+        return {}
 
 
 def read_long(path: str | Path) -> pandas.DataFrame:

@@ -6,6 +6,12 @@ writes its part file atomically, so memory is bounded by the tile size, not by N
 built in ``<out>.partial/`` (an interrupted run resumes there: a tile whose file exists is not
 recomputed) and the directory is moved to ``<out>`` when the manifest is written.
 
+Concurrent writers: a process holds the lock of ``<out>`` (:func:`srbp.io.lock.exclusive`,
+the file ``.<name>.lock`` beside it) from before it touches ``<out>.partial/`` until ``<out>``
+is in place, so a second writer of the same matrix waits, then builds its own complete
+matrix; the manifest is written only after every part it lists has been checked to be present
+with the row count it records (N^2 rows in all).
+
 Incremental reuse: with ``previous`` (a complete matrix dataset) whose ``feature_set``,
 ``params_digest``, ``dtw_code_version`` and ``window`` equal the current ones, distances among
 sequence ids present in both are copied, and only pairs involving a new id are computed
@@ -22,6 +28,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import shutil
 import sys
@@ -52,12 +59,17 @@ from srbp.dtw.store import (
     compact_parts,
     filter_part,
     part_files,
+    part_rows,
     read_manifest,
     tile_table,
+    verify_matrix,
     write_manifest,
     write_part,
 )
+from srbp.io.lock import exclusive
 from srbp.parallel import local_get
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -241,6 +253,11 @@ def _reusable(previous: Path | None, key: MatrixKey, ids: Sequence[str]) -> tupl
         man = read_manifest(previous)
     except FileNotFoundError as e:
         return [], f"previous matrix unusable: {e}"
+    damage = verify_matrix(previous)
+    if damage is not None:
+        log.warning("stored matrix %s is damaged (%s): not reused, its pairs are recomputed",
+                    previous, damage)
+        return [], f"stored matrix damaged ({damage}), recomputed"
     if man.get("key") != key.as_dict():
         return [], f"previous matrix has a different key {man.get('key')} (now {key.as_dict()})"
     cur = set(ids)
@@ -292,6 +309,7 @@ def compute_matrix_dataset(
     progress: bool = True,
     max_parts: int = 64,
     perms: np.ndarray | None = None,
+    excluded: dict[str, str] | None = None,
 ) -> MatrixResult:
     """Compute (or complete) the DTW matrix of ``seqs`` into the dataset directory ``out``.
 
@@ -315,26 +333,32 @@ def compute_matrix_dataset(
     perms : people unordered: ``(P, d)`` column permutations (row 0 the identity, the rows a
         group: :func:`srbp.dtw.people.representation_permutations`); ``key.people`` must then
         describe them.
-    """
-    if scheduler is None:
-        return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, None, previous,
-                                       progress, max_parts, perms)
-    from srbp.parallel import connect
+    excluded : sequences left out of the matrix (id -> reason), recorded in its manifest so
+        that the evaluations can name them.
 
-    own = isinstance(scheduler, str)
-    client = connect(scheduler) if own else scheduler
-    try:
-        return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, client,
-                                       previous, progress, max_parts, perms)
-    finally:
-        if own:
-            client.close()
+    Holds the lock of ``out`` throughout (another writer of ``out`` waits).
+    """
+    out = Path(out).absolute()
+    with exclusive(out, wait=True, what="DTW matrix"):
+        if scheduler is None:
+            return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, None,
+                                           previous, progress, max_parts, perms, excluded or {})
+        from srbp.parallel import connect
+
+        own = isinstance(scheduler, str)
+        client = connect(scheduler) if own else scheduler
+        try:
+            return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, client,
+                                           previous, progress, max_parts, perms, excluded or {})
+        finally:
+            if own:
+                client.close()
 
 
 def _compute_matrix_dataset(
     ids: Sequence[str],
     seqs: Sequence[np.ndarray],
-    out: str | Path,
+    out: Path,
     key: MatrixKey,
     tile_size: int | str,
     n_jobs: int,
@@ -343,8 +367,10 @@ def _compute_matrix_dataset(
     progress: bool,
     max_parts: int,
     perms: np.ndarray | None,
+    excluded: dict[str, str],
 ) -> MatrixResult:
-    """:func:`compute_matrix_dataset` with its ``distributed`` client (``None``: local)."""
+    """:func:`compute_matrix_dataset` with its ``distributed`` client (``None``: local), once
+    the lock of ``out`` is held."""
     t_start = time.perf_counter()
     window = validate_window(key.window) or None
     if (perms is None) != (key.people is None):
@@ -354,7 +380,6 @@ def _compute_matrix_dataset(
     if len(set(ids)) != len(ids) or len(ids) != len(seqs):
         raise ValueError("ids must be unique and match seqs one to one")
     # absolute: tasks may run in worker processes with another working directory
-    out = Path(out).absolute()
     staging = out.with_name(out.name + ".partial")
     staging.mkdir(parents=True, exist_ok=True)
     meta = {"kind": "dtw_distance_matrix", **key.as_dict(), "layout": "long, both halves"}
@@ -390,7 +415,7 @@ def _compute_matrix_dataset(
             if not target.exists():
                 if dropped:
                     t = filter_part(f, reuse_set)
-                    write_part(t, target, {**meta, "reused_from": str(f)})
+                    write_part(t, target, {**meta, "reused_from": f.name})
                 else:
                     tmp = staging / f".{name}.tmp"
                     shutil.copyfile(f, tmp)
@@ -464,6 +489,17 @@ def _compute_matrix_dataset(
         parts = [compact_parts(staging, sorted(parts), f"compacted-{digest}.parquet", meta)]
         result.compacted = True
 
+    missing = [p for p in parts if not (staging / p).is_file()]
+    if missing:  # cannot happen under the lock; never mark an incomplete matrix complete
+        raise RuntimeError(f"{staging}: {len(missing)} parts vanished, e.g. {missing[0]}")
+    rows = part_rows(staging, parts)
+    n = len(ids)
+    if sum(rows.values()) != n * n:
+        raise RuntimeError(f"{staging}: parts hold {sum(rows.values())} rows, expected {n * n}")
+    wanted = set(parts)
+    for f in staging.glob("*.parquet"):  # stale parts of another plan
+        if f.name not in wanted:
+            f.unlink()
     write_manifest(
         staging,
         {
@@ -471,13 +507,12 @@ def _compute_matrix_dataset(
             "key": key.as_dict(),
             "ids": sorted(ids),
             "parts": sorted(parts),
+            "part_rows": rows,
+            "n_rows": n * n,
+            "excluded": dict(sorted(excluded.items())),
             "layout": "long, both halves, zero diagonal",
         },
     )
-    wanted = set(parts)
-    for f in staging.glob("*.parquet"):  # stale parts of another plan
-        if f.name not in wanted:
-            f.unlink()
     _swap_into_place(staging, out)
     result.seconds = time.perf_counter() - t_start
     return result

@@ -14,9 +14,10 @@ Several groups in one process: ``--frames F1 F2 ... --out O1 O2 ...`` (pairwise)
 
 ``--cache DIR``: a folder of reusable results kept across runs. A group whose frames file
 (its bytes), feature set and ``--cache-key`` are unchanged is served from ``DIR`` (a hard link)
-instead of being recomputed, and every computed group is stored there. The workflow runs one
-job per feature set over all groups (a process per group would cost more than the features),
-and a new capture group then costs only its own features.
+instead of being recomputed (after a check that the cached file is readable and holds the rows
+it records; a damaged one is logged and recomputed), and every computed group is stored there.
+The workflow runs one job per feature set over all groups (a process per group would cost
+more than the features), and a new capture group then costs only its own features.
 """
 
 from __future__ import annotations
@@ -128,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     todo: list[tuple[str, str, Path | None]] = []
     for frames, out in zip(args.frames, args.out, strict=True):
         cached = _cache_entry(args, frames, out, name, spec) if args.cache else None
-        if cached is not None and cached.exists():
+        if cached is not None and cached.exists() and _usable(cached, log):
             link_file(cached, out)
             log.info("%s: reused %s", out, cached)
             summaries.append({"path": out, "reused": str(cached)})
@@ -142,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
         for (_, out, cached), result in zip(todo, results, strict=True):
             if cached is not None:
                 for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
-                    old.unlink()
+                    old.unlink(missing_ok=True)  # another job may have removed it first
                 link_file(out, cached)
             summaries.append(result.to_dict())
     log.info("features %s: %d group(s) computed, %d reused", name, len(todo),
@@ -152,6 +153,27 @@ def run(args: argparse.Namespace) -> int:
 
         write_json_atomic(summaries[0] if len(summaries) == 1 else summaries, args.summary)
     return 0
+
+
+def _usable(cached: Path, log: logging.Logger) -> bool:
+    """Whether a cache file can be reused: a readable Parquet file holding the number of rows
+    its metadata records (``n_frames``); a damaged one is logged and recomputed."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from srbp.io.parquet import read_metadata
+
+    try:
+        rows = pq.read_metadata(cached).num_rows
+        recorded = read_metadata(cached).get("n_frames")
+    except (OSError, ValueError, pa.ArrowException) as exc:
+        why = f"unreadable ({exc})"
+    else:
+        if recorded is None or rows == recorded:
+            return True
+        why = f"{rows} rows, its metadata records {recorded}"
+    log.warning("cache entry %s is damaged (%s): not reused, recomputed", cached, why)
+    return False
 
 
 def _cache_entry(args: argparse.Namespace, frames: str, out: str, name: str, spec) -> Path:

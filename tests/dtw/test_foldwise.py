@@ -165,7 +165,8 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
     assert first["feature_set"] == "paper_tw" and first["sequences"] == len(a)
     assert first["blocks"] == ["rp", "srbp_limb"] and first["block_columns"] == [4, 2]
     assert json.loads((tmp_path / "s.json").read_text())["folds"] == first["folds"]
-    assert sorted(p.name for p in out.iterdir()) == [
+    # (each fold matrix's lock file, .fold<f>.lock, is hidden: see srbp.io.lock)
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
         "_weights.json",
         "fold1",
         "fold2",

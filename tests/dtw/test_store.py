@@ -19,6 +19,7 @@ from srbp.dtw.store import (
     load_feature_sequences,
     read_long,
     read_matrix,
+    verify_matrix,
 )
 from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
 from tests.dtw.conftest import walks, write_features
@@ -136,6 +137,9 @@ def test_incomplete_matrix_detected(tmp_path: Path, dataset) -> None:
     files = sorted(out.glob("*.parquet"))
     for f in files[1:]:
         (broken / f.name).write_bytes(f.read_bytes())
-    (broken / "_manifest.json").write_bytes((out / "_manifest.json").read_bytes())
     with pytest.raises(ValueError, match="incomplete matrix"):
+        read_matrix(broken)  # no manifest: the pairs of the missing part are missing
+    (broken / "_manifest.json").write_bytes((out / "_manifest.json").read_bytes())
+    with pytest.raises(ValueError, match=r"part \S+ listed in _manifest.json is missing"):
         read_matrix(broken)
+    assert "is missing" in verify_matrix(broken) and verify_matrix(out) is None

@@ -1,0 +1,49 @@
+"""``srbp features --cache``: a damaged cache entry is logged and recomputed, never reused."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from srbp import cli
+
+
+def test_damaged_feature_cache_entry_is_recomputed(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    frames = tmp_path / "frames" / "p01p02.parquet"
+    spec = json.dumps({"seed": 1, "n_sets": 2, "sequences_per_class": 1})
+    assert cli.main(["ingest", "--dataset", "synthetic", "--spec", spec, "--group", "p01p02",
+                     "--out", str(frames)]) == 0
+    cache = tmp_path / "cache"
+    args = ["features", "--frames", str(frames), "--kind", "jd", "--name", "jd",
+            "--cache", str(cache)]
+    assert cli.main([*args, "--out", str(tmp_path / "a" / "p01p02.parquet")]) == 0
+    (entry,) = cache.glob("*.parquet")
+    good = pq.read_table(tmp_path / "a" / "p01p02.parquet")
+    # the entry is replaced by a readable Parquet file with fewer rows than it records
+    entry.unlink()
+    pq.write_table(good.slice(0, 5), entry)
+    caplog.clear()
+    assert cli.main([*args, "--out", str(tmp_path / "b" / "p01p02.parquet")]) == 0
+    assert any("is damaged" in r.getMessage() and "5 rows" in r.getMessage()
+               for r in caplog.records)
+    assert pq.read_table(tmp_path / "b" / "p01p02.parquet").equals(good)
+    # an entry that is not Parquet at all
+    (entry,) = cache.glob("*.parquet")
+    entry.unlink()
+    entry.write_bytes(b"not parquet")
+    caplog.clear()
+    assert cli.main([*args, "--out", str(tmp_path / "c" / "p01p02.parquet")]) == 0
+    assert any("is damaged" in r.getMessage() and "unreadable" in r.getMessage()
+               for r in caplog.records)
+    assert pq.read_table(tmp_path / "c" / "p01p02.parquet").equals(good)
+    # an intact entry is reused
+    caplog.clear()
+    caplog.set_level(logging.INFO)
+    assert cli.main([*args, "--out", str(tmp_path / "d" / "p01p02.parquet")]) == 0
+    assert any("reused" in r.getMessage() for r in caplog.records)
