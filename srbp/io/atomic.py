@@ -1,6 +1,10 @@
 """Atomic file writing: a temporary file beside the target, renamed over it when complete.
 
 A failed or interrupted writer never leaves a half-written output under the target's name.
+The temporary file is created private (``tempfile.mkstemp``: mode 0600); before the rename it
+gets the mode a plain ``open()`` would have given it under the process's umask (0644 under the
+usual 022), so that colleagues and Dask workers or cluster jobs of other accounts can read a
+shared ``results/``; folders made by :func:`link_tree` likewise get 0777 minus the umask.
 """
 
 from __future__ import annotations
@@ -11,6 +15,27 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+
+def current_umask() -> int:
+    """The process's umask (from ``/proc/self/status`` on Linux; elsewhere by setting and
+    restoring it, which is not atomic with respect to other threads creating files)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def plain_mode(directory: bool = False) -> int:
+    """The mode ``open()`` (0666) or ``mkdir()`` (0777) gives a new file or folder under the
+    current umask."""
+    return (0o777 if directory else 0o666) & ~current_umask()
 
 
 @contextmanager
@@ -25,6 +50,9 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
     os.close(fd)
     try:
         yield Path(tmp)
+        # a file the caller replaced by a hard link (link_file) keeps its source's mode
+        if os.path.isfile(tmp) and not os.path.islink(tmp) and os.stat(tmp).st_nlink == 1:
+            os.chmod(tmp, plain_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -70,6 +98,7 @@ def link_tree(src: str | Path, dst: str | Path) -> Path:
     dst.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dst.name}.", dir=dst.parent))
     try:
+        os.chmod(tmp, plain_mode(directory=True))
         shutil.copytree(src, tmp, copy_function=_link_or_copy, dirs_exist_ok=True)
         old = None
         if dst.exists():

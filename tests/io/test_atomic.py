@@ -46,3 +46,39 @@ def test_link_tree_swaps_the_whole_folder(tmp_path: Path) -> None:
         "a.parquet", "x/b.parquet",
     ]
     assert sorted(p.name for p in cache.parent.iterdir()) == ["m"]
+
+
+MODES = """
+import json, os, sys
+import pyarrow as pa
+from srbp.io.atomic import current_umask, link_tree, write_json_atomic, write_text_atomic
+from srbp.io.parquet import write_atomic
+os.umask(int(sys.argv[2], 8))
+root = sys.argv[1]
+paths = [str(write_text_atomic("x", f"{root}/a.md")), str(write_json_atomic({}, f"{root}/b.json")),
+         str(write_atomic(pa.table({"v": [1]}), f"{root}/c.parquet"))]
+link_tree(root, root + "-copy")
+paths += [root + "-copy", root + "-copy/c.parquet"]
+with open(f"{root}/plain", "w"):
+    pass
+print(json.dumps({"umask": current_umask(), "modes": {p: os.stat(p).st_mode & 0o777 for p in paths},
+                  "plain": os.stat(f"{root}/plain").st_mode & 0o777}))
+"""
+
+
+@pytest.mark.parametrize("umask, file_mode, dir_mode", [("022", 0o644, 0o755),
+                                                        ("077", 0o600, 0o700)])
+def test_atomic_writes_get_the_mode_of_a_plain_open(
+    tmp_path: Path, umask: str, file_mode: int, dir_mode: int
+) -> None:
+    import json
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-c", MODES, str(tmp_path / "out"), umask],
+                         capture_output=True, text=True, check=True)
+    got = json.loads(res.stdout)
+    assert got["umask"] == int(umask, 8) and got["plain"] == file_mode
+    for path, mode in got["modes"].items():
+        want = dir_mode if path.endswith("-copy") else file_mode
+        assert mode == want, (path, oct(mode))
