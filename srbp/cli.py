@@ -106,7 +106,10 @@ def _cmd_ingest(args: argparse.Namespace) -> int:
 def _cmd_index(args: argparse.Namespace) -> int:
     from srbp.ingest import build_index
 
-    n = build_index(args.frames, _spec(args).fold_map(), args.out)
+    spec = _spec(args)
+    if spec.kind == "sbu" and spec.options.get("root") and spec.root.is_dir():
+        spec.groups()  # logs one line per entry of the release folder that is not a set
+    n = build_index(args.frames, spec.fold_map(), args.out)
     log.info("index of %s: %d sequences -> %s", args.dataset, n, args.out)
     return 0
 

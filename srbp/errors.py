@@ -37,3 +37,11 @@ class SchedulerError(SrbpError):
 
 class DTWInputError(SrbpError, ValueError):
     """Bad DTW input (NaN, empty or mis-shaped sequence, bad window); names the sequence."""
+
+
+def shorten(text: str, limit: int = 40) -> str:
+    """``repr(text)``, cut to about ``limit`` characters with the full length noted, so that an
+    error message stays one short line however long the bad value is."""
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}... ({len(text):,} characters)"

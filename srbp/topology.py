@@ -249,10 +249,13 @@ def load(name_or_path: str | Path) -> Topology:
         raise TopologyError(
             f"{key}: neither a built-in topology ({', '.join(builtin_names())}) nor a file"
         )
+    from srbp.errors import ConfigError
+    from srbp.io.yamlfile import load_yaml
+
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise TopologyError(f"{path}: cannot read topology: {exc}") from exc
+        data = load_yaml(path)  # strict: duplicate keys and syntax errors name file and line
+    except ConfigError as exc:
+        raise TopologyError(f"{exc} (topology file)") from None
     return from_dict(data, source=str(path))
 
 

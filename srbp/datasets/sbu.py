@@ -28,7 +28,7 @@ import numpy as np
 
 from srbp.datasets.classes import SBU_CLASSES
 from srbp.datasets.kind import DatasetKind
-from srbp.errors import CaptureError, ConfigError
+from srbp.errors import CaptureError, ConfigError, shorten
 from srbp.frames import Capture
 
 if TYPE_CHECKING:
@@ -84,11 +84,23 @@ def to_metres(raw: np.ndarray) -> np.ndarray:
     return out
 
 
+#: frame numbers are stored as int32 (``source_frame``)
+FRAME_MAX = 2**31 - 1
+
+
+def _not_a_number(path: Path, lineno: int, col: int, text: str) -> CaptureError:
+    return CaptureError(path, f"value {col} is not a number: {shorten(text.strip())}",
+                        line=lineno)
+
+
 def _parse_values(path: Path, lineno: int, line: str) -> list[float]:
     parts = line.split(",")
     if len(parts) != N_VALUES:
         raise CaptureError(path, f"expected {N_VALUES} comma-separated values, found {len(parts)}",
                            line=lineno)
+    if "_" in line:  # Python's float() takes 0.2_1 as 0.21; the format has no digit separators
+        col = next(k for k, p in enumerate(parts, start=1) if "_" in p)
+        raise _not_a_number(path, lineno, col, parts[col - 1])
     try:
         values = [float(p) for p in parts]
     except ValueError:
@@ -96,16 +108,29 @@ def _parse_values(path: Path, lineno: int, line: str) -> list[float]:
             try:
                 float(p)
             except ValueError:
-                raise CaptureError(
-                    path, f"value {col} is not a number: {p.strip()!r}", line=lineno
-                ) from None
+                raise _not_a_number(path, lineno, col, p) from None
         raise
     for col, v in enumerate(values, start=1):
         if not math.isfinite(v):
             raise CaptureError(path, f"value {col} is not finite ({v})", line=lineno)
     if values[0] != int(values[0]):
         raise CaptureError(path, f"frame number {values[0]} is not an integer", line=lineno)
+    if not 0 <= values[0] <= FRAME_MAX:
+        raise CaptureError(path, f"frame number {values[0]:.0f} is out of range 0..{FRAME_MAX} "
+                                 "(stored as a 32-bit integer)", line=lineno)
     return values
+
+
+def _check_range(path: Path, pos: np.ndarray, raw: np.ndarray, line_of: list[int]) -> None:
+    """A finite value that becomes inf in metres or float32 (e.g. 1e39) is an error naming
+    its line and value; ``pos`` (T, P, J, 3) float32, ``raw`` the same in release units."""
+    bad = ~np.isfinite(pos)
+    if bad.any():
+        t, p, j, c = (int(k) for k in np.argwhere(bad)[0])
+        col = 2 + ((p * N_JOINTS + j) * 3 + c)  # 1-based value number; value 1 is the frame
+        raise CaptureError(path, f"value {col} ({raw[t, p, j, c]:g}) is too large in "
+                                 "magnitude: it overflows when converted to metres (float32)",
+                           line=line_of[t])
 
 
 def read_file(path: Path) -> tuple[np.ndarray, np.ndarray, str, list[str]]:
@@ -118,6 +143,9 @@ def read_file(path: Path) -> tuple[np.ndarray, np.ndarray, str, list[str]]:
         data = path.read_bytes()
     except OSError as exc:
         raise CaptureError(path, f"cannot read file: {exc.strerror or exc}") from exc
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise CaptureError(path, "starts with a UTF-8 byte-order mark (BOM); the format is "
+                                 "plain ASCII: save the file without it")
     try:
         text = data.decode("ascii")
     except UnicodeDecodeError as exc:
@@ -129,6 +157,7 @@ def read_file(path: Path) -> tuple[np.ndarray, np.ndarray, str, list[str]]:
         raise CaptureError(path, "file is empty (no frames)")
     rows: list[list[float]] = []
     numbers: list[int] = []
+    line_of: list[int] = []  # source line of each kept row
     repairs: list[str] = []
     last = len(lines)
     for lineno, line in enumerate(lines, start=1):
@@ -163,8 +192,11 @@ def read_file(path: Path) -> tuple[np.ndarray, np.ndarray, str, list[str]]:
                 )
         numbers.append(number)
         rows.append(values[1:])
+        line_of.append(lineno)
     raw = np.asarray(rows, dtype=np.float64).reshape(len(rows), N_PERSONS, N_JOINTS, 3)
-    pos = to_metres(raw).astype(np.float32)
+    with np.errstate(over="ignore", invalid="ignore"):
+        pos = to_metres(raw).astype(np.float32)
+    _check_range(path, pos, raw, line_of)
     return np.asarray(numbers, np.int32), pos, hashlib.sha256(data).hexdigest(), repairs
 
 
@@ -231,11 +263,42 @@ def read_group(set_dir: str | Path, dataset: str = "sbu") -> list[Capture]:
 
 
 def list_groups(root: str | Path) -> list[str]:
-    """Set folders (``sAAsBB``) of a release folder, sorted."""
+    """Set folders (``sAAsBB``) of a release folder, sorted.
+
+    Every other entry of the folder is skipped with one warning each (see
+    :func:`skipped_entries`), so a set folder named ``S05S03`` or ``s05s02_copy`` is never
+    left out silently.
+    """
     root = Path(root)
-    if not root.is_dir():
-        raise ConfigError(f"{root}: SBU release folder does not exist")
+    check_root(root)
+    for name, why in skipped_entries(root):
+        log.warning("%s: skipped %s", root / name, why)
     return sorted(p.name for p in root.iterdir() if p.is_dir() and SET_PATTERN.match(p.name))
+
+
+def check_root(root: Path) -> None:
+    """:class:`ConfigError` unless ``root`` is an existing folder (naming what it is instead)."""
+    if root.is_dir():
+        return
+    if root.exists():
+        raise ConfigError(f"{root}: SBU release root is a file, not a folder (give the folder "
+                          "that holds the set folders sAAsBB)")
+    raise ConfigError(f"{root}: SBU release folder does not exist")
+
+
+def skipped_entries(root: str | Path) -> list[tuple[str, str]]:
+    """``(name, why)`` of each entry of a release folder that is not a set folder ``sAAsBB``
+    (hidden entries, whose names start with a dot, are ignored)."""
+    root = Path(root)
+    out = []
+    for p in sorted(root.iterdir()):
+        if p.name.startswith(".") or (p.is_dir() and SET_PATTERN.match(p.name)):
+            continue
+        if p.is_dir():
+            out.append((p.name, "(not a set folder: the name is not sAAsBB, e.g. s01s02)"))
+        else:
+            out.append((p.name, "(a file, not a set folder)"))
+    return out
 
 
 # ---------------------------------------------------------------------- the dataset kind
