@@ -1,0 +1,65 @@
+"""Every case of the reliability corpus through the real ``srbp`` command, in its own process."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.reliability.corpus import Case, all_cases
+
+CASES = all_cases()
+
+
+def _run(argv: list[str]) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "srbp.cli", *argv], capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_corpus_covers_every_bad_input_kind_of_the_readme() -> None:
+    names = {c.id for c in CASES}
+    readme_kinds = {  # README, "Bad input": each listed kind -> its case(s)
+        "wrong number of values": "sbu:extra-value", "a non-numeric value": "sbu:non-numeric",
+        "NaN or inf": "sbu:not-finite-nan", "an empty file": "sbu:empty-file",
+        "a truncated last line": "sbu:truncated-last-line",
+        "a frame number that repeats": "sbu:frame-repeats-with-other-values",
+        "or goes back": "sbu:frame-goes-back",
+        "a sequence folder without skeleton_pos.txt": "sbu:sequence-folder-without-file",
+        "an unknown class folder": "sbu:unknown-class-folder",
+        "an unreadable": "sbu:unreadable-file", "or binary file": "sbu:binary-file",
+        "overflow": "sbu:overflow-1e39", "frame number beyond int32": "sbu:frame-beyond-int32",
+        "BOM": "sbu:utf8-bom", "digit separators": "sbu:digit-separator",
+        "a root that is a file": "sbu-root:root-is-a-file",
+        "gap (repaired)": "sbu:frame-gap", "duplicate line (repaired)": "sbu:exact-duplicate-line",
+        "duplicate YAML key": "topology-yaml:duplicate-key",
+    }
+    assert set(readme_kinds.values()) <= names, set(readme_kinds.values()) - names
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_case(case: Case, tmp_path: Path) -> None:
+    root = case.format.build(tmp_path)
+    where = case.damage(root)
+    out_dir = tmp_path / "out"
+    out = out_dir / case.format.output
+    res = _run(case.format.command(root, out))
+    if case.repaired:
+        assert res.returncode == 0, res.stderr[-2000:]
+        assert out.is_file()
+        assert re.search(rf"{re.escape(str(where.path))}: repaired: .*{case.expect}", res.stderr)
+        return
+    assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
+    assert "Traceback" not in res.stderr
+    errors = [ln for ln in res.stderr.splitlines() if ": error: " in ln]
+    assert len(errors) == 1 and res.stderr.rstrip("\n").endswith(errors[0]), res.stderr[-2000:]
+    line = errors[0]
+    assert len(line) <= 300, line[:400]
+    place = re.escape(str(where.path)) + (f":{where.line}(:[0-9]+)?" if where.line else "")
+    m = re.match(rf"srbp \S+: error: {place}: ", line)  # (a YAML error adds the column)
+    assert m, line
+    assert re.search(case.expect, line[m.end():]), line
+    assert not out.exists()
+    assert not out_dir.exists() or not any(out_dir.iterdir())  # no temporary left over
