@@ -193,3 +193,39 @@ def test_unreadable_file(mini_release: Path) -> None:
 def test_binary_file(mini_release: Path) -> None:
     (mini_release / SEQ).write_bytes(b"\x00\xff\xfe garbage")
     _expect(mini_release, "not a text file")
+
+
+def test_other_entries_of_the_release_are_skipped_with_one_line_each(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    import json
+    import subprocess
+    import sys
+
+    from tests.reliability.cases_sbu import build
+
+    root = build(tmp_path)
+    (root / "S05S03" / "01").mkdir(parents=True)
+    (root / "s05s02_copy").mkdir()
+    (root / "notes.txt").write_text("x")
+    (root / ".hidden").mkdir()
+    with caplog.at_level(logging.WARNING):
+        assert sbu.list_groups(root) == ["s01s02"]
+    skipped = [r.getMessage() for r in caplog.records if "skipped" in r.getMessage()]
+    assert len(skipped) == 3
+    assert skipped[0].startswith(f"{root / 'S05S03'}: skipped (not a set folder")
+    assert skipped[1].startswith(f"{root / 'notes.txt'}: skipped (a file")
+    assert skipped[2].startswith(f"{root / 's05s02_copy'}: skipped (not a set folder")
+    # ... and in the log of `srbp index` (the index job of the workflow)
+    spec = json.dumps({"root": str(root)})
+    frames = tmp_path / "frames" / "s01s02.parquet"
+
+    def srbp(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "srbp.cli", *args], capture_output=True,
+                              text=True, check=True)
+
+    srbp("ingest", "--dataset", "sbu", "--spec", spec, "--group", "s01s02", "--out", str(frames))
+    res = srbp("index", "--dataset", "sbu", "--spec", spec, "--frames", str(frames), "--out",
+               str(tmp_path / "index.parquet"))
+    lines = [ln for ln in res.stderr.splitlines() if ": skipped (" in ln]
+    assert len(lines) == 3 and all("WARNING" in ln for ln in lines)
