@@ -11,6 +11,7 @@ import pyarrow as pa
 from srbp.datasets.registry import DatasetSpec
 from srbp.frames import write_frames
 from srbp.io.parquet import read_metadata, with_metadata, write_atomic
+from srbp.io.paths import recorded
 from srbp.topology import load as load_topology
 
 log = logging.getLogger(__name__)
@@ -28,7 +29,7 @@ INDEX_COLUMNS: dict[str, str] = {
     "n_repairs": "number of repairs made while reading (frame-number gaps, duplicate lines)",
     "source": "source file (or generator)",
     "checksum": "SHA-256 of the source file (synthetic: of the generated positions)",
-    "frames_file": "frames Parquet file holding the sequence",
+    "frames_file": "frames Parquet file holding the sequence (relative to the results folder)",
 }
 
 
@@ -71,7 +72,9 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     """
     rows: dict[str, list] = {k: [] for k in INDEX_COLUMNS}
     dataset = None
-    for path in sorted(str(p) for p in frames_files):
+    files = sorted(str(p) for p in frames_files)
+    as_recorded = dict(zip(files, recorded(files, [out]), strict=True))  # see srbp.io.paths
+    for path in files:
         meta = read_metadata(path)
         group = meta["group"]
         dataset = meta["dataset"]
@@ -87,7 +90,7 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
             rows["n_repairs"].append(len(s["repairs"]))
             rows["source"].append(s["source"])
             rows["checksum"].append(s["checksum"])
-            rows["frames_file"].append(str(path))
+            rows["frames_file"].append(as_recorded[path])
     types = {"fold": pa.int32(), "n_frames": pa.int32(), "n_persons": pa.int32(),
              "n_repairs": pa.int32()}
     table = pa.table({k: pa.array(v, type=types.get(k, pa.string())) for k, v in rows.items()})

@@ -145,6 +145,7 @@ def compute_fold_matrices(
     from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
     from srbp.dtw.transforms import apply_transforms, check_transforms
     from srbp.io.atomic import write_text_atomic
+    from srbp.io.paths import recorded_one
 
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
@@ -168,7 +169,7 @@ def compute_fold_matrices(
         "block_columns": [int(s[0].shape[1]) if s else 0 for s in per_block],
         "transforms": list(transforms),
         "rule": WEIGHT_RULE,
-        "index": str(index_path),
+        "index": recorded_one(index_path, [out_dir / "_weights.json"]),
         "window": window,
         **({"people": people_key} if people_key else {}),
         "sequences": len(ids),
@@ -196,6 +197,7 @@ def compute_fold_matrices(
             previous=prev,
             progress=progress,
             perms=perms,
+            excluded=excluded,
         )
         log.info(
             "fold %d: weights %s, %d training sequences, %.1f s",
@@ -213,9 +215,9 @@ def compute_fold_matrices(
             "params_digest": key.params_digest,
             "evaluations": res.evaluations,
             "pairs_reused": res.pairs_reused,
-            "seconds": round(res.seconds, 3),
         }
-    summary["seconds"] = round(time.perf_counter() - t0, 3)
+    # (no timings in _weights.json, an output: they are in the log and Snakemake's benchmark)
+    log.info("fold matrices in %.1f s", time.perf_counter() - t0)
     write_text_atomic(json.dumps(summary, indent=2) + "\n", out_dir / "_weights.json")
     return summary
 

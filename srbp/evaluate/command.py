@@ -61,6 +61,7 @@ from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
 from srbp.evaluate.retrieval import DEFAULT_KS, RetrievalResult, evaluate_retrieval
 from srbp.io.atomic import write_json_atomic as write_json
 from srbp.io.parquet import with_metadata, write_atomic
+from srbp.io.paths import recorded, recorded_one
 
 log = logging.getLogger(__name__)
 
@@ -114,6 +115,30 @@ def matrices_people(paths: Sequence[str | Path]) -> str:
         raise ConfigError("the matrices of one evaluation mix people protocols: "
                           + ", ".join(f"{p} ({k})" for p, k in found.items()))
     return kinds.pop() if kinds else "ordered"
+
+
+def excluded_sequences(matrices: Sequence[str | Path]) -> dict[str, str]:
+    """Sequences the matrices left out (id -> reason, from their manifests; the reasons of
+    several matrices joined with ``"; "``)."""
+    from srbp.dtw.store import read_excluded
+
+    out: dict[str, list[str]] = {}
+    for m in matrices:
+        for sid, why in read_excluded(m).items():
+            reasons = out.setdefault(str(sid), [])
+            if why not in reasons:
+                reasons.append(why)
+    return {sid: "; ".join(reasons) for sid, reasons in sorted(out.items())}
+
+
+def drop_excluded(index: pd.DataFrame, excluded: Mapping[str, str], name: str) -> pd.DataFrame:
+    """``index`` without the sequences of ``excluded`` (each one logged with its reason)."""
+    if not excluded:
+        return index
+    drop = index["sequence_id"].astype(str).isin(set(excluded))
+    for sid in sorted(index.loc[drop, "sequence_id"].astype(str)):
+        log.warning("%s: sequence %s left out of the evaluation: %s", name, sid, excluded[sid])
+    return index.loc[~drop].reset_index(drop=True)
 
 
 def predictions_table(problem: Problem, representation: str, results: Sequence[CVResult]
@@ -269,8 +294,8 @@ def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
         },
         "classifiers": {r.classifier: classifier_metrics(r) for r in results},
         "retrieval": retrieval.as_dict(),
-        "seconds": round(time.perf_counter() - t0, 3),
     }
+    log.info("%s: evaluated in %.2f s", representation, time.perf_counter() - t0)
     return results, metrics
 
 
@@ -486,12 +511,18 @@ def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_selec
     """Evaluate one target with the shared options of ``args``; write its two files.
 
     ``read``: ``path -> (ids, D)`` (:func:`read_matrix`, or a reader that keeps what it read).
+    Sequences of the index that a matrix left out (recorded in its manifest with the reason,
+    e.g. no valid frame) are left out of the evaluation and named in the metrics
+    (``excluded_sequences``); any other sequence a matrix lacks is an error.
     """
+    index_ids = [str(s) for s in index["sequence_id"]]
     mats = [read(p) for p in t.matrix]
     fold_problems = None
     matrices = [str(p) for p in t.matrix]
+    fold_dirs = fold_matrix_dirs(t.fold_matrices, index) if t.fold_matrices else {}
+    excluded = excluded_sequences([*t.matrix, *fold_dirs.values()])
+    index = drop_excluded(index, excluded, t.name)
     if t.fold_matrices:
-        fold_dirs = fold_matrix_dirs(t.fold_matrices, index)
         fold_problems = {f: make_problem(index, [read(d), *mats])
                          for f, d in fold_dirs.items()}
         problem = fold_problems[min(fold_problems)]
@@ -501,13 +532,23 @@ def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_selec
     results, metrics = evaluate(problem, t.name, args.classifiers, C=args.C,
                                 C_grid=args.C_grid, C_select=C_select, ks=args.ks,
                                 fold_problems=fold_problems, sigma_grid=args.sigma_grid)
-    metrics["index"] = str(args.index)
-    metrics["matrices"] = matrices
+    outs = [t.out_metrics, t.out_predictions]
+    metrics["excluded_sequences"] = {sid: excluded[sid] for sid in sorted(excluded)
+                                     if sid in set(index_ids)}
+    metrics["paths"] = "relative to the results folder (the folder holding the index, the "
+    metrics["paths"] += "matrices and this file)"
+    metrics["index"] = recorded_one(args.index, outs)
+    metrics["matrices"] = recorded(matrices, outs)
     if t.fold_matrices:
-        metrics["fold_matrices"] = str(t.fold_matrices)
+        metrics["fold_matrices"] = recorded_one(t.fold_matrices, outs)
         wfile = Path(t.fold_matrices) / "_weights.json"
         if wfile.exists():
-            metrics["fold_weights"] = json.loads(wfile.read_text())
+            weights = json.loads(wfile.read_text())
+            for key in ("seconds", "index"):  # (timings and paths of another file's run)
+                weights.pop(key, None)
+            for fold in weights.get("folds", {}).values():
+                fold.pop("seconds", None)
+            metrics["fold_weights"] = weights
     people = matrices_people([*t.matrix, *fold_dirs.values()] if t.fold_matrices else t.matrix)
     if people != "ordered":  # absent = people in file order, as in earlier versions
         metrics["people"] = people

@@ -42,7 +42,9 @@ def run(args: argparse.Namespace) -> int:
         m["_path"] = str(path)
         metrics.append(m)
     result = select(metrics, args.classifiers, args.name)
-    result["metrics_files"] = [str(p) for p in args.metrics]
+    from srbp.io.paths import recorded
+
+    result["metrics_files"] = recorded(args.metrics, [args.out])  # relative: srbp.io.paths
     write_json_atomic(result, args.out)
     block = result["classifiers"][SELECTED]
     for fold, choice in block["choice_per_fold"].items():

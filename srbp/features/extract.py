@@ -34,6 +34,7 @@ import numpy as np
 from srbp.errors import SrbpError
 from srbp.features.featuresets import FeatureSpec, as_spec, compute, params_digest
 from srbp.features.relations import check_people
+from srbp.io.paths import recorded_one
 from srbp.parallel import LOCAL_SCHEDULERS, local_get
 from srbp.topology import Topology
 
@@ -314,7 +315,7 @@ def _write_group(
         "n_frames": n_frames,
         "n_nan_frames": n_nan,
         "nan_frames": nan_frames,
-        "frames_file": str(frames_path),
+        "frames_file": recorded_one(frames_path, [out_path]),  # relative: see srbp.io.paths
     }
     docs = {
         "sequence_id": "unique sequence id '<dataset>/<group>/<class>/<seq>'",

@@ -31,6 +31,7 @@ import pyarrow.parquet as pq
 from srbp.errors import ConfigError
 from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import with_metadata, write_atomic
+from srbp.io.paths import recorded, recorded_one
 from srbp.report import figures, similarity, tables
 
 log = logging.getLogger(__name__)
@@ -173,7 +174,7 @@ def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Ma
             D = similarity.euclidean_distances(np.vstack(X))
         rows.append(_figure3_one(name, "pose", ids, D, _labels_of(index, ids), out,
                                  {"pose_choice": pose_choice, "n_features": len(cols),
-                                  "source": str(path)}))
+                                  "source": recorded_one(path, [out / "x"])}))
     known = set(index["sequence_id"].astype(str))
     for name, path in matrices.items():
         ids, D = read_matrix(path)
@@ -182,7 +183,7 @@ def write_figure3(index: pd.DataFrame, features: Mapping[str, str], matrices: Ma
         D = D[np.ix_(keep, keep)]
         rows.append(_figure3_one(name, "sequence", ids, D, _labels_of(index, ids), out,
                                  {"pose_choice": None, "n_features": None,
-                                  "source": str(path)}))
+                                  "source": recorded_one(path, [out / "x"])}))
     df = pd.DataFrame(rows)
     if not df.empty:
         df["n_features"] = df["n_features"].astype("Int64")
@@ -319,8 +320,9 @@ def run(args: argparse.Namespace) -> int:
                                      out / "table1.md"))
 
     if pred is not None:
+        sources = recorded(args.predictions, [out / "predictions.parquet"])
         table = with_metadata(pa.Table.from_pandas(pred, preserve_index=False),
-                              {"kind": "predictions", "sources": list(args.predictions)})
+                              {"kind": "predictions", "sources": sources})
         written.append(write_atomic(table, out / "predictions.parquet"))
         reps = None if args.confusion_all else [r for r in row_map
                                                  if r in set(pred["representation"])] or None

@@ -387,6 +387,7 @@ def summary_markdown(
           ", ".join(Path(p).name for p in m.get("matrices", []))] for m in metrics])
     no_fold = sorted({s for m in metrics for s in m.get("sequences_without_fold", [])})
     lines += ["", f"Sequences without a fold (never tested or trained on): {len(no_fold)}."]
+    lines += excluded_markdown(metrics)
     if metrics:
         lines += ["", "## Protocol parameters", "",
                   "Shared by every run (per-run values are in the table above):", ""]
@@ -429,6 +430,23 @@ def summary_markdown(
                  "has no SBU dataset, so they are left out.")
     lines += ["", "## Notes", "", notes.strip() if notes else "_(to be written by the lead)_", ""]
     return "\n".join(lines)
+
+
+def excluded_markdown(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Summary lines naming the sequences that evaluations left out (their matrices lacked
+    them, e.g. no valid frame), why, and which evaluations."""
+    left_out: dict[tuple[str, str], tuple[str, list[str]]] = {}
+    for m in metrics:
+        for sid, why in (m.get("excluded_sequences") or {}).items():
+            entry = left_out.setdefault((str(m.get("dataset")), sid), (why, []))
+            entry[1].append(str(m["representation"]))
+    lines = ["", f"Sequences left out of evaluations (the DTW stage excluded them): "
+                 f"{len(left_out)}."]
+    if left_out:
+        rows = [[d, sid, why, ", ".join(sorted(evals))]
+                for (d, sid), (why, evals) in sorted(left_out.items())]
+        lines += ["", *_md_table(["dataset", "sequence", "why", "left out of"], rows)]
+    return lines
 
 
 def _c_text(params: Mapping[str, Any]) -> str:

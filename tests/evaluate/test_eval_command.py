@@ -16,6 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from srbp.errors import ConfigError
 from srbp.evaluate import command
 from srbp.io.parquet import read_metadata
 
@@ -297,3 +298,42 @@ def test_many_excludes_the_single_evaluation_options(files):
     with pytest.raises(ConfigError, match="x: give --matrix and/or --fold-matrices"):
         _run(["evaluate", "--index", str(tmp / "index.parquet"), "--name", "x",
               "--out-predictions", "p", "--out-metrics", "m"])
+
+
+def test_sequences_a_matrix_excluded_are_left_out_and_recorded(tmp_path, make_clustered):
+    """A matrix whose manifest records excluded sequences (no valid frame): the evaluation
+    runs on the others and names them; a sequence missing without a recorded reason is
+    still an error."""
+    from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
+
+    index, D = make_clustered(n_groups=10, spread=1.5, seed=0)
+    pq.write_table(pa.Table.from_pandas(index, preserve_index=False), tmp_path / "index.parquet")
+    ids = list(index["sequence_id"])
+    gone = {ids[4]: "jd: no valid frame (all 20 frames have NaN features)"}
+    keep = [i for i, s in enumerate(ids) if s not in gone]
+    seqs = [np.full((3, 1), float(k)) for k in keep]  # any sequences: distances replaced below
+    out = tmp_path / "m"
+    compute_matrix_dataset([ids[i] for i in keep], seqs, out, MatrixKey("jd", "d"),
+                           progress=False, excluded=gone)
+    for f in out.glob("*.parquet"):  # the clustered distances, same rows
+        t = pq.read_table(f).to_pandas()
+        pos = {s: i for i, s in enumerate(ids)}
+        t["distance"] = [D[pos[q], pos[r]] for q, r in zip(t.query_id, t.reference_id,
+                                                            strict=True)]
+        pq.write_table(pa.Table.from_pandas(t, preserve_index=False), f)
+    met = tmp_path / "out" / "metrics.json"
+    args = ["evaluate", "--index", str(tmp_path / "index.parquet"), "--matrix", str(out),
+            "--name", "jd", "--classifiers", "nn1", "--out-predictions",
+            str(tmp_path / "out" / "p.parquet"), "--out-metrics", str(met)]
+    assert _run(args) == 0
+    metrics = json.loads(met.read_text())
+    assert metrics["excluded_sequences"] == gone
+    assert metrics["n_sequences"] == len(ids) - 1
+    assert metrics["index"] == "index.parquet" and metrics["matrices"] == ["m"]
+    assert "seconds" not in metrics
+    # a sequence missing without a reason in the manifest is an error, as before
+    man = json.loads((out / "_manifest.json").read_text())
+    man["excluded"] = {}
+    (out / "_manifest.json").write_text(json.dumps(man))
+    with pytest.raises(ConfigError, match="distance matrix lacks 1 sequences"):
+        _run(args)
