@@ -210,7 +210,7 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
         == 0
     )
     metrics = json.loads(met.read_text())
-    assert metrics["fold_matrices"] == str(out)
+    assert metrics["fold_matrices"] == "m"  # relative to the results folder (tmp_path)
     assert metrics["fold_weights"]["folds"]["1"]["weights"] == first["folds"]["1"]["weights"]
     assert set(pq.read_table(pred).column("fold").to_pylist()) == {1, 2, 3, 4, 5}
 
