@@ -46,12 +46,15 @@ def test_degenerate_sequences_are_left_out_named_and_the_report_written(
         shutil.copytree(sbu_root / s, root / s)
     _degenerate(root / "s01s02/01/001/skeleton_pos.txt", slice(0, 30))
     _degenerate(root / "s02s03/04/001/skeleton_pos.txt", slice(15, 30))
+    (root / "S05S03").mkdir()  # not a set folder name: skipped, with a line on Snakemake's log
     workflow.configure(
         datasets={"sbu": {"root": str(root)}, "synthetic": {"enabled": False}},
         sweeps={"step": [0.09], "C": [1.0], "window": []},
     )
     res = workflow.run("--keep-going", check=False)
     assert res.returncode == 0, res.stderr[-6000:]
+    run_log = "".join(p.read_text() for p in workflow.path(".snakemake/log").glob("*.log"))
+    assert f"{root / 'S05S03'}: skipped (not a set folder" in run_log
     ev = workflow.path("results/eval/sbu")
     jd = json.loads((ev / "jd" / "metrics.json").read_text())
     assert jd["excluded_sequences"] == {}  # JD of coincident joints is finite (zeros)
