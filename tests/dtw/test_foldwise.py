@@ -230,7 +230,7 @@ def test_evaluate_fold_matrices_joined_with_a_shared_matrix(tmp_path: Path) -> N
     assert cli.main(argv) == 0
     metrics = json.loads(met.read_text())
     assert metrics["parameters"]["n_matrices"] == 2
-    assert metrics["matrices"] == [str(out / "fold{f}"), str(out / "fold1")]
+    assert metrics["matrices"] == ["m/fold{f}", "m/fold1"]  # relative to tmp_path
     # a fold directory missing: a one-line error, exit status 2
     import shutil
 
