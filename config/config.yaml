@@ -25,17 +25,31 @@ datasets:
     n_sets: 10
     sequences_per_class: 1
     noise_m: 0.015
+    # who acts is drawn at random for every sequence (person A or B; its generator has no
+    # fixed roles), as in SBU: the person order says nothing, people are unordered
+    people: unordered
+    # the one-minute demonstration runs the study with people in file order only; add
+    # unordered to run it under both protocols (about 25 s more)
+    protocols: [ordered]
 
   # The SBU Kinect Interaction dataset (clean release, Set 1 of the paper's Table 1).
   # Download it yourself (see README) and name the release folder, the one holding s01s02/ ...
   # It is used when this folder exists.
   sbu:
     root: null
+    # the person order of a file does not say who acts (the actor is A in about half of the
+    # sequences of every class): unordered = compare under every permutation of the people,
+    # keep the smaller DTW distance; ordered = roles fixed (e.g. robot and human)
+    people: unordered
+    # the study under both protocols: people in file order (the paper's) and unordered
+    protocols: [ordered, unordered]
 
   # The noisy SBU release (Set 2), same layout; used when the folder exists.
   sbu_noisy:
     kind: sbu
     root: null
+    people: unordered
+    protocols: [ordered, unordered]
 
 # Per-frame feature sets: name -> definition (see README, "Features").
 features:
@@ -110,6 +124,15 @@ evaluation:
     jd+jd_vel: [jd, jd_vel]
   # the rows of Table 1 (and the sweeps of C and window)
   main: [jd, srbp_paper, jd+srbp_paper]
+  # The honest best figure, pre-registered (fourth session, issue 12: written into this file
+  # and committed before its first run): the nested selection (per outer fold, the candidate
+  # with the best inner-CV score on the training folds) over exactly these evaluations x
+  # classifiers, all with people unordered, is reported as the pipeline's honest accuracy,
+  # whatever it gives. Anything tried beyond it is pre-registered the same way.
+  preregistered:
+    people: unordered
+    evaluations: [jd, srbp_paper, jd+srbp_paper, jd+jd_vel]
+    classifiers: [svm_linear, svm_rbf_dtw]
 
 # Parameter sweeps; each value is its own set of jobs, so adding one runs only the new work.
 sweeps:

@@ -50,9 +50,29 @@ COMMON_SETTINGS: Mapping[str, Any] = {
         "description": "group -> fold, overriding or extending the dataset's own split",
         "additionalProperties": {"type": "integer", "minimum": 1},
     },
+    "people": {
+        "description": "ordered = roles fixed (person A of one file is person A of every "
+                       "other); unordered = roles interchangeable (compare under every "
+                       "permutation of the people, keep the smaller DTW distance); or groups "
+                       "of interchangeable person labels. Default: the kind's (unordered for "
+                       "sbu and synthetic)",
+        "oneOf": [
+            {"type": "string", "enum": ["ordered", "unordered"]},
+            {"type": "array", "minItems": 1,
+             "items": {"type": "array", "minItems": 1, "items": {"type": "string"}}},
+        ],
+    },
+    "protocols": {
+        "type": "array", "minItems": 1, "uniqueItems": True,
+        "items": {"type": "string", "enum": ["ordered", "unordered"]},
+        "description": "the people protocols the study runs on this dataset: ordered = people "
+                       "in file order (as the paper), unordered = the minimum over the "
+                       "people's permutations (needs people unordered). Default: the kind's "
+                       "(sbu both, synthetic ordered)",
+    },
 }
 #: common settings that never decide a group's content
-COMMON_LAYOUT_SETTINGS = ("enabled", "folds")
+COMMON_LAYOUT_SETTINGS = ("enabled", "folds", "people", "protocols")
 
 
 class DatasetKind:
@@ -65,6 +85,11 @@ class DatasetKind:
     sources: ClassVar[tuple[str, ...]]
     #: data generated inside the package (no download): a run with only such datasets says so
     embedded: ClassVar[bool] = False
+    #: the person order of the kind's data (:mod:`srbp.dtw.people`) when ``people`` is unset
+    people: ClassVar[str] = "unordered"
+    #: the people protocols the study runs when ``protocols`` is unset and people are
+    #: unordered (people ordered: ``("ordered",)``)
+    protocols: ClassVar[tuple[str, ...]] = ("ordered", "unordered")
 
     def schema(self) -> dict[str, Any]:
         """JSON schema of one ``datasets.<name>`` entry of this kind (common + own settings)."""

@@ -84,6 +84,12 @@ class DatasetSpec:
     kind: str
     options: dict[str, Any] = field(default_factory=dict)
     folds: dict[str, int] = field(default_factory=dict)
+    #: ``ordered``, ``unordered`` or groups of interchangeable person labels
+    #: (:mod:`srbp.dtw.people`); default the kind's ``people``
+    people: Any = "unordered"
+    #: the people protocols the study runs on this dataset (``ordered`` = people in file
+    #: order, ``unordered``); default the kind's ``protocols`` when people are unordered
+    protocols: tuple[str, ...] = ("ordered",)
 
     @classmethod
     def from_dict(cls, name: str, entry: dict[str, Any]) -> DatasetSpec:
@@ -97,7 +103,22 @@ class DatasetSpec:
         entry.pop("kind", None)
         folds = {str(k): int(v) for k, v in (entry.pop("folds", None) or {}).items()}
         entry.pop("enabled", None)
-        return cls(name=name, kind=kind_name, options=entry, folds=folds)
+        kind = kind_of(kind_name)
+        people = entry.pop("people", kind.people)
+        default = kind.protocols if people != "ordered" else ("ordered",)
+        protocols = tuple(entry.pop("protocols", None) or default)
+        if "unordered" in protocols and people == "ordered":
+            raise ConfigError(f"datasets.{name}.protocols: unordered needs people unordered "
+                              "(or groups of interchangeable people)")
+        return cls(name=name, kind=kind_name, options=entry, folds=folds, people=people,
+                   protocols=protocols)
+
+    def people_option(self) -> str:
+        """``srbp dtw --people`` value of the unordered protocol: ``unordered`` or groups
+        ``A,B/C,D``."""
+        if isinstance(self.people, str):
+            return self.people
+        return "/".join(",".join(g) for g in self.people)
 
     @property
     def kind_impl(self) -> DatasetKind:

@@ -313,6 +313,11 @@ class SBUKind(DatasetKind):
                                 "exists)"},
     }
     sources = ("datasets/sbu.py",)
+    #: the file's person order does not say who acts (the actor is A in about half of the
+    #: sequences of every class and set): people unordered; the study runs both protocols,
+    #: people in file order (the paper's) and unordered
+    people = "unordered"
+    protocols = ("ordered", "unordered")
 
     def unavailable(self, spec: DatasetSpec) -> str | None:
         root = spec.options.get("root")

@@ -440,6 +440,11 @@ class SyntheticKind(DatasetKind):
     layout_settings = ("n_sets", "n_participants")
     sources = ("datasets/synthetic*.py", "datasets/sbu.py")
     embedded = True
+    #: the generator draws the actor (person A or B) at random for every sequence: no fixed
+    #: roles, so people are unordered; the one-minute demonstration runs the file-order
+    #: protocol only (``protocols: [ordered, unordered]`` runs both)
+    people = "unordered"
+    protocols = ("ordered",)
 
     def groups(self, spec: DatasetSpec) -> list[str]:
         return groups(SyntheticConfig.from_dict(spec.options))

@@ -149,6 +149,29 @@ properties:
         minItems: 1
         items:
           type: string
+      preregistered:
+        type: object
+        description: >-
+          the honest best figure: nested selection over exactly these evaluations x
+          classifiers under one people protocol (fixed before its first run)
+        properties:
+          people:
+            type: string
+            enum: [ordered, unordered]
+            default: unordered
+          evaluations:
+            type: array
+            minItems: 1
+            items:
+              type: string
+          classifiers:
+            type: array
+            minItems: 1
+            items:
+              type: string
+              enum: [svm_linear, nn1, svm_rbf_dtw]
+        required: [evaluations, classifiers]
+        additionalProperties: false
     required: [classifiers, C_grid, main]
     additionalProperties: false
   sweeps:
