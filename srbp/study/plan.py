@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import shlex
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -48,6 +48,12 @@ def _thawed(value: Any) -> Any:
     return value
 
 
+#: suffix of the matrices and evaluations of the people-unordered protocol: ``jd.unordered``,
+#: ``jd.unordered.w3`` (matrix), ``jd.unordered.C0.1`` (evaluation of a sweep point)
+UNORDERED = ".unordered"
+PROTOCOLS = ("ordered", "unordered")
+
+
 def step_name(step: float) -> str:
     """``0.09 -> '9cm'``, ``0.075 -> '7p5cm'``: the wildcard-safe suffix of a step-sweep point."""
     return f"{step * 100:g}cm".replace(".", "p")
@@ -81,7 +87,9 @@ class Evaluation:
     ``reps``: representations joined in distance space; ``window``: DTW window (``None`` = the
     configured default); ``C``: a fixed C (``None`` = chosen by inner CV from the grid);
     ``step``: the sampling step of a step-sweep point; ``sweep``/``point``: the C or window
-    sweep (``"C"``/``"window"``) and its point (``"C0.1"``, ``"w3"``).
+    sweep (``"C"``/``"window"``) and its point (``"C0.1"``, ``"w3"``); ``people``: the people
+    protocol, ``ordered`` (people in file order) or ``unordered`` (every evaluation has an
+    unordered twin named with :data:`UNORDERED` after its base, ``jd.unordered.C0.1``).
     """
 
     name: str
@@ -91,14 +99,23 @@ class Evaluation:
     step: float | None = None
     sweep: str | None = None
     point: str | None = None
+    people: str = "ordered"
 
 
 @dataclass(frozen=True)
 class Figure3:
-    """Figure 3's dataset and the representations whose similarity matrices it draws."""
+    """Figure 3's dataset and the representations whose similarity matrices it draws
+    (``unordered``: also under the people-unordered protocol, named ``<rep>.unordered``)."""
 
     dataset: str
     representations: tuple[str, ...]
+    unordered: bool = False
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The drawn names: the representations, then their ``.unordered`` twins."""
+        twins = tuple(r + UNORDERED for r in self.representations) if self.unordered else ()
+        return (*self.representations, *twins)
 
 
 @dataclass(frozen=True)
@@ -145,6 +162,7 @@ class Plan:
     #: batch name (``representations``, ``combinations``) -> its evaluations (one job each)
     batches: Mapping[str, tuple[str, ...]]
     #: candidates of the nested selection: every evaluation whose C is chosen by inner CV
+    #: (people in file order; a dataset without that protocol uses their unordered twins)
     selection_candidates: tuple[str, ...]
     figure3: Figure3
     dtw_window: int | None
@@ -153,6 +171,45 @@ class Plan:
     dask_scheduler: str | None
     evaluation: Mapping[str, Any] = field(repr=False)
     code: CodeDigests = field(repr=False)
+    #: C / window sweep point -> its people-unordered evaluations (``jd.unordered.C0.1``)
+    sweep_points_unordered: Mapping[str, tuple[str, ...]] = field(
+        default_factory=lambda: MappingProxyType({}))
+    #: the pre-registered candidate set of the honest best figure (``evaluation.preregistered``):
+    #: its evaluations (protocol applied) and classifiers; ``None`` when not configured
+    preregistered: Mapping[str, Any] | None = None
+
+    # ------------------------------------------------------------------ people protocols
+    def protocols(self, dataset: str) -> tuple[str, ...]:
+        """The people protocols the study runs on ``dataset`` (``datasets.<name>.protocols``)."""
+        return tuple(self.datasets[dataset].spec.protocols)
+
+    def evaluations_of(self, dataset: str) -> list[str]:
+        """The evaluations run on ``dataset``: those of its protocols."""
+        prot = self.protocols(dataset)
+        return [e for e, v in self.evaluations.items() if v.people in prot]
+
+    def selection_candidates_of(self, dataset: str) -> list[str]:
+        """Candidates of ``selected.json``: the file-order ones, or (a dataset without that
+        protocol) their unordered twins."""
+        if "ordered" in self.protocols(dataset):
+            return list(self.selection_candidates)
+        return [unordered_twin(self.evaluations[e]) for e in self.selection_candidates]
+
+    def preregistered_datasets(self) -> list[str]:
+        """Datasets that run the protocol of the pre-registered candidate set."""
+        if self.preregistered is None:
+            return []
+        return [d for d in self.datasets if self.preregistered["people"] in self.protocols(d)]
+
+    def preregistered_file(self, dataset: str) -> str:
+        return f"{self.results}/eval/{dataset}/selected_preregistered.json"
+
+    def confusion_names(self, dataset: str) -> list[str]:
+        """Evaluations with a confusion-matrix PNG: the main rows, under each protocol."""
+        names = list(self.main) if "ordered" in self.protocols(dataset) else []
+        if "unordered" in self.protocols(dataset):
+            names += [e + UNORDERED for e in self.main]
+        return names
 
     # ------------------------------------------------------------------ datasets
     def ingest_code(self, dataset: str) -> str:
@@ -191,19 +248,28 @@ class Plan:
         """A representation whose block weights are fitted per fold (one matrix per fold)."""
         return self.representations[rep].get("weights", "fixed") == "train"
 
-    def matrix_name(self, rep: str, window: int | None = None) -> str:
-        """Folder name of a matrix: the representation, plus ``.w<window>`` off the default."""
-        return rep if window in (None, self.dtw_window) else f"{rep}.w{window}"
+    def matrix_name(self, rep: str, window: int | None = None, people: str = "ordered") -> str:
+        """Folder name of a matrix: the representation, plus ``.unordered`` for the
+        people-unordered protocol and ``.w<window>`` off the default window."""
+        name = rep + (UNORDERED if people == "unordered" else "")
+        return name if window in (None, self.dtw_window) else f"{name}.w{window}"
 
     def split_matrix(self, name: str) -> tuple[str, int | None]:
-        """``'jd.w6' -> ('jd', 6)``; ``'jd' -> ('jd', the configured default window)``."""
+        """``'jd.w6' -> ('jd', 6)``; ``'jd' -> ('jd', the configured default window)``;
+        ``'jd.unordered.w6' -> ('jd', 6)`` (the protocol: :meth:`matrix_people`)."""
         rep, _, window = name.partition(".w")
-        return rep, int(window) if window else self.dtw_window
+        return rep.removesuffix(UNORDERED), int(window) if window else self.dtw_window
 
-    def matrix_dir(self, dataset: str, rep: str, window: int | None = None) -> str:
+    @staticmethod
+    def matrix_people(name: str) -> str:
+        """The people protocol of a matrix folder name (``jd.unordered.w3`` -> unordered)."""
+        return "unordered" if UNORDERED in name else "ordered"
+
+    def matrix_dir(self, dataset: str, rep: str, window: int | None = None,
+                   people: str = "ordered") -> str:
         """Output folder of a matrix (per-fold matrices live under ``dtw_folds/``)."""
         stage = "dtw_folds" if self.is_foldwise(rep) else "dtw"
-        return f"{self.results}/{stage}/{dataset}/{self.matrix_name(rep, window)}"
+        return f"{self.results}/{stage}/{dataset}/{self.matrix_name(rep, window, people)}"
 
     def eval_file(self, dataset: str, evaluation: str, kind: str) -> str:
         """``kind`` = ``metrics`` (JSON) or ``predictions`` (Parquet) of one evaluation."""
@@ -239,11 +305,16 @@ class Plan:
         return " ".join(f"--features {shlex.quote(folder)}/*.parquet"
                         for folder in self.dtw_inputs(dataset, matrix).values())
 
-    def dtw_options(self, matrix: str) -> str:
-        """``srbp dtw`` options of a matrix: name, scales, transforms, window."""
+    def dtw_options(self, matrix: str, dataset: str | None = None) -> str:
+        """``srbp dtw`` options of a matrix: name, scales, transforms, window, and for the
+        people-unordered protocol ``--people`` (the dataset's ``people``)."""
         rep, window = self.split_matrix(matrix)
         r = self.representations[rep]
         opts = f"--name {rep}"
+        if self.matrix_people(matrix) == "unordered":
+            people = (self.datasets[dataset].spec.people_option() if dataset is not None
+                      else "unordered")
+            opts += f" --people {shlex.quote(people)}"
         if r.get("scales"):
             opts += " --scales " + " ".join(str(s) for s in r["scales"])
         transforms = r.get("transforms")
@@ -260,9 +331,10 @@ class Plan:
     def eval_matrices(self, dataset: str, evaluation: str) -> tuple[list[str], str | None]:
         """(shared matrix folders, the per-fold matrix folder or ``None``) of an evaluation."""
         ev = self.evaluations[evaluation]
-        shared = [self.matrix_dir(dataset, r, ev.window) for r in ev.reps
+        shared = [self.matrix_dir(dataset, r, ev.window, ev.people) for r in ev.reps
                   if not self.is_foldwise(r)]
-        folds = [self.matrix_dir(dataset, r, ev.window) for r in ev.reps if self.is_foldwise(r)]
+        folds = [self.matrix_dir(dataset, r, ev.window, ev.people) for r in ev.reps
+                 if self.is_foldwise(r)]
         return shared, (folds[0] if folds else None)
 
     def eval_matrix_args(self, dataset: str, evaluation: str) -> str:
@@ -314,50 +386,70 @@ class Plan:
         return opts
 
     # ------------------------------------------------------------------ report
-    def table_evaluations(self) -> list[str]:
-        """Evaluations of Table 1 (all but the C and window sweep points)."""
-        return [e for e, v in self.evaluations.items() if v.sweep is None]
+    def table_evaluations(self, dataset: str | None = None) -> list[str]:
+        """Evaluations of Table 1 (all but the C and window sweep points), of ``dataset``'s
+        protocols when given."""
+        names = self.evaluations_of(dataset) if dataset is not None else list(self.evaluations)
+        return [e for e in names if self.evaluations[e].sweep is None]
 
     def report_inputs(self) -> dict[str, list[str]]:
-        table = self.table_evaluations()
         ds = list(self.datasets)
+        ev = {d: self.evaluations_of(d) for d in ds}
+        table = {d: self.table_evaluations(d) for d in ds}
         return {
-            "metrics": [self.eval_file(d, e, "metrics") for d in ds for e in table]
-            + [self.selected_file(d) for d in ds],
-            "predictions": [self.eval_file(d, e, "predictions") for d in ds for e in table],
-            "param_sweep": [self.eval_file(d, e, "metrics") for d in ds
-                            for e, v in self.evaluations.items() if v.sweep is not None],
-            "sweep": [self.eval_file(d, r, "metrics") for d in ds
-                      for r in self.step_sweep.values()],
+            "metrics": [self.eval_file(d, e, "metrics") for d in ds for e in table[d]]
+            + [self.selected_file(d) for d in ds]
+            + [self.preregistered_file(d) for d in self.preregistered_datasets()],
+            "predictions": [self.eval_file(d, e, "predictions") for d in ds for e in table[d]],
+            "param_sweep": [self.eval_file(d, e, "metrics") for d in ds for e in ev[d]
+                            if self.evaluations[e].sweep is not None],
+            "sweep": [self.eval_file(d, e, "metrics") for d in ds for e in ev[d]
+                      if self.evaluations[e].step is not None],
             "figure3": [self.figure3_ratios] if self.figure3.representations else [],
         }
 
+    def _figure3_entries(self) -> list[tuple[str, str, str]]:
+        """(drawn name, representation, protocol) of every Figure 3 entry."""
+        out = [(r, r, "ordered") for r in self.figure3.representations]
+        if self.figure3.unordered:
+            out += [(r + UNORDERED, r, "unordered") for r in self.figure3.representations]
+        return out
+
     def figure3_inputs(self) -> dict[str, list[str] | str]:
-        d, reps = self.figure3.dataset, self.figure3.representations
+        d = self.figure3.dataset
+        entries = self._figure3_entries()
         return {
             "index": self.index_file(d),
-            "matrices": [self.matrix_dir(d, r) for r in reps],
-            "features": [self.feature_dir(d, fs) for r in reps
-                         for fs in self.representations[r]["features"]],
+            "matrices": [self.matrix_dir(d, r, people=p) for _, r, p in entries],
+            "features": list(dict.fromkeys(self.feature_dir(d, fs) for _, r, _ in entries
+                                           for fs in self.representations[r]["features"])),
         }
 
     def figure3_args(self) -> str:
-        """``srbp figure3`` arguments: index, per representation its features and matrix."""
-        d, reps = self.figure3.dataset, self.figure3.representations
+        """``srbp figure3`` arguments: index, per drawn name its features and matrix (the
+        pose distances of the ``.unordered`` names minimised over the people's orders)."""
+        d = self.figure3.dataset
+        entries = self._figure3_entries()
         feats = " ".join(
-            shlex.quote(f"{r}=" + ",".join(f"{self.feature_dir(d, fs)}/*.parquet"
+            shlex.quote(f"{n}=" + ",".join(f"{self.feature_dir(d, fs)}/*.parquet"
                                            for fs in self.representations[r]["features"]))
-            for r in reps)
-        mats = " ".join(shlex.quote(f"{r}={self.matrix_dir(d, r)}") for r in reps)
-        return (f"--index {shlex.quote(self.index_file(d))} --fig3-features {feats} "
+            for n, r, _ in entries)
+        mats = " ".join(shlex.quote(f"{n}={self.matrix_dir(d, r, people=p)}")
+                        for n, r, p in entries)
+        args = (f"--index {shlex.quote(self.index_file(d))} --fig3-features {feats} "
                 f"--fig3-matrices {mats}")
+        unordered = [n for n, _, p in entries if p == "unordered"]
+        if unordered:
+            args += " --fig3-unordered " + " ".join(shlex.quote(n) for n in unordered)
+        return args
 
     def all_outputs(self) -> list[str]:
         """Targets of the default rule: the summary, every index and every evaluation."""
         out = [f"{self.results}/report/summary.md"]
         for name in self.datasets:
             out.append(self.index_file(name))
-            out += [self.eval_file(name, e, "metrics") for e in self.evaluations]
+            out += [self.eval_file(name, e, "metrics") for e in self.evaluations_of(name)]
+        out += [self.preregistered_file(d) for d in self.preregistered_datasets()]
         return out
 
 
@@ -467,7 +559,8 @@ def _check_representations(features, reps) -> None:
                               "`weights: train` (the weights fitted per fold replace the scales)")
 
 
-def _evaluations(config, reps, step_sweep, dtw_window) -> dict[str, Evaluation]:
+def _evaluations(config, reps, step_sweep, dtw_window, unordered=False
+                 ) -> dict[str, Evaluation]:
     cfg = config["evaluation"]
     sweeps = config.get("sweeps") or {}
     ev: dict[str, dict[str, Any]] = {rep: {"reps": (rep,)} for rep in reps}
@@ -496,7 +589,47 @@ def _evaluations(config, reps, step_sweep, dtw_window) -> dict[str, Evaluation]:
         if sum(reps[r].get("weights", "fixed") == "train" for r in e.reps) > 1:
             raise ConfigError(f"evaluation {e.name!r}: at most one per-fold representation "
                               "(weights: train) can be joined")
+    if unordered:
+        for e in list(out.values()):
+            twin = unordered_twin(e)
+            if twin in out:
+                raise ConfigError(f"evaluation {twin!r} is the name of the people-unordered "
+                                  f"twin of {e.name!r}; rename it")
+            out[twin] = replace(e, name=twin, people="unordered")
     return out
+
+
+def unordered_twin(e: Evaluation) -> str:
+    """The name of ``e``'s people-unordered twin: :data:`UNORDERED` after the base name
+    (``jd`` -> ``jd.unordered``, ``jd.C0.1`` -> ``jd.unordered.C0.1``)."""
+    if e.point is not None:
+        return f"{e.name.removesuffix('.' + e.point)}{UNORDERED}.{e.point}"
+    return e.name + UNORDERED
+
+
+def _preregistered(config, evaluations, datasets) -> Mapping[str, Any] | None:
+    """``evaluation.preregistered`` checked: its candidates exist and were run (with C by
+    inner CV) under its protocol, its classifiers are configured."""
+    pre = (config["evaluation"] or {}).get("preregistered")
+    if not pre:
+        return None
+    people = pre.get("people", "unordered")
+    names = []
+    for e in pre["evaluations"]:
+        if e not in evaluations or evaluations[e].people != "ordered":
+            raise ConfigError(f"evaluation.preregistered.evaluations: unknown evaluation {e!r}")
+        if evaluations[e].C is not None:
+            raise ConfigError(f"evaluation.preregistered.evaluations: {e!r} has a fixed C (no "
+                              "inner-CV score to select on)")
+        names.append(unordered_twin(evaluations[e]) if people == "unordered" else e)
+    for c in pre["classifiers"]:
+        if c not in config["evaluation"]["classifiers"]:
+            raise ConfigError(f"evaluation.preregistered.classifiers: {c!r} is not among "
+                              "evaluation.classifiers")
+    if not any(people in d.spec.protocols for d in datasets.values()):
+        return None  # no dataset in use runs its protocol
+    return _frozen({"people": people, "evaluations": names,
+                    "classifiers": list(pre["classifiers"])})
 
 
 def _figure3(config, datasets, reps) -> Figure3:
@@ -517,7 +650,8 @@ def _figure3(config, datasets, reps) -> Figure3:
         if reps[r].get("weights", "fixed") == "train":
             raise ConfigError(f"report.figure3_representations: {r!r} has per-fold matrices "
                               "(weights: train); Figure 3 needs one matrix")
-    return Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)))
+    return Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)),
+                   unordered="unordered" in datasets[dataset].spec.protocols)
 
 
 def _code(kinds) -> CodeDigests:
@@ -546,18 +680,27 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
     _check_representations(features, reps)
     dtw = config.get("dtw") or {}
     dtw_window = dtw.get("window")
-    evaluations = _evaluations(config, reps, step_sweep, dtw_window)
+    unordered = any("unordered" in d.spec.protocols for d in datasets.values())
+    evaluations = _evaluations(config, reps, step_sweep, dtw_window, unordered)
     main = tuple(dict.fromkeys(config["evaluation"]["main"]))
     points: dict[str, list[str]] = {}
+    points_u: dict[str, list[str]] = {}
     for e, v in evaluations.items():
         if v.point is not None:
-            points.setdefault(v.point, []).append(e)
+            (points_u if v.people == "unordered" else points).setdefault(v.point, []).append(e)
     step_only = tuple(r for r in step_sweep.values() if r not in config["representations"])
+    ordered = {e: v for e, v in evaluations.items() if v.people == "ordered"}
     batches = {
-        "representations": [e for e, v in evaluations.items()
+        "representations": [e for e, v in ordered.items()
                             if v.sweep is None and e in reps and e not in step_only],
-        "combinations": [e for e, v in evaluations.items() if v.sweep is None and e not in reps],
+        "combinations": [e for e, v in ordered.items() if v.sweep is None and e not in reps],
     }
+    if unordered:
+        step_only += tuple(r + UNORDERED for r in step_only)
+        batches["representations_unordered"] = [unordered_twin(evaluations[e])
+                                                for e in batches["representations"]]
+        batches["combinations_unordered"] = [unordered_twin(evaluations[e])
+                                             for e in batches["combinations"]]
     return Plan(
         results=str(config.get("results", "results")),
         datasets=MappingProxyType(datasets),
@@ -572,7 +715,7 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
         sweep_points=MappingProxyType({p: tuple(es) for p, es in points.items()}),
         step_only=step_only,
         batches=MappingProxyType({b: tuple(es) for b, es in batches.items() if es}),
-        selection_candidates=tuple(e for e, v in evaluations.items() if v.C is None),
+        selection_candidates=tuple(e for e, v in ordered.items() if v.C is None),
         figure3=_figure3(config, datasets, reps),
         dtw_window=dtw_window,
         dtw_tile_size=(lambda t: t if t == "auto" else int(t))(dtw.get("tile_size", "auto")),
@@ -580,5 +723,7 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
         dask_scheduler=config.get("dask_scheduler"),
         evaluation=_frozen(dict(config["evaluation"])),
         code=_code({d.kind for d in datasets.values()}),
+        sweep_points_unordered=MappingProxyType({p: tuple(es) for p, es in points_u.items()}),
+        preregistered=_preregistered(config, evaluations, datasets),
     )
 

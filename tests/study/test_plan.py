@@ -257,3 +257,66 @@ def test_the_plan_is_immutable() -> None:
         plan.representations["jd"]["features"] += ("rp",)  # type: ignore[index]
     with pytest.raises(AttributeError):
         plan.results = "elsewhere"  # type: ignore[misc]
+
+
+# ---------------------------------------------------------------------------- people protocols
+def _both(protocols=("ordered", "unordered"), **synthetic) -> dict:
+    return config(datasets={"synthetic": {**BASE["datasets"]["synthetic"],
+                                          "protocols": list(protocols), **synthetic}})
+
+
+def test_people_protocols_default_and_twins() -> None:
+    plan = build_plan(BASE)
+    assert plan.protocols("synthetic") == ("ordered",)
+    assert plan.datasets["synthetic"].spec.people == "unordered"
+    assert not any(v.people == "unordered" for v in plan.evaluations.values())
+    assert plan.preregistered is None  # no dataset runs its protocol
+    plan = build_plan(_both())
+    ev = plan.evaluations
+    assert ev["jd.unordered"].people == "unordered" and ev["jd.unordered"].reps == ("jd",)
+    assert ev["jd.unordered.C1"].C == 1.0 and ev["jd.unordered.w3"].window == 3
+    assert plan.sweep_points_unordered["C1"] == (
+        "jd.unordered.C1", "srbp_paper.unordered.C1", "jd+srbp_paper.unordered.C1")
+    assert "srbp_paper_3cm.unordered" in plan.step_only
+    assert plan.batches["combinations_unordered"][0] == "jd+srbp_paper.unordered"
+    # the matrices: named apart, `--people` passed, the shared folder of both protocols absent
+    assert plan.eval_matrices("synthetic", "jd+srbp_paper.unordered.w3")[0] == [
+        "results/dtw/synthetic/jd.unordered.w3", "results/dtw/synthetic/srbp_paper.unordered.w3"]
+    assert plan.split_matrix("jd.unordered.w3") == ("jd", 3)
+    assert plan.matrix_people("jd.unordered") == "unordered"
+    assert "--people unordered" in plan.dtw_options("jd.unordered", "synthetic")
+    assert "--people" not in plan.dtw_options("jd", "synthetic")
+    assert plan.eval_matrices("synthetic", "srbp_paper_trainweighted.unordered")[1] == (
+        "results/dtw_folds/synthetic/srbp_paper_trainweighted.unordered")
+    # the ordered study is today's: same evaluations, same selection candidates
+    ordered = build_plan(BASE)
+    assert [e for e, v in ev.items() if v.people == "ordered"] == list(ordered.evaluations)
+    assert plan.selection_candidates == ordered.selection_candidates
+    # the pre-registered candidate set, under its protocol
+    assert plan.preregistered["evaluations"] == (
+        "jd.unordered", "srbp_paper.unordered", "jd+srbp_paper.unordered", "jd+jd_vel.unordered")
+    assert plan.preregistered_datasets() == ["synthetic"]
+    # Figure 3 and the confusion matrices under both protocols
+    assert plan.figure3.names[-1] == "srbp_limb.unordered"
+    assert "--fig3-unordered jd.unordered srbp_body.unordered srbp_limb.unordered" in (
+        plan.figure3_args())
+    assert plan.confusion_names("synthetic")[-1] == "jd+srbp_paper.unordered"
+    assert plan.preregistered_file("synthetic") in plan.all_outputs()
+
+
+def test_unordered_only_and_people_groups() -> None:
+    plan = build_plan(_both(["unordered"], people=[["A", "B"]]))
+    assert plan.evaluations_of("synthetic")[0] == "jd.unordered"
+    assert all(e.endswith(".unordered") or ".unordered." in e
+               for e in plan.selection_candidates_of("synthetic"))
+    assert "--people A,B" in plan.dtw_options("jd.unordered", "synthetic")
+    assert plan.confusion_names("synthetic") == [e + ".unordered" for e in plan.main]
+
+
+def test_people_errors() -> None:
+    fails(_both(people="ordered"), "protocols: unordered needs people unordered")
+    fails(_both(people="sideways"), "datasets.synthetic.people")
+    pre = {**BASE["evaluation"]["preregistered"], "evaluations": ["jd", "nothing"]}
+    fails(config(datasets=_both()["datasets"],
+                 evaluation={**BASE["evaluation"], "preregistered": pre}),
+          "unknown evaluation 'nothing'")

@@ -30,7 +30,7 @@ wildcard_constraints:
     dataset="[A-Za-z0-9_]+",
     group="[A-Za-z0-9_.-]+",
     fset="[A-Za-z0-9_]+",
-    matrix=r"[A-Za-z0-9_]+(\.w[0-9]+)?",
+    matrix=r"[A-Za-z0-9_]+(\.unordered)?(\.w[0-9]+)?",
     evaluation=r"[A-Za-z0-9_+]+(\.[A-Za-z0-9.]+)?",
     point=r"C[0-9.e+-]+|w[0-9]+",
 
@@ -61,13 +61,20 @@ def eval_inputs(wc):
     return PLAN.many_inputs(wc.dataset, [wc.evaluation])
 
 
-def sweep_inputs(wc):
-    return PLAN.many_inputs(wc.dataset, PLAN.sweep_points[wc.point])
+def sweep_points(people):
+    """C / window sweep point -> its evaluations, of one people protocol."""
+    return PLAN.sweep_points_unordered if people == "unordered" else PLAN.sweep_points
 
 
-def sweep_outputs(kind):
-    """Output pattern of a sweep-point job: `kind` of every main representation at {point}."""
-    return [eval_file("{dataset}", f"{name}.{{point}}", kind) for name in PLAN.main]
+def sweep_inputs(wc, people="ordered"):
+    return PLAN.many_inputs(wc.dataset, sweep_points(people)[wc.point])
+
+
+def sweep_outputs(kind, people="ordered"):
+    """Output pattern of a sweep-point job: `kind` of every main representation at {point}
+    (people unordered: `<name>.unordered.{point}`)."""
+    suffix = ".unordered" if people == "unordered" else ""
+    return [eval_file("{dataset}", f"{name}{suffix}.{{point}}", kind) for name in PLAN.main]
 
 
 def batch_outputs(batch, kind):

@@ -16,7 +16,7 @@ rule dtw:
     threads: PLAN.threads
     params:
         features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
-        options=lambda wc: PLAN.dtw_options(wc.matrix),
+        options=lambda wc: PLAN.dtw_options(wc.matrix, wc.dataset),
         tile=PLAN.dtw_tile_size,
         cache=lambda wc: f"{RESULTS}/cache/dtw/{wc.dataset}/{wc.matrix}",
         scheduler=PLAN.scheduler_arg(),
@@ -44,7 +44,7 @@ rule dtw_folds:
     threads: PLAN.threads
     params:
         features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
-        options=lambda wc: PLAN.dtw_options(wc.matrix),
+        options=lambda wc: PLAN.dtw_options(wc.matrix, wc.dataset),
         tile=PLAN.dtw_tile_size,
         scheduler=PLAN.scheduler_arg(),
         code=PLAN.code.dtw,

@@ -59,36 +59,45 @@ for _batch in PLAN.batches:
             "> {log:q} 2>&1"
 
 
-rule evaluate_sweep:
-    # One sweep point (a fixed C, or a DTW window) for every representation of evaluation.main,
-    # in one process: the point's evaluations share its options, and one interpreter and
-    # scikit-learn start-up serves them all. Adding a value to a sweep adds one job; adding a
-    # representation to evaluation.main reruns every point (each job covers all of main).
-    input:
-        unpack(sweep_inputs),
-    output:
-        metrics=sweep_outputs("metrics"),
-        predictions=sweep_outputs("predictions"),
-    log:
-        f"{RESULTS}/logs/evaluate_sweep/{{dataset}}/{{point}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/evaluate_sweep/{{dataset}}/{{point}}.tsv"
-    conda:
-        "../envs/srbp.yaml"
-    params:
-        many=lambda wc: PLAN.many_json(wc.dataset, PLAN.sweep_points[wc.point]),
-        options=lambda wc: PLAN.evaluate_options(PLAN.sweep_points[wc.point][0]),
-        code=PLAN.code.evaluate,
-    shell:
-        "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
-        "> {log:q} 2>&1"
+# One rule per people protocol (evaluate_sweep: people in file order, jd.C0.1; and
+# evaluate_sweep_unordered: jd.unordered.C0.1, on datasets that run that protocol).
+for _people, _suffix in (("ordered", ""), ("unordered", "_unordered")):
+    if not sweep_points(_people):
+        continue
+
+    rule:
+        # One sweep point (a fixed C, or a DTW window) for every representation of
+        # evaluation.main, in one process: the point's evaluations share its options, and one
+        # interpreter and scikit-learn start-up serves them all. Adding a value to a sweep adds
+        # one job; adding a representation to evaluation.main reruns every point.
+        name:
+            f"evaluate_sweep{_suffix}"
+        input:
+            unpack(lambda wc, p=_people: sweep_inputs(wc, p)),
+        output:
+            metrics=sweep_outputs("metrics", _people),
+            predictions=sweep_outputs("predictions", _people),
+        log:
+            f"{RESULTS}/logs/evaluate_sweep{_suffix}/{{dataset}}/{{point}}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/evaluate_sweep{_suffix}/{{dataset}}/{{point}}.tsv"
+        conda:
+            "../envs/srbp.yaml"
+        params:
+            many=lambda wc, p=_people: PLAN.many_json(wc.dataset, sweep_points(p)[wc.point]),
+            options=lambda wc, p=_people: PLAN.evaluate_options(sweep_points(p)[wc.point][0]),
+            code=PLAN.code.evaluate,
+        shell:
+            "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
+            "> {log:q} 2>&1"
 
 
 rule select:
     # Nested model selection: per outer fold, the evaluation and classifier with the best
     # inner-CV score on the training folds; its accuracy on that fold is the selection's.
     input:
-        lambda wc: [eval_file(wc.dataset, e, "metrics") for e in PLAN.selection_candidates],
+        lambda wc: [eval_file(wc.dataset, e, "metrics")
+                    for e in PLAN.selection_candidates_of(wc.dataset)],
     output:
         f"{RESULTS}/eval/{{dataset}}/selected.json",
     log:
@@ -101,7 +110,28 @@ rule select:
         "srbp select --metrics {input:q} --out {output:q} > {log:q} 2>&1"
 
 
+if PLAN.preregistered is not None:
+
+    rule select_preregistered:
+        # The honest best figure: nested selection over exactly the pre-registered candidate
+        # set (evaluation.preregistered, fixed before its first run), whatever it gives.
+        input:
+            [eval_file("{dataset}", e, "metrics") for e in PLAN.preregistered["evaluations"]],
+        output:
+            f"{RESULTS}/eval/{{dataset}}/selected_preregistered.json",
+        log:
+            f"{RESULTS}/logs/select_preregistered/{{dataset}}.log",
+        conda:
+            "../envs/srbp.yaml"
+        params:
+            classifiers=" ".join(PLAN.preregistered["classifiers"]),
+            code=PLAN.code.evaluate,
+        shell:
+            "srbp select --name selected_preregistered --classifiers {params.classifiers} "
+            "--metrics {input:q} --out {output:q} > {log:q} 2>&1"
+
+
 rule eval_all:
     # Target: every evaluation of every dataset (without the report).
     input:
-        [eval_file(d, e, "metrics") for d in PLAN.datasets for e in PLAN.evaluations],
+        [eval_file(d, e, "metrics") for d in PLAN.datasets for e in PLAN.evaluations_of(d)],

@@ -14,7 +14,7 @@ rule figure3:
                 subcategory=kind,
             )
             for kind in ("pose", "sequence")
-            for rep in PLAN.figure3.representations
+            for rep in PLAN.figure3.names
         },
         ratios=PLAN.figure3_ratios,
         table=f"{RESULTS}/report/figure3_ratios.csv",
@@ -66,7 +66,7 @@ rule report:
                 subcategory=d,
             )
             for d in PLAN.datasets
-            for e in PLAN.evaluation["main"]
+            for e in PLAN.confusion_names(d)
         },
         summary=report_figure(f"{RESULTS}/report/summary.md", "summary", "Summary"),
         table=report_figure(f"{RESULTS}/report/table1.csv", "table1", "Table 1"),
