@@ -324,8 +324,10 @@ def run(args: argparse.Namespace) -> int:
         table = with_metadata(pa.Table.from_pandas(pred, preserve_index=False),
                               {"kind": "predictions", "sources": sources})
         written.append(write_atomic(table, out / "predictions.parquet"))
-        reps = None if args.confusion_all else [r for r in row_map
-                                                 if r in set(pred["representation"])] or None
+        present = set(pred["representation"])
+        # the paper rows, and their people-unordered twins (`jd.unordered`) when run
+        rows = [*row_map, *(r + tables.UNORDERED_SUFFIX for r in row_map)]
+        reps = None if args.confusion_all else [r for r in rows if r in present] or None
         pngs, conf = write_confusions(pred, args.classifier, reps, out)
         written += pngs
         written.append(write_csv(conf, out / "confusion.csv"))
