@@ -88,8 +88,8 @@ class DatasetKind:
     #: the person order of the kind's data (:mod:`srbp.dtw.people`) when ``people`` is unset
     people: ClassVar[str] = "unordered"
     #: the people protocols the study runs when ``protocols`` is unset and people are
-    #: unordered (people ordered: ``("ordered",)``)
-    protocols: ClassVar[tuple[str, ...]] = ("ordered", "unordered")
+    #: unordered (people ordered: ``("ordered",)``); a kind opts into both (SBU does)
+    protocols: ClassVar[tuple[str, ...]] = ("ordered",)
 
     def schema(self) -> dict[str, Any]:
         """JSON schema of one ``datasets.<name>`` entry of this kind (common + own settings)."""
