@@ -96,8 +96,9 @@ rule select:
     # Nested model selection: per outer fold, the evaluation and classifier with the best
     # inner-CV score on the training folds; its accuracy on that fold is the selection's.
     input:
-        lambda wc: [eval_file(wc.dataset, e, "metrics")
-                    for e in PLAN.selection_candidates_of(wc.dataset)],
+        lambda wc: [
+            eval_file(wc.dataset, e, "metrics") for e in PLAN.selection_candidates_of(wc.dataset)
+        ],
     output:
         f"{RESULTS}/eval/{{dataset}}/selected.json",
     log:
