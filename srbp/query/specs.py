@@ -5,7 +5,10 @@ combination of them (``evaluation.combinations.<name>``); each representation na
 feature sets (``features.<name>``), optional ``scales`` and ``transforms``; the DTW window is
 ``dtw.window``. The spec lists, per representation, the feature specs, transforms, scales,
 window and the matrix folder ``<results>/dtw/<dataset>/<representation>``. The person-order
-protocol comes from the dataset's ``people`` entry (default ``ordered``).
+protocol of a spec is that of the matrices it names: these are the file-order matrices, so it is
+``ordered`` whatever the dataset's ``people`` entry (a model trained on file-order distances must
+answer with file-order DTW; specs of the ``<representation>.unordered`` matrices are still to
+come).
 """
 
 from __future__ import annotations
@@ -14,6 +17,9 @@ from collections.abc import Mapping
 from typing import Any
 
 from srbp.errors import ConfigError
+
+#: person-order protocol of the matrices a spec names (``<results>/dtw/<dataset>/<rep>``)
+MATRIX_PEOPLE = "ordered"
 
 
 def split_window(evaluation: str) -> tuple[str, int | None]:
@@ -68,8 +74,7 @@ def model_spec(config: Mapping[str, Any], results: str, dataset: str, evaluation
             "scales": entry.get("scales"),
             "window": window,
         })
-    people = (config.get("datasets", {}).get(dataset) or {}).get("people", "ordered")
-    return {"dataset": dataset, "evaluation": evaluation, "people": people,
+    return {"dataset": dataset, "evaluation": evaluation, "people": MATRIX_PEOPLE,
             "representations": reps}
 
 
@@ -78,13 +83,12 @@ def selection_spec(config: Mapping[str, Any], results: str, dataset: str,
     """The ``srbp model --selected`` spec: every persistable candidate's spec by name."""
     specs = {e: model_spec(config, results, dataset, e) for e in candidates
              if persistable(config, e)}
-    people = (config.get("datasets", {}).get(dataset) or {}).get("people", "ordered")
-    return {"dataset": dataset, "people": people, "candidates": specs}
+    return {"dataset": dataset, "people": MATRIX_PEOPLE, "candidates": specs}
 
 
 def plan_model_spec(plan: Any, dataset: str, evaluation: str) -> dict[str, Any]:
     """:func:`model_spec` from a study plan (:class:`srbp.study.Plan`): its representations,
-    feature sets, matrix folders and the dataset's ``people`` entry."""
+    feature sets, matrix folders (file order: :data:`MATRIX_PEOPLE`)."""
     ev = plan.evaluations[evaluation]
     config = {
         "features": {k: dict(v) for k, v in plan.features.items()},
@@ -115,5 +119,4 @@ def plan_selection_spec(plan: Any, dataset: str) -> dict[str, Any]:
     """:func:`selection_spec` from a study plan: every persistable selection candidate."""
     cands = {e: plan_model_spec(plan, dataset, e) for e in plan.selection_candidates
              if plan_persistable(plan, e)}
-    people = plan.datasets[dataset].entry.get("people", "ordered")
-    return {"dataset": dataset, "people": people, "candidates": cands}
+    return {"dataset": dataset, "people": MATRIX_PEOPLE, "candidates": cands}
