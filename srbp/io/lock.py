@@ -11,7 +11,9 @@ Two kinds of writers share a folder and must not interleave:
   since Snakemake deletes a job's outputs before it runs and so would delete what the first run
   is reading.
 
-A lock is a hidden file beside what it guards (``.<name>.lock``) holding the holder's pid,
+A lock is a hidden file beside what it guards (``.<name>.lock``; a results folder's run lock is
+inside the folder, ``<results>/.srbp-run.lock``, so that a run writes nothing outside its
+results folder) holding the holder's pid,
 host, working directory and start time (for the messages). The kernel releases a lock when
 its process ends, however it ends (a SIGKILL too), so a stale file never blocks anyone; lock
 files are never deleted (deleting one while another process waits on it would let a third
@@ -102,6 +104,12 @@ def exclusive(target: str | Path, wait: bool = True, what: str = "output") -> It
         fh.close()
 
 
+def results_lock_target(results: str | Path) -> Path:
+    """What a run's lock of ``results`` guards: ``<results>/srbp-run`` (lock file
+    ``<results>/.srbp-run.lock``, inside the results folder)."""
+    return Path(results) / "srbp-run"
+
+
 #: lock files this process holds until it exits (see :func:`hold_results_lock`)
 _HELD: dict[str, IO[str]] = {}
 
@@ -115,8 +123,9 @@ def hold_results_lock(results: str | Path) -> Path:
     key = str(Path(results).absolute())
     if key not in _HELD:
         try:
-            _HELD[key] = _acquire(results, wait=False, what="results folder")
+            _HELD[key] = _acquire(results_lock_target(results), wait=False,
+                                  what="results folder")
         except LockHeldError as exc:
             raise LockHeldError(f"{exc}; another workflow is writing this results folder: wait for "
                            "it to finish, or give this run its own `results:` folder") from None
-    return lock_path(results)
+    return lock_path(results_lock_target(results))

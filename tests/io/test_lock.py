@@ -9,7 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from srbp.io.lock import LockHeldError, exclusive, hold_results_lock, lock_path
+from srbp.io.lock import (
+    LockHeldError,
+    exclusive,
+    hold_results_lock,
+    lock_path,
+    results_lock_target,
+)
 
 HOLD = """
 import sys, time
@@ -32,16 +38,17 @@ def test_results_lock_refuses_a_second_process_and_dies_with_its_holder(tmp_path
     proc = _holder(results)
     try:
         with (pytest.raises(LockHeldError) as info,
-              exclusive(results, wait=False, what="results folder")):
+              exclusive(results_lock_target(results), wait=False, what="results folder")):
             pass
         msg = str(info.value)
         assert f"pid {proc.pid}" in msg and str(results) in msg and "\n" not in msg
     finally:
         proc.kill()  # SIGKILL: the kernel releases the lock, the stale file blocks no one
         proc.wait()
-    assert lock_path(results).exists()
-    assert hold_results_lock(results) == lock_path(results)
-    assert hold_results_lock(results) == lock_path(results)  # again: a no-op
+    run_lock = lock_path(results_lock_target(results))
+    assert run_lock.exists() and run_lock.parent == results  # inside the results folder
+    assert hold_results_lock(results) == run_lock
+    assert hold_results_lock(results) == run_lock  # again: a no-op
 
 
 def test_exclusive_waits_for_the_holder(tmp_path: Path) -> None:

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from srbp.dtw.store import verify_matrix
-from srbp.io.lock import LockHeldError, exclusive
+from srbp.io.lock import LockHeldError, exclusive, results_lock_target
 from tests.workflow.conftest import REPO, Workflow
 
 pytestmark = pytest.mark.slow
@@ -31,7 +31,7 @@ SMALL = {
 
 def _held(results: Path) -> bool:
     try:
-        with exclusive(results, wait=False):
+        with exclusive(results_lock_target(results), wait=False):
             return False
     except LockHeldError:
         return True
