@@ -37,7 +37,10 @@ from numba import njit
 #: value.  Bump it whenever the results of the kernel may change.
 #: 2: every tile of a matrix centres its Gram product on the matrix's frame mean (was the
 #: tile's), so that distances do not depend on the tile layout (rounding-level change).
-DTW_CODE_VERSION = "srbp-dtw-2"
+#: 3: people unordered: the grid-group blocks and whole-matrix centre of file order (was
+#: blocks of up to 4,096 frames, computed whole across the diagonal, and the tile's mean);
+#: a few ulps.
+DTW_CODE_VERSION = "srbp-dtw-3"
 
 #: Target bound on the relative error of one accepted BLAS-derived local cost.
 CELL_RTOL = 1e-10
@@ -100,6 +103,64 @@ def dtw_direct(a: np.ndarray, b: np.ndarray, window: int) -> float:
     return np.sqrt(prev[tb])
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _dp_row(
+    gram: np.ndarray,
+    gi: int,
+    rs_block: int,
+    ni: float,
+    r_norm: np.ndarray,
+    rs: int,
+    q_frames: np.ndarray,
+    r_frames: np.ndarray,
+    fi: int,
+    cols: np.ndarray,
+    lo: int,
+    hi: int,
+    kappa: float,
+    prev: np.ndarray,
+    cur: np.ndarray,
+) -> tuple[float, int]:
+    """One row of the dynamic programme: cells ``lo .. hi`` of row ``i`` into ``cur``.
+
+    ``gram[gi, rs_block + j]`` is ``<a'_i, b'_j>`` (``rs_block``: the reference sequence's
+    first frame in block columns), ``ni + r_norm[rs + j]`` the cell's squared-norm sum; a cell
+    at risk of cancellation (see the module docstring) is recomputed exactly from the original
+    frames as ``sum_k (q_frames[fi, k] - r_frames[rs + j, cols[k]])^2`` (``cols``: the
+    reference's column permutation, the identity in file order). ``prev[j]`` / ``cur[j]`` hold
+    column ``j - 1`` of the previous / this row (index 0: the virtual column). Returns the
+    row's minimum cumulative cost and the number of cells recomputed exactly.
+    """
+    d = q_frames.shape[1]
+    n_exact = 0
+    row_min = np.inf
+    # the next row reads this one at columns lo .. hi + 2 only (the band moves by at most
+    # one column per row): only the two cells bordering the band need resetting
+    cur[lo] = np.inf
+    if hi + 2 < cur.shape[0]:
+        cur[hi + 2] = np.inf
+    for j in range(lo, hi + 1):
+        fj = rs + j
+        s_norm = ni + r_norm[fj]
+        c = s_norm - 2.0 * gram[gi, rs_block + j]
+        if c <= kappa * s_norm:
+            c = 0.0
+            for k in range(d):
+                diff = q_frames[fi, k] - r_frames[fj, cols[k]]
+                c += diff * diff
+            n_exact += 1
+        best = prev[j]  # diagonal (i-1, j-1), shifted by one column
+        if prev[j + 1] < best:
+            best = prev[j + 1]
+        if cur[j] < best:
+            best = cur[j]
+        v = c + best
+        cur[j + 1] = v
+        if v < row_min:
+            row_min = v
+    return row_min, n_exact
+
+
 @njit(cache=True, nogil=True)
 def dtw_pairs_block(
     gram: np.ndarray,
@@ -144,8 +205,7 @@ def dtw_pairs_block(
     (evaluations, cells, exact_cells) : DTW evaluations run, local costs used, and how many
     of those were recomputed exactly.
     """
-    inf = np.inf
-    d = q_frames.shape[1]
+    identity = np.arange(q_frames.shape[1])
     n_exact = 0
     n_cells = 0
     maxlen = 0
@@ -160,34 +220,13 @@ def dtw_pairs_block(
         ta = q_off[pair_q[p] + 1] - qs
         rs = r_off[pair_r[p]]
         tb = r_off[pair_r[p] + 1] - rs
-        prev[: tb + 1] = inf
+        prev[: tb + 1] = np.inf
         prev[0] = 0.0
         for i in range(ta):
-            fi = qs + i
-            gi = fi - qf0
-            ni = q_norm[fi]
             lo, hi = _band(i, ta, tb, window)
-            # the next row reads this one at columns lo .. hi + 2 only (the band moves by at
-            # most one column per row): only the two cells bordering the band need resetting
-            cur[lo] = inf
-            if hi + 2 <= tb:
-                cur[hi + 2] = inf
-            for j in range(lo, hi + 1):
-                fj = rs + j
-                s_norm = ni + r_norm[fj]
-                c = s_norm - 2.0 * gram[gi, fj - rf0]
-                if c <= kappa * s_norm:
-                    c = 0.0
-                    for k in range(d):
-                        diff = q_frames[fi, k] - r_frames[fj, k]
-                        c += diff * diff
-                    n_exact += 1
-                best = prev[j]
-                if prev[j + 1] < best:
-                    best = prev[j + 1]
-                if cur[j] < best:
-                    best = cur[j]
-                cur[j + 1] = c + best
+            _, e = _dp_row(gram, qs + i - qf0, rs - rf0, q_norm[qs + i], r_norm, rs, q_frames,
+                           r_frames, qs + i, identity, lo, hi, kappa, prev, cur[: tb + 1])
+            n_exact += e
             n_cells += hi - lo + 1
             prev, cur = cur, prev
         out[p] = np.sqrt(prev[tb])
@@ -220,17 +259,16 @@ def dtw_pairs_block_perm(
     indices, ``pi_p(b) = b[perms[p]]``), all frames centred on a mean that every permutation
     leaves unchanged, so that the squared norms ``r_norm`` hold for every ``p``. For each pair,
     ``out`` receives ``min_p DTW(a, pi_p(b))`` and ``out_perm`` the first ``p`` reaching it.
+    Each permutation's programme is :func:`dtw_pairs_block`'s, row for row (the same
+    :func:`_dp_row`), so one permutation gives that kernel's distances bit for bit.
 
     Exact: a permutation's dynamic programme stops as soon as the minimum of a row exceeds the
     best cumulative cost so far (every path crosses every row and costs are non-negative, so
-    that permutation cannot win); ties keep the lower ``p``. Cells at risk of cancellation are
-    recomputed from the original frames, ``sum_k (a_ik - b_j,perms[p,k])^2``.
+    that permutation cannot win); ties keep the lower ``p``.
 
     Returns ``(evaluations, cells, exact_cells)``; ``evaluations`` counts pairs (not pairs x
     permutations), ``cells`` every local cost used, abandoned programmes included.
     """
-    inf = np.inf
-    d = q_frames.shape[1]
     n_perm = perms.shape[0]
     n_exact = 0
     n_cells = 0
@@ -246,41 +284,18 @@ def dtw_pairs_block_perm(
         ta = q_off[pair_q[p] + 1] - qs
         rs = r_off[pair_r[p]]
         tb = r_off[pair_r[p] + 1] - rs
-        best = inf
+        best = np.inf
         best_k = 0
         for k in range(n_perm):
-            gram = grams[k]
-            prev[: tb + 1] = inf
+            prev[: tb + 1] = np.inf
             prev[0] = 0.0
             abandoned = False
             for i in range(ta):
-                fi = qs + i
-                gi = fi - qf0
-                ni = q_norm[fi]
                 lo, hi = _band(i, ta, tb, window)
-                cur[lo] = inf
-                if hi + 2 <= tb:
-                    cur[hi + 2] = inf
-                row_min = inf
-                for j in range(lo, hi + 1):
-                    fj = rs + j
-                    s_norm = ni + r_norm[fj]
-                    c = s_norm - 2.0 * gram[gi, fj - rf0]
-                    if c <= kappa * s_norm:
-                        c = 0.0
-                        for kk in range(d):
-                            diff = q_frames[fi, kk] - r_frames[fj, perms[k, kk]]
-                            c += diff * diff
-                        n_exact += 1
-                    bst = prev[j]
-                    if prev[j + 1] < bst:
-                        bst = prev[j + 1]
-                    if cur[j] < bst:
-                        bst = cur[j]
-                    v = c + bst
-                    cur[j + 1] = v
-                    if v < row_min:
-                        row_min = v
+                row_min, e = _dp_row(grams[k], qs + i - qf0, rs - rf0, q_norm[qs + i], r_norm,
+                                     rs, q_frames, r_frames, qs + i, perms[k], lo, hi, kappa,
+                                     prev, cur[: tb + 1])
+                n_exact += e
                 n_cells += hi - lo + 1
                 prev, cur = cur, prev
                 if row_min > best:

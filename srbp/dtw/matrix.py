@@ -150,6 +150,29 @@ def _run_blocks(tasks: list, n_jobs: int) -> None:
             f.result()
 
 
+def _block_pairs(qg: tuple[int, int], rg: tuple[int, int],
+                 symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The (query, reference) sequence pairs of the block ``qg`` x ``rg``: ``(pq, pr)`` int64,
+    row-major; ``symmetric``: only those above the diagonal (``pq < pr``)."""
+    pq, pr = np.meshgrid(np.arange(qg[0], qg[1]), np.arange(rg[0], rg[1]), indexing="ij")
+    pq, pr = pq.ravel(), pr.ravel()
+    if symmetric:
+        keep = pq < pr
+        pq, pr = pq[keep], pr[keep]
+    return pq, pr
+
+
+def _run_grid(block, q_groups: list[tuple[int, int]], r_groups: list[tuple[int, int]],
+              symmetric: bool, n_jobs: int, limit_blas: bool) -> None:
+    """Run ``block(qg, rg)`` for every block of the grid (``symmetric``: those not entirely
+    below the diagonal) on ``n_jobs`` threads, BLAS held to one thread unless ``limit_blas`` is
+    false (the caller has limited it)."""
+    tasks = [lambda qg=qg, rg=rg: block(qg, rg) for qg in q_groups for rg in r_groups
+             if not (symmetric and rg[1] <= qg[0])]
+    with threadpool_limits(limits=1, user_api="blas") if limit_blas else nullcontext():
+        _run_blocks(tasks, n_jobs)
+
+
 def compute_pairs(
     q: Packed,
     r: Packed,
@@ -195,13 +218,7 @@ def compute_pairs(
     r_groups = _grid_groups(r.lengths(), BLOCK_R_FRAMES)
 
     def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
-        qi = np.arange(qg[0], qg[1])
-        ri = np.arange(rg[0], rg[1])
-        pq, pr = np.meshgrid(qi, ri, indexing="ij")
-        pq, pr = pq.ravel(), pr.ravel()
-        if symmetric:
-            keep = pq < pr
-            pq, pr = pq[keep], pr[keep]
+        pq, pr = _block_pairs(qg, rg, symmetric)
         if len(pq) == 0:
             return
         qf0, qf1 = q.offsets[qg[0]], q.offsets[qg[1]]
@@ -217,14 +234,7 @@ def compute_pairs(
         if symmetric:
             out[pr, pq] = res
 
-    tasks = []
-    for qg in q_groups:
-        for rg in r_groups:
-            if symmetric and rg[1] <= qg[0]:
-                continue  # block entirely below the diagonal
-            tasks.append(lambda qg=qg, rg=rg: block(qg, rg))
-    with threadpool_limits(limits=1, user_api="blas") if limit_blas else nullcontext():
-        _run_blocks(tasks, n_jobs)
+    _run_grid(block, q_groups, r_groups, symmetric, n_jobs, limit_blas)
     return out
 
 
@@ -302,6 +312,7 @@ def compute_pairs_perm(
     n_jobs: int = 1,
     stats: DTWStats | None = None,
     limit_blas: bool = True,
+    center: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Like :func:`compute_pairs`, the minimum over column permutations of the reference.
 
@@ -312,12 +323,14 @@ def compute_pairs_perm(
     entry gets the inverse permutation (``D(a, pi b) = D(pi^-1 a, b)``) and the diagonal 0 with
     the identity.
 
-    The frames are centred on the mean of all frames averaged over each orbit of columns (a
-    vector that every permutation leaves unchanged, exactly), so one squared norm per frame
-    serves every permutation. Two people (one exchange): both grams of a block come from one
-    product's worth of BLAS work (:func:`involution_split`; the cancellation threshold is
-    widened for the extra rounding of the change of basis); more people: one product per
-    permutation.
+    The frames are centred on the mean of all frames (or ``center`` (d,), a tiled matrix's
+    whole-matrix mean) averaged over each orbit of columns (a vector that every permutation
+    leaves unchanged, exactly), so one squared norm per frame serves every permutation; blocks
+    follow the grid groups of :func:`compute_pairs`, so that tiles whose side is a multiple of
+    :data:`GRID_SEQUENCES` give the in-memory matrix bit for bit. Two people (one exchange):
+    both grams of a block come from one product's worth of BLAS work
+    (:func:`involution_split`; the cancellation threshold is widened for the extra rounding of
+    the change of basis); more people: one product per permutation.
     """
     from srbp.dtw.people import inverse_indices
 
@@ -335,8 +348,10 @@ def compute_pairs_perm(
     n_perm = len(perms)
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
-    all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
-    mu = orbit_mean(all_frames.mean(axis=0), perms)
+    if center is None:
+        all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
+        center = all_frames.mean(axis=0)
+    mu = orbit_mean(np.asarray(center, dtype=np.float64), perms)
     qc = q.frames - mu
     q_norm = np.einsum("ij,ij->i", qc, qc)
     if symmetric:
@@ -344,8 +359,8 @@ def compute_pairs_perm(
     else:
         rc = r.frames - mu
         r_norm = np.einsum("ij,ij->i", rc, rc)
-    q_groups = _groups(q.lengths(), BLOCK_Q_FRAMES)
-    r_groups = _groups(r.lengths(), max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2)))
+    q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
+    r_groups = _grid_groups(r.lengths(), max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2)))
     split = involution_split(perms[1]) if n_perm == 2 else None
     if split is not None:
         # two people: one GEMM's worth of products gives both grams (see involution_split)
@@ -356,13 +371,7 @@ def compute_pairs_perm(
         r_perm = [rc if k == 0 else np.ascontiguousarray(rc[:, p]) for k, p in enumerate(perms)]
 
     def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
-        qi = np.arange(qg[0], qg[1])
-        ri = np.arange(rg[0], rg[1])
-        pq, pr = np.meshgrid(qi, ri, indexing="ij")
-        pq, pr = pq.ravel(), pr.ravel()
-        if symmetric:
-            keep = pq < pr
-            pq, pr = pq[keep], pr[keep]
+        pq, pr = _block_pairs(qg, rg, symmetric)
         if len(pq) == 0:
             return
         qf0, qf1 = q.offsets[qg[0]], q.offsets[qg[1]]
@@ -391,14 +400,7 @@ def compute_pairs_perm(
             out[pr, pq] = res
             win[pr, pq] = inverse[best]
 
-    tasks = []
-    for qg in q_groups:
-        for rg in r_groups:
-            if symmetric and rg[1] <= qg[0]:
-                continue  # block entirely below the diagonal
-            tasks.append(lambda qg=qg, rg=rg: block(qg, rg))
-    with threadpool_limits(limits=1, user_api="blas") if limit_blas else nullcontext():
-        _run_blocks(tasks, n_jobs)
+    _run_grid(block, q_groups, r_groups, symmetric, n_jobs, limit_blas)
     return out, win
 
 

@@ -200,8 +200,9 @@ def compute_tile(
     ``q_data`` / ``r_data`` are ``(frames (F, d), offsets (n + 1,), ids)``; ``r_data=None``
     means a diagonal tile (all pairs within ``q_data``); ``perms`` (P, d) column permutations
     for people unordered (the table then has the column ``permutation``). ``center`` (d,): the
-    frame mean of the whole matrix, which every tile's Gram product is centred on, so that no
-    distance depends on which tile computed it (people ordered). Runs in a Dask worker.
+    frame mean of the whole matrix, which every tile's Gram product is centred on (people
+    unordered: averaged over the permutations' orbits of columns), so that no distance depends
+    on which tile computed it. Runs in a Dask worker.
     """
     t0 = time.perf_counter()
     q = pack_from(q_data)
@@ -217,7 +218,7 @@ def compute_tile(
         from srbp.dtw.people import inverse_indices
 
         D, W = compute_pairs_perm(q, r, symmetric, window, perms, n_jobs=n_jobs, stats=stats,
-                                  limit_blas=limit_blas)
+                                  limit_blas=limit_blas, center=center)
         table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric, W=W,
                            inverse=inverse_indices(perms))
     shape = {"rows": len(q_data[2]), "cols": len(r_ids), "diagonal": symmetric}

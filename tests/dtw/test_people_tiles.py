@@ -133,3 +133,25 @@ def test_cli_people_errors(tmp_path: Path, capsys) -> None:
     with pytest.raises(SystemExit):
         cli.main(["dtw", "--features", str(f), "--out", str(tmp_path / "m"),
                   "--people", "A,B/B"])
+
+
+def test_tile_layout_never_changes_an_unordered_distance(tmp_path: Path) -> None:
+    """People unordered, like file order: every tile side that is a multiple of 32 (and
+    auto) gives the in-memory matrix and its winning permutations bit for bit, on features
+    wide enough (JD-like: 2 x 210 inter- plus intra-person values) that BLAS products of other
+    shapes differ in the last bit."""
+    rng = np.random.default_rng(5)
+    cols = [f"A.j{i}~B.j{k}" for i in range(12) for k in range(12)] + [
+        f"{p}.j{i}~{p}.j{k}" for p in "AB" for i in range(12) for k in range(i + 1, 12)]
+    perms, people = people_protocol([cols], "unordered")
+    key = MatrixKey("jd_like", "p1", None, people=people)
+    seqs = walks(rng, 70, len(cols), 5, 30)
+    ids = [f"s{i:02d}" for i in range(70)]
+    ref, W = distance_matrix(seqs, perms=perms, return_permutation=True)
+    for size in (32, 64, 256, "auto"):
+        compute_matrix_dataset(ids, seqs, tmp_path / f"m{size}", key, tile_size=size,
+                               n_jobs=3 if size == "auto" else 1, perms=perms, progress=False)
+        got_ids, D = read_matrix(tmp_path / f"m{size}")
+        assert got_ids == ids
+        assert np.array_equal(D, ref), size
+        assert np.array_equal(read_permutations(tmp_path / f"m{size}")[1], W), size
