@@ -528,11 +528,7 @@ def _run_distributed(tasks: list, client: Any, on_tile: Callable[[dict], None]) 
 
 
 def _swap_into_place(staging: Path, out: Path) -> None:
-    """Move the finished staging directory to ``out`` (replacing an older one)."""
-    if out.exists():
-        old = out.with_name(f"{out.name}.old-{os.getpid()}")
-        os.replace(out, old)
-        os.replace(staging, out)
-        shutil.rmtree(old)
-    else:
-        os.replace(staging, out)
+    """Move the finished staging directory to ``out`` (replacing an older one whole)."""
+    from srbp.io.atomic import replace_dir
+
+    replace_dir(staging, out)

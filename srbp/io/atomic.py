@@ -89,25 +89,47 @@ def link_file(src: str | Path, dst: str | Path) -> Path:
     return Path(dst)
 
 
+def replace_dir(src: str | Path, dst: str | Path) -> Path:
+    """Put the finished folder ``src`` in place as ``dst``, replacing an older ``dst`` whole.
+
+    Both must be on one file system (``src`` beside ``dst``). An older ``dst`` is first moved
+    aside under a fresh hidden name, then deleted, so that readers see either the old folder
+    or the new one, never a mixture.
+    """
+    src, dst = Path(src), Path(dst)
+    old = None
+    if dst.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.old.", dir=dst.parent))
+        os.replace(dst, old)
+    os.replace(src, dst)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+    return dst
+
+
+@contextmanager
+def atomic_dir(path: str | Path) -> Iterator[Path]:
+    """Yield a new empty folder beside ``path``; on success it replaces ``path`` whole
+    (:func:`replace_dir`), else it is deleted. The folder gets the mode ``mkdir()`` gives under
+    the umask (not ``mkdtemp``'s private 0700). The parent folder is created if needed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    try:
+        os.chmod(tmp, plain_mode(directory=True))
+        yield tmp
+        replace_dir(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def link_tree(src: str | Path, dst: str | Path) -> Path:
     """Make folder ``dst`` a hard-linked (or copied) replica of folder ``src``, swapped in whole.
 
     Readers see either the old ``dst`` or the new one, never a mixture.
     """
     src, dst = Path(src), Path(dst)
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dst.name}.", dir=dst.parent))
-    try:
-        os.chmod(tmp, plain_mode(directory=True))
+    with atomic_dir(dst) as tmp:
         shutil.copytree(src, tmp, copy_function=_link_or_copy, dirs_exist_ok=True)
-        old = None
-        if dst.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.old.", dir=dst.parent))
-            os.replace(dst, old)
-        os.replace(tmp, dst)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
     return dst

@@ -48,9 +48,6 @@ import hashlib
 import io
 import json
 import math
-import os
-import shutil
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -348,10 +345,10 @@ def _npy_bytes(a: np.ndarray) -> bytes:
 
 def save(model: Model, out: str | Path) -> Path:
     """Write ``model`` to folder ``out`` (replaced as a whole: readers never see a mixture)."""
+    from srbp.io.atomic import atomic_dir
+
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with atomic_dir(out) as tmp:
         (tmp / ARRAYS).mkdir()
         listing: dict[str, Any] = {}
         meta = _json_safe(dict(model.meta))
@@ -368,16 +365,6 @@ def save(model: Model, out: str | Path) -> Path:
         meta["arrays"] = listing
         meta["model_digest"] = hashlib.sha256(_canonical(meta)).hexdigest()
         (tmp / MODEL_FILE).write_text(json.dumps(meta, indent=1) + "\n")
-        old = None
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.replace(out, old)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
     return out
 
 

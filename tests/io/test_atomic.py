@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from srbp.io.atomic import atomic_target, link_file, link_tree, write_text_atomic
+from srbp.io.atomic import atomic_dir, atomic_target, link_file, link_tree, write_text_atomic
 
 
 def test_failed_writer_leaves_nothing(tmp_path: Path) -> None:
@@ -48,17 +48,36 @@ def test_link_tree_swaps_the_whole_folder(tmp_path: Path) -> None:
     assert sorted(p.name for p in cache.parent.iterdir()) == ["m"]
 
 
+def test_atomic_dir_replaces_whole_or_not_at_all(tmp_path: Path) -> None:
+    out = tmp_path / "models" / "m"
+    with atomic_dir(out) as tmp:
+        (tmp / "model.json").write_text("1")
+        assert not out.exists()
+    assert (out / "model.json").read_text() == "1"
+    with pytest.raises(RuntimeError), atomic_dir(out) as tmp:
+        (tmp / "model.json").write_text("half")
+        raise RuntimeError("writer failed")
+    assert (out / "model.json").read_text() == "1"  # the old folder, untouched
+    with atomic_dir(out) as tmp:
+        (tmp / "other.json").write_text("2")
+    assert sorted(p.name for p in out.iterdir()) == ["other.json"]  # replaced whole
+    assert sorted(p.name for p in out.parent.iterdir()) == ["m"]  # no temporary left
+
+
 MODES = """
 import json, os, sys
 import pyarrow as pa
-from srbp.io.atomic import current_umask, link_tree, write_json_atomic, write_text_atomic
+from srbp.io.atomic import (atomic_dir, current_umask, link_tree, write_json_atomic,
+                            write_text_atomic)
 from srbp.io.parquet import write_atomic
 os.umask(int(sys.argv[2], 8))
 root = sys.argv[1]
 paths = [str(write_text_atomic("x", f"{root}/a.md")), str(write_json_atomic({}, f"{root}/b.json")),
          str(write_atomic(pa.table({"v": [1]}), f"{root}/c.parquet"))]
 link_tree(root, root + "-copy")
-paths += [root + "-copy", root + "-copy/c.parquet"]
+with atomic_dir(root + "-model-copy") as tmp:
+    pass
+paths += [root + "-copy", root + "-copy/c.parquet", root + "-model-copy"]
 with open(f"{root}/plain", "w"):
     pass
 print(json.dumps({"umask": current_umask(), "modes": {p: os.stat(p).st_mode & 0o777 for p in paths},
@@ -80,5 +99,5 @@ def test_atomic_writes_get_the_mode_of_a_plain_open(
     got = json.loads(res.stdout)
     assert got["umask"] == int(umask, 8) and got["plain"] == file_mode
     for path, mode in got["modes"].items():
-        want = dir_mode if path.endswith("-copy") else file_mode
+        want = dir_mode if path.endswith("-copy") else file_mode  # folders: -copy
         assert mode == want, (path, oct(mode))
