@@ -162,6 +162,18 @@ def _dp_row(
 
 
 @njit(cache=True, nogil=True)
+def _dp_buffers(r_off: np.ndarray, pair_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two rows of the dynamic programme, long enough for the longest reference of the pairs
+    (``(T_max + 1,)`` float64 each, uninitialised)."""
+    maxlen = 0
+    for p in range(pair_r.shape[0]):
+        t = r_off[pair_r[p] + 1] - r_off[pair_r[p]]
+        if t > maxlen:
+            maxlen = t
+    return np.empty(maxlen + 1), np.empty(maxlen + 1)
+
+
+@njit(cache=True, nogil=True)
 def dtw_pairs_block(
     gram: np.ndarray,
     qf0: int,
@@ -208,13 +220,7 @@ def dtw_pairs_block(
     identity = np.arange(q_frames.shape[1])
     n_exact = 0
     n_cells = 0
-    maxlen = 0
-    for p in range(pair_r.shape[0]):
-        t = r_off[pair_r[p] + 1] - r_off[pair_r[p]]
-        if t > maxlen:
-            maxlen = t
-    prev = np.empty(maxlen + 1)
-    cur = np.empty(maxlen + 1)
+    prev, cur = _dp_buffers(r_off, pair_r)
     for p in range(pair_q.shape[0]):
         qs = q_off[pair_q[p]]
         ta = q_off[pair_q[p] + 1] - qs
@@ -272,13 +278,7 @@ def dtw_pairs_block_perm(
     n_perm = perms.shape[0]
     n_exact = 0
     n_cells = 0
-    maxlen = 0
-    for p in range(pair_r.shape[0]):
-        t = r_off[pair_r[p] + 1] - r_off[pair_r[p]]
-        if t > maxlen:
-            maxlen = t
-    prev = np.empty(maxlen + 1)
-    cur = np.empty(maxlen + 1)
+    prev, cur = _dp_buffers(r_off, pair_r)
     for p in range(pair_q.shape[0]):
         qs = q_off[pair_q[p]]
         ta = q_off[pair_q[p] + 1] - qs

@@ -150,6 +150,26 @@ def _run_blocks(tasks: list, n_jobs: int) -> None:
             f.result()
 
 
+def _centred(q: Packed, r: Packed, symmetric: bool, center: np.ndarray | None,
+             adjust=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Frames centred for the Gram products: ``(qc, q_norm, rc, r_norm)``, the centred frames
+    (F, d) and their squared norms (F,) of ``q`` and ``r`` (the same arrays if ``symmetric``).
+    The centre is ``center`` (d,) or the mean of all frames, mapped by ``adjust`` if given
+    (people unordered: :func:`orbit_mean`)."""
+    if center is None:
+        all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
+        center = all_frames.mean(axis=0)
+    mu = np.asarray(center, dtype=np.float64)
+    if adjust is not None:
+        mu = adjust(mu)
+    qc = q.frames - mu
+    q_norm = np.einsum("ij,ij->i", qc, qc)
+    if symmetric:
+        return qc, q_norm, qc, q_norm
+    rc = r.frames - mu
+    return qc, q_norm, rc, np.einsum("ij,ij->i", rc, rc)
+
+
 def _block_pairs(qg: tuple[int, int], rg: tuple[int, int],
                  symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
     """The (query, reference) sequence pairs of the block ``qg`` x ``rg``: ``(pq, pr)`` int64,
@@ -202,18 +222,7 @@ def compute_pairs(
         raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
-    if center is None:
-        all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
-        mu = all_frames.mean(axis=0)
-    else:
-        mu = np.asarray(center, dtype=np.float64)
-    qc = q.frames - mu
-    q_norm = np.einsum("ij,ij->i", qc, qc)
-    if symmetric:
-        rc, r_norm = qc, q_norm
-    else:
-        rc = r.frames - mu
-        r_norm = np.einsum("ij,ij->i", rc, rc)
+    qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center)
     q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
     r_groups = _grid_groups(r.lengths(), BLOCK_R_FRAMES)
 
@@ -348,17 +357,8 @@ def compute_pairs_perm(
     n_perm = len(perms)
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
-    if center is None:
-        all_frames = q.frames if symmetric else np.concatenate([q.frames, r.frames])
-        center = all_frames.mean(axis=0)
-    mu = orbit_mean(np.asarray(center, dtype=np.float64), perms)
-    qc = q.frames - mu
-    q_norm = np.einsum("ij,ij->i", qc, qc)
-    if symmetric:
-        rc, r_norm = qc, q_norm
-    else:
-        rc = r.frames - mu
-        r_norm = np.einsum("ij,ij->i", rc, rc)
+    qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center,
+                                      lambda mu: orbit_mean(mu, perms))
     q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
     r_groups = _grid_groups(r.lengths(), max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2)))
     split = involution_split(perms[1]) if n_perm == 2 else None
