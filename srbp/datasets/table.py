@@ -389,7 +389,12 @@ def read_parquet(path: Path) -> RawTable:
     try:
         table = pq.read_table(path)
     except (OSError, pa.ArrowException) as exc:
-        raise CaptureError(path, f"cannot read as Parquet: {exc}") from exc
+        # pyarrow repeats the path ("Could not open Parquet input source '<path>': ..."): the
+        # message names it once, and stays one short line
+        why = re.sub(r"^Could not open Parquet input source '.*?': ", "", str(exc).strip())
+        why = why.splitlines()[0] if why else type(exc).__name__
+        why = why if len(why) <= 120 else why[:117] + "..."
+        raise CaptureError(path, f"cannot read as Parquet: {why}") from exc
     if table.num_rows == 0:
         raise CaptureError(path, "file is empty (no frames)")
     cells: list[list[Any]] = []

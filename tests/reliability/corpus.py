@@ -8,7 +8,9 @@ its own process (``test_corpus.py``). For an error case the test requires
 * on stderr, exactly one line ``srbp <command>: error: <path>[:<line>]: <what>`` naming the
   file (or folder) the case returns and, when the case gives one, the line; ``<what>`` matches
   the case's ``expect`` pattern; the line is short (at most 300 characters), no traceback;
-* nothing written: the command's output does not exist and its folder holds no temporary file.
+* nothing written: the command's output does not exist and its folder holds no temporary file;
+* the other captures kept: when the format has an ``other`` command (the ingest of another
+  capture group of the same damaged dataset), it still exits 0 and writes its output.
 
 A case marked ``repaired=True`` is a defect the reader repairs: exit status 0, the output
 written, and a ``repaired:`` line logged naming the file.
@@ -24,6 +26,7 @@ Adding cases (the capture-format issues: BVH, tabular formats, ...)
            build=build_valid,   # (scratch: Path) -> root: Path, a valid input
            command=argv,        # (root: Path, out: Path) -> ["ingest", "--dataset", ...]
            output="frames.parquet",  # the file `command` writes (name under scratch/out/)
+           other=argv_other,    # optional: (root, out) -> the command of another group
        )
 
 3. Register one function per malformed-input kind::
@@ -62,6 +65,10 @@ class Format:
     build: Callable[[Path], Path]
     command: Callable[[Path, Path], list[str]]
     output: str = "out.parquet"
+    #: optional command reading another capture group of the same input, which must still
+    #: succeed (exit 0, ``other_output`` written) after the damage
+    other: Callable[[Path, Path], list[str]] | None = None
+    other_output: str = "other.parquet"
 
 
 @dataclass(frozen=True)

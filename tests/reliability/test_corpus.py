@@ -39,6 +39,24 @@ def test_corpus_covers_every_bad_input_kind_of_the_readme() -> None:
     assert set(readme_kinds.values()) <= names, set(readme_kinds.values()) - names
 
 
+def test_capture_formats_have_their_cases() -> None:
+    """The capture-format issue's minimum: 12 BVH cases, 10 table and manifest cases."""
+    n = {f: sum(c.format.name.startswith(f) for c in CASES) for f in ("bvh", "table")}
+    assert n["bvh"] >= 12 and n["table"] >= 10, n
+
+
+FORMATS = {c.format.name: c.format for c in CASES}
+
+
+@pytest.mark.parametrize("fmt", list(FORMATS.values()), ids=list(FORMATS))
+def test_the_undamaged_input_is_read(fmt, tmp_path: Path) -> None:
+    """Each case is one defect of an input the command reads without complaint."""
+    root = fmt.build(tmp_path)
+    res = _run(fmt.command(root, tmp_path / "out" / fmt.output))
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert ": error: " not in res.stderr
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
 def test_case(case: Case, tmp_path: Path) -> None:
     root = case.format.build(tmp_path)
@@ -63,3 +81,8 @@ def test_case(case: Case, tmp_path: Path) -> None:
     assert re.search(case.expect, line[m.end():]), line
     assert not out.exists()
     assert not out_dir.exists() or not any(out_dir.iterdir())  # no temporary left over
+    if case.format.other is not None:  # one bad capture does not lose the others
+        other = out_dir / case.format.other_output
+        res = _run(case.format.other(root, other))
+        assert res.returncode == 0, res.stderr[-2000:]
+        assert other.is_file()

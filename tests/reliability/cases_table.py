@@ -1,38 +1,29 @@
-"""Bad input of ``kind: table`` datasets and their manifests: one line naming the file and the
-line (or row, or frame), exit status 2, nothing written, the other group still ingested.
+"""Corpus cases of joint tables (``kind: table``) and their manifests (``srbp ingest``).
 
-Every case is generated: a valid dataset of two groups is written, one file of group ``g1``
-is damaged, and the real ``srbp ingest`` command runs on ``g1`` (and on ``g2``, which must
-still succeed) in its own process.
+Every case is generated: a valid dataset of two groups is written in one of five layouts
+(long CSV, wide headerless text, one TSV file per person, a manifest with segments, long
+Parquet), one file of group ``g1`` (or the manifest, or the settings) is damaged, and the real
+``srbp ingest`` of ``g1`` must fail with one line naming the file and the line (text), row
+(Parquet) or frame, while ``g2`` still ingests. These were ``tests/datasets/
+test_table_errors.py``; see :mod:`tests.reliability.corpus` for the pattern.
 """
 
 from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
-import pytest
 
 from srbp.topology import load as load_topology
+from tests.reliability.corpus import Format, Where, case
 
 JOINTS = load_topology("kinect15").joints
 T = 6
-
-
-@dataclass(frozen=True)
-class Where:
-    """What the error must name: a file, and the line when it has one."""
-
-    path: Path
-    line: int | None = None
 
 
 def _pos(seed: int, persons: int = 2) -> np.ndarray:
@@ -113,22 +104,34 @@ def build_parquet(root: Path) -> dict:
             "layout": "long", "fps": 30}
 
 
-@dataclass(frozen=True)
-class Case:
-    name: str
-    build: Callable[[Path], dict]
-    damage: Callable[[Path], Where]
-    expect: str
+def _spec_path(root: Path) -> Path:
+    return root.parent / "spec.json"
 
 
-CASES: list[Case] = []
+def _format(name: str, build_spec: Callable[[Path], dict]) -> Format:
+    """A table layout as a corpus format: the data under ``<scratch>/data``, the dataset's
+    settings in ``<scratch>/spec.json``; ``srbp ingest`` of g1 (damaged) and of g2."""
+
+    def build(scratch: Path) -> Path:
+        root = scratch / "data"
+        _spec_path(root).write_text(json.dumps(build_spec(root)))
+        return root
+
+    def ingest(group: str) -> Callable[[Path, Path], list[str]]:
+        def argv(root: Path, out: Path) -> list[str]:
+            return ["ingest", "--dataset", "mine", "--spec", _spec_path(root).read_text(),
+                    "--group", group, "--out", str(out)]
+        return argv
+
+    return Format(name, build, ingest("g1"), output="g1.parquet", other=ingest("g2"),
+                  other_output="g2.parquet")
 
 
-def case(build: Callable[[Path], dict], name: str, expect: str):
-    def register(fn: Callable[[Path], Where]) -> Callable[[Path], Where]:
-        CASES.append(Case(name, build, fn, expect))
-        return fn
-    return register
+LONG = _format("table-long", build_long)
+WIDE = _format("table-wide", build_wide)
+PER_PERSON = _format("table-per-person", build_per_person)
+MANIFEST = _format("table-manifest", build_manifest)
+PARQUET = _format("table-parquet", build_parquet)
 
 
 def _edit(path: Path, fn: Callable[[list[str]], list[str]]) -> None:
@@ -139,40 +142,40 @@ S1 = Path("g1") / "wave" / "s1.csv"
 
 
 # ------------------------------------------------------------------ long layout
-@case(build_long, "missing-column", r"missing column 'joint' \(joint\); columns: frame, person")
+@case(LONG, "missing-column", r"missing column 'joint' \(joint\); columns: frame, person")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [",".join(c for k, c in enumerate(line.split(","))
                                           if k != 2) for line in ls])
     return Where(root / S1)
 
 
-@case(build_long, "unknown-person", r"unknown person 'C' \(the dataset's persons are A, B\)$")
+@case(LONG, "unknown-person", r"unknown person 'C' \(the dataset's persons are A, B\)$")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [*ls[:7], ls[7].replace(",A,", ",C,"), *ls[8:]])
     return Where(root / S1, 8)
 
 
-@case(build_long, "duplicate-frame-person-joint",
+@case(LONG, "duplicate-frame-person-joint",
       r"frame 0, person 'A', joint 'head' repeats line 2$")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [*ls, ls[1]])
     return Where(root / S1, len((root / S1).read_text().splitlines()))
 
 
-@case(build_long, "missing-joint-row", r"frame 2 has no row for joint 'neck' of person 'B'$")
+@case(LONG, "missing-joint-row", r"frame 2 has no row for joint 'neck' of person 'B'$")
 def _(root: Path) -> Where:
     row = 1 + (2 * 2 + 1) * len(JOINTS) + 1  # frame 2, person B, joint 1 (neck)
     _edit(root / S1, lambda ls: ls[:row] + ls[row + 1:])
     return Where(root / S1)
 
 
-@case(build_long, "non-finite-value", r"z \(column 'z'\) is not finite \(nan\)$")
+@case(LONG, "non-finite-value", r"z \(column 'z'\) is not finite \(nan\)$")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [*ls[:4], re.sub(r",[^,]*,m$", ",nan,m", ls[4]), *ls[5:]])
     return Where(root / S1, 5)
 
 
-@case(build_long, "non-numeric-value", r"x \(column 'x'\) is not a number: 'abc'$")
+@case(LONG, "non-numeric-value", r"x \(column 'x'\) is not a number: 'abc'$")
 def _(root: Path) -> Where:
     def bad(ls):
         parts = ls[9].split(",")
@@ -182,25 +185,25 @@ def _(root: Path) -> Where:
     return Where(root / S1, 10)
 
 
-@case(build_long, "mixed-units", r"mixed units in column 'unit': 'mm' here, 'm' on line 2$")
+@case(LONG, "mixed-units", r"mixed units in column 'unit': 'mm' here, 'm' on line 2$")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [*ls[:20], ls[20][:-1] + "mm", *ls[21:]])
     return Where(root / S1, 21)
 
 
-@case(build_long, "unknown-unit", r"unknown unit 'furlong' in column 'unit'")
+@case(LONG, "unknown-unit", r"unknown unit 'furlong' in column 'unit'")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [ls[0], *(line[:-1] + "furlong" for line in ls[1:])])
     return Where(root / S1, 2)
 
 
-@case(build_long, "frame-not-integer", r"frame number 2.5 is not an integer$")
+@case(LONG, "frame-not-integer", r"frame number 2.5 is not an integer$")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [*ls[:40], "2.5" + ls[40][1:], *ls[41:]])
     return Where(root / S1, 41)
 
 
-@case(build_long, "value-overflows-float32", r"frame 0: x of joint 'head' of person 'A' "
+@case(LONG, "value-overflows-float32", r"frame 0: x of joint 'head' of person 'A' "
       r"\(1e\+300 source units\) is too large in magnitude in metres$")
 def _(root: Path) -> Where:
     _edit(root / S1, lambda ls: [ls[0], "0,A,head,1e300" + ls[1][ls[1].index(",", 11):],
@@ -208,13 +211,13 @@ def _(root: Path) -> Where:
     return Where(root / S1)
 
 
-@case(build_long, "empty-file", r"file is empty \(no header line\)$")
+@case(LONG, "empty-file", r"file is empty \(no header line\)$")
 def _(root: Path) -> Where:
     (root / S1).write_text("")
     return Where(root / S1)
 
 
-@case(build_long, "binary-file", r"not a text file \(byte 1 is not UTF-8\)$")
+@case(LONG, "binary-file", r"not a text file \(byte 1 is not UTF-8\)$")
 def _(root: Path) -> Where:
     (root / S1).write_bytes(b"\x00\xff\xfe\x00garbage")
     return Where(root / S1)
@@ -224,49 +227,49 @@ def _(root: Path) -> Where:
 W1 = Path("g1") / "wave" / "s1.txt"
 
 
-@case(build_wide, "wrong-column-count-in-a-row", r"90 values, the first data line has 91$")
+@case(WIDE, "wrong-column-count-in-a-row", r"90 values, the first data line has 91$")
 def _(root: Path) -> Where:
     _edit(root / W1, lambda ls: [*ls[:3], ls[3].rsplit(",", 1)[0], *ls[4:]])
     return Where(root / W1, 4)
 
 
-@case(build_wide, "wrong-column-count-in-the-file",
+@case(WIDE, "wrong-column-count-in-the-file",
       r"92 values a row, expected 91 \(1 leading \+ 2 person\(s\) x 15 joints x 3\)$")
 def _(root: Path) -> Where:
     _edit(root / W1, lambda ls: [line + ",0" for line in ls])
     return Where(root / W1, 1)
 
 
-@case(build_wide, "truncated-last-line", r"truncated last line \(no line end\): \d+ values")
+@case(WIDE, "truncated-last-line", r"truncated last line \(no line end\): \d+ values")
 def _(root: Path) -> Where:
     text = (root / W1).read_text().rstrip("\n")
     (root / W1).write_text(text[: len(text) - 40])
     return Where(root / W1, T)
 
 
-@case(build_wide, "blank-line-inside", r"blank line inside the data$")
+@case(WIDE, "blank-line-inside", r"blank line inside the data$")
 def _(root: Path) -> Where:
     _edit(root / W1, lambda ls: [*ls[:2], "", *ls[2:]])
     return Where(root / W1, 3)
 
 
-@case(build_wide, "frame-goes-back", r"frame number 3 goes back \(previous 4\)$")
+@case(WIDE, "frame-goes-back", r"frame number 3 goes back \(previous 4\)$")
 def _(root: Path) -> Where:
     _edit(root / W1, lambda ls: [ls[0], ls[1], ls[3], ls[2], *ls[4:]])
     return Where(root / W1, 4)
 
 
-@case(build_wide, "frame-repeats-with-other-values",
+@case(WIDE, "frame-repeats-with-other-values",
       r"frame number 2 repeats with different values$")
 def _(root: Path) -> Where:
     _edit(root / W1, lambda ls: [ls[0], ls[1], "2" + ls[2][1:], *ls[3:]])
     return Where(root / W1, 3)
 
 
-@case(build_wide, "unknown-label", r"label 'wave' is not in the dataset's labels \(hug\)$")
+@case(WIDE, "unknown-label", r"label 'wave' is not in the dataset's labels \(hug\)$")
 def _(root: Path) -> Where:
-    # the label map is part of the config: written beside the data for the command
-    (root / "labels.json").write_text(json.dumps({"hug": "hugging"}))
+    spec = json.loads(_spec_path(root).read_text())  # the label map is part of the config
+    _spec_path(root).write_text(json.dumps({**spec, "labels": {"hug": "hugging"}}))
     return Where(root / W1)
 
 
@@ -274,7 +277,7 @@ def _(root: Path) -> Where:
 P1 = Path("g1") / "wave" / "s1_A.tsv"
 
 
-@case(build_per_person, "missing-coordinate-column",
+@case(PER_PERSON, "missing-coordinate-column",
       r"missing column 'r_hand_z' \(joint 'r_hand', axis z, person 'A'\)$")
 def _(root: Path) -> Where:
     def drop(ls):
@@ -284,7 +287,7 @@ def _(root: Path) -> Where:
     return Where(root / P1)
 
 
-@case(build_per_person, "unknown-person-in-file-name",
+@case(PER_PERSON, "unknown-person-in-file-name",
       r"unknown person 'C' in the file name \(the dataset's persons are A, B\)$")
 def _(root: Path) -> Where:
     path = root / "g1" / "wave" / "s1_C.tsv"
@@ -292,7 +295,7 @@ def _(root: Path) -> Where:
     return Where(path)
 
 
-@case(build_per_person, "file-of-a-person-missing",
+@case(PER_PERSON, "file-of-a-person-missing",
       r"sequence g1/wave/s1 has no file for person 'B'")
 def _(root: Path) -> Where:
     (root / "g1" / "wave" / "s1_B.tsv").unlink()
@@ -300,28 +303,28 @@ def _(root: Path) -> Where:
 
 
 # ------------------------------------------------------------------ manifest
-@case(build_manifest, "segment-outside-its-recording",
+@case(MANIFEST, "segment-outside-its-recording",
       r"segment 3..9 of sequence 'b' is outside its recording \(6 frames: 0..6\)$")
 def _(root: Path) -> Where:
     _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s1.csv,3,9", *ls[3:]])
     return Where(root / "manifest.csv", 3)
 
 
-@case(build_manifest, "label-for-a-file-that-does-not-exist",
+@case(MANIFEST, "label-for-a-file-that-does-not-exist",
       r"file 'g1/wave/gone.csv' \(.*gone.csv\) does not exist$")
 def _(root: Path) -> Where:
     _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/gone.csv,,", *ls[3:]])
     return Where(root / "manifest.csv", 3)
 
 
-@case(build_manifest, "manifest-sequence-twice", r"sequence 'a' of group 'g1' already listed "
+@case(MANIFEST, "manifest-sequence-twice", r"sequence 'a' of group 'g1' already listed "
       r"on line 2$")
 def _(root: Path) -> Where:
     _edit(root / "manifest.csv", lambda ls: [*ls[:2], "a,g1,hug,g1/wave/s1.csv,3,6", *ls[3:]])
     return Where(root / "manifest.csv", 3)
 
 
-@case(build_manifest, "manifest-empty-label", r"column 'label' is empty")
+@case(MANIFEST, "manifest-empty-label", r"column 'label' is empty")
 def _(root: Path) -> Where:
     _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,,g1/wave/s1.csv,3,6", *ls[3:]])
     return Where(root / "manifest.csv", 3)
@@ -331,7 +334,7 @@ def _(root: Path) -> Where:
 Q1 = Path("g1") / "wave" / "s1.parquet"
 
 
-@case(build_parquet, "parquet-non-finite-value", r"row 17: y \(column 'y'\) is not finite "
+@case(PARQUET, "parquet-non-finite-value", r"row 17: y \(column 'y'\) is not finite "
       r"\(inf\)$")
 def _(root: Path) -> Where:
     t = pq.read_table(root / Q1)
@@ -341,49 +344,13 @@ def _(root: Path) -> Where:
     return Where(root / Q1)
 
 
-@case(build_parquet, "parquet-missing-column", r"missing column 'z' \(z\); columns: frame, ")
+@case(PARQUET, "parquet-missing-column", r"missing column 'z' \(z\); columns: frame, ")
 def _(root: Path) -> Where:
     pq.write_table(pq.read_table(root / Q1).drop_columns(["z"]), root / Q1)
     return Where(root / Q1)
 
 
-@case(build_parquet, "parquet-unreadable", r"cannot read as Parquet")
+@case(PARQUET, "parquet-unreadable", r"cannot read as Parquet")
 def _(root: Path) -> Where:
     (root / Q1).write_bytes(b"PAR1 this is not a Parquet file")
     return Where(root / Q1)
-
-
-# ------------------------------------------------------------------ the runner
-def _ingest(spec: dict, group: str, out: Path) -> subprocess.CompletedProcess:
-    argv = [sys.executable, "-m", "srbp.cli", "ingest", "--dataset", "mine", "--spec",
-            json.dumps(spec), "--group", group, "--out", str(out)]
-    return subprocess.run(argv, capture_output=True, text=True, timeout=120)
-
-
-def test_at_least_ten_table_and_manifest_cases():
-    assert len(CASES) >= 10 and len({c.name for c in CASES}) == len(CASES)
-
-
-@pytest.mark.parametrize("c", CASES, ids=[c.name for c in CASES])
-def test_bad_input(c: Case, tmp_path: Path) -> None:
-    root = tmp_path / "data"
-    spec = c.build(root)
-    where = c.damage(root)
-    labels = root / "labels.json"
-    if labels.exists():
-        spec["labels"] = json.loads(labels.read_text())
-    out_dir = tmp_path / "out"
-    res = _ingest(spec, "g1", out_dir / "g1.parquet")
-    assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
-    assert "Traceback" not in res.stderr
-    errors = [ln for ln in res.stderr.splitlines() if ": error: " in ln]
-    assert len(errors) == 1 and res.stderr.rstrip("\n").endswith(errors[0]), res.stderr[-2000:]
-    place = re.escape(str(where.path)) + (f":{where.line}" if where.line else "")
-    m = re.match(rf"srbp ingest: error: {place}: ", errors[0])
-    assert m, errors[0]
-    assert re.search(c.expect, errors[0][m.end():]), errors[0]
-    assert not out_dir.exists() or not any(out_dir.iterdir())   # nothing written
-    # the other group is unaffected
-    res = _ingest(spec, "g2", out_dir / "g2.parquet")
-    assert res.returncode == 0, res.stderr[-2000:]
-    assert (out_dir / "g2.parquet").is_file()
