@@ -9,6 +9,7 @@ in the same way::
         topology: cmu31_mb        # the skeleton of the files (built-in name or YAML file)
         map_to: kinect15          # express it on kinect15 (built-in map), or a map file
         fps_out: 15               # resample to 15 fps (linear interpolation over time)
+        max_gap_s: 0.2            # ... between samples at most 0.2 s apart (else NaN frames)
 
 :meth:`SkeletonOptions.from_options` validates them (one :class:`~srbp.errors.ConfigError` line
 naming the dataset and the key); :meth:`SkeletonOptions.apply` turns a capture read on the
@@ -45,7 +46,7 @@ from srbp.topology import load as load_topology
 from srbp.topology_map import TopologyMap, load_map
 
 #: The keys this module reads from a dataset entry.
-SKELETON_KEYS = ("topology", "map_to", "fps_out")
+SKELETON_KEYS = ("topology", "map_to", "fps_out", "max_gap_s")
 
 
 @dataclass(frozen=True)
@@ -62,12 +63,17 @@ class SkeletonOptions:
         the map to the output skeleton, or ``None`` (output = ``topology``).
     fps_out:
         output frame rate, frames per second, or ``None`` (keep the source's frames).
+    max_gap_s:
+        resampling interpolates only between present samples at most this many seconds apart
+        (:func:`srbp.resample.resample_positions`); ``None``: between the two bracketing
+        samples whatever their distance in time.
     """
 
     dataset: str
     topology: Topology
     map: TopologyMap | None = None
     fps_out: float | None = None
+    max_gap_s: float | None = None
 
     @classmethod
     def from_options(
@@ -76,8 +82,9 @@ class SkeletonOptions:
         options: Mapping[str, Any],
         default_topology: str | Path | Topology = "kinect15",
     ) -> SkeletonOptions:
-        """Read ``topology`` (default ``default_topology``), ``map_to`` and ``fps_out`` from a
-        dataset entry; other keys are ignored. Raises a one-line ``ConfigError``."""
+        """Read ``topology`` (default ``default_topology``), ``map_to``, ``fps_out`` and
+        ``max_gap_s`` from a dataset entry; other keys are ignored. Raises a one-line
+        ``ConfigError``."""
         where = f"dataset {dataset!r}"
         value = options.get("topology") or default_topology
         try:
@@ -103,7 +110,17 @@ class SkeletonOptions:
                 raise ConfigError(f"{where}: fps_out must be a number of frames per second "
                                   f"> 0, not {fps!r}")
             fps = float(fps)
-        return cls(dataset=dataset, topology=topo, map=m, fps_out=fps)
+        gap = options.get("max_gap_s")
+        if gap is not None:
+            if isinstance(gap, bool) or not isinstance(gap, int | float) or not (
+                np.isfinite(gap) and gap >= 0
+            ):
+                raise ConfigError(f"{where}: max_gap_s must be a number of seconds >= 0, not "
+                                  f"{gap!r}")
+            if fps is None:
+                raise ConfigError(f"{where}: max_gap_s applies to resampling; set fps_out too")
+            gap = float(gap)
+        return cls(dataset=dataset, topology=topo, map=m, fps_out=fps, max_gap_s=gap)
 
     @property
     def output_topology(self) -> Topology:
@@ -162,7 +179,7 @@ class SkeletonOptions:
             idx = [pos_of[j] for j in self.topology.joints]
             out = replace(out, positions=out.positions[:, :, idx], repairs=list(out.repairs))
         if self.fps_out is not None:
-            out = resample_capture(out, self.fps_out)
+            out = resample_capture(out, self.fps_out, self.max_gap_s)
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -171,4 +188,5 @@ class SkeletonOptions:
             "source_topology": self.topology.name,
             "map": self.map.to_dict() if self.map is not None else None,
             "fps_out": self.fps_out,
+            "max_gap_s": self.max_gap_s,
         }

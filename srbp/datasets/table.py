@@ -1047,6 +1047,9 @@ SETTINGS: dict[str, Any] = {
     "map_to": {"type": ["string", "null"], "description": "topology (or map) to express it on"},
     "fps_out": {"type": ["number", "null"], "exclusiveMinimum": 0,
                 "description": "resample to this frame rate"},
+    "max_gap_s": {"type": ["number", "null"], "minimum": 0,
+                  "description": "with fps_out: interpolate only between samples at most this "
+                                 "many seconds apart (a longer gap gives NaN frames)"},
 }
 
 
@@ -1056,7 +1059,9 @@ class TableKind(DatasetKind):
     name = "table"
     description = "joint tables (CSV, TSV, whitespace, Parquet; long or wide)"
     settings: ClassVar[dict[str, Any]] = SETTINGS
-    sources = ("datasets/table.py", "datasets/manifest.py")
+    #: it reads through the skeleton settings (map_to, fps_out), like kind bvh
+    sources = ("datasets/table.py", "datasets/manifest.py", "datasets/skeleton.py",
+               "topology_map.py", "resample.py", "topologies/maps/*.yaml")
 
     @staticmethod
     def config(spec: DatasetSpec) -> TableConfig:

@@ -67,6 +67,10 @@ def test_joint_axis_by_name() -> None:
         ({"fps_out": 0}, r"dataset 'x': fps_out must be a number of frames per second > 0"),
         ({"fps_out": "15"}, r"fps_out must be a number"),
         ({"fps_out": True}, r"fps_out must be a number"),
+        ({"fps_out": 15, "max_gap_s": -1}, r"dataset 'x': max_gap_s must be a number of "
+                                           r"seconds >= 0, not -1"),
+        ({"fps_out": 15, "max_gap_s": "0.1"}, r"max_gap_s must be a number of seconds"),
+        ({"max_gap_s": 0.1}, r"dataset 'x': max_gap_s applies to resampling; set fps_out"),
     ],
 )
 def test_bad_options(options: dict, message: str) -> None:
