@@ -109,7 +109,7 @@ def _cmd_index(args: argparse.Namespace) -> int:
     spec = _spec(args)
     if spec.kind == "sbu" and spec.options.get("root") and spec.root.is_dir():
         spec.groups()  # logs one line per entry of the release folder that is not a set
-    n = build_index(args.frames, spec.fold_map(), args.out)
+    n = build_index(args.frames, spec.fold_map(), args.out, spec)
     log.info("index of %s: %d sequences -> %s", args.dataset, n, args.out)
     return 0
 

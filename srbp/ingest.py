@@ -65,8 +65,14 @@ def ingest_group(
     return summary
 
 
-def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: str | Path) -> int:
+def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: str | Path,
+                spec: DatasetSpec | None = None) -> int:
     """Write the dataset index (one row per sequence) from the frames files' metadata.
+
+    With ``spec`` (the dataset as configured) the index's metadata records its kind
+    (``dataset_kind``) and settings (``dataset_settings``, the entry without ``kind``,
+    ``enabled``, ``folds``, ``people``, ``protocols``): what ``srbp query`` reads new captures
+    of the library with (:mod:`srbp.query.captures`).
 
     Returns the number of sequences. Reads only the Parquet footers, not the frames.
     """
@@ -98,7 +104,10 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     no_fold = sorted({g for g, f in zip(rows["group"], rows["fold"], strict=True) if f is None})
     if no_fold:
         log.warning("groups without a fold (left out of cross-validation): %s", ", ".join(no_fold))
-    table = with_metadata(table, {"kind": "index", "dataset": dataset,
-                                  "groups_without_fold": no_fold}, INDEX_COLUMNS)
+    meta = {"kind": "index", "dataset": dataset, "groups_without_fold": no_fold}
+    if spec is not None:
+        meta["dataset_kind"] = spec.kind
+        meta["dataset_settings"] = {k: spec.options[k] for k in sorted(spec.options)}
+    table = with_metadata(table, meta, INDEX_COLUMNS)
     write_atomic(table, out)
     return table.num_rows

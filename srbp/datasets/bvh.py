@@ -46,7 +46,7 @@ import logging
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -90,6 +90,9 @@ SETTINGS: dict[str, Any] = {
             "description": "frame rate overriding the files' Frame Time (frames per second)"},
     "fps_out": {"type": ["number", "null"], "exclusiveMinimum": 0,
                 "description": "resample every sequence to this frame rate"},
+    "max_gap_s": {"type": ["number", "null"], "minimum": 0,
+                  "description": "with fps_out: interpolate only between samples at most "
+                                 "this many seconds apart (a longer gap gives NaN frames)"},
     "drop_frames": {"type": "array", "items": {"type": "integer", "minimum": 0},
                     "description": "file frame indices left out of every file (a T-pose)"},
     "files": {"type": "object", "description": "per-file settings: fps, drop_frames",
@@ -223,10 +226,14 @@ class BvhSettings:
     sequences: tuple[Mapping[str, Any], ...] | None
     manifest: Path | None
     labelled: bool = True
+    max_gap_s: float | None = None
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
-    def from_options(cls, dataset: str, options: Mapping[str, Any]) -> BvhSettings:
+    def from_options(cls, dataset: str, options: Mapping[str, Any],
+                     captures_only: bool = False) -> BvhSettings:
+        """Validated settings of a dataset entry; ``captures_only``: for reading captures
+        outside the dataset's sequences (``srbp query``), which then need not be listed."""
         key = f"datasets.{dataset}"
         unknown = set(options) - set(SETTINGS) - {"kind", "enabled", "folds"}
         if unknown:
@@ -263,8 +270,16 @@ class BvhSettings:
                 cls._drops(fset["drop_frames"], f"{key}.files.{fname}.drop_frames")
             if "fps" in fset and not (isinstance(fset["fps"], int | float) and fset["fps"] > 0):
                 raise ConfigError(f"{key}.files.{fname}.fps: must be a number > 0")
+        gap = options.get("max_gap_s")
+        if gap is not None and not (isinstance(gap, int | float) and not isinstance(gap, bool)
+                                    and math.isfinite(gap) and gap >= 0):
+            raise ConfigError(f"{key}.max_gap_s: must be a number of seconds >= 0, not {gap!r}")
+        if gap is not None and options.get("fps_out") is None:
+            raise ConfigError(f"{key}.max_gap_s: applies to resampling; set fps_out too")
         seqs, manifest = options.get("sequences"), options.get("manifest")
-        if (seqs is None) == (manifest is None):
+        if captures_only:  # the dataset's own sequences are not read
+            seqs = manifest = None
+        elif (seqs is None) == (manifest is None):
             raise ConfigError(f"{key}: give the sequences either inline (sequences:) or in a "
                               "manifest (manifest: file.csv), not both or neither")
         if seqs is not None and (not isinstance(seqs, list) or not seqs):
@@ -282,6 +297,7 @@ class BvhSettings:
             drop_frames=drops, files=files,
             sequences=None if seqs is None else tuple(seqs), manifest=man,
             labelled=bool(options.get("labelled", True)),
+            max_gap_s=None if gap is None else float(gap),
         )
 
     @staticmethod
@@ -545,7 +561,7 @@ def read_take(settings: BvhSettings, take: Take) -> Capture:
     if settings.fps_out is not None and settings.fps_out != cap.fps:
         from srbp.resample import resample_capture
 
-        cap = resample_capture(cap, settings.fps_out)
+        cap = resample_capture(cap, settings.fps_out, settings.max_gap_s)
     return cap
 
 
@@ -606,6 +622,37 @@ class BVHKind(DatasetKind):
 
     def frames_topology(self, spec: DatasetSpec) -> Topology:
         return self._settings(spec).output_topology
+
+    def capture_topology(self, spec: DatasetSpec) -> Topology:
+        return BvhSettings.from_options(spec.name, spec.options,
+                                        captures_only=True).output_topology
+
+    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+        """One take: a file with a ``ROOT`` per person, or one file per person (persons A, B,
+        ... in order), read as :func:`read_take` reads a listed sequence, with this dataset's
+        units, ``drop_frames``, per-file ``files`` settings (matched by file name), ``fps``,
+        ``map_to`` and ``fps_out``."""
+        return read_capture(BvhSettings.from_options(spec.name, spec.options,
+                                                     captures_only=True), files, name)
+
+
+def read_capture(settings: BvhSettings, files: Sequence[Path], name: str) -> Capture:
+    """A capture outside the dataset's sequences (see :meth:`BVHKind.read_capture`)."""
+    from srbp.features._names import default_person_ids
+
+    files = [Path(f) for f in files]
+    if len(files) == 1:
+        sources: tuple[PersonSource, ...] = (PersonSource(files[0]),)
+    else:
+        sources = tuple(PersonSource(f, p) for f, p in
+                        zip(files, default_person_ids(len(files)), strict=True))
+    take = Take(sequence=name, group="query", label="", files=sources,
+                where=f"capture {name!r}")
+    cap = read_take(settings, take)
+    for r in cap.repairs:
+        log.warning("%s: repaired: %s", cap.source, r)
+    return replace(cap, sequence_id=f"query/{name}", dataset="query",
+                   repairs=list(cap.repairs))
 
 
 KIND = BVHKind()

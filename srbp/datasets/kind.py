@@ -27,11 +27,15 @@ place:
 ``unavailable``
     ``None`` when the dataset can be used, else the reason it is skipped (e.g. its folder does
     not exist); a skipped dataset is logged, not an error.
+``read_capture``
+    one capture outside the dataset's layout (a new file for ``srbp query``), read by the
+    kind's own reader with the dataset's settings and written on :meth:`frames_topology`; a
+    kind without a file format of its own says so.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -121,3 +125,24 @@ class DatasetKind:
         """The topology of the frames this kind writes (e.g. its ``map_to`` target); ``None``:
         the ingest's default (``srbp ingest --topology``, kinect15)."""
         return None
+
+    def capture_topology(self, spec: DatasetSpec) -> Topology | None:
+        """The topology of :meth:`read_capture`'s captures (default :meth:`frames_topology`);
+        checks the settings that reading captures needs (a one-line ``ConfigError``)."""
+        return self.frames_topology(spec)
+
+    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+        """One capture outside the dataset's layout (``srbp query``), read with ``spec``'s
+        settings: ``files`` is one file (or folder) holding every person, or one file per
+        person (persons ``A``, ``B``, ... in that order, or the dataset's person names);
+        ``name`` is what the capture is called (its sequence id is ``query/<name>``).
+
+        The capture comes back as the kind's ingest would write it (units, frame rate, map,
+        resampling), on :meth:`frames_topology` (default kinect15). Raises the kind's one-line
+        :class:`~srbp.errors.CaptureError` for a file its reader rejects, and a
+        :class:`~srbp.errors.ConfigError` when the kind has no file format.
+        """
+        from srbp.errors import ConfigError
+
+        raise ConfigError(f"dataset kind {self.name!r} has no capture file format of its own "
+                          "(give srbp query --capture-spec with the kind of the captures)")

@@ -20,7 +20,7 @@ import hashlib
 import logging
 import math
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -262,6 +262,24 @@ def read_group(set_dir: str | Path, dataset: str = "sbu") -> list[Capture]:
     return captures
 
 
+def read_capture(files: Sequence[Path], name: str) -> Capture:
+    """A capture outside a release folder (``srbp query``): one ``skeleton_pos.txt`` (any file
+    name) or a sequence folder holding one; sequence id ``query/<name>``, participants A, B."""
+    if len(files) != 1:
+        raise CaptureError(files[0], f"an SBU capture is one {FILE_NAME} (both people), not "
+                                     f"{len(files)} files")
+    path = Path(files[0])
+    file = path / FILE_NAME if path.is_dir() else path
+    if path.is_dir() and not file.exists():
+        raise CaptureError(path, f"a capture folder must hold {FILE_NAME}")
+    frames, pos, digest, repairs = read_file(file)
+    for r in repairs:
+        log.warning("%s: repaired: %s", file, r)
+    return Capture(sequence_id=f"query/{name}", dataset="query", group="query", label="",
+                   positions=pos, source_frames=frames, fps=FPS, source=str(file),
+                   participants=("A", "B"), checksum=digest, repairs=repairs)
+
+
 def list_groups(root: str | Path) -> list[str]:
     """Set folders (``sAAsBB``) of a release folder, sorted.
 
@@ -338,6 +356,11 @@ class SBUKind(DatasetKind):
 
     def folds(self, spec: DatasetSpec) -> dict[str, int]:
         return fold_of_set()
+
+    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+        """One sequence's ``skeleton_pos.txt``, or the sequence folder holding it, read by
+        :func:`read_file` with every check and repair of the ingest (metres, 15 fps)."""
+        return read_capture(files, name)
 
 
 KIND = SBUKind()

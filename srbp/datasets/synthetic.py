@@ -26,10 +26,11 @@ from __future__ import annotations
 import hashlib
 import math
 import re
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields
 from functools import cache
 from itertools import islice
+from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -454,6 +455,12 @@ class SyntheticKind(DatasetKind):
 
     def folds(self, spec: DatasetSpec) -> dict[str, int]:
         return folds(SyntheticConfig.from_dict(spec.options))
+
+    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+        """The generated sequences are SBU-shaped (two people on kinect15, metres, Y up,
+        15 fps): a new capture for a synthetic library is read as an SBU file
+        (:func:`srbp.datasets.sbu.read_capture`)."""
+        return sbu.read_capture(files, name)
 
 
 KIND = SyntheticKind()

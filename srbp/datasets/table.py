@@ -136,8 +136,12 @@ class TableConfig:
     labelled: bool = True
 
     @classmethod
-    def from_options(cls, name: str, options: Mapping[str, Any]) -> TableConfig:
-        """Parse a dataset entry's settings; :class:`ConfigError` naming the key."""
+    def from_options(cls, name: str, options: Mapping[str, Any],
+                     captures_only: bool = False) -> TableConfig:
+        """Parse a dataset entry's settings; :class:`ConfigError` naming the key.
+
+        ``captures_only``: for reading captures outside the dataset's files (``srbp query``),
+        which then need no ``files`` pattern or manifest."""
         o = dict(options)
         w = f"datasets.{name}"
 
@@ -146,9 +150,11 @@ class TableConfig:
 
         root = Path(get("root")).expanduser() if get("root") else None
         files, manifest = get("files"), get("manifest")
-        if files and manifest:
+        if captures_only:  # the dataset's own files are not listed
+            files = manifest = None
+        elif files and manifest:
             raise ConfigError(f"{w}: give `files` (a path pattern) or `manifest`, not both")
-        if not files and not manifest:
+        if not files and not manifest and not captures_only:
             raise ConfigError(f"{w}: set `files` (a path pattern such as "
                               "'{group}/{label}/{sequence}.csv') or `manifest`")
         if files and root is None:
@@ -219,7 +225,8 @@ class TableConfig:
         if fps is not None and (isinstance(fps, bool) or not isinstance(fps, int | float)
                                 or not fps > 0):
             raise ConfigError(f"{w}.fps: {fps!r} is not a positive number")
-        if fps is None and "time" not in columns and not manifest:
+        if fps is None and "time" not in columns and not manifest and not (
+                captures_only and get("manifest")):
             raise ConfigError(f"{w}: set `fps` or a time column (`columns: {{time: ...}}`)")
         return cls(
             name=name, root=root, files=files,
@@ -1099,6 +1106,43 @@ class TableKind(DatasetKind):
         from srbp.datasets.skeleton import SkeletonOptions
 
         return SkeletonOptions.from_options(spec.name, spec.options).output_topology
+
+    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+        """One table file holding every person, or one file per person (the dataset's
+        ``persons`` names in order, else A, B, ...), read as :func:`read_sequence` reads a
+        sequence of the dataset (layout, columns, units, scale/offset, up axis, fps or time
+        column), then mapped and resampled as the dataset's ``map_to`` / ``fps_out`` say."""
+        from srbp.datasets.skeleton import SkeletonOptions
+
+        own = {k: v for k, v in spec.options.items() if k in SETTINGS}
+        cfg = TableConfig.from_options(spec.name, own, captures_only=True)
+        opts = SkeletonOptions.from_options(spec.name, spec.options)
+        return read_capture(cfg, opts, files, name)
+
+
+def read_capture(cfg: TableConfig, opts: Any, files: Sequence[Path], name: str) -> Capture:
+    """A capture outside the dataset's files (see :meth:`TableKind.read_capture`); ``opts``
+    is the dataset's :class:`~srbp.datasets.skeleton.SkeletonOptions`."""
+    from dataclasses import replace
+
+    from srbp.features._names import default_person_ids
+
+    files = [Path(f) for f in files]
+    if len(files) == 1:
+        people: tuple[manifest_mod.PersonFile, ...] = (manifest_mod.PersonFile(path=files[0]),)
+    else:
+        names = list(cfg.persons) if cfg.persons else list(default_person_ids(len(files)))
+        if len(names) != len(files):
+            raise ConfigError(f"capture {name!r}: {len(files)} person files, the dataset "
+                              f"{cfg.name!r} has {len(names)} persons ({', '.join(names)})")
+        people = tuple(manifest_mod.PersonFile(path=f, person=p)
+                       for f, p in zip(files, names, strict=True))
+    src = SequenceSource(sequence_id=f"query/{name}", group="query", label="", files=people)
+    cap = read_sequence(src, cfg, opts.topology.joints, required=opts.required_joints)
+    for r in cap.repairs:
+        log.warning("%s: repaired: %s", cap.source, r)
+    cap = opts.apply(cap, where=cap.source)
+    return replace(cap, dataset="query", repairs=list(cap.repairs))
 
 
 KIND = TableKind()

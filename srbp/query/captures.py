@@ -1,25 +1,48 @@
 """New captures for ``srbp query``: read with the ingest's readers, featurised like the library.
 
-A capture is named by a path. Supported today: an SBU sequence (``skeleton_pos.txt``, or a
-sequence folder holding one), read by :func:`srbp.datasets.sbu.read_file` with every check and
-repair of the ingest (a rejected file raises its one-line
-:class:`~srbp.errors.CaptureError`). Its features are computed by the feature code of the
-library (:func:`srbp.features.featuresets.compute`, with the library's topology), NaN frames
-interpolated as the DTW stage does, then transformed, scaled and joined as each representation
-of the model says.
+A capture is named by a path: one file (or, for SBU, a sequence folder) holding every person,
+or one file per person joined by ``+`` (``18_01.bvh+19_01.bvh``: persons A, B in that order;
+a path that exists as written is one file, ``+`` and all). It is read by the reader of the
+library dataset's kind (:meth:`srbp.datasets.kind.DatasetKind.read_capture`) with the library
+dataset's settings, as its ingest read the library's own files:
+
+``sbu`` (and ``synthetic``, whose sequences are SBU-shaped)
+    an SBU ``skeleton_pos.txt`` or its sequence folder (:func:`srbp.datasets.sbu.read_file`).
+``bvh``
+    BVH files: the dataset's units, ``drop_frames``, per-file ``files`` settings (matched by
+    file name), ``fps``, ``map_to`` and ``fps_out`` (:func:`srbp.datasets.bvh.read_take`).
+``table``
+    a joint table: the dataset's format, layout, columns, persons, units, scale/offset, up
+    axis, fps or time column, ``map_to``, ``fps_out``, ``max_gap_s``
+    (:func:`srbp.datasets.table.read_sequence`).
+
+The settings are those the library's index records (``dataset_kind``, ``dataset_settings``
+in its metadata, written by ``srbp index`` from the dataset's config entry:
+:func:`library_dataset`), or a ``--capture-spec`` given to ``srbp query``. A rejected file
+raises the reader's one-line :class:`~srbp.errors.CaptureError` (file, line or frame, what is
+wrong); a capture whose skeleton differs from the library's is a :class:`ConfigError`.
+
+Features are computed by the feature code of the library
+(:func:`srbp.features.featuresets.compute`, with the library's topology), NaN frames
+interpolated as the DTW stage does, then transformed, scaled and joined as each
+representation of the model says.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from srbp.errors import CaptureError
+from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
 from srbp.topology import Topology
+
+if TYPE_CHECKING:
+    from srbp.datasets.registry import DatasetSpec
 
 
 @dataclass
@@ -32,27 +55,82 @@ class Featurised:
     columns: dict[str, list[str]]
 
 
-def read_capture(path: str | Path) -> Capture:
-    """Read one capture (see the module docstring); raises :class:`CaptureError`."""
-    from srbp.datasets import sbu
+def capture_files(name: str | Path) -> list[Path]:
+    """The files of a capture argument: itself when it exists (or has no ``+``), else its
+    ``+``-separated parts (one file per person)."""
+    text = str(name)
+    path = Path(text)
+    if path.exists() or "+" not in text:
+        return [path]
+    return [Path(part) for part in text.split("+")]
 
-    path = Path(path)
-    if path.is_dir():
-        file = path / sbu.FILE_NAME
-        if not file.exists():
-            raise CaptureError(path, f"a capture folder must hold {sbu.FILE_NAME}")
-    elif path.exists():
-        file = path
-    else:
-        raise CaptureError(path, "no such file or folder")
-    if file.suffix.lower() != ".txt":
-        raise CaptureError(file, "no reader for this capture format (supported: SBU "
-                                 f"{sbu.FILE_NAME} or its sequence folder)")
-    frames, pos, digest, repairs = sbu.read_file(file)
-    return Capture(sequence_id=f"query/{path.name}", dataset="query", group="query",
-                   label="", positions=pos, source_frames=frames, fps=sbu.FPS,
-                   source=str(file), participants=("A", "B"), checksum=digest,
-                   repairs=repairs)
+
+def library_dataset(results: str | Path, dataset: str) -> DatasetSpec:
+    """The library dataset as its index records it (kind and settings).
+
+    An index written before the settings were recorded names no settings: a dataset of kind
+    ``sbu`` or ``synthetic`` (told by its frames files) needs none; any other is a
+    :class:`ConfigError` asking for a rerun of ``srbp index`` or a ``--capture-spec``.
+    """
+    from srbp.datasets.registry import DatasetSpec
+    from srbp.io.parquet import read_metadata
+
+    index = Path(results) / "index" / f"{dataset}.parquet"
+    if not index.is_file():
+        raise ConfigError(f"{index}: no index of the library dataset {dataset!r} (run the "
+                          "workflow for it)")
+    meta = read_metadata(index)
+    kind, settings = meta.get("dataset_kind"), meta.get("dataset_settings")
+    if kind is None:
+        kind = _frames_kind(Path(results), index)
+        if kind not in ("sbu", "synthetic"):
+            raise ConfigError(f"{index}: does not record the settings of dataset {dataset!r} "
+                              f"(kind {kind}), written before srbp index recorded them: rerun "
+                              "the workflow (or srbp index), or give --capture-spec")
+        settings = {}
+    return DatasetSpec.from_dict(dataset, {"kind": kind, **(settings or {})})
+
+
+def _frames_kind(results: Path, index: Path) -> str | None:
+    """``dataset_kind`` of the first frames file an (older) index names."""
+    import pyarrow.parquet as pq
+
+    from srbp.io.parquet import read_metadata
+
+    files = pq.read_table(index, columns=["frames_file"]).column(0).to_pylist()
+    for f in files[:1]:
+        path = Path(f) if Path(f).is_absolute() else results / f
+        if path.is_file():
+            return read_metadata(path).get("dataset_kind")
+    return None
+
+
+def capture_dataset(name: str, spec: Mapping[str, Any]) -> DatasetSpec:
+    """A ``--capture-spec`` (a dataset entry with its ``kind``) as a dataset named ``name``."""
+    from srbp.datasets.registry import DatasetSpec
+
+    if "kind" not in spec:
+        raise ConfigError("--capture-spec: name the captures' kind (kind: sbu, bvh or table)")
+    return DatasetSpec.from_dict(name, dict(spec))
+
+
+def capture_topology(spec: DatasetSpec) -> Topology | None:
+    """The skeleton ``spec``'s captures are read on (``None``: the ingest's default)."""
+    return spec.kind_impl.capture_topology(spec)
+
+
+def read_capture(path: str | Path, spec: DatasetSpec | None = None) -> Capture:
+    """Read one capture (see the module docstring) with ``spec``'s reader and settings
+    (default: an SBU capture); raises :class:`CaptureError`."""
+    if spec is None:
+        from srbp.datasets.registry import DatasetSpec
+
+        spec = DatasetSpec.from_dict("query", {"kind": "sbu"})
+    files = capture_files(path)
+    for f in files:
+        if not f.exists():
+            raise CaptureError(f, "no such file or folder")
+    return spec.kind_impl.read_capture(spec, files, "+".join(f.name for f in files))
 
 
 def featurise(capture: Capture, feature_sets: Sequence[tuple[str, dict]],

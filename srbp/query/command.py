@@ -5,8 +5,12 @@ Example::
     srbp query new/001 new/002/skeleton_pos.txt --library results --dataset sbu \\
         [--model jd+jd_vel] [--k 10] [--out answers.parquet|answers.json] [--plot q.png]
 
-For each capture: read it with the ingest's reader (a rejected capture gets the ingest's
-one-line error, and the others are still answered; exit status 2 then), compute the features
+For each capture: read it with the ingest's reader of the library dataset's kind and its
+settings as the library's index records them (SBU, BVH or a joint table, with the dataset's
+units, frame rate, map and resampling; ``--capture-spec`` reads them as another dataset entry;
+one file per person joined by ``+``: ``a.bvh+b.bvh``; see :mod:`srbp.query.captures`). A
+rejected capture gets the ingest's one-line error, and the others are still answered (exit
+status 2 then). Then compute the features
 of the model's representations with the library dataset's settings, exact DTW to every library
 sequence (minimised over person orderings when the library's dataset has ``people:
 unordered``), and print the ``k`` nearest sequences (id, label, group, distance, which person
@@ -53,8 +57,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``query`` subcommand."""
     p = subparsers.add_parser("query", help="nearest library sequences and predicted class "
                               "of new captures", description=__doc__.split("\n\n")[0])
-    p.add_argument("captures", nargs="*", help="capture files or folders (SBU skeleton_pos.txt "
-                   "or its sequence folder)")
+    p.add_argument("captures", nargs="*", help="capture files (or an SBU sequence folder) in "
+                   "the library dataset's format; one file per person joined by '+' "
+                   "(a.bvh+b.bvh)")
+    p.add_argument("--capture-spec", nargs="+", default=None, metavar="SPEC",
+                   help="read the captures as this dataset entry (JSON, YAML or KEY=VALUE, "
+                        "with its kind, e.g. '{kind: bvh, topology: cmu31_mb, map_to: "
+                        "kinect15, units: cmu, fps_out: 15}') instead of with the library "
+                        "dataset's recorded settings")
     p.add_argument("--frames", nargs="+", type=Path, default=[],
                    help="ingested frames files (srbp ingest): every sequence is a capture")
     p.add_argument("--previous", type=Path, default=None,
@@ -184,7 +194,13 @@ def run(args: argparse.Namespace) -> int:
     numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
     from srbp.query.engine import Engine
 
-    engine = Engine(args.library, args.dataset, args.model, k=args.k)
+    capture_spec = None
+    if args.capture_spec is not None:
+        from srbp.cliutil import parse_spec
+
+        capture_spec = parse_spec(args.capture_spec, "--capture-spec")
+    engine = Engine(args.library, args.dataset, args.model, k=args.k,
+                    capture_spec=capture_spec)
     digest = library_digest(engine)
     old = reusable(args.previous, digest)
     done = set() if old is None else set(zip(old["capture"], old["checksum"], strict=True))

@@ -2,9 +2,10 @@
 
 :class:`Engine` loads once what every answer needs (the persisted model, checked; the library's
 feature sequences of each representation, checked against the model's digests; the index) and
-then answers captures one by one (:meth:`Engine.answer`): read (the ingest's reader), features
-(the library's feature code, topology and settings), exact DTW to every library sequence of
-each representation (:func:`srbp.query.search.all_distances`, the distance of
+then answers captures one by one (:meth:`Engine.answer`): read (the reader of the library
+dataset's kind, with its recorded settings or ``capture_spec``: :mod:`srbp.query.captures`),
+features (the library's feature code, topology and settings), exact DTW to every library
+sequence of each representation (:func:`srbp.query.search.all_distances`, the distance of
 :mod:`srbp.dtw`; minimised over person orderings when the model's ``people`` protocol is
 ``unordered``), the k nearest sequences by the first representation's distance, and every
 classifier's decision values from the distances to the training sequences
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -82,7 +84,9 @@ class Engine:
     """Everything :meth:`answer` needs, loaded once (see the module docstring)."""
 
     def __init__(self, results: str | Path, dataset: str, evaluation: str | None = None,
-                 k: int = 10) -> None:
+                 k: int = 10, capture_spec: Mapping[str, Any] | None = None) -> None:
+        """``capture_spec``: a dataset entry (with ``kind``) to read captures with instead of
+        the library dataset's recorded settings."""
         import pyarrow.parquet as pq
 
         t0 = time.perf_counter()
@@ -105,6 +109,7 @@ class Engine:
         self.feature_sets = [(f.name, f.spec) for r in self.model.representations
                              for f in r.features]
         self.topology = self._topology(files[self.feature_sets[0][0]][0])
+        self.reader = self._reader(capture_spec)
         table = pq.read_table(self.results / "index" / f"{dataset}.parquet",
                               columns=["sequence_id", "label", "group", "frames_file"])
         cols = table.to_pydict()
@@ -161,6 +166,22 @@ class Engine:
                              "seq_min": packed.seq_min, "seq_max": packed.seq_max})
         return ids, packed, columns, metas
 
+    def _reader(self, capture_spec: Mapping[str, Any] | None):  # -> DatasetSpec
+        """The dataset (kind, settings) captures are read as; its skeleton must be the
+        library's."""
+        from srbp.query.captures import capture_dataset, capture_topology, library_dataset
+
+        if capture_spec is None:
+            spec, what = library_dataset(self.results, self.dataset), "the library's settings"
+        else:
+            spec, what = capture_dataset(self.dataset, capture_spec), "--capture-spec"
+        topo = capture_topology(spec)
+        if topo is not None and topo.digest != self.topology.digest:
+            raise ConfigError(f"captures read with {what} (kind {spec.kind}) are on topology "
+                              f"{topo.name}, the library {self.dataset!r} on "
+                              f"{self.topology.name} (set map_to)")
+        return spec
+
     @staticmethod
     def _topology(path: Path):
         """The library's topology: the built-in one its features name (same digest), else the
@@ -210,7 +231,7 @@ class Engine:
         from srbp.query.captures import read_capture
 
         t0 = time.perf_counter()
-        return self.answer_capture(read_capture(path), str(path), t0)
+        return self.answer_capture(read_capture(path, self.reader), str(path), t0)
 
     def answer_capture(self, cap: Any, name: str, t0: float | None = None) -> Answer:
         """Featurise, search and classify one :class:`~srbp.frames.Capture` named ``name``."""
