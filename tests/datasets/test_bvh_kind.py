@@ -373,3 +373,32 @@ def test_manifest_gives_the_same_captures(cmu_root: Path, tmp_path: Path) -> Non
                                                             b.participants)
         np.testing.assert_array_equal(a.positions, b.positions)
     assert from_csv.group_files("s20s21") == [cmu_root / "20_11.bvh", cmu_root / "21_11.bvh"]
+
+
+def test_max_gap_s_with_dropped_frames(cmu_root: Path, tmp_path: Path) -> None:
+    """Frames left out by drop_frames are a gap in the take's times: fps_out with max_gap_s
+    shorter than it leaves the output frames inside it NaN, a longer one interpolates them;
+    through srbp ingest."""
+    import json
+
+    from srbp.cli import main
+
+    seqs = [{"sequence": "x", "group": "g", "label": "l", "file_A": "20_11.bvh",
+             "file_B": "21_11.bvh"}]
+    base = {"kind": "bvh", **cmu_options(cmu_root), "sequences": seqs, "files": {},
+            "drop_frames": [0, 40, 41, 42, 43, 44, 45, 46, 47], "fps_out": 30}
+    got = {}
+    for gap in (None, 0.05, 0.1):
+        spec = {**base} if gap is None else {**base, "max_gap_s": gap}
+        out = tmp_path / f"{gap}.parquet"
+        assert main(["ingest", "--dataset", "d", "--spec", json.dumps(spec), "--group", "g",
+                     "--out", str(out)]) == 0
+        (got[gap],) = read_captures(out)
+    # file frames 39 and 48 are 9/120 = 0.075 s apart: output times 10/30 and 11/30 s after
+    # frame 1 (file frames 41 and 45) fall in the gap
+    nan = [k for k in range(got[0.05].n_frames) if np.isnan(got[0.05].positions[k]).any()]
+    assert nan == [10, 11]
+    np.testing.assert_array_equal(got[0.1].positions, got[None].positions)
+    assert np.isfinite(got[None].positions).all()
+    keep = [k for k in range(got[None].n_frames) if k not in nan]
+    np.testing.assert_array_equal(got[0.05].positions[keep], got[None].positions[keep])
