@@ -800,8 +800,14 @@ class SequenceSource:
     row: manifest_mod.ManifestRow | None = None
 
 
-def _pattern_regex(pattern: str) -> tuple[re.Pattern[str], str, list[str]]:
-    """A path pattern -> (regex over relative POSIX paths, glob, field names in order)."""
+def _pattern_regex(pattern: str, persons: Sequence[str] | None = None
+                   ) -> tuple[re.Pattern[str], str, list[str]]:
+    """A path pattern -> (regex over relative POSIX paths, glob, field names in order).
+
+    A field matches the shortest text it can (``{sequence}_{person}`` splits ``a_b_A`` as
+    ``a`` / ``b_A``), except ``{person}`` when ``persons`` are given: it then matches one of
+    those names only (``a_b`` / ``A``).
+    """
     regex, glob, names, pos = "", "", [], 0
     for m in _FIELD.finditer(pattern):
         lit = pattern[pos:m.start()]
@@ -810,6 +816,9 @@ def _pattern_regex(pattern: str) -> tuple[re.Pattern[str], str, list[str]]:
         name = m.group(1)
         if name in names:
             regex += f"(?P={name})"
+        elif name == "person" and persons:
+            regex += f"(?P<person>{'|'.join(re.escape(q) for q in persons)})"
+            names.append(name)
         else:
             regex += f"(?P<{name}>[^/]+?)"
             names.append(name)
@@ -838,9 +847,13 @@ def _pattern_files(cfg: TableConfig, group: str | None) -> list[tuple[Path, dict
             raise ConfigError(f"datasets.{cfg.name}: {group!r} is not a group name")
         pattern = pattern.replace("{group}", group)
     regex, glob, _ = _pattern_regex(pattern)
+    # a listed person's name first (``high_five_A`` is high_five / A), else any split (so
+    # that a file of an unlisted person is an error, not skipped)
+    named = _pattern_regex(pattern, cfg.persons)[0] if cfg.persons else regex
     out = []
     for path in sorted(root.glob(glob)):
-        m = regex.match(path.relative_to(root).as_posix())
+        rel = path.relative_to(root).as_posix()
+        m = named.match(rel) or regex.match(rel)
         if m and path.is_file():
             fields = m.groupdict()
             if group is not None:

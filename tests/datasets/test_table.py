@@ -273,3 +273,25 @@ def test_kind_table_is_registered_validated_and_skipped_when_absent(tmp_path, sb
         DatasetSpec.from_dict("mine", {**entry, "colums": {}})
     with pytest.raises(ConfigError, match=r"datasets.mine.layout"):
         DatasetSpec.from_dict("mine", {**entry, "layout": "tall"})
+
+
+def test_a_listed_persons_name_ends_the_sequence_field(tmp_path):
+    """`{sequence}_{person}` with sequence names holding '_': the dataset's listed persons
+    decide the split (high_five_A is high_five / A); an unlisted person is still an error."""
+    pos = _positions(4, 1, seed=3)
+    head = ["frame"] + [f"{j}_{a}" for j in JOINTS for a in "xyz"]
+    for person in ("A", "B"):
+        path = tmp_path / "g1" / "high_five" / f"high_five_{person}.csv"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("\n".join([",".join(head)] + [",".join(
+            [str(t), *(repr(v) for v in pos[t, 0].reshape(-1).tolist())]) for t in range(4)]))
+    cfg = _cfg(root=str(tmp_path), files="{group}/{label}/{sequence}_{person}.csv",
+               persons=["A", "B"], coordinates="{joint}_{axis}", columns={"frame": "frame"},
+               fps=30)
+    (cap,) = tb.read_group(cfg, "g1", JOINTS)
+    assert cap.sequence_id == "mine/g1/high_five/high_five" and cap.n_persons == 2
+    np.testing.assert_array_equal(cap.positions[:, 0], pos[:, 0].astype(np.float32))
+    (tmp_path / "g1" / "high_five" / "high_five_C.csv").write_text("frame\n0\n")
+    with pytest.raises(CaptureError, match=r"high_five_C\.csv: unknown person 'five_C' in the "
+                                           r"file name"):
+        tb.read_group(cfg, "g1", JOINTS)
