@@ -53,7 +53,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from srbp.datasets.kind import DatasetKind
+from srbp.datasets.kind import COMMON_SETTINGS, DatasetKind
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
 from srbp.io import bvh as bvh_io
@@ -105,8 +105,6 @@ SETTINGS: dict[str, Any] = {
                   "description": "the sequences (manifest columns as keys)"},
     "manifest": {"type": ["string", "null"],
                  "description": "CSV manifest of the sequences (instead of sequences)"},
-    "labelled": {"type": "boolean", "default": True,
-                 "description": "false: no labels (ingested and featurised, not evaluated)"},
 }
 
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -235,7 +233,7 @@ class BvhSettings:
         """Validated settings of a dataset entry; ``captures_only``: for reading captures
         outside the dataset's sequences (``srbp query``), which then need not be listed."""
         key = f"datasets.{dataset}"
-        unknown = set(options) - set(SETTINGS) - {"kind", "enabled", "folds"}
+        unknown = set(options) - set(SETTINGS) - set(COMMON_SETTINGS)
         if unknown:
             raise ConfigError(f"{key}: unknown setting(s) {', '.join(sorted(unknown))} for "
                               f"kind bvh (takes {', '.join(SETTINGS)})")
@@ -598,7 +596,8 @@ class BVHKind(DatasetKind):
 
     @staticmethod
     def _settings(spec: DatasetSpec) -> BvhSettings:
-        return BvhSettings.from_options(spec.name, spec.options)
+        # ``labelled`` is a setting of every kind (srbp.datasets.kind.COMMON_SETTINGS)
+        return BvhSettings.from_options(spec.name, {**spec.options, "labelled": spec.labelled})
 
     def unavailable(self, spec: DatasetSpec) -> str | None:
         why = self._settings(spec).unavailable()
@@ -619,6 +618,12 @@ class BVHKind(DatasetKind):
 
     def folds(self, spec: DatasetSpec) -> dict[str, int]:
         return self._settings(spec).fold_map()
+
+    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+        out: dict[str, set[str]] = {}
+        for t in self._settings(spec).takes:
+            out.setdefault(t.group, set()).add(t.label)
+        return {g: frozenset(v) for g, v in out.items()}
 
     def frames_topology(self, spec: DatasetSpec) -> Topology:
         return self._settings(spec).output_topology

@@ -21,6 +21,11 @@ place:
     list the groups (sorted), the source files of one group (its ingest job's inputs; empty
     for generated data), read one group into :class:`~srbp.frames.Capture` objects, and give
     the dataset's own group -> fold split.
+``group_labels``
+    group -> the classes its sequences hold, when the kind can list them cheaply and
+    deterministically before ingest (from folder names, a manifest, the configuration);
+    ``None`` when only the ingest can tell. The plan leaves out of the evaluations a dataset
+    where no class is in two or more folds (cross-group classification is impossible).
 ``frames_topology``
     the topology of the frames the kind writes, when it is not the ingest's default
     (``kinect15``): a capture format whose skeleton the config names.
@@ -65,6 +70,12 @@ COMMON_SETTINGS: Mapping[str, Any] = {
             {"type": "array", "minItems": 1,
              "items": {"type": "array", "minItems": 1, "items": {"type": "string"}}},
         ],
+    },
+    "labelled": {
+        "type": "boolean",
+        "description": "false = captures without labels (new captures to retrieve and "
+                       "classify: the inbox): ingested, not evaluated, answered against the "
+                       "labelled datasets' models. Default true",
     },
     "protocols": {
         "type": "array", "minItems": 1, "uniqueItems": True,
@@ -120,6 +131,11 @@ class DatasetKind:
 
     def folds(self, spec: DatasetSpec) -> dict[str, int]:
         return {}
+
+    def group_labels(self, spec: DatasetSpec) -> Mapping[str, frozenset[str]] | None:
+        """Group -> the class names of its sequences, known before ingest; ``None``: unknown
+        (the evaluations then run)."""
+        return None
 
     def frames_topology(self, spec: DatasetSpec) -> Topology | None:
         """The topology of the frames this kind writes (e.g. its ``map_to`` target); ``None``:

@@ -90,6 +90,8 @@ class DatasetSpec:
     #: the people protocols the study runs on this dataset (``ordered`` = people in file
     #: order, ``unordered``); default the kind's ``protocols`` when people are unordered
     protocols: tuple[str, ...] = ("ordered",)
+    #: ``False``: captures without labels (every label is ``""``; not evaluated)
+    labelled: bool = True
 
     @classmethod
     def from_dict(cls, name: str, entry: dict[str, Any]) -> DatasetSpec:
@@ -103,6 +105,7 @@ class DatasetSpec:
         entry.pop("kind", None)
         folds = {str(k): int(v) for k, v in (entry.pop("folds", None) or {}).items()}
         entry.pop("enabled", None)
+        labelled = bool(entry.pop("labelled", True))
         kind = kind_of(kind_name)
         people = entry.pop("people", kind.people)
         default = kind.protocols if people != "ordered" else ("ordered",)
@@ -111,7 +114,7 @@ class DatasetSpec:
             raise ConfigError(f"datasets.{name}.protocols: unordered needs people unordered "
                               "(or groups of interchangeable people)")
         return cls(name=name, kind=kind_name, options=entry, folds=folds, people=people,
-                   protocols=protocols)
+                   protocols=protocols, labelled=labelled)
 
     def people_option(self) -> str:
         """``srbp dtw --people`` value of the unordered protocol: ``unordered`` or groups
@@ -133,8 +136,17 @@ class DatasetSpec:
         return self.kind_impl.group_inputs(self, group)
 
     def read_group(self, group: str) -> list[Capture]:
-        """All captures of one group."""
-        return self.kind_impl.read_group(self, group)
+        """All captures of one group (an unlabelled dataset's with label ``""``)."""
+        captures = self.kind_impl.read_group(self, group)
+        if not self.labelled:
+            for c in captures:
+                c.label = ""
+        return captures
+
+    def group_labels(self) -> dict[str, frozenset[str]] | None:
+        """Group -> its classes, when the kind knows them before ingest (else ``None``)."""
+        labels = self.kind_impl.group_labels(self)
+        return None if labels is None else {g: frozenset(v) for g, v in labels.items()}
 
     def fold_map(self) -> dict[str, int]:
         """Group -> fold; the dataset's own split, updated by the configured ``folds``."""

@@ -362,5 +362,11 @@ class SBUKind(DatasetKind):
         :func:`read_file` with every check and repair of the ingest (metres, 15 fps)."""
         return read_capture(files, name)
 
+    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+        """Set folder -> the classes of its class folders (``01`` .. ``08``)."""
+        return {g: frozenset(CLASS_FOLDERS[p.name] for p in (spec.root / g).iterdir()
+                             if p.is_dir() and p.name in CLASS_FOLDERS)
+                for g in self.groups(spec)}
+
 
 KIND = SBUKind()

@@ -462,5 +462,9 @@ class SyntheticKind(DatasetKind):
         (:func:`srbp.datasets.sbu.read_capture`)."""
         return sbu.read_capture(files, name)
 
+    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+        """Every set holds every class (:func:`generate_group`)."""
+        return {g: frozenset(SBU_CLASSES) for g in self.groups(spec)}
+
 
 KIND = SyntheticKind()

@@ -918,6 +918,27 @@ def _label(cfg: TableConfig, raw_label: str, where: str) -> str:
     return raw_label
 
 
+def group_labels(cfg: TableConfig) -> dict[str, frozenset[str]] | None:
+    """Group -> its class names, from the manifest or the path pattern's ``{label}`` field
+    (``None`` when a group's label cannot be read without its files: a row with a problem, a
+    label missing from ``labels``)."""
+    out: dict[str, set[str]] = {}
+    try:
+        if cfg.manifest is not None:
+            m = load_manifest(cfg)
+            if m.errors:
+                return None
+            for r in m.rows:
+                out.setdefault(r.group, set()).add(_label(cfg, r.label, r.where))
+        else:
+            for path, fields in _pattern_files(cfg, None):
+                out.setdefault(fields["group"], set()).add(
+                    _label(cfg, fields.get("label", ""), str(path)))
+    except CaptureError:
+        return None  # the group's ingest says what is wrong
+    return {g: frozenset(v) for g, v in out.items()}
+
+
 def list_groups(cfg: TableConfig) -> list[str]:
     """Capture groups, sorted (from the manifest, or the ``{group}`` field of the files)."""
     if cfg.manifest is not None:
@@ -1062,7 +1083,6 @@ SETTINGS: dict[str, Any] = {
     "fps": {"type": "number", "exclusiveMinimum": 0},
     "labels": {"type": "object", "additionalProperties": {"type": "string"},
                "description": "label in the path or manifest -> class name"},
-    "labelled": {"type": "boolean", "description": "false: ingested, not evaluated"},
     "topology": {"type": "string", "description": "the files' skeleton (default kinect15)"},
     "map_to": {"type": ["string", "null"], "description": "topology (or map) to express it on"},
     "fps_out": {"type": ["number", "null"], "exclusiveMinimum": 0,
@@ -1086,7 +1106,8 @@ class TableKind(DatasetKind):
     @staticmethod
     def config(spec: DatasetSpec) -> TableConfig:
         own = {k: v for k, v in spec.options.items() if k in SETTINGS}
-        return TableConfig.from_options(spec.name, own)
+        # ``labelled`` is a setting of every kind (srbp.datasets.kind.COMMON_SETTINGS)
+        return TableConfig.from_options(spec.name, {**own, "labelled": spec.labelled})
 
     def unavailable(self, spec: DatasetSpec) -> str | None:
         root, manifest = spec.options.get("root"), spec.options.get("manifest")
@@ -1114,6 +1135,9 @@ class TableKind(DatasetKind):
 
     def folds(self, spec: DatasetSpec) -> dict[str, int]:
         return folds(self.config(spec), spec.folds)
+
+    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]] | None:
+        return group_labels(self.config(spec))
 
     def frames_topology(self, spec: DatasetSpec):
         from srbp.datasets.skeleton import SkeletonOptions

@@ -70,6 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--previous", type=Path, default=None,
                    help="an earlier --out Parquet file: captures answered there with the same "
                         "checksum, model and library are copied, not recomputed")
+    p.add_argument("--keep-copy", type=Path, default=None,
+                   help="also write the Parquet answers here (the next run's --previous)")
     p.add_argument("--library", required=True, type=Path,
                    help="the results folder of the study (holding features/, index/, models/)")
     p.add_argument("--dataset", required=True, help="library dataset name (e.g. sbu)")
@@ -187,8 +189,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("name captures (files or folders) or --frames files")
     if args.out is not None and args.out.suffix not in (".json", ".parquet"):
         raise ConfigError(f"--out {args.out}: give a .json or .parquet file")
-    if args.previous is not None and (args.out is None or args.out.suffix != ".parquet"):
-        raise ConfigError("--previous needs a Parquet --out")
+    if (args.previous is not None or args.keep_copy is not None) and (
+            args.out is None or args.out.suffix != ".parquet"):
+        raise ConfigError("--previous and --keep-copy need a Parquet --out")
     import numba
 
     numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
@@ -234,12 +237,18 @@ def run(args: argparse.Namespace) -> int:
         if reused:
             df = pd.concat([old[old["capture"].isin(reused)], df], ignore_index=True)
             df = df.sort_values(["capture", "rank"], kind="stable").reset_index(drop=True)
-        meta = {"model": engine.evaluation, "dataset": args.dataset,
+        meta = {"rows": "one per capture and neighbour rank (1 = nearest); the capture's "
+                        "predicted label and decision values repeated on each of its rows",
+                "model": engine.evaluation, "dataset": args.dataset,
                 "model_digest": engine.model.meta["model_digest"],
                 "library_digest": digest, "k": args.k,
                 "captures": len(answers) + len(reused), "new": len(answers),
                 "reused": len(reused), "rejected": failed}
-        write_atomic(answers_table(df, meta, classes), args.out)
+        table = answers_table(df, meta, classes)
+        write_atomic(table, args.out)
+        if args.keep_copy is not None:
+            args.keep_copy.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(table, args.keep_copy)
     if args.plot is not None:
         from srbp.query.plot import plot_answer
 

@@ -290,8 +290,15 @@ def build(problem: Any, fitted: Mapping[str, Fitted], representations: Sequence[
     """A :class:`Model` from :func:`fit`'s output and what it was trained on."""
     from srbp.evaluate.protocol import NO_FOLD
 
-    if people not in PEOPLE:
-        raise ModelError(f"people must be one of {PEOPLE}, not {people!r}")
+    if people not in PEOPLE:  # or groups of interchangeable person labels
+        from srbp.dtw.people import PeopleSpec
+        from srbp.errors import DTWInputError
+
+        try:
+            PeopleSpec.parse(people)
+        except DTWInputError:
+            raise ModelError(f"people must be one of {PEOPLE} or groups of person labels, "
+                             f"not {people!r}") from None
     train = (np.flatnonzero(problem.folds != NO_FOLD) if train is None
              else np.sort(np.asarray(train, dtype=np.int64)))
     try:

@@ -12,7 +12,8 @@ digest must be the one these feature sets, transforms and scales give (else the 
 describe the matrix and the command refuses).
 
 ``--selected selected.json`` (output of ``srbp select``): the spec then maps evaluation names
-to such specs (``{"dataset", "people", "candidates": {name: {"representations": [...]}}}``)
+to such specs (``{"dataset", "people", "candidates": {name: {"people", "representations":
+[...]}}}``; a candidate's ``people``, when given, is the model's)
 and the model is the nested selection's winner: the candidate (evaluation / classifier) chosen
 in the most outer folds (ties: the higher sum of its inner-CV scores in those folds, then name
 order), retrained on every labelled sequence, its classifier the model's primary one.
@@ -110,10 +111,17 @@ def winner(selected: dict[str, Any], allowed: Collection[str] | None = None
     return evaluation, classifier, why
 
 
-def _check_matrix(rep: Any, path: str) -> None:
+def _check_matrix(rep: Any, path: str, people: Any = "ordered") -> None:
+    """The matrix at ``path`` is what ``rep`` gives, under the spec's people protocol."""
     from srbp.dtw.store import read_manifest
 
     key = read_manifest(path)["key"]
+    file_order = not key.get("people")
+    if file_order != (people == "ordered"):
+        raise ConfigError(
+            f"{path}: a matrix with people {'in file order' if file_order else 'unordered'}, "
+            f"but the spec's people is {people!r} (a model answers with the DTW of its "
+            "matrices: name the <representation>.unordered matrices for people unordered)")
     if key["params_digest"] != rep.digest() or key.get("window") != rep.window:
         raise ConfigError(
             f"{path}: matrix digest {key['params_digest']} (window {key.get('window')}) is not "
@@ -126,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     import pyarrow.parquet as pq
 
-    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.command import drop_excluded, excluded_sequences, read_matrix
     from srbp.evaluate.protocol import make_problem
     from srbp.query import model as qm
 
@@ -148,24 +156,28 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"{args.selected}: winner {evaluation} is not among the spec's "
                               "candidates")
         reps_spec = cands[evaluation]["representations"]
+        people = cands[evaluation].get("people", spec.get("people", "ordered"))
         classifiers, primary = [classifier], classifier
         extra = {"selection": {"evaluation": evaluation, "classifier": classifier, **why,
                                "selected_file": str(args.selected)}}
         name = "selected"
     else:
         reps_spec = spec.get("representations")
+        people = spec.get("people", "ordered")
         name = spec.get("evaluation")
         if not reps_spec or not name:
             raise ConfigError("--spec needs evaluation and representations")
     reps = [qm.Representation.from_dict(r) for r in reps_spec]
     for rep, r in zip(reps, reps_spec, strict=True):
-        _check_matrix(rep, r["matrix"])
+        _check_matrix(rep, r["matrix"], people)
     index = pq.read_table(args.index).to_pandas()
+    # sequences the DTW stage left out (no valid frame) are not trained on, as in srbp evaluate
+    index = drop_excluded(index, excluded_sequences([r["matrix"] for r in reps_spec]), name)
     problem = make_problem(index, [read_matrix(r["matrix"]) for r in reps_spec])
     fitted = qm.fit(problem, classifiers, C_grid=args.C_grid if C_select == "inner_cv" else None,
                     sigma_grid=args.sigma_grid, C=args.C)
     model = qm.build(problem, fitted, reps, spec.get("dataset", problem.dataset), name,
-                    people=spec.get("people", "ordered"), primary=primary, extra=extra)
+                    people=people, primary=primary, extra=extra)
     qm.save(model, args.out)
     summary = {"out": str(args.out), "evaluation": name, "classifiers": classifiers,
                "primary": model.meta["primary"], "n_train": len(model.training_ids),

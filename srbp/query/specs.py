@@ -4,21 +4,30 @@ An evaluation of the configuration is a representation (``representations.<name>
 combination of them (``evaluation.combinations.<name>``); each representation names its
 feature sets (``features.<name>``), optional ``scales`` and ``transforms``; the DTW window is
 ``dtw.window``. The spec lists, per representation, the feature specs, transforms, scales,
-window and the matrix folder ``<results>/dtw/<dataset>/<representation>``. The person-order
-protocol of a spec is that of the matrices it names: these are the file-order matrices, so it is
-``ordered`` whatever the dataset's ``people`` entry (a model trained on file-order distances must
-answer with file-order DTW; specs of the ``<representation>.unordered`` matrices are still to
-come).
+window and the matrix folder. The person-order protocol of a spec is that of the matrices it
+names (a model trained on file-order distances must answer with file-order DTW, one trained on
+distances minimised over the people's orders with that minimum):
+
+* :func:`model_spec` (from a configuration) names the file-order matrices
+  ``<results>/dtw/<dataset>/<representation>``: protocol ``ordered``;
+* :func:`plan_model_spec` (from the study plan, what the workflow's ``models`` rule runs) names
+  the matrices of the evaluation's protocol: ``jd`` -> ``<results>/dtw/<dataset>/jd``,
+  ``ordered``; its people-unordered twin ``jd.unordered`` ->
+  ``<results>/dtw/<dataset>/jd.unordered``, with the dataset's ``people`` (``unordered``, or
+  its groups of interchangeable persons), so ``srbp query`` then minimises its DTW over the
+  query's person orders (:mod:`srbp.dtw.people`) as ``srbp dtw --people`` did.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from typing import Any
 
 from srbp.errors import ConfigError
 
-#: person-order protocol of the matrices a spec names (``<results>/dtw/<dataset>/<rep>``)
+#: person-order protocol of the matrices :func:`model_spec` names
+#: (``<results>/dtw/<dataset>/<rep>``: people in file order)
 MATRIX_PEOPLE = "ordered"
 
 
@@ -86,9 +95,19 @@ def selection_spec(config: Mapping[str, Any], results: str, dataset: str,
     return {"dataset": dataset, "people": MATRIX_PEOPLE, "candidates": specs}
 
 
+def plan_people(plan: Any, dataset: str, evaluation: str) -> Any:
+    """The ``people`` of a model of a plan's evaluation: ``ordered`` for a file-order
+    evaluation, the dataset's ``people`` (``unordered`` or groups) for an ``.unordered`` one."""
+    if plan.evaluations[evaluation].people == "ordered":
+        return "ordered"
+    people = plan.datasets[dataset].spec.people
+    return people if isinstance(people, str) else [list(g) for g in people]
+
+
 def plan_model_spec(plan: Any, dataset: str, evaluation: str) -> dict[str, Any]:
     """:func:`model_spec` from a study plan (:class:`srbp.study.Plan`): its representations,
-    feature sets, matrix folders (file order: :data:`MATRIX_PEOPLE`)."""
+    feature sets, and the matrix folders of the evaluation's people protocol (``jd``: file
+    order; ``jd.unordered``: the ``.unordered`` matrices, people as the dataset says)."""
     ev = plan.evaluations[evaluation]
     config = {
         "features": {k: dict(v) for k, v in plan.features.items()},
@@ -104,7 +123,8 @@ def plan_model_spec(plan: Any, dataset: str, evaluation: str) -> dict[str, Any]:
     window = ev.window if ev.window is not None else plan.dtw_window
     for rep in spec["representations"]:
         rep["window"] = window
-        rep["matrix"] = plan.matrix_dir(dataset, rep["name"], ev.window)
+        rep["matrix"] = plan.matrix_dir(dataset, rep["name"], ev.window, ev.people)
+    spec["people"] = plan_people(plan, dataset, evaluation)
     return spec
 
 
@@ -115,8 +135,13 @@ def plan_persistable(plan: Any, evaluation: str) -> bool:
         plan.representations[r].get("weights", "fixed") != "train" for r in ev.reps)
 
 
-def plan_selection_spec(plan: Any, dataset: str) -> dict[str, Any]:
-    """:func:`selection_spec` from a study plan: every persistable selection candidate."""
-    cands = {e: plan_model_spec(plan, dataset, e) for e in plan.selection_candidates
-             if plan_persistable(plan, e)}
-    return {"dataset": dataset, "people": MATRIX_PEOPLE, "candidates": cands}
+def plan_selection_spec(plan: Any, dataset: str, candidates: list[str] | None = None
+                        ) -> dict[str, Any]:
+    """:func:`selection_spec` from a study plan: every persistable candidate (default: the
+    plan's file-order selection candidates), each with the matrices of its protocol."""
+    names = plan.selection_candidates if candidates is None else candidates
+    cands = {e: plan_model_spec(plan, dataset, e) for e in names if plan_persistable(plan, e)}
+    people = {json.dumps(c["people"]) for c in cands.values()}
+    return {"dataset": dataset,
+            "people": json.loads(people.pop()) if len(people) == 1 else MATRIX_PEOPLE,
+            "candidates": cands}

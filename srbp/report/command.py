@@ -272,7 +272,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subcommand(subparsers, "report", "Table 1, figures and summary from evaluations",
                    __doc__)
-    p.add_argument("--metrics", nargs="+", required=True, help="metrics JSONs of evaluate")
+    p.add_argument("--metrics", nargs="*", default=[], help="metrics JSONs of evaluate")
+    p.add_argument("--not-evaluated", nargs="*", default=[], metavar="DATASET=WHY",
+                   help="datasets the study did not evaluate, and why (one line each in the "
+                        "summary and Table 1)")
     p.add_argument("--predictions", nargs="*", default=[], help="predictions Parquets")
     p.add_argument("--sweep-metrics", nargs="*", default=[],
                    help="metrics JSONs of the step sweep (each carries its step)")
@@ -292,6 +295,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--figure3-ratios", nargs="*", default=[], metavar="JSON",
                    help="figure3_ratios.json of a Figure 3 written by srbp figure3: its files "
                         "are listed in the summary")
+    p.add_argument("--queries", nargs="*", default=[], metavar="PARQUET",
+                   help="answers of srbp query for the inbox (results/queries/<inbox>/<library>"
+                        ".parquet): a summary section lists them")
     p.add_argument("--benchmarks", help="folder of Snakemake benchmark TSVs (column s)")
     p.add_argument("--notes", help="markdown file (on the gap to the paper) pasted into the "
                    "Notes section of summary.md when a dataset of the run is one of the paper's")
@@ -308,6 +314,7 @@ def run(args: argparse.Namespace) -> int:
     if bad:
         raise ConfigError(f"--row-map: unknown paper rows {bad}; use {list(tables.PAPER_TABLE1)}")
     written: list[Path] = []
+    not_evaluated = _pairs(args.not_evaluated, "--not-evaluated")
 
     metrics = tables.load_metrics(args.metrics)
     t1 = tables.table1_frame(metrics, row_map, set_map)
@@ -316,7 +323,8 @@ def run(args: argparse.Namespace) -> int:
     for note in release:
         log.warning("%s", note)
     written.append(write_csv(t1, out / "table1.csv"))
-    written.append(write_text_atomic(tables.table1_markdown(t1, args.classifier, release),
+    written.append(write_text_atomic(tables.table1_markdown(t1, args.classifier, release,
+                                                            not_evaluated),
                                      out / "table1.md"))
 
     if pred is not None:
@@ -354,6 +362,7 @@ def run(args: argparse.Namespace) -> int:
     notes = Path(args.notes).read_text() if args.notes else None
     names = [p.name for p in written] + ["summary.md"]
     write_text_atomic(tables.summary_markdown(metrics, t1, args.classifier, timings, notes,
-                                              names, release), out / "summary.md")
+                                              names, release, not_evaluated, args.queries),
+                      out / "summary.md")
     log.info("report: %d files under %s", len(names), out)
     return 0

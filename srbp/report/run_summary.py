@@ -65,7 +65,10 @@ def table1_rows(table1_csv: str | Path, classifier: str = "svm_linear") -> list[
     path = Path(table1_csv)
     if not path.is_file():
         return [f"(no {path})"]
-    df = pd.read_csv(path)
+    try:
+        df = pd.read_csv(path)
+    except pd.errors.EmptyDataError:  # no dataset of the run was evaluated
+        return ["  (no evaluation ran: summary.md says why)"]
     main = df[(df["classifier"] == classifier) & df["paper_row"].notna()]
     if main.empty:
         main = df[df["classifier"] == classifier]
@@ -73,6 +76,24 @@ def table1_rows(table1_csv: str | Path, classifier: str = "svm_linear") -> list[
     for _, r in main.iterrows():
         lines.append(f"  {r['representation']:<16} {r['dataset']:<11} {_pct(r['accuracy_pct']):>6}"
                      f" {_pct(r['paper_pct']):>6} {_pct(r['gap_pct']):>6}")
+    return lines
+
+
+def inbox_lines(results: Path) -> list[str]:
+    """One line per answers file of the inbox (``results/queries/<inbox>/<library>.parquet``):
+    its captures and how many were new when it was written."""
+    from srbp.io.parquet import read_metadata
+
+    files = sorted((results / "queries").glob("*/*.parquet"))
+    if not files:
+        return []
+    lines = ["", "Inbox (new captures answered against a library):"]
+    for f in files:
+        meta = read_metadata(f)
+        lines.append(f"  {f.parent.name} against {meta.get('dataset')} (model "
+                     f"{meta.get('model')}): {meta.get('captures')} captures, "
+                     f"{meta.get('new')} new when last written, {meta.get('reused')} answered "
+                     f"before  [{f}]")
     return lines
 
 
@@ -92,6 +113,7 @@ def terminal_summary(results: str | Path, html: str | Path = "report.html",
                  f"  HTML report: snakemake --report {html}")
     lines += ["", f"Table 1, classifier {classifier}, accuracy % (mean of folds):",
               *table1_rows(report / "table1.csv", classifier)]
+    lines += inbox_lines(results)
     warnings = collect_warnings(results / "logs")
     lines.append("")
     if not warnings:

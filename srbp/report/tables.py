@@ -171,8 +171,41 @@ def _dataset_title(ds: str, pset: str | None) -> str:
     return f"{pset} ({ds})" if pset else ds
 
 
+def inbox_markdown(paths: Sequence[str | Path]) -> list[str]:
+    """The summary's inbox section: per answers file of ``srbp query`` (an unlabelled
+    dataset against a library), how many captures it holds and how many were new when it was
+    written, then each capture's predicted class and nearest library sequence."""
+    from srbp.io.parquet import read_metadata
+
+    if not paths:
+        return []
+    lines = ["", "## Inbox: new captures answered against the library", ""]
+    for p in paths:
+        meta = read_metadata(p)
+        df = pd.read_parquet(p)
+        lines += [f"`{Path(p).parent.name}` against `{meta.get('dataset')}` (model "
+                  f"`{meta.get('model')}`, {meta.get('k')} neighbours each, `{p}`): "
+                  f"{meta.get('captures')} captures, {meta.get('new')} new when it was last "
+                  f"written (their DTW computed then), {meta.get('reused')} answered before, "
+                  f"{meta.get('rejected')} rejected.", ""]
+        first = df[df["rank"] == 1].sort_values("capture")
+        lines += _md_table(
+            ["capture", "predicted", "classifier", "nearest library sequence", "its label",
+             "distance", "person order"],
+            [[r.capture, r.predicted_label, r.classifier, r.sequence_id, r.label,
+              float(r.distance), r.person_order] for r in first.itertuples()])
+        lines.append("")
+    return lines
+
+
+def not_evaluated_markdown(not_evaluated: Mapping[str, str] | None) -> list[str]:
+    """One line per dataset that the study did not evaluate, saying why (empty if none)."""
+    return [f"- Dataset `{d}`: not evaluated: {why}." for d, why in (not_evaluated or {}).items()]
+
+
 def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
-                    release_notes: Sequence[str] | None = None) -> str:
+                    release_notes: Sequence[str] | None = None,
+                    not_evaluated: Mapping[str, str] | None = None) -> str:
     """Markdown of Table 1 for ``classifier``, then per-fold details and other classifiers.
 
     The paper's columns appear only for datasets the paper reports on; ``release_notes``
@@ -182,6 +215,11 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
     """
     lines = [f"# Table 1 — recognition accuracy (%), classifier `{classifier}`", "",
              "Ours = mean of the per-fold accuracies; gap = ours − paper.", ""]
+    skipped = not_evaluated_markdown(not_evaluated)
+    if skipped:
+        lines += [*skipped, ""]
+    if df.empty:
+        return "\n".join([*lines, "No evaluation ran.", ""])
     main = df[df["classifier"] == classifier]
     if main.empty:
         return "\n".join([*lines, f"No results for classifier `{classifier}`.", ""])
@@ -371,15 +409,23 @@ def summary_markdown(
     notes: str | None = None,
     outputs: Sequence[str] = (),
     release_notes: Sequence[str] | None = None,
+    not_evaluated: Mapping[str, str] | None = None,
+    inbox: Sequence[str | Path] = (),
 ) -> str:
     """The summary skeleton: what ran, on which data, parameters, timings, paper vs ours.
 
     Only numbers are generated; explanations come from ``notes`` (the lead's markdown on the
     gap to the paper, pasted only when a dataset of the run is one the paper reports on),
     else a placeholder is left. ``release_notes`` (:func:`release_differences`) flag data that
-    differ from the official release where they are compared with the paper.
+    differ from the official release where they are compared with the paper;
+    ``not_evaluated`` (dataset -> why) gets one line per dataset without classification;
+    ``inbox``: the answers files of the inbox (:func:`inbox_markdown`).
     """
     lines = ["# SRBP reproduction — summary", "", "## What was run", ""]
+    skipped = not_evaluated_markdown(not_evaluated)
+    if skipped:
+        lines += ["Datasets without classification (ingested, featurised; no evaluation, "
+                  "selection or model):", "", *skipped, ""]
     lines += _md_table(
         ["representation", "dataset", "sequences", "tested", "classifiers", "C", "matrices"],
         [[m["representation"], m["dataset"], m["n_sequences"], m["n_tested"],
@@ -416,6 +462,7 @@ def summary_markdown(
             ["representation", "dataset", "ours (mean)", "ours (pooled)"],
             [[r["representation"], r["dataset"], r["accuracy_pct"], r["accuracy_pooled_pct"]]
              for _, r in main.iterrows()])
+    lines += inbox_markdown(inbox)
     lines += ["", "## Stage timings (Snakemake benchmarks)", ""]
     if timings is None or timings.empty:
         lines.append("No benchmark folder given.")

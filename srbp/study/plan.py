@@ -62,13 +62,27 @@ def step_name(step: float) -> str:
 # ---------------------------------------------------------------------------- plan parts
 @dataclass(frozen=True)
 class DatasetPlan:
-    """A dataset in use: its parsed spec, its config entry as given, its capture groups."""
+    """A dataset in use: its parsed spec, its config entry as given, its capture groups.
+
+    ``not_evaluated``: ``None`` for a dataset that is evaluated, else why it gets no
+    evaluations (no classification, no selection, no models, none of their outputs): it is
+    unlabelled (``labelled: false``), or no class is in two or more folds (cross-group
+    classification is impossible; known from the kind's listing,
+    :meth:`~srbp.datasets.kind.DatasetKind.group_labels`). It is still ingested; a labelled
+    one still gets the DTW matrices of the main representations (and Figure 3), an unlabelled
+    one its features (and its answers against the labelled datasets' models).
+    """
 
     name: str
     kind: str
     spec: DatasetSpec
     entry: Mapping[str, Any]
     groups: tuple[str, ...]
+    not_evaluated: str | None = None
+
+    @property
+    def labelled(self) -> bool:
+        return self.spec.labelled
 
 
 @dataclass(frozen=True)
@@ -127,6 +141,8 @@ class CodeDigests:
     dtw: str
     evaluate: str
     report: str
+    models: str = ""  # srbp model: the classifier code and the model format
+    query: str = ""  # srbp query: reading, features, search, the model's decisions
 
 
 # ---------------------------------------------------------------------------- the plan
@@ -177,6 +193,32 @@ class Plan:
     #: the pre-registered candidate set of the honest best figure (``evaluation.preregistered``):
     #: its evaluations (protocol applied) and classifiers; ``None`` when not configured
     preregistered: Mapping[str, Any] | None = None
+    #: the inbox: unlabelled dataset -> the labelled datasets (libraries) it is answered
+    #: against; ``k`` neighbours; ``model`` per library (``inbox.*`` of the configuration)
+    inbox: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType({}))
+    inbox_k: int = 10
+    inbox_models: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+
+    # ------------------------------------------------------------------ evaluated datasets
+    def evaluated(self, dataset: str) -> bool:
+        """Whether ``dataset`` is evaluated (see :attr:`DatasetPlan.not_evaluated`)."""
+        return self.datasets[dataset].not_evaluated is None
+
+    def evaluated_datasets(self) -> list[str]:
+        return [d for d in self.datasets if self.evaluated(d)]
+
+    def not_evaluated(self) -> dict[str, str]:
+        """Dataset -> why it is not evaluated (the report's line), for datasets in use."""
+        return {d: p.not_evaluated for d, p in self.datasets.items()
+                if p.not_evaluated is not None}
+
+    def not_evaluated_args(self) -> str:
+        """``srbp report --not-evaluated NAME=WHY ...`` (shell-quoted), or ``""``."""
+        items = self.not_evaluated()
+        if not items:
+            return ""
+        return "--not-evaluated " + " ".join(shlex.quote(f"{d}={why}")
+                                             for d, why in items.items())
 
     # ------------------------------------------------------------------ people protocols
     def protocols(self, dataset: str) -> tuple[str, ...]:
@@ -184,13 +226,18 @@ class Plan:
         return tuple(self.datasets[dataset].spec.protocols)
 
     def evaluations_of(self, dataset: str) -> list[str]:
-        """The evaluations run on ``dataset``: those of its protocols."""
+        """The evaluations run on ``dataset``: those of its protocols (none when it is not
+        evaluated)."""
+        if not self.evaluated(dataset):
+            return []
         prot = self.protocols(dataset)
         return [e for e, v in self.evaluations.items() if v.people in prot]
 
     def selection_candidates_of(self, dataset: str) -> list[str]:
         """Candidates of ``selected.json``: the file-order ones, or (a dataset without that
-        protocol) their unordered twins."""
+        protocol) their unordered twins; none when the dataset is not evaluated."""
+        if not self.evaluated(dataset):
+            return []
         if "ordered" in self.protocols(dataset):
             return list(self.selection_candidates)
         return [unordered_twin(self.evaluations[e]) for e in self.selection_candidates]
@@ -199,13 +246,16 @@ class Plan:
         """Datasets that run the protocol of the pre-registered candidate set."""
         if self.preregistered is None:
             return []
-        return [d for d in self.datasets if self.preregistered["people"] in self.protocols(d)]
+        return [d for d in self.evaluated_datasets()
+                if self.preregistered["people"] in self.protocols(d)]
 
     def preregistered_file(self, dataset: str) -> str:
         return f"{self.results}/eval/{dataset}/selected_preregistered.json"
 
     def confusion_names(self, dataset: str) -> list[str]:
         """Evaluations with a confusion-matrix PNG: the main rows, under each protocol."""
+        if not self.evaluated(dataset):
+            return []
         names = list(self.main) if "ordered" in self.protocols(dataset) else []
         if "unordered" in self.protocols(dataset):
             names += [e + UNORDERED for e in self.main]
@@ -385,6 +435,107 @@ class Plan:
             opts += f" --tag window={ev.window}"
         return opts
 
+    # ------------------------------------------------------------------ models
+    def model_people(self, dataset: str) -> str:
+        """The people protocol of ``dataset``'s models: ``unordered`` when the study runs that
+        protocol on it (its people are unordered: SBU), else ``ordered`` (file order)."""
+        return "unordered" if "unordered" in self.protocols(dataset) else "ordered"
+
+    def models_of(self, dataset: str) -> dict[str, str]:
+        """Model name (its folder) -> the evaluation it persists: each evaluation of
+        ``evaluation.main`` under the model protocol (``jd`` -> ``jd.unordered`` on SBU), those
+        without per-fold matrices; none for a dataset that is not evaluated."""
+        if not self.evaluated(dataset):
+            return {}
+        out = {}
+        for e in self.main:
+            name = (e if self.model_people(dataset) == "ordered"
+                    else unordered_twin(self.evaluations[e]))
+            if not any(self.is_foldwise(r) for r in self.evaluations[name].reps):
+                out[e] = name
+        return out
+
+    def model_selection(self, dataset: str) -> tuple[str, list[str]] | None:
+        """``(selection file, its candidates)`` of the ``selected`` model: the nested selection
+        whose candidates are of the model protocol, ``selected.json`` (file order, or a dataset
+        without that protocol), else the pre-registered one (people unordered: on SBU the
+        honest best figure's); ``None`` when there is none."""
+        if not self.evaluated(dataset):
+            return None
+        people = self.model_people(dataset)
+        cands = self.selection_candidates_of(dataset)
+        if cands and all(self.evaluations[c].people == people for c in cands):
+            return self.selected_file(dataset), cands
+        pre = self.preregistered
+        if pre is not None and pre["people"] == people and dataset in self.preregistered_datasets():
+            return self.preregistered_file(dataset), list(pre["evaluations"])
+        return None
+
+    def model_names(self, dataset: str) -> list[str]:
+        """The model folders of ``dataset``: the main evaluations', then ``selected``."""
+        return [*self.models_of(dataset)] + (["selected"] if self.model_selection(dataset)
+                                             else [])
+
+    def model_dir(self, dataset: str, model: str) -> str:
+        return f"{self.results}/models/{dataset}/{model}"
+
+    def model_outputs(self) -> list[str]:
+        """Every model folder (of every evaluated dataset)."""
+        return [self.model_dir(d, m) for d in self.datasets for m in self.model_names(d)]
+
+    def model_inputs(self, dataset: str, model: str) -> dict[str, Any]:
+        """Index and matrices of a model (``selected``: also the selection file, and every
+        candidate's matrices, since the winner is known only once the selection ran)."""
+        if model == "selected":
+            selection, cands = self.model_selection(dataset)
+            return {**self.many_inputs(dataset, cands), "selection": selection}
+        return self.many_inputs(dataset, [self.models_of(dataset)[model]])
+
+    def model_spec_json(self, dataset: str, model: str) -> str:
+        """``srbp model --spec`` (shell-quoted JSON): the evaluation's representations, feature
+        sets and matrices of its protocol (:mod:`srbp.query.specs`)."""
+        from srbp.query.specs import plan_model_spec, plan_selection_spec
+
+        if model == "selected":
+            spec = plan_selection_spec(self, dataset, self.model_selection(dataset)[1])
+        else:
+            spec = plan_model_spec(self, dataset, self.models_of(dataset)[model])
+        return shlex.quote(json.dumps(spec, sort_keys=True))
+
+    # ------------------------------------------------------------------ the inbox (srbp query)
+    def query_file(self, dataset: str, library: str) -> str:
+        """Answers of the unlabelled ``dataset``'s captures against ``library``."""
+        return f"{self.results}/queries/{dataset}/{library}.parquet"
+
+    def query_copy(self, dataset: str, library: str) -> str:
+        """The kept copy of the last answers (``srbp query --previous``: Snakemake removes a
+        job's output before it runs, so the reusable answers live under ``cache/``)."""
+        return f"{self.results}/cache/queries/{dataset}/{library}.parquet"
+
+    def query_outputs(self) -> list[str]:
+        return [self.query_file(d, lib) for d, libs in self.inbox.items() for lib in libs]
+
+    def query_inputs(self, dataset: str, library: str) -> dict[str, Any]:
+        """The inbox's frames; the library's index, model and the feature folders its model's
+        representations read (``selected``: every candidate's)."""
+        model = self.inbox_models[library]
+        if model == "selected":
+            evaluations = self.model_selection(library)[1]
+        else:
+            evaluations = [self.models_of(library)[model]]
+        fsets = dict.fromkeys(f for e in evaluations for r in self.evaluations[e].reps
+                              for f in self.representations[r]["features"])
+        return {"frames": self.frames_files(dataset), "index": self.index_file(library),
+                "model": self.model_dir(library, model),
+                "features": [self.feature_dir(library, f) for f in fsets]}
+
+    def query_args(self, dataset: str, library: str) -> str:
+        """``srbp query`` options of an inbox job but ``--frames`` and ``--out`` (quoted)."""
+        return (f"--library {shlex.quote(self.results)} --dataset {library} "
+                f"--model {shlex.quote(self.inbox_models[library])} --k {self.inbox_k} "
+                f"--previous {shlex.quote(self.query_copy(dataset, library))} "
+                f"--keep-copy {shlex.quote(self.query_copy(dataset, library))}")
+
     # ------------------------------------------------------------------ report
     def table_evaluations(self, dataset: str | None = None) -> list[str]:
         """Evaluations of Table 1 (all but the C and window sweep points), of ``dataset``'s
@@ -393,7 +544,7 @@ class Plan:
         return [e for e in names if self.evaluations[e].sweep is None]
 
     def report_inputs(self) -> dict[str, list[str]]:
-        ds = list(self.datasets)
+        ds = self.evaluated_datasets()
         ev = {d: self.evaluations_of(d) for d in ds}
         table = {d: self.table_evaluations(d) for d in ds}
         return {
@@ -406,6 +557,7 @@ class Plan:
             "sweep": [self.eval_file(d, e, "metrics") for d in ds for e in ev[d]
                       if self.evaluations[e].step is not None],
             "figure3": [self.figure3_ratios] if self.figure3.representations else [],
+            "queries": self.query_outputs(),
         }
 
     def _figure3_entries(self) -> list[tuple[str, str, str]]:
@@ -443,13 +595,42 @@ class Plan:
             args += " --fig3-unordered " + " ".join(shlex.quote(n) for n in unordered)
         return args
 
+    def main_matrices(self, dataset: str) -> list[str]:
+        """The matrix folders of the main representations under ``dataset``'s protocols
+        (per-fold ones left out): what a dataset that is not evaluated still gets."""
+        out: list[str] = []
+        for e in self.main:
+            for r in self.evaluations[e].reps:
+                for p in self.protocols(dataset):
+                    m = self.matrix_dir(dataset, r, people=p)
+                    if not self.is_foldwise(r) and m not in out:
+                        out.append(m)
+        return out
+
+    def main_feature_sets(self) -> list[str]:
+        """The feature sets of the main representations (in order, once)."""
+        return list(dict.fromkeys(f for e in self.main for r in self.evaluations[e].reps
+                                  for f in self.representations[r]["features"]))
+
     def all_outputs(self) -> list[str]:
-        """Targets of the default rule: the summary, every index and every evaluation."""
+        """Targets of the default rule: the summary, every index and every evaluation; for a
+        dataset that is not evaluated, the main representations' matrices (labelled) or
+        features (unlabelled)."""
         out = [f"{self.results}/report/summary.md"]
         for name in self.datasets:
+            if not self.datasets[name].groups and not self.datasets[name].labelled:
+                continue  # an empty inbox: nothing arrived yet (logged)
             out.append(self.index_file(name))
             out += [self.eval_file(name, e, "metrics") for e in self.evaluations_of(name)]
+            if self.evaluated(name):
+                continue
+            if self.datasets[name].labelled:
+                out += self.main_matrices(name)
+            else:
+                out += [self.feature_dir(name, f) for f in self.main_feature_sets()]
         out += [self.preregistered_file(d) for d in self.preregistered_datasets()]
+        out += self.model_outputs()
+        out += self.query_outputs()
         return out
 
 
@@ -474,8 +655,9 @@ def _datasets(config: Mapping[str, Any]):
             skipped.append(SkippedDataset(name, why))
             warnings.append(f"dataset {name!r} is not used: {why}")
             continue
+        groups = tuple(spec.groups())
         active[name] = DatasetPlan(name=name, kind=spec.kind, spec=spec, entry=_frozen(entry),
-                                   groups=tuple(spec.groups()))
+                                   groups=groups, not_evaluated=_not_evaluated(spec, groups))
     if not active:
         raise ConfigError("no dataset is enabled in the configuration")
     if all(kind_of(d.kind).embedded for d in active.values()):
@@ -484,6 +666,32 @@ def _datasets(config: Mapping[str, Any]):
             "configured); to add SBU, download its release and set datasets.sbu.root in "
             "config/config.yaml (see README)")
     return active, tuple(skipped), tuple(warnings)
+
+
+def _not_evaluated(spec: DatasetSpec, groups: tuple[str, ...]) -> str | None:
+    """Why ``spec`` cannot be evaluated, or ``None``: unlabelled, or (when its kind lists the
+    classes of its groups before ingest) no class in two or more folds, or one class only."""
+    if not spec.labelled:
+        return ("unlabelled (labelled: false): ingested and featurised, answered against the "
+                "labelled datasets' models, not evaluated")
+    labels = spec.group_labels()
+    if labels is None:  # only the ingest can tell
+        return None
+    folds = spec.fold_map()
+    where: dict[str, set[int]] = {}
+    for g in groups:
+        if folds.get(g) is not None:
+            for c in labels.get(g, ()):
+                where.setdefault(c, set()).add(folds[g])
+    n_groups = sum(folds.get(g) is not None for g in groups)
+    if len(where) < 2:
+        return (f"fewer than two classes in its {n_groups} group(s) with a fold: no "
+                "classification")
+    if not any(len(f) >= 2 for f in where.values()):
+        return (f"no class is in two or more folds ({n_groups} groups with a fold, "
+                f"{len(where)} classes, each class in one fold): cross-group classification "
+                "is impossible")
+    return None
 
 
 def _plain(rep: Mapping[str, Any]) -> tuple:
@@ -635,15 +843,21 @@ def _preregistered(config, evaluations, datasets) -> Mapping[str, Any] | None:
 def _figure3(config, datasets, reps) -> Figure3:
     report = config.get("report") or {}
     dataset = report.get("figure3_dataset")
+    labelled = [d for d, p in datasets.items() if p.labelled]
     if dataset is None:
-        real = [d for d, p in datasets.items() if not kind_of(p.kind).embedded]
-        dataset = (real or list(datasets))[0]
+        real = [d for d in labelled if not kind_of(datasets[d].kind).embedded]
+        dataset = (real or labelled or list(datasets))[0]
     elif dataset not in datasets:
         raise ConfigError(f"report.figure3_dataset: dataset {dataset!r} is not in use "
                           f"(in use: {', '.join(datasets)})")
+    elif not datasets[dataset].labelled:
+        raise ConfigError(f"report.figure3_dataset: dataset {dataset!r} is unlabelled "
+                          "(labelled: false); Figure 3 compares classes")
     names = report.get("figure3_representations")
     if names is None:
         names = [r for r in DEFAULTS["figure3_representations"] if r in reps]
+    if not labelled:  # no classes to compare
+        names = []
     for r in names:
         if r not in reps:
             raise ConfigError(f"report.figure3_representations: unknown representation {r!r}")
@@ -652,6 +866,66 @@ def _figure3(config, datasets, reps) -> Figure3:
                               "(weights: train); Figure 3 needs one matrix")
     return Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)),
                    unordered="unordered" in datasets[dataset].spec.protocols)
+
+
+def _topology_of(d: DatasetPlan) -> tuple[str, str]:
+    """``(name, digest)`` of the skeleton of the frames ``d``'s ingest writes."""
+    from srbp.topology import load
+
+    topo = d.spec.kind_impl.frames_topology(d.spec) or load("kinect15")
+    return topo.name, topo.digest
+
+
+def _inbox(config, plan: Plan) -> tuple[dict[str, tuple[str, ...]], dict[str, str], list[str]]:
+    """The inbox (unlabelled dataset -> libraries), each library's model, warnings.
+
+    A library is an evaluated (labelled) dataset with models whose frames have the inbox's
+    skeleton (same topology: e.g. both ``kinect15``, directly or by ``map_to``); an inbox
+    whose skeleton no library has is a :class:`ConfigError`.
+    """
+    cfg = config.get("inbox") or {}
+    wanted = cfg.get("libraries")
+    with_models = [d for d in plan.datasets if plan.model_names(d)]
+    for lib in wanted or []:
+        if lib not in with_models:
+            raise ConfigError(f"inbox.libraries: {lib!r} is not a dataset in use with models "
+                              f"(those with models: {', '.join(with_models) or 'none'})")
+    libraries = with_models if wanted is None else list(wanted)
+    models: dict[str, str] = {}
+    for lib in libraries:
+        names = plan.model_names(lib)
+        model = cfg.get("model") or ("selected" if "selected" in names else names[0])
+        if model not in names:
+            raise ConfigError(f"inbox.model: {model!r} is not a model of dataset {lib!r} "
+                              f"({', '.join(names)})")
+        models[lib] = model
+    inbox: dict[str, tuple[str, ...]] = {}
+    warnings: list[str] = []
+    for name, d in plan.datasets.items():
+        if d.labelled:
+            continue
+        if not d.groups:
+            warnings.append(f"dataset {name!r} (unlabelled) has no captures yet")
+            continue
+        if not libraries:
+            warnings.append(f"dataset {name!r} (unlabelled) is answered against no library: "
+                            "no labelled dataset with models is in use")
+            continue
+        topo = _topology_of(d)
+        fit = tuple(lib for lib in libraries if _topology_of(plan.datasets[lib]) == topo)
+        if not fit:
+            have = ", ".join(f"{lib}: {_topology_of(plan.datasets[lib])[0]}" for lib in libraries)
+            raise ConfigError(
+                f"datasets.{name}: its frames' skeleton {topo[0]!r} is not that of any library "
+                f"dataset ({have}); set datasets.{name}.map_to to the library's topology (the "
+                "query computes the library's features on the inbox's joints)")
+        for lib in libraries:
+            if lib not in fit:
+                theirs = _topology_of(plan.datasets[lib])[0]
+                warnings.append(f"dataset {name!r} is not answered against {lib!r}: other "
+                                f"skeleton ({topo[0]} against {theirs})")
+        inbox[name] = fit
+    return inbox, models, warnings
 
 
 def _code(kinds) -> CodeDigests:
@@ -663,6 +937,8 @@ def _code(kinds) -> CodeDigests:
         dtw=digests.code_digest(digests.DTW_FILES),
         evaluate=digests.code_digest(digests.EVALUATE_FILES),
         report=digests.code_digest(digests.REPORT_FILES),
+        models=digests.code_digest(digests.MODEL_FILES),
+        query=digests.code_digest(digests.QUERY_FILES),
     )
 
 
@@ -701,7 +977,7 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
                                                 for e in batches["representations"]]
         batches["combinations_unordered"] = [unordered_twin(evaluations[e])
                                              for e in batches["combinations"]]
-    return Plan(
+    plan = Plan(
         results=str(config.get("results", "results")),
         datasets=MappingProxyType(datasets),
         skipped=skipped,
@@ -726,4 +1002,8 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
         sweep_points_unordered=MappingProxyType({p: tuple(es) for p, es in points_u.items()}),
         preregistered=_preregistered(config, evaluations, datasets),
     )
+    inbox, models, more = _inbox(config, plan)
+    return replace(plan, inbox=MappingProxyType(inbox), inbox_models=MappingProxyType(models),
+                   inbox_k=int((config.get("inbox") or {}).get("k", 10)),
+                   warnings=(*plan.warnings, *more))
 

@@ -20,7 +20,8 @@ def rep(name: str, features: list[str], matrix: Path) -> dict:
 @pytest.fixture(scope="session")
 def library(tmp_path_factory, sbu_root: Path) -> Path:
     """``results/`` of a mini study on the real SBU sets :data:`SETS` (features jd and rp,
-    matrices jd and rp, index) plus the models ``jd`` and ``jd+rp``."""
+    matrices jd, rp and jd.unordered, index) plus the models ``jd``, ``jd+rp`` (people in file
+    order) and ``jd.unordered`` (people unordered)."""
     res = tmp_path_factory.mktemp("lib") / "results"
     spec = json.dumps({"kind": "sbu", "root": str(sbu_root)})
     frames = []
@@ -37,9 +38,16 @@ def library(tmp_path_factory, sbu_root: Path) -> Path:
                      "--kind", f]) == 0
         assert main(["dtw", "--features", *outs, "--name", f, "--quiet",
                      "--out", str(res / "dtw" / "sbu" / f)]) == 0
+    # people unordered (SBU's protocol): JD minimised over the two people's orders
+    jd_files = [str(res / "features" / "sbu" / "jd" / f"{s}.parquet") for s in SETS]
+    assert main(["dtw", "--features", *jd_files, "--name", "jd", "--people", "unordered",
+                 "--quiet", "--out", str(res / "dtw" / "sbu" / "jd.unordered")]) == 0
     reps = {f: rep(f, [f], res / "dtw" / "sbu" / f) for f in ("jd", "rp")}
-    for name, rs in (("jd", [reps["jd"]]), ("jd+rp", [reps["jd"], reps["rp"]])):
-        model_spec = {"dataset": "sbu", "evaluation": name, "people": "ordered",
+    reps["jd.unordered"] = rep("jd", ["jd"], res / "dtw" / "sbu" / "jd.unordered")
+    for name, rs, people in (("jd", [reps["jd"]], "ordered"),
+                             ("jd+rp", [reps["jd"], reps["rp"]], "ordered"),
+                             ("jd.unordered", [reps["jd.unordered"]], "unordered")):
+        model_spec = {"dataset": "sbu", "evaluation": name, "people": people,
                       "representations": rs}
         assert main(["model", "--index", str(res / "index" / "sbu.parquet"),
                      "--spec", json.dumps(model_spec), "--out", str(res / "models" / "sbu" / name),

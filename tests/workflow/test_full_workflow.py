@@ -96,6 +96,10 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert workflow.path("by_hand/hugging.png").is_file()
     assert workflow.path("by_hand/punching.gif").is_file()
     assert len(list(workflow.path("by_hand/jd_vel").glob("*.parquet"))) == 5
+    answers = pd.read_parquet(workflow.path("by_hand/answers.parquet"))  # srbp query --frames
+    nearest = answers[answers["rank"] == 1]
+    assert len(nearest) == 8 and (nearest["distance"] == 0.0).all()
+    assert (nearest["sequence_id"] == nearest["capture"]).all()
 
     # complete: nothing to do (the examples wrote under by_hand/ only)
     assert workflow.dry_run_jobs() == {}
@@ -108,10 +112,20 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
                  "against the Sakoe-Chiba DTW window"):
         assert text in html, text
 
+    # the models: the main evaluations and the selection's winner, loadable (digests checked)
+    from srbp.query import model as qm
+
+    for name in ("jd", "srbp_paper", "jd+srbp_paper", "selected"):
+        m = qm.load(res / "models" / "synthetic" / name)
+        assert m.meta["people"] == "ordered" and len(m.training_ids) == 40, name
+    winner = qm.load(res / "models" / "synthetic" / "selected").meta["selection"]
+    assert winner["evaluation"] in {c.rsplit("/", 1)[0] for c in selected["candidates"]}
+
     # one more sweep value runs only its own chain
     workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "step": [0.09, 0.15, 0.12]}})
     assert workflow.dry_run_jobs() == {
-        "features": 1, "dtw": 1, "evaluate": 1, "select": 1, "report": 1, "all": 1,
+        "features": 1, "dtw": 1, "evaluate": 1, "select": 1, "model_selected": 1, "report": 1,
+        "all": 1,
     }
 
     # one more fixed C: one sweep-point job for all main representations, then the report
@@ -120,8 +134,8 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     # one more window: that window's matrices of the main representations, one sweep job, and
     # the nested selection (window points choose C by inner CV, so they are candidates)
     workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "window": [4, 8]}})
-    assert workflow.dry_run_jobs() == {"dtw": 2, "evaluate_sweep": 1, "select": 1, "report": 1,
-                                       "all": 1}
+    assert workflow.dry_run_jobs() == {"dtw": 2, "evaluate_sweep": 1, "select": 1,
+                                       "model_selected": 1, "report": 1, "all": 1}
 
     # one more representation: its matrix, then the batch of representations (one process for
     # all of them), the selection and the report; the combinations' batch is untouched
@@ -129,7 +143,7 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     reps = {**base["representations"], "jd_copy": {"features": ["jd"]}}
     workflow.configure(**{**SMALL, "representations": reps})
     assert workflow.dry_run_jobs() == {"dtw": 1, "evaluate_representations": 1, "select": 1,
-                                       "report": 1, "all": 1}
+                                       "model_selected": 1, "report": 1, "all": 1}
 
     # a new capture group: its ingest, then every aggregate, but old work is reused
     grown = {**SMALL, "datasets": {"synthetic": {**SMALL["datasets"]["synthetic"], "n_sets": 6}}}

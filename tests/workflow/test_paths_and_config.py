@@ -29,7 +29,7 @@ def test_results_path_with_spaces_without_an_activated_venv(tmp_path: Path) -> N
     jobs = Workflow.job_counts(res.stderr)
     for rule in ("ingest", "index", "features", "dtw", "dtw_folds", "evaluate",
                  "evaluate_representations", "evaluate_combinations", "evaluate_sweep",
-                 "select", "figure3", "report"):
+                 "select", "model", "model_selected", "figure3", "report"):
         assert jobs.get(rule), rule
     assert sorted(p.name for p in outside.iterdir()) == ["res with space"]
     assert sorted(p.name for p in wf.workdir.iterdir()) == [".snakemake", "config"]

@@ -1,10 +1,10 @@
 """Two runs of the synthetic default in fresh folders give the same bytes (real Snakemake runs).
 
-Compared byte for byte: every ``results/eval/**/metrics.json``, ``results/report/table1.csv``
-and every Parquet file under ``results/`` (frames, index, features, DTW matrices,
-predictions). The files that carry timings (README, "Reproducible outputs") are left out:
-``results/benchmarks/``, ``results/logs/``, ``results/report/timings.csv`` and
-``results/report/summary.md``.
+Compared byte for byte: every ``results/eval/**/metrics.json``, ``results/report/table1.csv``,
+every model (``results/models/*/*/``: its JSON and arrays) and every Parquet file under
+``results/`` (frames, index, features, DTW matrices, predictions). The files that carry
+timings (README, "Reproducible outputs") are left out: ``results/benchmarks/``,
+``results/logs/``, ``results/report/timings.csv`` and ``results/report/summary.md``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ pytestmark = pytest.mark.slow
 
 def _files(results: Path) -> dict[str, bytes]:
     found = [*results.glob("eval/**/metrics.json"), results / "report" / "table1.csv",
+             *results.glob("models/*/*/model.json"), *results.glob("models/*/*/arrays/*.npy"),
              *(p for p in results.rglob("*.parquet") if "cache" not in p.parts)]
     return {p.relative_to(results).as_posix(): p.read_bytes() for p in found}
 

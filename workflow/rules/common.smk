@@ -39,6 +39,8 @@ wildcard_constraints:
 NOTES = str(Path(workflow.current_basedir).parent / "report" / "notes.md")
 #: what the `evaluate` rule runs, the step sweep's own points (a regex; none matches nothing)
 SINGLE_EVALUATIONS = "|".join(re.escape(e) for e in PLAN.step_only) or "(?!)"
+#: the main evaluations, which the model rule trains (a regex; model_selected trains `selected`)
+MAIN_MODELS = "|".join(re.escape(e) for e in PLAN.main if e != "selected") or "(?!)"
 
 
 def eval_file(dataset, evaluation, kind):

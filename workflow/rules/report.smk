@@ -37,14 +37,14 @@ rule report:
         **PLAN.report_inputs(),
         notes=NOTES,
     output:
-        # Figure 2 exists only when the step sweep has points
+        # Figure 2 exists only when the step sweep has points (on an evaluated dataset)
         **(
             {
                 "figure2": report_figure(
                     f"{RESULTS}/report/figure2_accuracy_vs_step.png", "figure2", "Figure 2"
                 )
             }
-            if PLAN.step_sweep
+            if PLAN.report_inputs()["sweep"]
             else {}
         ),
         **(
@@ -77,9 +77,11 @@ rule report:
     params:
         benchmarks=f"{RESULTS}/benchmarks",
         out=lambda wc, output: os.path.dirname(output.summary),
+        not_evaluated=PLAN.not_evaluated_args(),
         code=PLAN.code.report,
     shell:
         "srbp report --metrics {input.metrics:q} --predictions {input.predictions:q} "
+        "{params.not_evaluated} --queries {input.queries:q} "
         "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
         "--figure3-ratios {input.figure3:q} --benchmarks {params.benchmarks:q} "
         "--notes {input.notes:q} --out {params.out:q} > {log:q} 2>&1"

@@ -224,5 +224,30 @@ properties:
         items:
           type: string
     additionalProperties: false
+  inbox:
+    type: object
+    default: {}
+    description: >-
+      answers for the unlabelled datasets (labelled false, the inbox of new captures) against
+      the labelled datasets' models: results/queries/<inbox>/<library>.parquet
+    properties:
+      k:
+        type: integer
+        minimum: 1
+        default: 10
+        description: neighbours listed per new capture
+      model:
+        type: [string, "null"]
+        default: null
+        description: >-
+          the library model that classifies (a main evaluation, or selected); null = selected
+          when the library has it, else its first main evaluation
+      libraries:
+        type: [array, "null"]
+        default: null
+        description: labelled datasets to answer against; null = every one with models
+        items:
+          type: string
+    additionalProperties: false
 additionalProperties: false
 required: [datasets, features, representations, evaluation]
