@@ -94,7 +94,9 @@ def held_out(sbu: Path, n: int = 10) -> list[str]:
 
 
 def snakemake(work: Path, cores: int) -> tuple[float, subprocess.CompletedProcess]:
-    cmd = [shutil.which("snakemake") or "snakemake", "-s", str(REPO / "Snakefile"),
+    beside = Path(sys.executable).parent / "snakemake"  # the venv's, activated or not
+    cmd = [str(beside) if beside.exists() else shutil.which("snakemake") or "snakemake",
+           "-s", str(REPO / "Snakefile"),
            "--directory", str(work), "--cores", str(cores)]
     t0 = time.perf_counter()
     res = subprocess.run(cmd, capture_output=True, text=True)
