@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from importlib import metadata
 from pathlib import Path
@@ -24,6 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from srbp.io import bvh
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_workflow import calibration_loop
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "benchmarks" / "results" / "bvh.json"
@@ -47,19 +51,6 @@ def with_bvhio(path: Path) -> np.ndarray:
         for k, (joint, _, _) in enumerate(layout):
             out[f, k] = tuple(joint.PositionWorld)
     return out
-
-
-def calibration_loop() -> float:
-    """Seconds of the fixed pure-Python loop of ``bench_workflow.py`` (best of 3): the
-    machine's speed at the time (about 0.21 s when it runs at its usual speed)."""
-    best = float("inf")
-    for _ in range(3):
-        t = time.perf_counter()
-        s = 0
-        for i in range(5_000_000):
-            s += i * i
-        best = min(best, time.perf_counter() - t)
-    return round(best, 3)
 
 
 def best_pass(fn, paths: list[Path], repeat: int) -> tuple[float, list[np.ndarray]]:
