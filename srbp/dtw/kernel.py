@@ -173,6 +173,14 @@ def _dp_buffers(r_off: np.ndarray, pair_r: np.ndarray) -> tuple[np.ndarray, np.n
     return np.empty(maxlen + 1), np.empty(maxlen + 1)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _pair_span(q_off: np.ndarray, r_off: np.ndarray, iq: int, ir: int) -> tuple[int, int, int, int]:
+    """``(first frame, frames)`` of query sequence ``iq`` and of reference sequence ``ir``."""
+    qs = q_off[iq]
+    rs = r_off[ir]
+    return qs, q_off[iq + 1] - qs, rs, r_off[ir + 1] - rs
+
+
 @njit(cache=True, nogil=True)
 def dtw_pairs_block(
     gram: np.ndarray,
@@ -222,10 +230,7 @@ def dtw_pairs_block(
     n_cells = 0
     prev, cur = _dp_buffers(r_off, pair_r)
     for p in range(pair_q.shape[0]):
-        qs = q_off[pair_q[p]]
-        ta = q_off[pair_q[p] + 1] - qs
-        rs = r_off[pair_r[p]]
-        tb = r_off[pair_r[p] + 1] - rs
+        qs, ta, rs, tb = _pair_span(q_off, r_off, pair_q[p], pair_r[p])
         prev[: tb + 1] = np.inf
         prev[0] = 0.0
         for i in range(ta):
@@ -280,10 +285,7 @@ def dtw_pairs_block_perm(
     n_cells = 0
     prev, cur = _dp_buffers(r_off, pair_r)
     for p in range(pair_q.shape[0]):
-        qs = q_off[pair_q[p]]
-        ta = q_off[pair_q[p] + 1] - qs
-        rs = r_off[pair_r[p]]
-        tb = r_off[pair_r[p] + 1] - rs
+        qs, ta, rs, tb = _pair_span(q_off, r_off, pair_q[p], pair_r[p])
         best = np.inf
         best_k = 0
         for k in range(n_perm):
