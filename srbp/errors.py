@@ -35,7 +35,16 @@ class SchedulerError(SrbpError):
     """A ``distributed`` scheduler does not answer, or has no worker within the bounded wait."""
 
 
-class DTWInputError(SrbpError, ValueError):
+class InputError(SrbpError, ValueError):
+    """Bad user input that is neither a capture file nor the configuration: an argument, a
+    value, a name or an array of the wrong shape. The message says what is wrong and where.
+
+    It is a ``ValueError`` too, so code that catches ``ValueError`` keeps working, and a
+    :class:`SrbpError`, so the command line prints it as one line (exit status 2).
+    """
+
+
+class DTWInputError(InputError):
     """Bad DTW input (NaN, empty or mis-shaped sequence, bad window); names the sequence."""
 
 
