@@ -146,7 +146,7 @@ def synthetic_pool(n: int, threads: int) -> list[np.ndarray]:
     from srbp.topology import load
 
     per_set = 8 * 3  # 8 classes x 3 repeats
-    cfg = synthetic.SyntheticConfig(n_participants=12, n_sets=-(-n // per_set),
+    cfg = synthetic.SyntheticSettings(n_participants=12, n_sets=-(-n // per_set),
                                     sequences_per_class=3)
     caps = [c for g in synthetic.groups(cfg) for c in synthetic.generate_group(g, cfg)][:n]
     topo = load("kinect15")

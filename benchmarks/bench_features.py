@@ -159,9 +159,9 @@ def main() -> int:
     if not (SBU / "s01s02").is_dir():
         print(f"SBU release not found at {SBU}", file=sys.stderr)
         return 1
-    from srbp.datasets.sbu import list_groups
+    from srbp.datasets import sbu
 
-    groups = list_groups(SBU)[:3] if args.quick else list_groups(SBU)
+    groups = sbu.groups(SBU)[:3] if args.quick else sbu.groups(SBU)
     res: dict = {
         "mode": "quick" if args.quick else "full",
         "groups": len(groups),

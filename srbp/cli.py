@@ -2,6 +2,10 @@
 
 Errors the package raises on purpose (bad input, bad configuration) are printed as one line
 naming the file and what is wrong, with exit status 2; no traceback.
+
+Start-up: this module imports only the standard library and :mod:`srbp.errors` /
+:mod:`srbp.cliutil`; a command's handler imports what it needs (NumPy, pyarrow, PyYAML and the
+stage modules cost more than the rest of ``srbp --help`` together).
 """
 
 from __future__ import annotations
@@ -12,9 +16,11 @@ import json
 import logging
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 from srbp import __version__
-from srbp.errors import SrbpError
+from srbp.cliutil import parse_spec
+from srbp.errors import ConfigError, SrbpError
 
 log = logging.getLogger("srbp")
 
@@ -44,7 +50,8 @@ DEFAULT_CONFIG = "config/config.yaml"
 
 
 def _dataset_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--dataset", required=True, help="dataset name (e.g. sbu, synthetic)")
+    p.add_argument("--dataset", required=True,
+                   help="dataset name: a datasets.<name> entry (e.g. sbu, synthetic, cmu)")
     p.add_argument(
         "--spec",
         nargs="+",
@@ -66,11 +73,7 @@ def _dataset_args(p: argparse.ArgumentParser) -> None:
 
 def _spec(args: argparse.Namespace):
     """The dataset of ``--dataset``: from ``--spec``, else from the config's entry."""
-    from pathlib import Path
-
-    from srbp.cliutil import parse_spec
     from srbp.datasets.registry import DatasetSpec
-    from srbp.errors import ConfigError
 
     if args.spec is not None:
         return DatasetSpec.from_dict(args.dataset, parse_spec(args.spec))
@@ -141,6 +144,69 @@ def _cmd_topology(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ingest_args(p: argparse.ArgumentParser) -> None:
+    _dataset_args(p)
+    p.add_argument("--group", required=True,
+                   help="capture group (an SBU set folder, a synthetic set, ...: srbp groups)")
+    p.add_argument("--out", required=True, help="frames Parquet file to write")
+    p.add_argument("--topology", default="kinect15", help="topology name or YAML file")
+    p.add_argument("--summary", help="also write the job summary (JSON) here")
+
+
+def _index_args(p: argparse.ArgumentParser) -> None:
+    _dataset_args(p)
+    p.add_argument("--frames", nargs="+", required=True, help="frames Parquet files")
+    p.add_argument("--out", required=True, help="index Parquet file to write")
+
+
+def _topology_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", nargs="?", default="kinect15",
+                   help="built-in name or YAML file (default kinect15)")
+    p.add_argument("--map", metavar="TARGET",
+                   help="print the map from NAME to TARGET (a topology or a map file) instead")
+    p.add_argument("--list", action="store_true", help="list the built-in topologies and maps")
+
+
+#: The commands defined in this module: name -> (help line, description, the function that
+#: adds its arguments, its handler).
+COMMANDS: dict[str, tuple[str, str, Callable[[argparse.ArgumentParser], None],
+                          Callable[[argparse.Namespace], int]]] = {
+    "ingest": (
+        "read one capture group and write its frames Parquet file",
+        "Read every capture of one group (an SBU set folder, a generated synthetic set, a "
+        "group of a bvh or table dataset) and write its frames Parquet file (one row per "
+        "sequence, frame, person and joint; metres) atomically; prints a JSON summary. A "
+        "capture that cannot be read stops the command with one line naming the file and line "
+        "(exit status 2).",
+        _ingest_args, _cmd_ingest),
+    "index": (
+        "write a dataset's sequence index from its frames files",
+        "Write the index Parquet file of a dataset (one row per sequence: label, group, fold, "
+        "frames, persons, participants, repairs, source, checksum) from its frames files; a "
+        "group without a fold gets fold = null and is named in the log.",
+        _index_args, _cmd_index),
+    "groups": (
+        "list a dataset's capture groups",
+        "Print the capture groups of a dataset (SBU set folders, synthetic sets, the groups a "
+        "bvh or table dataset lists), one a line, with the settings of --spec or, by default, "
+        "of the workflow's config (so the synthetic default lists the 10 sets the default run "
+        "uses).",
+        _dataset_args, _cmd_groups),
+    "topology": (
+        "print a topology (built-in name or YAML file) or a map",
+        "Print a skeleton topology as YAML: joints, bones (parent-child), limb groups, root "
+        "joints and vertical axis (other skeletons are YAML files with the same keys); with "
+        "--map, the map from it to another topology; --list names the built-in topologies and "
+        "maps.",
+        _topology_args, _cmd_topology),
+}
+#: command -> the example its help ends with
+EPILOGS: dict[str, str] = {
+    "ingest": "example: srbp ingest --dataset sbu --spec root=../shared/data/sbu_clean "
+              "--group s01s02 --out frames/s01s02.parquet",
+}
+
+
 def build_parser(
     command: str | None = None,
 ) -> tuple[argparse.ArgumentParser, dict[str, Callable]]:
@@ -158,52 +224,11 @@ def build_parser(
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     handlers: dict[str, Callable] = {}
 
-    p = sub.add_parser(
-        "ingest", help="read one capture group and write its frames Parquet file",
-        description="Read every capture of one group (an SBU set folder, or a generated "
-        "synthetic set) and write its frames Parquet file (one row per sequence, frame, person "
-        "and joint; metres) atomically; prints a JSON summary. A capture that cannot be read "
-        "stops the command with one line naming the file and line (exit status 2).",
-        epilog="example: srbp ingest --dataset sbu --spec root=../shared/data/sbu_clean "
-        "--group s01s02 --out frames/s01s02.parquet")
-    _dataset_args(p)
-    p.add_argument("--group", required=True, help="capture group (an SBU set folder)")
-    p.add_argument("--out", required=True, help="frames Parquet file to write")
-    p.add_argument("--topology", default="kinect15", help="topology name or YAML file")
-    p.add_argument("--summary", help="also write the job summary (JSON) here")
-    handlers["ingest"] = _cmd_ingest
-
-    p = sub.add_parser(
-        "index", help="write a dataset's sequence index from its frames files",
-        description="Write the index Parquet file of a dataset (one row per sequence: label, "
-        "group, fold, frames, persons, participants, repairs, source, checksum) from its "
-        "frames files; a group without a fold gets fold = null and is named in the log.")
-    _dataset_args(p)
-    p.add_argument("--frames", nargs="+", required=True, help="frames Parquet files")
-    p.add_argument("--out", required=True, help="index Parquet file to write")
-    handlers["index"] = _cmd_index
-
-    p = sub.add_parser(
-        "groups", help="list a dataset's capture groups",
-        description="Print the capture groups (SBU set folders, synthetic sets) of a dataset, "
-        "one a line, with the settings of --spec or, by default, of the workflow's config "
-        "(so the synthetic default lists the 10 sets the default run uses).")
-    _dataset_args(p)
-    handlers["groups"] = _cmd_groups
-
-    p = sub.add_parser(
-        "topology", help="print a topology (built-in name or YAML file) or a map",
-        description="Print a skeleton topology as YAML: joints, bones (parent-child), limb "
-        "groups, root joints and vertical axis (other skeletons are YAML files with the same "
-        "keys); with --map, the map from it to another topology; --list names the built-in "
-        "topologies and maps.")
-    p.add_argument("name", nargs="?", default="kinect15",
-                   help="built-in name or YAML file (default kinect15)")
-    p.add_argument("--map", metavar="TARGET",
-                   help="print the map from NAME to TARGET (a topology or a map file) instead")
-    p.add_argument("--list", action="store_true", help="list the built-in topologies and maps")
-    handlers["topology"] = _cmd_topology
-
+    for name, (help_line, description, add_arguments, handler) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_line, description=description,
+                           epilog=EPILOGS.get(name))
+        add_arguments(p)
+        handlers[name] = handler
     for name, (modname, help_line) in STAGES.items():
         if name != command:
             sub.add_parser(name, help=help_line)

@@ -12,13 +12,15 @@ from __future__ import annotations
 import argparse
 import re
 
+from srbp.errors import ConfigError
+
 _ROLE = re.compile(r":(?:func|mod|class|meth|attr|data|obj|exc):`~?([^`]+)`")
 _LITERAL = re.compile(r"``([^`]+)``")
 
 
 def plain(doc: str | None) -> str:
     """``doc`` without reStructuredText markup, dedented, surrounding blank lines removed."""
-    import inspect
+    import inspect  # not needed by `srbp --help`, which imports this module
 
     text = inspect.cleandoc(doc or "")
     text = _ROLE.sub(r"\1", text)
@@ -43,9 +45,7 @@ def parse_spec(values: str | list[str] | None, option: str = "--spec") -> dict:
     step=0.05`` give the same dict (a value is read as YAML: ``0.05`` is a number, ``null``
     None, ``[1, 2]`` a list). Raises :class:`~srbp.errors.ConfigError` naming the bad word.
     """
-    import yaml
-
-    from srbp.errors import ConfigError
+    import yaml  # as much start-up as the rest of `srbp --help`
 
     if values is None:
         return {}

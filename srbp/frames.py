@@ -8,7 +8,7 @@ one row per (sequence, frame, person, joint); see :data:`FRAME_COLUMNS`.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,9 +16,12 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from srbp.features._names import default_person_ids
+from srbp.errors import InputError
 from srbp.io.parquet import read_metadata, with_metadata, write_atomic
-from srbp.topology import Topology
+from srbp.topology import Topology, from_dict
+
+#: letters of the default person ids (:func:`default_person_ids`)
+PERSON_IDS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
 
 #: Column name -> description (units, meaning); stored in the Parquet field metadata.
 FRAME_COLUMNS: dict[str, str] = {
@@ -53,6 +56,51 @@ FRAME_SCHEMA = pa.schema(
     ]
 )
 
+
+def default_person_ids(n_persons: int) -> tuple[str, ...]:
+    """The default person ids of ``n_persons`` people: ``A, B, ..., Z``, then ``AA, AB, ...``
+    (spreadsheet-column style), so any number of people gets distinct, dot-free names."""
+    out: list[str] = []
+    for k in range(n_persons):
+        name, q = "", k + 1
+        while q:
+            q, r = divmod(q - 1, len(PERSON_IDS))
+            name = PERSON_IDS[r] + name
+        out.append(name)
+    return tuple(out)
+
+
+def person_labels(n_persons: int, persons: Sequence[str] | None = None) -> tuple[str, ...]:
+    """``persons`` checked against ``n_persons``, or :func:`default_person_ids`
+    (``A, B, C, ...``); :class:`~srbp.errors.InputError` for a bad label.
+
+    Feature column names are ``<person>.<joint, bone or part>`` (joined by ``~`` for a pair),
+    so a person label may not contain ``.`` or ``~``.
+    """
+    if persons is None:
+        return default_person_ids(n_persons)
+    labels = tuple(str(p) for p in persons)
+    bad = [p for p in labels if not p or "." in p or "~" in p]
+    if bad:
+        raise InputError(f"person labels must be non-empty without '.' or '~': {bad}")
+    if len(labels) != n_persons:
+        raise InputError(f"{len(labels)} person labels for {n_persons} people")
+    if len(set(labels)) != len(labels):
+        raise InputError(f"person labels must be unique: {labels}")
+    return labels
+
+
+def as_positions(pos: np.ndarray, n_joints: int) -> np.ndarray:
+    """``pos`` as a float64 ``(T, P, J, 3)`` array (metres) with ``J == n_joints``, else
+    :class:`~srbp.errors.InputError`."""
+    arr = np.asarray(pos, dtype=np.float64)
+    if arr.ndim != 4 or arr.shape[-1] != 3:
+        raise InputError(f"positions must be (T, P, J, 3), not {arr.shape}")
+    if arr.shape[2] != n_joints:
+        raise InputError(f"positions have {arr.shape[2]} joints, the topology {n_joints}")
+    return arr
+
+
 @dataclass
 class Capture:
     """One multi-person sequence.
@@ -69,7 +117,7 @@ class Capture:
         frames per second of the source numbering (``time_s = (source_frame - first) / fps``).
     persons:
         person ids on the person axis, one per person (default ``A, B, ..., Z, AA, ...``:
-        :func:`srbp.features._names.default_person_ids`); any number of people ``P >= 1``.
+        :func:`default_person_ids`); any number of people ``P >= 1``.
     participants:
         who plays each person (e.g. SBU ``("s01", "s02")``), if known.
     checksum:
@@ -94,7 +142,7 @@ class Capture:
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32)
         if self.positions.ndim != 4 or self.positions.shape[-1] != 3:
-            raise ValueError(f"{self.sequence_id}: positions must be (T, P, J, 3)")
+            raise InputError(f"{self.sequence_id}: positions must be (T, P, J, 3)")
         self.source_frames = np.asarray(self.source_frames, dtype=np.int32)
         if not self.persons:
             self.persons = default_person_ids(self.positions.shape[1])
@@ -102,7 +150,7 @@ class Capture:
         if len(self.persons) != self.positions.shape[1] or len(set(self.persons)) != len(
             self.persons
         ):
-            raise ValueError(
+            raise InputError(
                 f"{self.sequence_id}: {self.positions.shape[1]} people need as many distinct "
                 f"person ids, not {self.persons}"
             )
@@ -140,7 +188,7 @@ def captures_to_table(captures: Iterable[Capture], topology: Topology) -> pa.Tab
     for si, c in enumerate(caps):
         T, P, Jc, _ = c.positions.shape
         if Jc != J:
-            raise ValueError(f"{c.sequence_id}: {Jc} joints, topology {topology.name} has {J}")
+            raise InputError(f"{c.sequence_id}: {Jc} joints, topology {topology.name} has {J}")
         n = T * P * J
         cols["sequence_id"].append(np.full(n, si, np.int32))
         cols["dataset"].append(np.full(n, datasets.index(c.dataset), np.int32))
@@ -218,8 +266,6 @@ def read_captures(path: str | Path, topology: Topology | None = None) -> Iterato
 
     ``topology`` defaults to the one stored in the file's metadata; joints are ordered as in it.
     """
-    from srbp.topology import from_dict
-
     meta = read_metadata(path)
     if topology is None:
         topology = from_dict(meta["topology"], source=f"{path}:metadata")

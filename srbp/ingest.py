@@ -16,20 +16,25 @@ from srbp.topology import load as load_topology
 
 log = logging.getLogger(__name__)
 
-#: Column name -> description of the dataset index.
-INDEX_COLUMNS: dict[str, str] = {
-    "sequence_id": "unique sequence id (as in the frames files)",
-    "dataset": "dataset name",
-    "label": "class name",
-    "group": "capture group (SBU set)",
-    "fold": "cross-validation fold of the group (1..5); null if the group has none",
-    "n_frames": "number of frames kept",
-    "n_persons": "number of people",
-    "participants": "who plays persons A, B, ... (comma-separated)",
-    "n_repairs": "number of repairs made while reading (frame-number gaps, duplicate lines)",
-    "source": "source file (or generator)",
-    "checksum": "SHA-256 of the source file (synthetic: of the generated positions)",
-    "frames_file": "frames Parquet file holding the sequence (relative to the results folder)",
+_TEXT, _COUNT = pa.string(), pa.int32()
+#: The dataset index's columns: name -> (Arrow type, description).
+INDEX_COLUMNS: dict[str, tuple[pa.DataType, str]] = {
+    "sequence_id": (_TEXT, "unique sequence id (as in the frames files)"),
+    "dataset": (_TEXT, "dataset name"),
+    "label": (_TEXT, "class name"),
+    "group": (_TEXT, "capture group (an SBU set folder, a synthetic set, a group of a bvh or "
+                     "table dataset)"),
+    "fold": (_COUNT, "cross-validation fold of the group (1, 2, ...); null if the group has "
+                     "none"),
+    "n_frames": (_COUNT, "number of frames kept"),
+    "n_persons": (_COUNT, "number of people"),
+    "participants": (_TEXT, "who plays persons A, B, ... (comma-separated)"),
+    "n_repairs": (_COUNT, "number of repairs made while reading (frame-number gaps, duplicate "
+                          "lines)"),
+    "source": (_TEXT, "source file (or generator)"),
+    "checksum": (_TEXT, "SHA-256 of the source file (synthetic: of the generated positions)"),
+    "frames_file": (_TEXT, "frames Parquet file holding the sequence (relative to the results "
+                           "folder)"),
 }
 
 
@@ -97,9 +102,7 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
             rows["source"].append(s["source"])
             rows["checksum"].append(s["checksum"])
             rows["frames_file"].append(as_recorded[path])
-    types = {"fold": pa.int32(), "n_frames": pa.int32(), "n_persons": pa.int32(),
-             "n_repairs": pa.int32()}
-    table = pa.table({k: pa.array(v, type=types.get(k, pa.string())) for k, v in rows.items()})
+    table = pa.table({k: pa.array(rows[k], type=t) for k, (t, _) in INDEX_COLUMNS.items()})
     table = table.sort_by("sequence_id")
     no_fold = sorted({g for g, f in zip(rows["group"], rows["fold"], strict=True) if f is None})
     if no_fold:
@@ -108,6 +111,6 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     if spec is not None:
         meta["dataset_kind"] = spec.kind
         meta["dataset_settings"] = {k: spec.options[k] for k in sorted(spec.options)}
-    table = with_metadata(table, meta, INDEX_COLUMNS)
+    table = with_metadata(table, meta, {k: doc for k, (_, doc) in INDEX_COLUMNS.items()})
     write_atomic(table, out)
     return table.num_rows

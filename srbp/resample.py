@@ -23,9 +23,12 @@ reader applies for ``datasets.<name>.fps_out``).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from srbp.errors import InputError
 
 if TYPE_CHECKING:
     from srbp.frames import Capture
@@ -78,12 +81,12 @@ def resample_positions(
     """
     arr = np.asarray(pos)
     if arr.ndim != 4 or arr.shape[-1] != 3:
-        raise ValueError(f"positions must be (T, P, J, 3), not {arr.shape}")
+        raise InputError(f"positions must be (T, P, J, 3), not {arr.shape}")
     t = _check_times(times_s)
     if len(t) != arr.shape[0]:
-        raise ValueError(f"{len(t)} times for {arr.shape[0]} frames")
+        raise InputError(f"{len(t)} times for {arr.shape[0]} frames")
     if max_gap_s is not None and not (np.isfinite(max_gap_s) and max_gap_s >= 0):
-        raise ValueError(f"max_gap_s must be a number of seconds >= 0, not {max_gap_s!r}")
+        raise InputError(f"max_gap_s must be a number of seconds >= 0, not {max_gap_s!r}")
     new_t = output_times(t, fps_out)
     dtype = arr.dtype if np.issubdtype(arr.dtype, np.floating) else np.float64
     T, P, J, _ = arr.shape
@@ -130,13 +133,13 @@ def resample_positions(
 def _check_times(times_s: np.ndarray) -> np.ndarray:
     t = np.asarray(times_s, dtype=np.float64)
     if t.ndim != 1 or len(t) == 0:
-        raise ValueError(f"times must be a non-empty 1-D array, not shape {t.shape}")
+        raise InputError(f"times must be a non-empty 1-D array, not shape {t.shape}")
     if not np.isfinite(t).all():
-        raise ValueError(f"times must be finite (frame {int(np.flatnonzero(~np.isfinite(t))[0])})")
+        raise InputError(f"times must be finite (frame {int(np.flatnonzero(~np.isfinite(t))[0])})")
     bad = np.flatnonzero(np.diff(t) <= 0)
     if len(bad):
         k = int(bad[0]) + 1
-        raise ValueError(
+        raise InputError(
             f"times must increase strictly: frame {k} at {t[k]:.6g} s follows {t[k - 1]:.6g} s"
         )
     return t
@@ -144,10 +147,10 @@ def _check_times(times_s: np.ndarray) -> np.ndarray:
 
 def _check_fps(fps_out: float) -> float:
     if isinstance(fps_out, bool) or not isinstance(fps_out, int | float | np.number):
-        raise ValueError(f"fps_out must be a number of frames per second, not {fps_out!r}")
+        raise InputError(f"fps_out must be a number of frames per second, not {fps_out!r}")
     fps = float(fps_out)
     if not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps_out must be > 0 frames per second, not {fps_out!r}")
+        raise InputError(f"fps_out must be > 0 frames per second, not {fps_out!r}")
     return fps
 
 
@@ -160,8 +163,6 @@ def resample_capture(capture: Capture, fps_out: float, max_gap_s: float | None =
     counts output frames. Everything else (ids, label, persons, participants, checksum,
     repairs) is kept.
     """
-    from dataclasses import replace
-
     times = (capture.source_frames.astype(np.float64) - float(capture.source_frames[0])) / float(
         capture.fps
     )

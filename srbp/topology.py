@@ -51,7 +51,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from srbp.errors import TopologyError
+from srbp.errors import ConfigError, TopologyError
+from srbp.io.yamlfile import load_yaml
 
 _AXES = {"X": 0, "Y": 1, "Z": 2}
 
@@ -249,9 +250,6 @@ def load(name_or_path: str | Path) -> Topology:
         raise TopologyError(
             f"{key}: neither a built-in topology ({', '.join(builtin_names())}) nor a file"
         )
-    from srbp.errors import ConfigError
-    from srbp.io.yamlfile import load_yaml
-
     try:
         data = load_yaml(path)  # strict: duplicate keys and syntax errors name file and line
     except ConfigError as exc:

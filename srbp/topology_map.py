@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from srbp.errors import ConfigError, TopologyError
+from srbp.errors import ConfigError, InputError, TopologyError
 from srbp.topology import Topology, builtin_names
 from srbp.topology import load as load_topology
 
@@ -184,7 +184,7 @@ class TopologyMap:
         arr = np.asarray(pos)
         n_in = len(self.source.joints) if joints is None else len(joints)
         if arr.ndim < 2 or arr.shape[-1] != 3 or arr.shape[-2] != n_in:
-            raise ValueError(
+            raise InputError(
                 f"{where + ': ' if where else ''}positions must be (..., {n_in}, 3) for map "
                 f"{self.name}, not {arr.shape}"
             )

@@ -42,25 +42,26 @@ and line (or frame); a setting that cannot work is a :class:`~srbp.errors.Config
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
-from srbp.datasets.kind import COMMON_SETTINGS, DatasetKind
+from srbp.datasets import manifest as manifest_mod
+from srbp.datasets.kind import COMMON_SETTINGS, DatasetEntry, DatasetKind
+from srbp.datasets.manifest import NAME_PATTERN, PersonFile, SequenceRow
+from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import CaptureError, ConfigError
-from srbp.frames import Capture
+from srbp.frames import Capture, default_person_ids
 from srbp.io import bvh as bvh_io
+from srbp.resample import resample_capture
 from srbp.topology import Topology
-
-if TYPE_CHECKING:
-    from srbp.datasets.registry import DatasetSpec
 
 log = logging.getLogger(__name__)
 
@@ -107,57 +108,25 @@ SETTINGS: dict[str, Any] = {
                  "description": "CSV manifest of the sequences (instead of sequences)"},
 }
 
-_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
-_PERSON_KEY = re.compile(r"^(file|offset|participant)_(.+)$")
-_ROW_KEYS = {"sequence", "group", "label", "fold", "file", "start", "stop", "fps"}
-
 
 # --------------------------------------------------------------------------- sequences
-@dataclass(frozen=True)
-class PersonSource:
-    """One person's file of a sequence (``person`` is ``None`` for a file of every person)."""
-
-    path: Path
-    person: str | None = None
-    offset: int = 0
-    participant: str = ""
-
-
-@dataclass(frozen=True)
-class Take:
-    """One sequence: its files, label and group, where it was defined (``where``)."""
-
-    sequence: str
-    group: str
-    label: str
-    files: tuple[PersonSource, ...]
-    where: str
-    fold: int | None = None
-    start: int | None = None
-    stop: int | None = None
-    fps: float | None = None
-
-    def sequence_id(self, dataset: str) -> str:
-        return f"{dataset}/{self.group}/{self.sequence}"
-
-
 def _take_from_entry(entry: Mapping[str, Any], k: int, base: Path, where: str,
-                     labelled: bool) -> Take:
-    """A :class:`Take` from one ``sequences`` entry (the manifest's columns as keys)."""
+                     labelled: bool) -> SequenceRow:
+    """One ``sequences`` entry (the manifest's columns as keys), checked."""
     at = f"{where}[{k}]"
     if not isinstance(entry, Mapping):
         raise ConfigError(f"{at}: a sequence must be a mapping of manifest columns")
     persons: dict[str, dict[str, Any]] = {}
     for key, value in entry.items():
-        m = _PERSON_KEY.match(str(key))
+        m = manifest_mod.PERSON_COLUMN.match(str(key))
         if m:
             persons.setdefault(m.group(2), {})[m.group(1)] = value
-        elif key not in _ROW_KEYS:
+        elif key not in manifest_mod.PLAIN_COLUMNS:
             raise ConfigError(f"{at}: unknown key {key!r} (sequence, group, label, fold, file "
                               "or file_<P>, offset_<P>, participant_<P>, start, stop, fps)")
     for key in ("sequence", "group"):
         value = str(entry.get(key) or "")
-        if not _NAME.match(value):
+        if not NAME_PATTERN.match(value):
             raise ConfigError(f"{at}: {key} {value!r} must be letters, digits, '_', '.', '-'")
     label = str(entry.get("label") or "")
     if labelled and not label:
@@ -171,7 +140,7 @@ def _take_from_entry(entry: Mapping[str, Any], k: int, base: Path, where: str,
     if "file" in entry and persons:
         raise ConfigError(f"{at}: give either 'file' (all people in one file) or file_<P>")
     if "file" in entry:
-        files: tuple[PersonSource, ...] = (PersonSource(base / str(entry["file"])),)
+        files: tuple[PersonFile, ...] = (PersonFile(base / str(entry["file"])),)
     else:
         if not persons:
             raise ConfigError(f"{at}: no file: give 'file' or one file_<P> per person")
@@ -179,31 +148,21 @@ def _take_from_entry(entry: Mapping[str, Any], k: int, base: Path, where: str,
         for p, cols in persons.items():
             if "file" not in cols:
                 raise ConfigError(f"{at}: person {p!r} has offset/participant but no file_{p}")
-            srcs.append(PersonSource(base / str(cols["file"]), p,
-                                     integer(f"offset_{p}", cols.get("offset", 0), 0),
-                                     str(cols.get("participant", ""))))
+            srcs.append(PersonFile(base / str(cols["file"]), p,
+                                   integer(f"offset_{p}", cols.get("offset", 0), 0),
+                                   str(cols.get("participant", ""))))
         files = tuple(srcs)
     fps = entry.get("fps")
     if fps is not None and not (isinstance(fps, int | float) and fps > 0):
         raise ConfigError(f"{at}: fps must be a number > 0, not {fps!r}")
     start, stop = entry.get("start"), entry.get("stop")
-    return Take(
-        sequence=str(entry["sequence"]), group=str(entry["group"]), label=label, files=files,
-        where=at,
+    return SequenceRow(
+        source=at, name=str(entry["sequence"]), group=str(entry["group"]), label=label,
+        files=files,
         fold=None if entry.get("fold") is None else integer("fold", entry["fold"], 1),
         start=None if start is None else integer("start", start, 0),
         stop=None if stop is None else integer("stop", stop, 1),
         fps=None if fps is None else float(fps),
-    )
-
-
-def _take_from_row(row: Any) -> Take:
-    """A :class:`Take` from a row of :mod:`srbp.datasets.manifest`."""
-    return Take(
-        sequence=row.sequence, group=row.group, label=row.label,
-        files=tuple(PersonSource(Path(f.path), f.person, f.offset, f.participant)
-                    for f in row.files),
-        where=row.where, fold=row.fold, start=row.start, stop=row.stop, fps=row.fps,
     )
 
 
@@ -325,23 +284,20 @@ class BvhSettings:
 
     # ------------------------------------------------------------------ sequences
     @cached_property
-    def takes(self) -> tuple[Take, ...]:
-        """Every sequence, in configuration (or manifest) order; checked."""
+    def takes(self) -> tuple[SequenceRow, ...]:
+        """Every sequence (take), in configuration (or manifest) order; checked."""
         where = f"datasets.{self.dataset}.sequences"
         if self.sequences is not None:
             takes = [_take_from_entry(e, k, self.base, where, self.labelled)
                      for k, e in enumerate(self.sequences)]
         else:
-            from srbp.datasets import manifest as manifest_mod
-
-            m = manifest_mod.load(self.manifest, base=self.base, labelled=self.labelled,
-                                  check_files=True)
-            takes = [_take_from_row(r) for r in m.rows]
+            takes = manifest_mod.load(self.manifest, base=self.base, labelled=self.labelled,
+                                      check_files=True).rows
         seen: dict[tuple[str, str], str] = {}
         for t in takes:
-            key = (t.group, t.sequence)
+            key = (t.group, t.name)
             if key in seen:
-                raise ConfigError(f"{t.where}: sequence {t.sequence!r} of group {t.group!r} is "
+                raise ConfigError(f"{t.where}: sequence {t.name!r} of group {t.group!r} is "
                                   f"defined twice (also {seen[key]})")
             seen[key] = t.where
         return tuple(takes)
@@ -349,7 +305,7 @@ class BvhSettings:
     def groups(self) -> list[str]:
         return sorted({t.group for t in self.takes})
 
-    def takes_of(self, group: str) -> list[Take]:
+    def takes_of(self, group: str) -> list[SequenceRow]:
         takes = [t for t in self.takes if t.group == group]
         if not takes:
             raise ConfigError(f"datasets.{self.dataset}: no group {group!r} (groups: "
@@ -392,13 +348,11 @@ class BvhSettings:
 
     # ------------------------------------------------------------------ skeletons
     def skeleton(self, topology: str):
-        """:class:`srbp.datasets.skeleton.SkeletonOptions` of one of the files' topologies
+        """:class:`srbp.datasets.skeleton.SkeletonSettings` of one of the files' topologies
         (with this dataset's ``map_to``; resampling is done here, per sequence)."""
         key = ("skeleton", topology)
         if key not in self._cache:
-            from srbp.datasets.skeleton import SkeletonOptions
-
-            self._cache[key] = SkeletonOptions.from_options(
+            self._cache[key] = SkeletonSettings.from_options(
                 self.dataset, {"topology": topology, "map_to": self.map_to})
         return self._cache[key]
 
@@ -464,7 +418,7 @@ class _Person:
     participant: str = ""
 
 
-def read_file(settings: BvhSettings, path: Path, take: Take) -> list[_Person]:
+def read_file(settings: BvhSettings, path: Path, take: SequenceRow) -> list[_Person]:
     """Every person (``ROOT``) of one file, on the output topology, metres, frames dropped."""
     parsed = bvh_io.parse(path)
     drops = settings.drops_of(path)
@@ -495,7 +449,7 @@ def read_file(settings: BvhSettings, path: Path, take: Take) -> list[_Person]:
     return out
 
 
-def read_take(settings: BvhSettings, take: Take) -> Capture:
+def read_take(settings: BvhSettings, take: SequenceRow) -> Capture:
     """One sequence: its people aligned by frame index, segment cut, resampled."""
     people: list[_Person] = []
     if len(take.files) == 1 and take.files[0].person is None:
@@ -516,13 +470,13 @@ def read_take(settings: BvhSettings, take: Take) -> Capture:
     rates = {p.fps for p in people}
     if len(rates) > 1:
         listing = ", ".join(f"{p.path.name} {p.fps:g} fps" for p in people)
-        raise CaptureError(people[0].path, f"the people of sequence {take.sequence!r} have "
+        raise CaptureError(people[0].path, f"the people of sequence {take.name!r} have "
                            f"different frame rates ({listing}); set fps per file")
     for p in people:
         if p.offset >= p.frames.size:
             raise CaptureError(
                 p.path, f"partner file too short: offset {p.offset} of person {p.person} in "
-                f"sequence {take.sequence!r} ({take.where}) needs at least {p.offset + 1} "
+                f"sequence {take.name!r} ({take.where}) needs at least {p.offset + 1} "
                 f"frames, the file has {p.frames.size} after drop_frames",
                 line=None)
     length = min(p.frames.size - p.offset for p in people)
@@ -541,7 +495,7 @@ def read_take(settings: BvhSettings, take: Take) -> Capture:
         stop = length if take.stop is None else take.stop
         if stop > length or start >= length or stop <= start:
             raise CaptureError(first.path, f"segment {start}..{stop} of sequence "
-                               f"{take.sequence!r} ({take.where}) is outside its recording "
+                               f"{take.name!r} ({take.where}) is outside its recording "
                                f"(0..{length} after offsets)")
         pos, src_frames = pos[start:stop], src_frames[start:stop]
     if not np.isfinite(pos).all():
@@ -557,8 +511,6 @@ def read_take(settings: BvhSettings, take: Take) -> Capture:
         persons=names or (), participants=participants, checksum=checksum, repairs=repairs,
     )
     if settings.fps_out is not None and settings.fps_out != cap.fps:
-        from srbp.resample import resample_capture
-
         cap = resample_capture(cap, settings.fps_out, settings.max_gap_s)
     return cap
 
@@ -566,8 +518,6 @@ def read_take(settings: BvhSettings, take: Take) -> Capture:
 def _combined_checksum(digests: Sequence[str]) -> str:
     if len(digests) == 1:
         return digests[0]
-    import hashlib
-
     return hashlib.sha256("".join(digests).encode()).hexdigest()
 
 
@@ -595,44 +545,44 @@ class BVHKind(DatasetKind):
                "topology_map.py", "resample.py", "topologies/maps/*.yaml")
 
     @staticmethod
-    def _settings(spec: DatasetSpec) -> BvhSettings:
+    def _settings(spec: DatasetEntry) -> BvhSettings:
         # ``labelled`` is a setting of every kind (srbp.datasets.kind.COMMON_SETTINGS)
         return BvhSettings.from_options(spec.name, {**spec.options, "labelled": spec.labelled})
 
-    def unavailable(self, spec: DatasetSpec) -> str | None:
+    def unavailable(self, spec: DatasetEntry) -> str | None:
         why = self._settings(spec).unavailable()
         if why is None:
             return None
         return (f"{why}. To use it, put the BVH files there or set datasets.{spec.name}.root "
                 "(see README, 'Your own captures').")
 
-    def groups(self, spec: DatasetSpec) -> list[str]:
+    def groups(self, spec: DatasetEntry) -> list[str]:
         return self._settings(spec).groups()
 
-    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+    def group_inputs(self, spec: DatasetEntry, group: str) -> list[Path]:
         s = self._settings(spec)
         return s.group_files(group) + ([s.manifest] if s.manifest is not None else [])
 
-    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+    def read_group(self, spec: DatasetEntry, group: str) -> list[Capture]:
         return read_group(self._settings(spec), group)
 
-    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+    def fold_map(self, spec: DatasetEntry) -> dict[str, int]:
         return self._settings(spec).fold_map()
 
-    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+    def group_labels(self, spec: DatasetEntry) -> dict[str, frozenset[str]]:
         out: dict[str, set[str]] = {}
         for t in self._settings(spec).takes:
             out.setdefault(t.group, set()).add(t.label)
         return {g: frozenset(v) for g, v in out.items()}
 
-    def frames_topology(self, spec: DatasetSpec) -> Topology:
+    def frames_topology(self, spec: DatasetEntry) -> Topology:
         return self._settings(spec).output_topology
 
-    def capture_topology(self, spec: DatasetSpec) -> Topology:
+    def capture_topology(self, spec: DatasetEntry) -> Topology:
         return BvhSettings.from_options(spec.name, spec.options,
                                         captures_only=True).output_topology
 
-    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+    def read_capture(self, spec: DatasetEntry, files: Sequence[Path], name: str) -> Capture:
         """One take: a file with a ``ROOT`` per person, or one file per person (persons A, B,
         ... in order), read as :func:`read_take` reads a listed sequence, with this dataset's
         units, ``drop_frames``, per-file ``files`` settings (matched by file name), ``fps``,
@@ -643,16 +593,14 @@ class BVHKind(DatasetKind):
 
 def read_capture(settings: BvhSettings, files: Sequence[Path], name: str) -> Capture:
     """A capture outside the dataset's sequences (see :meth:`BVHKind.read_capture`)."""
-    from srbp.features._names import default_person_ids
-
     files = [Path(f) for f in files]
     if len(files) == 1:
-        sources: tuple[PersonSource, ...] = (PersonSource(files[0]),)
+        sources: tuple[PersonFile, ...] = (PersonFile(files[0]),)
     else:
-        sources = tuple(PersonSource(f, p) for f, p in
+        sources = tuple(PersonFile(f, p) for f, p in
                         zip(files, default_person_ids(len(files)), strict=True))
-    take = Take(sequence=name, group="query", label="", files=sources,
-                where=f"capture {name!r}")
+    take = SequenceRow(source=f"capture {name!r}", name=name, group="query", label="",
+                       files=sources)
     cap = read_take(settings, take)
     for r in cap.repairs:
         log.warning("%s: repaired: %s", cap.source, r)

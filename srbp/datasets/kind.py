@@ -1,10 +1,10 @@
 """What a dataset kind declares: its settings, its capture groups, and the code that reads them.
 
-A *kind* is a capture format or generator (``sbu``, ``synthetic``). Each kind is one module that
-defines a subclass of :class:`DatasetKind` and an instance ``KIND``; the registry
-(:mod:`srbp.datasets.registry`) maps the kind's name to that module. Everything the study
-plan (:mod:`srbp.study`) and the workflow need to know about a kind is declared here, in one
-place:
+A *kind* is a capture format or generator (``sbu``, ``synthetic``, ``bvh``, ``table``). Each
+kind is one module (or package) that defines a subclass of :class:`DatasetKind` and an
+instance ``KIND``; the registry (:mod:`srbp.datasets.registry`) maps the kind's name to that
+module. Everything the study plan (:mod:`srbp.study`) and the workflow need to know about a
+kind is declared here, in one place:
 
 ``settings``
     the JSON-schema ``properties`` of the kind's own settings of a ``datasets.<name>`` entry
@@ -17,7 +17,7 @@ place:
 ``sources``
     the package files (globs relative to ``srbp/``) that read or generate its frames: their
     digest keys its ingest jobs, so an edit there reruns the ingest of this kind only.
-``groups`` / ``group_inputs`` / ``read_group`` / ``folds``
+``groups`` / ``group_inputs`` / ``read_group`` / ``fold_map``
     list the groups (sorted), the source files of one group (its ingest job's inputs; empty
     for generated data), read one group into :class:`~srbp.frames.Capture` objects, and give
     the dataset's own group -> fold split.
@@ -42,12 +42,28 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
-if TYPE_CHECKING:
-    from srbp.datasets.registry import DatasetSpec
-    from srbp.frames import Capture
-    from srbp.topology import Topology
+from srbp.errors import ConfigError
+from srbp.frames import Capture
+from srbp.topology import Topology
+
+
+class DatasetEntry(Protocol):
+    """What a kind reads of one configured dataset
+    (:class:`srbp.datasets.registry.DatasetSpec` is one)."""
+
+    name: str
+    #: the kind's own settings of the ``datasets.<name>`` entry
+    options: dict[str, Any]
+    #: the configured ``folds:`` (group -> fold), overriding or extending the kind's split
+    folds: dict[str, int]
+    labelled: bool
+
+    @property
+    def root(self) -> Path:
+        """The ``root`` setting (kinds that read a folder)."""
+        ...
 
 #: settings every kind takes (JSON-schema ``properties``)
 COMMON_SETTINGS: Mapping[str, Any] = {
@@ -116,38 +132,39 @@ class DatasetKind:
         skip = set(COMMON_LAYOUT_SETTINGS) | set(self.layout_settings)
         return {k: v for k, v in entry.items() if k not in skip}
 
-    def unavailable(self, spec: DatasetSpec) -> str | None:
+    def unavailable(self, spec: DatasetEntry) -> str | None:
         """Why the dataset cannot be used in this run (it is then skipped), or ``None``."""
         return None
 
-    def groups(self, spec: DatasetSpec) -> list[str]:
+    def groups(self, spec: DatasetEntry) -> list[str]:
         raise NotImplementedError
 
-    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+    def group_inputs(self, spec: DatasetEntry, group: str) -> list[Path]:
         return []
 
-    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+    def read_group(self, spec: DatasetEntry, group: str) -> list[Capture]:
         raise NotImplementedError
 
-    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+    def fold_map(self, spec: DatasetEntry) -> dict[str, int]:
+        """Group -> fold, the dataset's own split (empty: none)."""
         return {}
 
-    def group_labels(self, spec: DatasetSpec) -> Mapping[str, frozenset[str]] | None:
+    def group_labels(self, spec: DatasetEntry) -> Mapping[str, frozenset[str]] | None:
         """Group -> the class names of its sequences, known before ingest; ``None``: unknown
         (the evaluations then run)."""
         return None
 
-    def frames_topology(self, spec: DatasetSpec) -> Topology | None:
+    def frames_topology(self, spec: DatasetEntry) -> Topology | None:
         """The topology of the frames this kind writes (e.g. its ``map_to`` target); ``None``:
         the ingest's default (``srbp ingest --topology``, kinect15)."""
         return None
 
-    def capture_topology(self, spec: DatasetSpec) -> Topology | None:
+    def capture_topology(self, spec: DatasetEntry) -> Topology | None:
         """The topology of :meth:`read_capture`'s captures (default :meth:`frames_topology`);
         checks the settings that reading captures needs (a one-line ``ConfigError``)."""
         return self.frames_topology(spec)
 
-    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+    def read_capture(self, spec: DatasetEntry, files: Sequence[Path], name: str) -> Capture:
         """One capture outside the dataset's layout (``srbp query``), read with ``spec``'s
         settings: ``files`` is one file (or folder) holding every person, or one file per
         person (persons ``A``, ``B``, ... in that order, or the dataset's person names);
@@ -158,7 +175,5 @@ class DatasetKind:
         :class:`~srbp.errors.CaptureError` for a file its reader rejects, and a
         :class:`~srbp.errors.ConfigError` when the kind has no file format.
         """
-        from srbp.errors import ConfigError
-
         raise ConfigError(f"dataset kind {self.name!r} has no capture file format of its own "
                           "(give srbp query --capture-spec with the kind of the captures)")

@@ -29,7 +29,7 @@ required; column order is free; cells are trimmed; blank lines are skipped):
     optional segment of the recording: frame indices (0-based, counted after the offsets),
     ``start`` included, ``stop`` excluded, as Python slices; empty = the recording's start or
     end. A segment outside its recording is an error when the file is read
-    (:meth:`ManifestRow.segment`).
+    (:meth:`SequenceRow.segment`).
 ``fps``
     optional frame rate of the row's files (frames per second, > 0), overriding the one the
     file states or the dataset's.
@@ -44,10 +44,12 @@ import csv
 import math
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from srbp.errors import CaptureError
+from srbp.io.source import read_source
 
 #: Allowed characters of group and sequence names (they become file names and Snakemake
 #: wildcard values).
@@ -57,7 +59,7 @@ NAME_PATTERN = re.compile(r"^[A-Za-z0-9_.-]+$")
 PLAIN_COLUMNS = ("sequence", "group", "label", "fold", "file", "start", "stop", "fps")
 #: Columns with a person suffix: ``<prefix>_<person>``.
 PERSON_PREFIXES = ("file", "offset", "participant")
-_PERSON_COLUMN = re.compile(r"^(file|offset|participant)_(.+)$")
+PERSON_COLUMN = re.compile(r"^(file|offset|participant)_(.+)$")
 
 
 @dataclass(frozen=True)
@@ -75,28 +77,35 @@ class PersonFile:
 
 
 @dataclass(frozen=True)
-class ManifestRow:
-    """One sequence (or segment) of the manifest."""
+class SequenceRow:
+    """One sequence (or segment): a manifest row, or an inline ``sequences:`` entry of a
+    dataset (the manifest's columns as keys, :mod:`srbp.datasets.bvh`)."""
 
-    manifest: Path
-    line: int
-    sequence: str
+    #: the manifest file, or the configuration key of an inline entry
+    source: Path | str
+    #: the sequence's name within its group (the ``sequence`` column)
+    name: str
     group: str
     label: str
     files: tuple[PersonFile, ...]
+    #: the 1-based manifest line (``None`` for an inline entry)
+    line: int | None = None
+    #: the ``fold`` column: the group's cross-validation fold (>= 1)
     fold: int | None = None
+    #: the segment ``start:stop`` in frames after the offsets (``None``: the recording's end)
     start: int | None = None
     stop: int | None = None
+    #: frames per second of the row's files, overriding the file's or the dataset's
     fps: float | None = None
 
     @property
     def where(self) -> str:
-        """``<manifest>:<line>``, for messages."""
-        return f"{self.manifest}:{self.line}"
+        """``<manifest>:<line>`` (or the configuration key), for messages."""
+        return f"{self.source}:{self.line}" if self.line is not None else str(self.source)
 
     def sequence_id(self, dataset: str) -> str:
-        """``<dataset>/<group>/<sequence>``."""
-        return f"{dataset}/{self.group}/{self.sequence}"
+        """``<dataset>/<group>/<name>``."""
+        return f"{dataset}/{self.group}/{self.name}"
 
     @property
     def persons(self) -> tuple[str, ...]:
@@ -109,7 +118,7 @@ class ManifestRow:
 
     def error(self, message: str) -> CaptureError:
         """A :class:`CaptureError` naming this row's manifest line."""
-        return CaptureError(self.manifest, message, line=self.line)
+        return CaptureError(self.source, message, line=self.line)
 
     def segment(self, n_frames: int) -> slice:
         """The row's frames in a recording of ``n_frames`` frames (after offsets).
@@ -121,11 +130,11 @@ class ManifestRow:
         stop = n_frames if self.stop is None else self.stop
         if stop > n_frames or start >= n_frames:
             raise self.error(
-                f"segment {start}..{stop} of sequence {self.sequence!r} is outside its "
+                f"segment {start}..{stop} of sequence {self.name!r} is outside its "
                 f"recording ({n_frames} frames: 0..{n_frames})"
             )
         if stop <= start:
-            raise self.error(f"segment {start}..{stop} of sequence {self.sequence!r} is empty")
+            raise self.error(f"segment {start}..{stop} of sequence {self.name!r} is empty")
         return slice(start, stop)
 
 
@@ -134,7 +143,7 @@ class Manifest:
     """A parsed, validated manifest."""
 
     path: Path
-    rows: list[ManifestRow] = field(default_factory=list)
+    rows: list[SequenceRow] = field(default_factory=list)
     labelled: bool = True
     #: group -> the first problem of one of its rows (``strict=False``)
     errors: dict[str, CaptureError] = field(default_factory=dict)
@@ -148,7 +157,7 @@ class Manifest:
         """Capture groups, sorted (with the groups of rows that have a problem)."""
         return sorted({r.group for r in self.rows} | set(self.errors))
 
-    def rows_of(self, group: str) -> list[ManifestRow]:
+    def rows_of(self, group: str) -> list[SequenceRow]:
         """Rows of one group, in manifest order."""
         return [r for r in self.rows if r.group == group]
 
@@ -177,6 +186,17 @@ def _int_cell(path: Path, line: int, column: str, text: str, minimum: int) -> in
     return value
 
 
+@dataclass
+class _Header:
+    """The header of a manifest: column name -> index, and the per-person file columns."""
+
+    names: list[str]
+    line: int
+    col: dict[str, int]
+    #: person -> index of its ``file_<person>`` column
+    per_person: dict[str, int]
+
+
 def load(
     path: str | Path,
     *,
@@ -198,152 +218,23 @@ def load(
     path = Path(path)
     base_dir = Path(base).expanduser() if base is not None else path.parent
     allowed = None if persons is None else [str(p) for p in persons]
+    data = read_source(path, "manifest")
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except OSError as exc:
-        raise CaptureError(path, f"cannot read manifest: {exc.strerror or exc}") from exc
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise CaptureError(path, f"manifest is not UTF-8 text (byte {exc.start})") from exc
     reader = csv.reader(text.splitlines())
-    header: list[str] | None = None
-    header_line = 0
-    for row in reader:
-        if any(c.strip() for c in row):
-            header = [c.strip() for c in row]
-            header_line = reader.line_num
-            break
-    if header is None:
-        raise CaptureError(path, "manifest is empty (no header line)")
-
-    # ---- header
-    seen: set[str] = set()
-    person_cols: dict[str, dict[str, int]] = {p: {} for p in PERSON_PREFIXES}
-    for k, name in enumerate(header):
-        if not name:
-            raise CaptureError(path, f"column {k + 1} has no name", line=header_line)
-        if name in seen:
-            raise CaptureError(path, f"column {name!r} appears twice", line=header_line)
-        seen.add(name)
-        m = _PERSON_COLUMN.match(name)
-        if m:
-            prefix, person = m.groups()
-            if allowed is not None and person not in allowed:
-                raise CaptureError(
-                    path, f"column {name!r} names unknown person {person!r} (the dataset's "
-                    f"persons are {', '.join(allowed)})", line=header_line)
-            person_cols[prefix][person] = k
-        elif name not in PLAIN_COLUMNS:
-            raise CaptureError(
-                path, f"unknown column {name!r} (known: {', '.join(PLAIN_COLUMNS)}, "
-                "file_<person>, offset_<person>, participant_<person>)", line=header_line)
-    required = ["sequence", "group"] + (["label"] if labelled else [])
-    missing = [c for c in required if c not in seen]
-    if missing:
-        raise CaptureError(path, f"missing column{'s' * (len(missing) > 1)} "
-                           f"{', '.join(map(repr, missing))}", line=header_line)
-    per_person = person_cols["file"]
-    if "file" in seen and per_person:
-        raise CaptureError(path, "both 'file' and per-person 'file_<person>' columns: give one "
-                           "file per sequence or one per person", line=header_line)
-    if "file" not in seen and not per_person:
-        raise CaptureError(path, "missing column 'file' (or one 'file_<person>' per person)",
-                           line=header_line)
-    for prefix in ("offset", "participant"):
-        for person in person_cols[prefix]:
-            if person not in per_person:
-                raise CaptureError(path, f"column '{prefix}_{person}' without 'file_{person}'",
-                                   line=header_line)
-    col = {name: k for k, name in enumerate(header)}
-
-    # ---- rows
+    header = _read_header(path, reader, allowed, labelled)
     manifest = Manifest(path=path, labelled=labelled)
-    keys: dict[tuple[str, str], int] = {}
-    group_fold: dict[str, tuple[int, int]] = {}
+    reader_state = _RowState()
     for row in reader:
         line = reader.line_num
         if not any(c.strip() for c in row):
             continue
-        group_cell = row[col["group"]].strip() if col["group"] < len(row) else ""
+        group_cell = row[header.col["group"]].strip() if header.col["group"] < len(row) else ""
         try:
-            if len(row) != len(header):
-                raise CaptureError(path, f"{len(row)} cells, the header has {len(header)}",
-                                   line=line)
-            cells = [c.strip() for c in row]
-
-            def cell(name: str, cells: list[str] = cells) -> str:
-                return cells[col[name]] if name in col else ""
-
-            def name_cell(name: str, line: int = line) -> str:
-                value = cell(name)
-                if not value:
-                    raise CaptureError(path, f"column {name!r} is empty", line=line)
-                if not NAME_PATTERN.match(value):
-                    raise CaptureError(path, f"column {name!r}: {value!r} may hold only letters, "
-                                       "digits, '_', '.' and '-'", line=line)
-                return value
-
-            sequence, group = name_cell("sequence"), name_cell("group")
-            label = cell("label") if labelled else ""
-            if labelled and not label:
-                raise CaptureError(path, "column 'label' is empty (the dataset is labelled; set "
-                                   "labelled: false for captures without labels)", line=line)
-            key = (group, sequence)
-            if key in keys:
-                raise CaptureError(path, f"sequence {sequence!r} of group {group!r} already listed "
-                                   f"on line {keys[key]}", line=line)
-            keys[key] = line
-            fold = start = stop = None
-            fps = None
-            if cell("fold"):
-                fold = _int_cell(path, line, "fold", cell("fold"), 1)
-                if group in group_fold and group_fold[group][0] != fold:
-                    first_fold, first_line = group_fold[group]
-                    raise CaptureError(path, f"group {group!r} has fold {fold} here and fold "
-                                       f"{first_fold} on line {first_line}", line=line)
-                group_fold.setdefault(group, (fold, line))
-            if cell("start"):
-                start = _int_cell(path, line, "start", cell("start"), 0)
-            if cell("stop"):
-                stop = _int_cell(path, line, "stop", cell("stop"), 1)
-            if start is not None and stop is not None and stop <= start:
-                raise CaptureError(path, f"segment {start}..{stop} is empty (stop must exceed "
-                                   "start)", line=line)
-            if cell("fps"):
-                try:
-                    fps = float(cell("fps"))
-                except ValueError:
-                    fps = math.nan
-                if not (math.isfinite(fps) and fps > 0):
-                    raise CaptureError(path, f"column 'fps': {cell('fps')!r} is not a positive "
-                                       "number", line=line)
-
-            def resolve(name: str, line: int = line) -> Path:
-                value = cell(name)
-                if not value:
-                    raise CaptureError(path, f"column {name!r} is empty", line=line)
-                p = Path(value).expanduser()
-                p = p if p.is_absolute() else base_dir / p
-                if check_files and not p.is_file():
-                    raise CaptureError(path, f"file {value!r} ({p}) does not exist", line=line)
-                return p
-
-            if "file" in col:
-                files: tuple[PersonFile, ...] = (PersonFile(path=resolve("file")),)
-            else:
-                entries = []
-                for person in per_person:
-                    offset = 0
-                    oname = f"offset_{person}"
-                    if cell(oname):
-                        offset = _int_cell(path, line, oname, cell(oname), 0)
-                    entries.append(PersonFile(path=resolve(f"file_{person}"), person=person,
-                                              offset=offset,
-                                              participant=cell(f"participant_{person}")))
-                files = tuple(entries)
-            manifest.rows.append(ManifestRow(
-                manifest=path, line=line, sequence=sequence, group=group, label=label,
-                files=files, fold=fold, start=start, stop=stop, fps=fps,
-            ))
+            manifest.rows.append(_read_row(path, row, line, header, reader_state, base_dir,
+                                           labelled, check_files))
         except CaptureError as exc:
             if strict or not NAME_PATTERN.match(group_cell):
                 raise
@@ -352,15 +243,176 @@ def load(
         raise CaptureError(path, "manifest lists no sequences (only a header)")
     # a group's fold, once given, holds for all of its rows
     folds = manifest.fold_map()
-    manifest.rows = [
-        r if r.fold is not None or r.group not in folds
-        else ManifestRow(**{**r.__dict__, "fold": folds[r.group]})
-        for r in manifest.rows
-    ]
+    manifest.rows = [r if r.fold is not None or r.group not in folds
+                     else replace(r, fold=folds[r.group]) for r in manifest.rows]
     return manifest
 
 
-def resolve_folds(
+def _read_header(path: Path, reader: Any, allowed: list[str] | None,
+                 labelled: bool) -> _Header:
+    """The first non-blank line of ``reader``, checked: known, distinct, sufficient columns."""
+    for row in reader:
+        if any(c.strip() for c in row):
+            names, line = [c.strip() for c in row], reader.line_num
+            break
+    else:
+        raise CaptureError(path, "manifest is empty (no header line)")
+    seen: set[str] = set()
+    person_cols: dict[str, dict[str, int]] = {p: {} for p in PERSON_PREFIXES}
+    for k, name in enumerate(names):
+        if not name:
+            raise CaptureError(path, f"column {k + 1} has no name", line=line)
+        if name in seen:
+            raise CaptureError(path, f"column {name!r} appears twice", line=line)
+        seen.add(name)
+        m = PERSON_COLUMN.match(name)
+        if m:
+            prefix, person = m.groups()
+            if allowed is not None and person not in allowed:
+                raise CaptureError(
+                    path, f"column {name!r} names unknown person {person!r} (the dataset's "
+                    f"persons are {', '.join(allowed)})", line=line)
+            person_cols[prefix][person] = k
+        elif name not in PLAIN_COLUMNS:
+            raise CaptureError(
+                path, f"unknown column {name!r} (known: {', '.join(PLAIN_COLUMNS)}, "
+                "file_<person>, offset_<person>, participant_<person>)", line=line)
+    _check_columns(path, line, seen, person_cols, labelled)
+    return _Header(names=names, line=line, col={name: k for k, name in enumerate(names)},
+                   per_person=person_cols["file"])
+
+
+def _check_columns(path: Path, line: int, seen: set[str],
+                   person_cols: dict[str, dict[str, int]], labelled: bool) -> None:
+    """The required columns are there, and the file columns are one per sequence or person."""
+    required = ["sequence", "group"] + (["label"] if labelled else [])
+    missing = [c for c in required if c not in seen]
+    if missing:
+        raise CaptureError(path, f"missing column{'s' * (len(missing) > 1)} "
+                           f"{', '.join(map(repr, missing))}", line=line)
+    per_person = person_cols["file"]
+    if "file" in seen and per_person:
+        raise CaptureError(path, "both 'file' and per-person 'file_<person>' columns: give one "
+                           "file per sequence or one per person", line=line)
+    if "file" not in seen and not per_person:
+        raise CaptureError(path, "missing column 'file' (or one 'file_<person>' per person)",
+                           line=line)
+    for prefix in ("offset", "participant"):
+        for person in person_cols[prefix]:
+            if person not in per_person:
+                raise CaptureError(path, f"column '{prefix}_{person}' without 'file_{person}'",
+                                   line=line)
+
+
+@dataclass
+class _RowState:
+    """What the rows read so far fix: the line of each (group, sequence), each group's fold."""
+
+    keys: dict[tuple[str, str], int] = field(default_factory=dict)
+    #: group -> (fold, line that gave it)
+    group_fold: dict[str, tuple[int, int]] = field(default_factory=dict)
+
+
+class _Cells:
+    """One data row's trimmed cells, read by column name; errors name the row's line."""
+
+    def __init__(self, path: Path, line: int, row: list[str], header: _Header) -> None:
+        if len(row) != len(header.names):
+            raise CaptureError(path, f"{len(row)} cells, the header has {len(header.names)}",
+                               line=line)
+        self.path, self.line, self.col = path, line, header.col
+        self.cells = [c.strip() for c in row]
+
+    def __call__(self, name: str) -> str:
+        return self.cells[self.col[name]] if name in self.col else ""
+
+    def name(self, column: str) -> str:
+        """A group or sequence name: non-empty, letters, digits, ``_ . -``."""
+        value = self(column)
+        if not value:
+            raise CaptureError(self.path, f"column {column!r} is empty", line=self.line)
+        if not NAME_PATTERN.match(value):
+            raise CaptureError(self.path, f"column {column!r}: {value!r} may hold only letters, "
+                               "digits, '_', '.' and '-'", line=self.line)
+        return value
+
+    def integer(self, column: str, minimum: int) -> int | None:
+        """An integer cell >= ``minimum``, or ``None`` when empty."""
+        text = self(column)
+        return _int_cell(self.path, self.line, column, text, minimum) if text else None
+
+    def file(self, column: str, base_dir: Path, check_files: bool) -> Path:
+        """A file path (relative to ``base_dir``), existing when ``check_files``."""
+        value = self(column)
+        if not value:
+            raise CaptureError(self.path, f"column {column!r} is empty", line=self.line)
+        p = Path(value).expanduser()
+        p = p if p.is_absolute() else base_dir / p
+        if check_files and not p.is_file():
+            raise CaptureError(self.path, f"file {value!r} ({p}) does not exist", line=self.line)
+        return p
+
+
+def _read_row(path: Path, row: list[str], line: int, header: _Header, state: _RowState,
+              base_dir: Path, labelled: bool, check_files: bool) -> SequenceRow:
+    """One data row of the manifest, checked against the header and the rows before it."""
+    cell = _Cells(path, line, row, header)
+    sequence, group = cell.name("sequence"), cell.name("group")
+    label = cell("label") if labelled else ""
+    if labelled and not label:
+        raise CaptureError(path, "column 'label' is empty (the dataset is labelled; set "
+                           "labelled: false for captures without labels)", line=line)
+    key = (group, sequence)
+    if key in state.keys:
+        raise CaptureError(path, f"sequence {sequence!r} of group {group!r} already listed "
+                           f"on line {state.keys[key]}", line=line)
+    state.keys[key] = line
+    fold = cell.integer("fold", 1)
+    if fold is not None:
+        if group in state.group_fold and state.group_fold[group][0] != fold:
+            first_fold, first_line = state.group_fold[group]
+            raise CaptureError(path, f"group {group!r} has fold {fold} here and fold "
+                               f"{first_fold} on line {first_line}", line=line)
+        state.group_fold.setdefault(group, (fold, line))
+    start, stop = cell.integer("start", 0), cell.integer("stop", 1)
+    if start is not None and stop is not None and stop <= start:
+        raise CaptureError(path, f"segment {start}..{stop} is empty (stop must exceed "
+                           "start)", line=line)
+    fps = _row_fps(cell)
+    return SequenceRow(source=path, name=sequence, group=group, label=label,
+                       files=_row_files(cell, header, base_dir, check_files), line=line,
+                       fold=fold, start=start, stop=stop, fps=fps)
+
+
+def _row_fps(cell: _Cells) -> float | None:
+    """The ``fps`` cell: a positive number of frames per second, or ``None`` when empty."""
+    if not cell("fps"):
+        return None
+    try:
+        fps = float(cell("fps"))
+    except ValueError:
+        fps = math.nan
+    if not (math.isfinite(fps) and fps > 0):
+        raise CaptureError(cell.path, f"column 'fps': {cell('fps')!r} is not a positive "
+                           "number", line=cell.line)
+    return fps
+
+
+def _row_files(cell: _Cells, header: _Header, base_dir: Path,
+               check_files: bool) -> tuple[PersonFile, ...]:
+    """The row's ``file``, or one ``file_<P>`` (with offset and participant) per person."""
+    if "file" in header.col:
+        return (PersonFile(path=cell.file("file", base_dir, check_files)),)
+    entries = []
+    for person in header.per_person:
+        offset = cell.integer(f"offset_{person}", 0)
+        entries.append(PersonFile(path=cell.file(f"file_{person}", base_dir, check_files),
+                                  person=person, offset=0 if offset is None else offset,
+                                  participant=cell(f"participant_{person}")))
+    return tuple(entries)
+
+
+def resolve_fold_map(
     groups: Iterable[str],
     manifest_folds: dict[str, int] | None = None,
     config_folds: dict[str, int] | None = None,

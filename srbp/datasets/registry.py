@@ -16,11 +16,12 @@ dataset's name when that is a kind):
     by a manifest; groups come from the ``{group}`` field or the manifest
     (:mod:`srbp.datasets.table`).
 
-**Adding a kind**: write one module that defines a :class:`~srbp.datasets.kind.DatasetKind`
-subclass and an instance ``KIND`` (its settings' schema, layout settings, source files, and how
-it lists and reads its groups; see :mod:`srbp.datasets.kind`), then add one entry to
-:data:`KINDS` below. Nothing under ``workflow/`` changes: the study plan (:mod:`srbp.study`)
-validates the entries, lists the groups and keys the ingest jobs through the kind.
+**Adding a kind**: write one module (or package) that defines a
+:class:`~srbp.datasets.kind.DatasetKind` subclass and an instance ``KIND`` (its settings'
+schema, layout settings, source files, and how it lists and reads its groups; see
+:mod:`srbp.datasets.kind`), then add one entry to :data:`KINDS` below. Nothing under
+``workflow/`` changes: the study plan (:mod:`srbp.study`) validates the entries, lists the
+groups and keys the ingest jobs through the kind.
 """
 
 from __future__ import annotations
@@ -150,7 +151,7 @@ class DatasetSpec:
 
     def fold_map(self) -> dict[str, int]:
         """Group -> fold; the dataset's own split, updated by the configured ``folds``."""
-        return {**self.kind_impl.folds(self), **self.folds}
+        return {**self.kind_impl.fold_map(self), **self.folds}
 
     @property
     def root(self) -> Path:

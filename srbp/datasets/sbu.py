@@ -22,17 +22,15 @@ import math
 import re
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from srbp.datasets.classes import SBU_CLASSES
-from srbp.datasets.kind import DatasetKind
+from srbp.datasets.kind import DatasetEntry, DatasetKind
 from srbp.errors import CaptureError, ConfigError, shorten
 from srbp.frames import Capture
-
-if TYPE_CHECKING:
-    from srbp.datasets.registry import DatasetSpec
+from srbp.io.source import decode_text, read_source
 
 log = logging.getLogger(__name__)
 
@@ -62,7 +60,7 @@ OFFICIAL_FOLDS: dict[int, tuple[str, ...]] = {
 CLASS_FOLDERS: dict[str, str] = {f"{k + 1:02d}": name for k, name in enumerate(SBU_CLASSES)}
 
 
-def fold_of_set() -> dict[str, int]:
+def fold_map() -> dict[str, int]:
     """Set name -> official fold (1..5)."""
     return {s: f for f, sets in OFFICIAL_FOLDS.items() for s in sets}
 
@@ -139,17 +137,11 @@ def read_file(path: Path) -> tuple[np.ndarray, np.ndarray, str, list[str]]:
     Returns ``(frames, positions, sha256, repairs)``: recorded frame numbers ``(T,)`` int32,
     positions ``(T, 2, 15, 3)`` float32 metres, the file's SHA-256 and the repairs made.
     """
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise CaptureError(path, f"cannot read file: {exc.strerror or exc}") from exc
+    data = read_source(path)
     if data.startswith(b"\xef\xbb\xbf"):
         raise CaptureError(path, "starts with a UTF-8 byte-order mark (BOM); the format is "
                                  "plain ASCII: save the file without it")
-    try:
-        text = data.decode("ascii")
-    except UnicodeDecodeError as exc:
-        raise CaptureError(path, f"not a text file (byte {exc.start} is not ASCII)") from exc
+    text = decode_text(path, data, "ascii")
     lines = text.splitlines()
     while lines and not lines[-1].strip():
         lines.pop()
@@ -280,7 +272,7 @@ def read_capture(files: Sequence[Path], name: str) -> Capture:
                    participants=("A", "B"), checksum=digest, repairs=repairs)
 
 
-def list_groups(root: str | Path) -> list[str]:
+def groups(root: str | Path) -> list[str]:
     """Set folders (``sAAsBB``) of a release folder, sorted.
 
     Every other entry of the folder is skipped with one warning each (see
@@ -337,7 +329,7 @@ class SBUKind(DatasetKind):
     people = "unordered"
     protocols = ("ordered", "unordered")
 
-    def unavailable(self, spec: DatasetSpec) -> str | None:
+    def unavailable(self, spec: DatasetEntry) -> str | None:
         root = spec.options.get("root")
         if root and Path(root).expanduser().is_dir():
             return None
@@ -345,24 +337,24 @@ class SBUKind(DatasetKind):
         return (f"{why}. To add it, download the SBU Kinect Interaction release and set "
                 f"datasets.{spec.name}.root in config/config.yaml (see README).")
 
-    def groups(self, spec: DatasetSpec) -> list[str]:
-        return list_groups(spec.root)
+    def groups(self, spec: DatasetEntry) -> list[str]:
+        return groups(spec.root)
 
-    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+    def group_inputs(self, spec: DatasetEntry, group: str) -> list[Path]:
         return group_files(spec.root / group)
 
-    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+    def read_group(self, spec: DatasetEntry, group: str) -> list[Capture]:
         return read_group(spec.root / group, dataset=spec.name)
 
-    def folds(self, spec: DatasetSpec) -> dict[str, int]:
-        return fold_of_set()
+    def fold_map(self, spec: DatasetEntry) -> dict[str, int]:
+        return fold_map()
 
-    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+    def read_capture(self, spec: DatasetEntry, files: Sequence[Path], name: str) -> Capture:
         """One sequence's ``skeleton_pos.txt``, or the sequence folder holding it, read by
         :func:`read_file` with every check and repair of the ingest (metres, 15 fps)."""
         return read_capture(files, name)
 
-    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+    def group_labels(self, spec: DatasetEntry) -> dict[str, frozenset[str]]:
         """Set folder -> the classes of its class folders (``01`` .. ``08``)."""
         return {g: frozenset(CLASS_FOLDERS[p.name] for p in (spec.root / g).iterdir()
                              if p.is_dir() and p.name in CLASS_FOLDERS)

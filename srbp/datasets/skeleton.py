@@ -11,23 +11,23 @@ in the same way::
         fps_out: 15               # resample to 15 fps (linear interpolation over time)
         max_gap_s: 0.2            # ... between samples at most 0.2 s apart (else NaN frames)
 
-:meth:`SkeletonOptions.from_options` validates them (one :class:`~srbp.errors.ConfigError` line
-naming the dataset and the key); :meth:`SkeletonOptions.apply` turns a capture read on the
+:meth:`SkeletonSettings.from_options` validates them (one :class:`~srbp.errors.ConfigError` line
+naming the dataset and the key); :meth:`SkeletonSettings.apply` turns a capture read on the
 source skeleton into the one that is written: mapped first (the mean of source joints is taken
 at the source's own frame times), then resampled. The frames file is written with
-:attr:`SkeletonOptions.output_topology`.
+:attr:`SkeletonSettings.output_topology`.
 
 Reader API (what ``kind: bvh`` and ``kind: table`` call)::
 
-    opts = SkeletonOptions.from_options(spec.name, spec.options, default_topology="cmu31_mb")
-    joints = opts.topology.joints          # the joints to read from the source, in this order
-    cap = Capture(..., positions=pos_on_opts_topology, ...)
-    cap = opts.apply(cap, where=str(path))  # mapped to output_topology, resampled to fps_out
-    write_frames(caps, out, opts.output_topology)
+    skel = SkeletonSettings.from_options(spec.name, spec.options, default_topology="cmu31_mb")
+    joints = skel.topology.joints           # the joints to read from the source, in this order
+    cap = Capture(..., positions=pos_on_skel_topology, ...)
+    cap = skel.apply(cap, where=str(path))  # mapped to output_topology, resampled to fps_out
+    write_frames(caps, out, skel.output_topology)
 
-``opts.required_joints`` are the source joints the output needs (all of the topology's without
+``skel.required_joints`` are the source joints the output needs (all of the topology's without
 ``map_to``, only those the map reads with it): a reader may check a file against them and name
-the missing ones (``opts.check_joints(file_joints, where)``).
+the missing ones (``skel.check_joints(file_joints, where)``).
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ import numpy as np
 
 from srbp.errors import ConfigError, TopologyError
 from srbp.frames import Capture
+from srbp.resample import resample_capture
 from srbp.topology import Topology
 from srbp.topology import load as load_topology
 from srbp.topology_map import TopologyMap, load_map
@@ -50,7 +51,7 @@ SKELETON_KEYS = ("topology", "map_to", "fps_out", "max_gap_s")
 
 
 @dataclass(frozen=True)
-class SkeletonOptions:
+class SkeletonSettings:
     """Validated ``topology``, ``map_to`` and ``fps_out`` of one dataset.
 
     Attributes
@@ -81,7 +82,7 @@ class SkeletonOptions:
         dataset: str,
         options: Mapping[str, Any],
         default_topology: str | Path | Topology = "kinect15",
-    ) -> SkeletonOptions:
+    ) -> SkeletonSettings:
         """Read ``topology`` (default ``default_topology``), ``map_to``, ``fps_out`` and
         ``max_gap_s`` from a dataset entry; other keys are ignored. Raises a one-line
         ``ConfigError``."""
@@ -167,8 +168,6 @@ class SkeletonOptions:
         ``map_to`` and ``fps_out`` the capture itself, reordered to the topology when
         ``joints`` is given.
         """
-        from srbp.resample import resample_capture
-
         out = capture
         if self.map is not None:
             out = replace(out, positions=self.map.apply(out.positions, joints, where),

@@ -32,21 +32,18 @@ from functools import cache
 from itertools import islice
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from srbp.datasets import sbu
 from srbp.datasets import synthetic_motion as sm
 from srbp.datasets.classes import SBU_CLASSES
-from srbp.datasets.kind import DatasetKind
+from srbp.datasets.kind import DatasetEntry, DatasetKind
 from srbp.errors import ConfigError
 from srbp.frames import Capture
 from srbp.topology import Topology
 from srbp.topology import load as load_topology
-
-if TYPE_CHECKING:
-    from srbp.datasets.registry import DatasetSpec
 
 DATASET = "synthetic"
 N_FOLDS = 5
@@ -65,7 +62,7 @@ _POSE_JITTER_DEG = 3.0
 
 
 @dataclass(frozen=True)
-class SyntheticConfig:
+class SyntheticSettings:
     """Generator settings.
 
     ``seed``: base of every random draw. ``n_participants``: participants ``p01``...
@@ -108,12 +105,12 @@ class SyntheticConfig:
             )
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any] | None) -> SyntheticConfig:
-        """Settings from a configuration mapping; missing keys take their defaults.
+    def from_options(cls, options: Mapping[str, Any] | None) -> SyntheticSettings:
+        """Settings from a dataset entry's generator settings; missing keys take their defaults.
 
         Raises :class:`ConfigError` for an unknown key or a value of the wrong kind.
         """
-        d = dict(d or {})
+        d = dict(options or {})
         known = {f.name: f for f in fields(cls)}
         unknown = sorted(set(d) - set(known))
         if unknown:
@@ -140,7 +137,7 @@ def participant_id(k: int) -> str:
 
 
 def _sbu_pairs() -> list[tuple[int, int]]:
-    pairs = (sbu.participants(s) for s in sorted(sbu.fold_of_set()))
+    pairs = (sbu.participants(s) for s in sorted(sbu.fold_map()))
     return [(int(a[1:]), int(b[1:])) for a, b in pairs]
 
 
@@ -158,7 +155,7 @@ def _pair_order(n: int) -> Iterator[tuple[int, int]]:
             yield k, a
 
 
-def _n_sets(cfg: SyntheticConfig) -> int:
+def _n_sets(cfg: SyntheticSettings) -> int:
     if cfg.n_sets is not None:
         return cfg.n_sets
     n = cfg.n_participants
@@ -177,16 +174,16 @@ def _sets(n_participants: int, n_sets: int) -> Mapping[str, tuple[str, str]]:
     return MappingProxyType(out)
 
 
-def _selected_sets(cfg: SyntheticConfig) -> Mapping[str, tuple[str, str]]:
+def _selected_sets(cfg: SyntheticSettings) -> Mapping[str, tuple[str, str]]:
     return _sets(cfg.n_participants, _n_sets(cfg))
 
 
-def groups(cfg: SyntheticConfig) -> list[str]:
+def groups(cfg: SyntheticSettings) -> list[str]:
     """The sets (capture groups) of ``cfg``, sorted: ``["p01p02", "p01p03", ...]``."""
     return sorted(_selected_sets(cfg))
 
 
-def folds(cfg: SyntheticConfig) -> dict[str, int]:
+def fold_map(cfg: SyntheticSettings) -> dict[str, int]:
     """Group -> fold (1..5): dealt round-robin along the fixed pair order.
 
     Fold sizes differ by at most one, and adding sets (a larger ``n_sets``) keeps the folds of
@@ -229,7 +226,7 @@ def _group_participants(group: str) -> tuple[str, str]:
     return m.group(1), m.group(2)
 
 
-def participant_sizes(cfg: SyntheticConfig) -> dict[str, float]:
+def participant_sizes(cfg: SyntheticSettings) -> dict[str, float]:
     """Participant id -> body height in metres (1.5 to 1.95)."""
     ids = (participant_id(k) for k in range(1, cfg.n_participants + 1))
     return {p: _body(cfg.seed, p)[0] for p in ids}
@@ -256,7 +253,7 @@ class _Draws:
         return self.u("actor_b", 0.0, 1.0) >= 0.5
 
 
-def _draw(cfg: SyntheticConfig, group: str, topology: Topology) -> _Draws:
+def _draw(cfg: SyntheticSettings, group: str, topology: Topology) -> _Draws:
     """The draws of one group's sequences, class by class, repeats within a class."""
     classes, lengths, uniform, jitter, noise = [], [], [], [], []
     n_uniform = len(_DRAWS) + sm.N_KNOBS
@@ -363,7 +360,7 @@ def _place(
     return np.stack([sx, ly + floor, sz], axis=-1)
 
 
-def generate_group(group: str, cfg: SyntheticConfig) -> list[Capture]:
+def generate_group(group: str, cfg: SyntheticSettings) -> list[Capture]:
     """All captures of one set: ``8 * sequences_per_class`` sequences, class by class.
 
     Each capture has positions ``(T, 2, 15, 3)`` float32 in metres (kinect15 joints; +Y up,
@@ -447,22 +444,22 @@ class SyntheticKind(DatasetKind):
     people = "unordered"
     protocols = ("ordered",)
 
-    def groups(self, spec: DatasetSpec) -> list[str]:
-        return groups(SyntheticConfig.from_dict(spec.options))
+    def groups(self, spec: DatasetEntry) -> list[str]:
+        return groups(SyntheticSettings.from_options(spec.options))
 
-    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
-        return generate_group(group, SyntheticConfig.from_dict(spec.options))
+    def read_group(self, spec: DatasetEntry, group: str) -> list[Capture]:
+        return generate_group(group, SyntheticSettings.from_options(spec.options))
 
-    def folds(self, spec: DatasetSpec) -> dict[str, int]:
-        return folds(SyntheticConfig.from_dict(spec.options))
+    def fold_map(self, spec: DatasetEntry) -> dict[str, int]:
+        return fold_map(SyntheticSettings.from_options(spec.options))
 
-    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+    def read_capture(self, spec: DatasetEntry, files: Sequence[Path], name: str) -> Capture:
         """The generated sequences are SBU-shaped (two people on kinect15, metres, Y up,
         15 fps): a new capture for a synthetic library is read as an SBU file
         (:func:`srbp.datasets.sbu.read_capture`)."""
         return sbu.read_capture(files, name)
 
-    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+    def group_labels(self, spec: DatasetEntry) -> dict[str, frozenset[str]]:
         """Every set holds every class (:func:`generate_group`)."""
         return {g: frozenset(SBU_CLASSES) for g in self.groups(spec)}
 

@@ -30,13 +30,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 
 from srbp.errors import SrbpError
 from srbp.features.featuresets import FeatureSpec, as_spec, compute, params_digest
 from srbp.features.relations import check_people
+from srbp.frames import read_captures
+from srbp.io.parquet import read_metadata, with_metadata, write_atomic
 from srbp.io.paths import recorded_one
-from srbp.parallel import LOCAL_SCHEDULERS, local_get
-from srbp.topology import Topology
+from srbp.parallel import LOCAL_SCHEDULERS, connect, describe_client, local_get
+from srbp.topology import Topology, builtin_names, from_dict, load
 
 log = logging.getLogger(__name__)
 
@@ -76,8 +79,6 @@ def _canonical(topology: Topology) -> Topology:
     The frames metadata is JSON with sorted keys, which reorders the ``limbs`` mapping (and so
     the limb-group column order) without changing the digest; the built-in keeps file order.
     """
-    from srbp.topology import builtin_names, load
-
     for name in builtin_names():
         builtin = load(name)
         if builtin.digest == topology.digest:
@@ -128,8 +129,6 @@ def _run_distributed(
 ) -> list[tuple]:
     from distributed import as_completed
 
-    from srbp.parallel import connect, describe_client
-
     run = uuid.uuid4().hex  # unique per call: jobs sharing a cluster never share a task key
     with connect(address) as client:
         say(f"features: {len(tasks)} sequences on {describe_client(client)}")
@@ -142,9 +141,7 @@ def _run_distributed(
         return client.gather(futures)
 
 
-def _table(captures: list, results: list[tuple], spec: FeatureSpec):  # -> pa.Table, imported lazily
-    import pyarrow as pa
-
+def _table(captures: list, results: list[tuple], spec: FeatureSpec) -> pa.Table:
     columns = results[0][1]
     for cap, (_, cols, _) in zip(captures, results, strict=True):
         if cols != columns:
@@ -204,9 +201,6 @@ def extract_group(
 def _group_topology(frames_path: str | Path, topology: Topology | None) -> Topology:
     if topology is not None:
         return topology
-    from srbp.io.parquet import read_metadata
-    from srbp.topology import from_dict
-
     meta = read_metadata(frames_path)
     if "topology" not in meta:
         raise SrbpError(f"{frames_path}: no topology in the metadata; is it a frames file?")
@@ -228,8 +222,6 @@ def extract_groups(
     boundaries (a small group alone leaves a worker idle at its end); each group's file is
     written once its sequences are done.
     """
-    from srbp.frames import read_captures
-
     t0 = time.perf_counter()
     spec = as_spec(spec)
     if threads < 1:
@@ -293,8 +285,6 @@ def _write_group(
     results: list[tuple],
 ) -> ExtractResult:
     """Write one group's features file (atomically) from its sequences' task results."""
-    from srbp.io.parquet import with_metadata, write_atomic
-
     n = len(captures)
     nan_frames = {c.sequence_id: r[2] for c, r in zip(captures, results, strict=True) if r[2]}
     n_nan = sum(len(v) for v in nan_frames.values())

@@ -20,8 +20,10 @@ from typing import Any
 import numpy as np
 
 from srbp.errors import ConfigError
+from srbp.features.jd import joint_distances
 from srbp.features.points import DEFAULT_STEP
-from srbp.features.relations import LEVELS, PAIRS
+from srbp.features.relations import LEVELS, PAIRS, srbp
+from srbp.features.rp import relative_positions
 from srbp.topology import Topology
 
 #: Per-kind code version; part of every digest. Bump on any change of a kind's values.
@@ -120,16 +122,10 @@ def compute(
     it could not be tetrahedralised even with joggled input).
     """
     if spec.kind == "rp":
-        from srbp.features.rp import relative_positions
-
         values, cols = relative_positions(pos, topology, persons)
     elif spec.kind == "jd":
-        from srbp.features.jd import joint_distances
-
         values, cols = joint_distances(pos, topology, persons)
     else:
-        from srbp.features.relations import srbp
-
         values, cols = srbp(pos, topology, spec.step, spec.level, spec.pairs, persons)
     if spec.velocity:
         values = velocity(values)

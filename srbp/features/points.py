@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srbp.features._names import as_positions
+from srbp.errors import InputError
+from srbp.frames import as_positions
 from srbp.topology import Topology
 
 #: Default spacing of feature points along a bone, metres (the paper's 9 cm).
@@ -53,7 +54,7 @@ class FeaturePoints:
 def bone_point_counts(lengths: np.ndarray, step: float) -> np.ndarray:
     """``max(1, ceil(L / step))`` for an array of bone lengths ``L`` (metres); int64."""
     if not step > 0:
-        raise ValueError(f"step must be > 0 metres, not {step!r}")
+        raise InputError(f"step must be > 0 metres, not {step!r}")
     return np.maximum(1, np.ceil(lengths / step)).astype(np.int64)
 
 

@@ -39,9 +39,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from srbp.errors import ConfigError
-from srbp.features._names import person_labels
+from srbp.errors import ConfigError, InputError
 from srbp.features.points import DEFAULT_STEP, FeaturePoints, sample_points
+from srbp.frames import person_labels
 from srbp.topology import Topology
 
 log = logging.getLogger(__name__)
@@ -76,7 +76,7 @@ def part_names(topology: Topology, level: str) -> tuple[str, ...]:
         return topology.bone_names
     if level == "limb":
         return topology.limb_names
-    raise ValueError(f"level must be one of {LEVELS}, not {level!r}")
+    raise InputError(f"level must be one of {LEVELS}, not {level!r}")
 
 
 def part_of_bone(topology: Topology, level: str) -> np.ndarray:
@@ -94,7 +94,7 @@ def part_pairs(n_persons: int, n_parts: int, pairs: str) -> np.ndarray:
     ``intra`` = for every person X, pairs i < j of X's parts, row-major; ``all`` = inter, intra.
     """
     if pairs not in PAIRS:
-        raise ValueError(f"pairs must be one of {PAIRS}, not {pairs!r}")
+        raise InputError(f"pairs must be one of {PAIRS}, not {pairs!r}")
     out: list[tuple[int, int]] = []
     if pairs in ("inter", "all"):
         for x in range(n_persons):

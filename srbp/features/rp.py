@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from srbp.features._names import as_positions, person_labels
+from srbp.frames import as_positions, person_labels
 from srbp.topology import Topology
 
 AXES = "xyz"

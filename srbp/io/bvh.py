@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from srbp.errors import CaptureError
+from srbp.io.source import decode_text, read_source
 
 #: The six channel names of the format.
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -176,7 +177,11 @@ def _parse_node(
     tk: _Tokens, name: str, line: int, parent: int, joints: list[BvhJoint],
     seen: dict[str, int], n_channels: list[int],
 ) -> None:
-    """Parse ``{ OFFSET ... [CHANNELS ...] children }`` of the joint ``name`` (after its name)."""
+    """Parse ``{ OFFSET ... [CHANNELS ...] children }`` of the joint ``name`` (after its name).
+
+    Appends the joint, then its children depth-first, to ``joints``; ``n_channels[0]`` counts
+    the channels so far (the column of this joint's first channel in a MOTION line).
+    """
     path = tk.path
     if name in seen:
         raise CaptureError(
@@ -185,40 +190,55 @@ def _parse_node(
     tk.expect("{", f"opening joint {name!r}")
     tk.expect("OFFSET", f"first entry of joint {name!r}")
     offset = tuple(tk.number(f"OFFSET of joint {name!r}") for _ in range(3))
-    channels: tuple[str, ...] = ()
-    tok, cline = tk.peek()
-    if tok == "CHANNELS":
-        tk.next("CHANNELS")
-        count_tok, _ = tk.next(f"channel count of joint {name!r}")
-        if not count_tok.isdigit():
-            raise CaptureError(
-                path, f"CHANNELS of joint {name!r}: count {count_tok!r} is not a whole number",
-                line=cline)
-        want = int(count_tok)
-        names: list[str] = []
-        for _ in range(want):
-            ctok, cl = tk.peek()
-            if ctok is None or ctok in _KEYWORDS:
-                raise CaptureError(
-                    path, f"CHANNELS of joint {name!r} says {want} channels but lists "
-                    f"{len(names)}", line=cline)
-            tk.next("channel")
-            if ctok not in CHANNEL_NAMES:
-                raise CaptureError(
-                    path, f"unknown channel {ctok!r} in joint {name!r} (expected "
-                    f"{', '.join(CHANNEL_NAMES)})", line=cl)
-            if ctok in names:
-                raise CaptureError(path, f"channel {ctok!r} repeats in joint {name!r}", line=cl)
-            names.append(ctok)
-        extra, el = tk.peek()
-        if el == cline and extra in CHANNEL_NAMES:
-            raise CaptureError(
-                path, f"CHANNELS of joint {name!r} says {want} channels but lists more",
-                line=cline)
-        channels = tuple(names)
+    channels = _parse_channels(tk, name)
     me = len(joints)
     joints.append(BvhJoint(name, parent, offset, channels, n_channels[0], False, line))
     n_channels[0] += len(channels)
+    _parse_children(tk, name, line, me, joints, seen, n_channels)
+
+
+def _parse_channels(tk: _Tokens, name: str) -> tuple[str, ...]:
+    """The joint's ``CHANNELS n name...`` line, if it has one (else no channels)."""
+    path = tk.path
+    tok, cline = tk.peek()
+    if tok != "CHANNELS":
+        return ()
+    tk.next("CHANNELS")
+    count_tok, _ = tk.next(f"channel count of joint {name!r}")
+    if not count_tok.isdigit():
+        raise CaptureError(
+            path, f"CHANNELS of joint {name!r}: count {count_tok!r} is not a whole number",
+            line=cline)
+    want = int(count_tok)
+    names: list[str] = []
+    for _ in range(want):
+        ctok, cl = tk.peek()
+        if ctok is None or ctok in _KEYWORDS:
+            raise CaptureError(
+                path, f"CHANNELS of joint {name!r} says {want} channels but lists "
+                f"{len(names)}", line=cline)
+        tk.next("channel")
+        if ctok not in CHANNEL_NAMES:
+            raise CaptureError(
+                path, f"unknown channel {ctok!r} in joint {name!r} (expected "
+                f"{', '.join(CHANNEL_NAMES)})", line=cl)
+        if ctok in names:
+            raise CaptureError(path, f"channel {ctok!r} repeats in joint {name!r}", line=cl)
+        names.append(ctok)
+    extra, el = tk.peek()
+    if el == cline and extra in CHANNEL_NAMES:
+        raise CaptureError(
+            path, f"CHANNELS of joint {name!r} says {want} channels but lists more",
+            line=cline)
+    return tuple(names)
+
+
+def _parse_children(
+    tk: _Tokens, name: str, line: int, me: int, joints: list[BvhJoint],
+    seen: dict[str, int], n_channels: list[int],
+) -> None:
+    """The ``JOINT`` and ``End Site`` entries of joint ``me`` up to its closing ``}``."""
+    path = tk.path
     n_end = 0
     while True:
         if tk.peek()[0] is None:
@@ -235,16 +255,8 @@ def _parse_node(
                 raise CaptureError(path, f"JOINT without a name (found {child!r})", line=cl)
             _parse_node(tk, child, tline, me, joints, seen, n_channels)
         elif tok == "End":
-            site, sl = tk.next("'Site' after 'End'")
-            if site != "Site":
-                raise CaptureError(path, f"'End Site' expected, found 'End {site}'", line=sl)
             n_end += 1
-            ename = f"{name}_end" if n_end == 1 else f"{name}_end{n_end}"
-            tk.expect("{", f"opening the end site of {name!r}")
-            tk.expect("OFFSET", f"the end site of {name!r}")
-            eoff = tuple(tk.number(f"OFFSET of the end site of {name!r}") for _ in range(3))
-            tk.expect("}", f"closing the end site of {name!r} (an end site has only an OFFSET)")
-            joints.append(BvhJoint(ename, me, eoff, (), n_channels[0], True, tline))
+            _parse_end_site(tk, name, tline, me, n_end, joints, n_channels[0])
         elif tok in ("ROOT", "MOTION"):
             raise CaptureError(
                 path, f"unbalanced braces: joint {name!r} (line {line}) is not closed before "
@@ -255,22 +267,30 @@ def _parse_node(
                 line=tline)
 
 
+def _parse_end_site(tk: _Tokens, name: str, line: int, me: int, n_end: int,
+                    joints: list[BvhJoint], first_channel: int) -> None:
+    """``Site { OFFSET x y z }`` after ``End``: the ``n_end``-th end site of joint ``me``."""
+    site, sl = tk.next("'Site' after 'End'")
+    if site != "Site":
+        raise CaptureError(tk.path, f"'End Site' expected, found 'End {site}'", line=sl)
+    ename = f"{name}_end" if n_end == 1 else f"{name}_end{n_end}"
+    tk.expect("{", f"opening the end site of {name!r}")
+    tk.expect("OFFSET", f"the end site of {name!r}")
+    eoff = tuple(tk.number(f"OFFSET of the end site of {name!r}") for _ in range(3))
+    tk.expect("}", f"closing the end site of {name!r} (an end site has only an OFFSET)")
+    joints.append(BvhJoint(ename, me, eoff, (), first_channel, True, line))
+
+
 def _decode(path: Path, data: bytes) -> str:
     if b"\x00" in data:
         raise CaptureError(path, "not a text file (it holds NUL bytes)")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise CaptureError(path, f"not a text file (byte {exc.start} is not UTF-8)") from exc
+    return decode_text(path, data)
 
 
 def parse(path: str | Path) -> BvhFile:
     """Read and check one BVH file; raises :class:`CaptureError` naming the line on bad input."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise CaptureError(path, f"cannot read file: {exc.strerror or exc}") from exc
+    data = read_source(path)
     return parse_text(_decode(path, data), path, sha256=hashlib.sha256(data).hexdigest())
 
 

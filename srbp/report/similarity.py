@@ -34,6 +34,8 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from srbp.datasets.classes import SBU_CLASSES
+from srbp.dtw.people import representation_permutations
+from srbp.errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -107,8 +109,6 @@ def unordered_pose_distances(X: np.ndarray, columns: Sequence[str]) -> np.ndarra
     """(N, N) Euclidean distances between poses ``X`` (N, d) with the people unordered: the
     minimum over the permutations of the second pose's people, the columns permuted as
     :func:`srbp.dtw.people.representation_permutations` derives from ``columns``."""
-    from srbp.dtw.people import representation_permutations
-
     perms, _, _ = representation_permutations([list(columns)])
     sq = np.sum(X * X, axis=1)
     best = None
@@ -155,13 +155,13 @@ def representative_poses(
     sequences without a finite frame are dropped (logged).
     """
     if choice not in POSE_CHOICES:
-        raise ValueError(f"pose choice {choice!r}: one of {POSE_CHOICES}")
+        raise InputError(f"pose choice {choice!r}: one of {POSE_CHOICES}")
     schema = pq.read_schema(path)
     feats = [n for n in schema.names if n not in ("sequence_id", "frame")]
     if column_pattern:
         feats = [n for n in feats if re.search(column_pattern, n)]
     if not feats:
-        raise ValueError(f"{path}: no feature columns match {column_pattern!r}")
+        raise InputError(f"{path}: no feature columns match {column_pattern!r}")
     table = pq.read_table(path, columns=["sequence_id", *feats])
     sid = table.column("sequence_id").to_numpy(zero_copy_only=False).astype(str)
     X = np.column_stack([table.column(n).to_numpy(zero_copy_only=False).astype(np.float64)
@@ -182,5 +182,5 @@ def representative_poses(
         ids.append(str(sid[s]))
         poses.append(block[pick])
     if len(set(ids)) != len(ids):
-        raise ValueError(f"{path}: rows of a sequence are not contiguous")
+        raise InputError(f"{path}: rows of a sequence are not contiguous")
     return ids, np.vstack(poses), feats

@@ -314,10 +314,10 @@ def release_differences(
     and sets ingested without a fold. One sentence per dataset that differs; none when the
     data are the release's.
     """
-    from srbp.datasets.sbu import fold_of_set
+    from srbp.datasets.sbu import fold_map
 
     set_map = DEFAULT_SET_MAP if set_map is None else set_map
-    official = fold_of_set()
+    official = fold_map()
     notes = []
     for ds in sorted({m["dataset"] for m in metrics if m["dataset"] in set_map}):
         parts = []

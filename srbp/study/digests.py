@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parents[1]
 INGEST_COMMON = ("datasets/classes.py", "datasets/kind.py", "datasets/registry.py", "frames.py",
                  "ingest.py", "io/*.py", "topology.py", "topologies/*.yaml")
 #: files every feature kind shares
-FEATURE_COMMON = ("features/__init__.py", "features/_names.py", "features/extract.py",
+FEATURE_COMMON = ("features/__init__.py", "features/extract.py",
                   "features/featuresets.py", "frames.py", "io/*.py", "topology.py")
 #: feature kind -> its own files
 FEATURE_KIND_FILES = {"rp": ("features/rp.py",), "jd": ("features/jd.py",),

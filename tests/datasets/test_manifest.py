@@ -111,11 +111,11 @@ def test_unknown_person_column(tmp_path):
         mf.load(path, persons=["A", "B"])
 
 
-def test_resolve_folds_order_of_precedence():
+def test_resolve_fold_map_order_of_precedence():
     groups = ["g2", "g1", "g3"]
-    assert mf.resolve_folds(groups) == {"g1": 1, "g2": 2, "g3": 3}      # leave-one-group-out
-    assert mf.resolve_folds(groups, config_folds={"g1": 1, "g2": 1}) == {"g1": 1, "g2": 1}
-    assert mf.resolve_folds(groups, {"g1": 4}, {"g1": 1, "g3": 2}) == {"g1": 4, "g3": 2}
+    assert mf.resolve_fold_map(groups) == {"g1": 1, "g2": 2, "g3": 3}      # leave-one-group-out
+    assert mf.resolve_fold_map(groups, config_folds={"g1": 1, "g2": 1}) == {"g1": 1, "g2": 1}
+    assert mf.resolve_fold_map(groups, {"g1": 4}, {"g1": 1, "g3": 2}) == {"g1": 4, "g3": 2}
 
 
 def test_non_strict_keeps_a_rows_problem_for_its_group(tmp_path):

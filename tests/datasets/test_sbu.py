@@ -25,7 +25,7 @@ def _write(path: Path, lines: list[str], end: str = "\n") -> None:
 
 
 def test_real_release_counts_labels_folds(sbu_root: Path) -> None:
-    groups = sbu.list_groups(sbu_root)
+    groups = sbu.groups(sbu_root)
     assert len(groups) == 21
     caps = [c for g in groups for c in sbu.read_group(sbu_root / g)]
     assert len(caps) == 282
@@ -33,7 +33,7 @@ def test_real_release_counts_labels_folds(sbu_root: Path) -> None:
     assert all(10 <= c.n_frames <= 46 for c in caps)
     counts = Counter(c.label for c in caps)
     assert [counts[name] for name in sbu.CLASS_FOLDERS.values()] == [42, 43, 40, 41, 18, 21, 39, 38]
-    folds = sbu.fold_of_set()
+    folds = sbu.fold_map()
     assert set(folds) == set(groups)
     assert sorted(Counter(folds.values()).values()) == [4, 4, 4, 4, 5]
     assert all(c.participants == sbu.participants(c.group) for c in caps)
@@ -42,7 +42,7 @@ def test_real_release_counts_labels_folds(sbu_root: Path) -> None:
 
 def test_real_release_metric_bones(sbu_root: Path) -> None:
     topo = load("kinect15")
-    caps = [c for g in sbu.list_groups(sbu_root) for c in sbu.read_group(sbu_root / g)]
+    caps = [c for g in sbu.groups(sbu_root) for c in sbu.read_group(sbu_root / g)]
     pos = np.concatenate([c.positions for c in caps]).astype(np.float64)
 
     def median_length(a: str, b: str) -> float:
@@ -210,7 +210,7 @@ def test_other_entries_of_the_release_are_skipped_with_one_line_each(
     (root / "notes.txt").write_text("x")
     (root / ".hidden").mkdir()
     with caplog.at_level(logging.WARNING):
-        assert sbu.list_groups(root) == ["s01s02"]
+        assert sbu.groups(root) == ["s01s02"]
     skipped = [r.getMessage() for r in caplog.records if "skipped" in r.getMessage()]
     assert len(skipped) == 3
     assert skipped[0].startswith(f"{root / 'S05S03'}: skipped (not a set folder")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from srbp.datasets.skeleton import SkeletonOptions
+from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import ConfigError
 from srbp.frames import Capture
 from srbp.topology import load
@@ -21,15 +21,15 @@ def _capture(n_joints: int, T: int = 121, fps: float = 120.0) -> Capture:
 
 
 def test_defaults_keep_the_capture() -> None:
-    opts = SkeletonOptions.from_options("sbu", {"root": "/x"})
+    opts = SkeletonSettings.from_options("sbu", {"root": "/x"})
     assert opts.topology.name == "kinect15" and opts.map is None and opts.fps_out is None
     cap = _capture(15)
     assert opts.apply(cap) is cap and opts.output_topology.name == "kinect15"
-    assert SkeletonOptions.from_options("d", {"map_to": "kinect15"}).map is None  # identity
+    assert SkeletonSettings.from_options("d", {"map_to": "kinect15"}).map is None  # identity
 
 
 def test_map_then_resample() -> None:
-    opts = SkeletonOptions.from_options("cmu", {"topology": "cmu31_mb", "map_to": "kinect15",
+    opts = SkeletonSettings.from_options("cmu", {"topology": "cmu31_mb", "map_to": "kinect15",
                                                 "fps_out": 15})
     assert opts.output_topology.name == "kinect15" and opts.fps_out == 15.0
     assert len(opts.required_joints) == 18 and "LThumb" not in opts.required_joints
@@ -46,13 +46,13 @@ def test_joint_axis_by_name() -> None:
     topo = load("kinect15")
     names = [*reversed(topo.joints), "extra"]
     cap = _capture(16)
-    plain = SkeletonOptions.from_options("d", {})
+    plain = SkeletonSettings.from_options("d", {})
     out = plain.apply(cap, joints=names)
     np.testing.assert_array_equal(out.positions, cap.positions[:, :, [14 - k for k in range(15)]])
     with pytest.raises(ConfigError, match=r"^f\.csv: lacks joint\(s\) 'head' that topology "
                                           r"kinect15 of dataset 'd' needs$"):
         plain.check_joints([j for j in topo.joints if j != "head"], "f.csv")
-    mapped = SkeletonOptions.from_options("cmu", {"topology": "cmu31_amc", "map_to": "kinect15"})
+    mapped = SkeletonSettings.from_options("cmu", {"topology": "cmu31_amc", "map_to": "kinect15"})
     with pytest.raises(ConfigError, match=r"^18_01\.bvh: lacks joint\(s\) 'lfemur' that map "
                                           r"cmu31_amc-to-kinect15"):
         mapped.check_joints([j for j in mapped.topology.joints if j != "lfemur"], "18_01.bvh")
@@ -75,4 +75,4 @@ def test_joint_axis_by_name() -> None:
 )
 def test_bad_options(options: dict, message: str) -> None:
     with pytest.raises(ConfigError, match=message):
-        SkeletonOptions.from_options("x", options)
+        SkeletonSettings.from_options("x", options)

@@ -23,7 +23,7 @@ HANDS = [J("l_hand"), J("r_hand")]
 @pytest.fixture(scope="module")
 def clean() -> list[Capture]:
     """Every sequence of the default dataset, without joint noise."""
-    cfg = syn.SyntheticConfig(noise_m=0.0)
+    cfg = syn.SyntheticSettings(noise_m=0.0)
     return [c for g in syn.groups(cfg) for c in syn.generate_group(g, cfg)]
 
 
@@ -47,32 +47,32 @@ def _hand_gap(c: Capture) -> float:
 
 # ---------------------------------------------------------------------- sets and folds
 def test_default_sets_mimic_sbu() -> None:
-    cfg = syn.SyntheticConfig()
+    cfg = syn.SyntheticSettings()
     groups = syn.groups(cfg)
     assert len(groups) == 21
     assert groups == sorted(groups)
-    assert {g.replace("p", "s") for g in groups} == set(sbu.fold_of_set())
+    assert {g.replace("p", "s") for g in groups} == set(sbu.fold_map())
     for g in groups:
         a, b = re.fullmatch(r"(p\d\d)(p\d\d)", g).groups()
         assert a != b
 
 
 def test_more_participants_and_sets() -> None:
-    assert len(syn.groups(syn.SyntheticConfig(n_participants=9))) == 72  # all ordered pairs
-    assert len(syn.groups(syn.SyntheticConfig(n_participants=3))) == 5  # SBU's among p01..p03
-    cfg = syn.SyntheticConfig(n_participants=8, n_sets=50)
+    assert len(syn.groups(syn.SyntheticSettings(n_participants=9))) == 72  # all ordered pairs
+    assert len(syn.groups(syn.SyntheticSettings(n_participants=3))) == 5  # SBU's among p01..p03
+    cfg = syn.SyntheticSettings(n_participants=8, n_sets=50)
     groups = syn.groups(cfg)
     assert len(groups) == len(set(groups)) == 50
     # the default sets come first in the fixed order
-    assert set(syn.groups(syn.SyntheticConfig())) <= set(groups)
+    assert set(syn.groups(syn.SyntheticSettings())) <= set(groups)
     with pytest.raises(ConfigError, match="n_sets"):
-        syn.SyntheticConfig(n_participants=7, n_sets=43)
+        syn.SyntheticSettings(n_participants=7, n_sets=43)
 
 
 @pytest.mark.parametrize("n_sets", [None, 5, 12, 50])
 def test_folds_cover_every_group_once_balanced(n_sets: int | None) -> None:
-    cfg = syn.SyntheticConfig(n_participants=8, n_sets=n_sets)
-    fold = syn.folds(cfg)
+    cfg = syn.SyntheticSettings(n_participants=8, n_sets=n_sets)
+    fold = syn.fold_map(cfg)
     assert sorted(fold) == syn.groups(cfg)
     sizes = Counter(fold.values())
     assert set(sizes) == {1, 2, 3, 4, 5}
@@ -80,34 +80,34 @@ def test_folds_cover_every_group_once_balanced(n_sets: int | None) -> None:
 
 
 def test_folds_are_deterministic_and_stable_when_sets_are_added() -> None:
-    small, large = syn.SyntheticConfig(), syn.SyntheticConfig(n_participants=9, n_sets=60)
-    assert syn.folds(small) == syn.folds(syn.SyntheticConfig())
-    assert Counter(syn.folds(small).values()) == {1: 5, 2: 4, 3: 4, 4: 4, 5: 4}
-    big = syn.folds(large)
-    assert all(big[g] == f for g, f in syn.folds(small).items())
+    small, large = syn.SyntheticSettings(), syn.SyntheticSettings(n_participants=9, n_sets=60)
+    assert syn.fold_map(small) == syn.fold_map(syn.SyntheticSettings())
+    assert Counter(syn.fold_map(small).values()) == {1: 5, 2: 4, 3: 4, 4: 4, 5: 4}
+    big = syn.fold_map(large)
+    assert all(big[g] == f for g, f in syn.fold_map(small).items())
 
 
 def test_participant_sizes() -> None:
-    sizes = syn.participant_sizes(syn.SyntheticConfig())
+    sizes = syn.participant_sizes(syn.SyntheticSettings())
     assert list(sizes) == [f"p{k:02d}" for k in range(1, 8)]
     assert all(1.5 <= h <= 1.95 for h in sizes.values())
     assert len(set(sizes.values())) == 7
-    more = syn.participant_sizes(syn.SyntheticConfig(n_participants=40))
+    more = syn.participant_sizes(syn.SyntheticSettings(n_participants=40))
     assert all(more[p] == h for p, h in sizes.items())
     assert all(1.5 <= h <= 1.95 for h in more.values())
-    assert syn.participant_sizes(syn.SyntheticConfig(seed=1)) != sizes
+    assert syn.participant_sizes(syn.SyntheticSettings(seed=1)) != sizes
 
 
 # ---------------------------------------------------------------------- config
-def test_config_from_dict() -> None:
-    assert syn.SyntheticConfig.from_dict({}) == syn.SyntheticConfig()
-    assert syn.SyntheticConfig.from_dict(None) == syn.SyntheticConfig()
-    cfg = syn.SyntheticConfig.from_dict({"seed": 3, "noise_m": 0, "n_sets": None})
-    assert cfg == syn.SyntheticConfig(seed=3, noise_m=0.0)
+def test_settings_from_options() -> None:
+    assert syn.SyntheticSettings.from_options({}) == syn.SyntheticSettings()
+    assert syn.SyntheticSettings.from_options(None) == syn.SyntheticSettings()
+    cfg = syn.SyntheticSettings.from_options({"seed": 3, "noise_m": 0, "n_sets": None})
+    assert cfg == syn.SyntheticSettings(seed=3, noise_m=0.0)
     with pytest.raises(ConfigError, match="unknown setting"):
-        syn.SyntheticConfig.from_dict({"seeed": 1})
+        syn.SyntheticSettings.from_options({"seeed": 1})
     with pytest.raises(ConfigError, match="must be a number"):
-        syn.SyntheticConfig.from_dict({"seed": "x"})
+        syn.SyntheticSettings.from_options({"seed": "x"})
     for bad in (
         {"min_frames": 30, "max_frames": 20},
         {"noise_m": -1},
@@ -116,19 +116,19 @@ def test_config_from_dict() -> None:
         {"fps": 0},
     ):
         with pytest.raises(ConfigError):
-            syn.SyntheticConfig.from_dict(bad)
+            syn.SyntheticSettings.from_options(bad)
 
 
 @pytest.mark.parametrize("group", ["p01p01", "p00p02", "s01s02", "p1p2", "p01p02x", ""])
 def test_malformed_group_is_a_config_error(group: str) -> None:
     with pytest.raises(ConfigError, match="unknown group"):
-        syn.generate_group(group, syn.SyntheticConfig())
+        syn.generate_group(group, syn.SyntheticSettings())
 
 
 def test_group_content_does_not_depend_on_the_listing() -> None:
     """p01p08 is not among the 21 default sets, yet generates as it does with 8 participants."""
-    small = syn.SyntheticConfig()
-    large = syn.SyntheticConfig(n_participants=8)
+    small = syn.SyntheticSettings()
+    large = syn.SyntheticSettings(n_participants=8)
     assert "p01p08" not in syn.groups(small) and "p01p08" in syn.groups(large)
     a, b = syn.generate_group("p01p08", small), syn.generate_group("p01p08", large)
     assert [c.sequence_id for c in a] == [c.sequence_id for c in b]
@@ -138,29 +138,29 @@ def test_group_content_does_not_depend_on_the_listing() -> None:
 
 # ---------------------------------------------------------------------- determinism
 def test_same_config_gives_identical_positions() -> None:
-    cfg = syn.SyntheticConfig(sequences_per_class=2)
+    cfg = syn.SyntheticSettings(sequences_per_class=2)
     first, again = syn.generate_group("p05p03", cfg), syn.generate_group("p05p03", cfg)
     for a, b in zip(first, again, strict=True):
         assert a.sequence_id == b.sequence_id
         assert a.positions.tobytes() == b.positions.tobytes()
         assert a.checksum == b.checksum
-    other_seed = syn.generate_group("p05p03", syn.SyntheticConfig(seed=1, sequences_per_class=2))
+    other_seed = syn.generate_group("p05p03", syn.SyntheticSettings(seed=1, sequences_per_class=2))
     assert not np.array_equal(first[0].positions[:5], other_seed[0].positions[:5])
 
 
 def test_group_does_not_depend_on_other_groups() -> None:
-    alone = syn.generate_group("p02p06", syn.SyntheticConfig())
-    among = syn.generate_group("p02p06", syn.SyntheticConfig(n_participants=12, n_sets=100))
+    alone = syn.generate_group("p02p06", syn.SyntheticSettings())
+    among = syn.generate_group("p02p06", syn.SyntheticSettings(n_participants=12, n_sets=100))
     assert [c.checksum for c in alone] == [c.checksum for c in among]
     for a, b in zip(alone, among, strict=True):
         assert np.array_equal(a.positions, b.positions)
 
 
 def test_adding_repeats_keeps_existing_sequences() -> None:
-    one = syn.generate_group("p07p01", syn.SyntheticConfig())
+    one = syn.generate_group("p07p01", syn.SyntheticSettings())
     three = {
         c.sequence_id: c
-        for c in syn.generate_group("p07p01", syn.SyntheticConfig(sequences_per_class=3))
+        for c in syn.generate_group("p07p01", syn.SyntheticSettings(sequences_per_class=3))
     }
     for c in one:
         np.testing.assert_allclose(c.positions, three[c.sequence_id].positions, atol=1e-6)
@@ -168,7 +168,7 @@ def test_adding_repeats_keeps_existing_sequences() -> None:
 
 # ---------------------------------------------------------------------- content
 def test_captures_of_a_group() -> None:
-    cfg = syn.SyntheticConfig(seed=4, sequences_per_class=2)
+    cfg = syn.SyntheticSettings(seed=4, sequences_per_class=2)
     caps = syn.generate_group("p03p04", cfg)
     assert len(caps) == 16
     assert [c.label for c in caps] == [name for name in SBU_CLASSES for _ in range(2)]
@@ -193,7 +193,7 @@ def test_all_classes_present_with_frame_counts_in_range(clean: list[Capture]) ->
     frames = [c.n_frames for c in clean]
     assert min(frames) >= 10 and max(frames) <= 46
     assert len(set(frames)) > 10  # durations vary
-    cfg = syn.SyntheticConfig(min_frames=20, max_frames=24, fps=30.0, sequences_per_class=3)
+    cfg = syn.SyntheticSettings(min_frames=20, max_frames=24, fps=30.0, sequences_per_class=3)
     caps = syn.generate_group("p01p02", cfg)
     assert all(20 <= c.n_frames <= 24 for c in caps)
     assert all(c.fps == 30.0 for c in caps)
@@ -232,8 +232,8 @@ def test_bone_lengths_constant_per_person_and_plausible(clean: list[Capture]) ->
 
 
 def test_noise_is_gaussian_with_the_configured_size() -> None:
-    quiet = syn.generate_group("p04p06", syn.SyntheticConfig(noise_m=0.0))
-    noisy = syn.generate_group("p04p06", syn.SyntheticConfig(noise_m=0.02))
+    quiet = syn.generate_group("p04p06", syn.SyntheticSettings(noise_m=0.0))
+    noisy = syn.generate_group("p04p06", syn.SyntheticSettings(noise_m=0.02))
     diff = np.concatenate(
         [(b.positions - a.positions).ravel() for a, b in zip(quiet, noisy, strict=True)]
     )
@@ -289,7 +289,7 @@ def test_class_signal(clean: list[Capture]) -> None:
 
 
 def test_scale_smoke() -> None:
-    cfg = syn.SyntheticConfig(n_participants=8, n_sets=50, sequences_per_class=20)
+    cfg = syn.SyntheticSettings(n_participants=8, n_sets=50, sequences_per_class=20)
     groups = syn.groups(cfg)
     counts = [len(syn.generate_group(g, cfg)) for g in groups]
     assert len(groups) == 50 and sum(counts) == 50 * 20 * 8

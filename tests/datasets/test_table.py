@@ -38,8 +38,8 @@ def readme_sbu_as_table() -> dict:
 SBU_AS_TABLE = readme_sbu_as_table()
 
 
-def _cfg(name: str = "mine", **options) -> tb.TableConfig:
-    return tb.TableConfig.from_options(name, options)
+def _cfg(name: str = "mine", **options) -> tb.TableSettings:
+    return tb.TableSettings.from_options(name, options)
 
 
 def _positions(T: int, P: int, seed: int = 0) -> np.ndarray:
@@ -68,10 +68,10 @@ def _write_long(path: Path, pos: np.ndarray, persons, factor: float = 1.0,
 # ------------------------------------------------------------------ real data: SBU as a table
 def test_sbu_as_table_gives_the_sbu_readers_frames_exactly(sbu_root):
     options = dict(SBU_AS_TABLE)
-    assert options.pop("folds") == sbu.fold_of_set()
+    assert options.pop("folds") == sbu.fold_map()
     cfg = _cfg("sbu", root=str(sbu_root), **options)
-    groups = tb.list_groups(cfg)
-    assert groups == sbu.list_groups(sbu_root) and len(groups) == 21
+    groups = tb.groups(cfg)
+    assert groups == sbu.groups(sbu_root) and len(groups) == 21
     n = 0
     for g in groups:
         ours = tb.read_group(cfg, g, JOINTS)
@@ -127,7 +127,7 @@ def test_wide_template_one_tsv_file_per_person(tmp_path):
         f.write_text("\n".join(rows) + "\n")
     cfg = _cfg(root=str(tmp_path), files="{group}/{label}/{sequence}_{person}.tsv",
                coordinates="{joint}.{axis}", columns={"frame": "frame"}, fps=25)
-    assert tb.list_groups(cfg) == ["g2"]
+    assert tb.groups(cfg) == ["g2"]
     (cap,) = tb.read_group(cfg, "g2", JOINTS)
     assert cap.sequence_id == "mine/g2/push/take3" and cap.participants == ("p1", "p2")
     np.testing.assert_array_equal(cap.positions, pos.astype(np.float32))
@@ -184,7 +184,7 @@ def test_up_axes_are_proper_rotations():
     v = np.array([[1.0, 2.0, 3.0], [-4.0, 0.5, 7.0]])
     for up, (src, sign) in {"+x": (0, 1), "-x": (0, -1), "+y": (1, 1), "-y": (1, -1),
                             "+z": (2, 1), "-z": (2, -1)}.items():
-        c = tb.TableConfig(**{**cfg.__dict__, "up": up})
+        c = tb.TableSettings(**{**cfg.__dict__, "up": up})
         out = tb.to_metres(v, c, (1.0, 1.0))
         np.testing.assert_array_equal(out[:, 1], sign * v[:, src])   # the up axis becomes +Y
         R = tb.to_metres(np.eye(3), c, (1.0, 1.0)).T                  # columns = images of e_i
@@ -196,7 +196,7 @@ def test_units_and_fractions():
     assert tb.unit_ratio("mm", "u") == (1.0, 1000.0)
     assert tb.unit_ratio("inch", "u") == (127.0, 5000.0)
     assert tb.unit_ratio(0.05644, "u") == (0.05644, 1.0)
-    assert tb._ratio("10000/7.8125", "s") == (10000.0, 7.8125)
+    assert tb.settings._ratio("10000/7.8125", "s") == (10000.0, 7.8125)
 
 
 # ------------------------------------------------------------------ manifest
@@ -211,13 +211,13 @@ def test_manifest_per_person_files_offsets_and_segments(tmp_path):
         "first,g1,wave,3,rec/a.csv,rec/b.csv,2,0,5\n"
         "second,g1,hug,,rec/a.csv,rec/b.csv,2,5,\n")
     cfg = _cfg(manifest=str(tmp_path / "m.csv"), layout="long", fps=30)
-    assert tb.list_groups(cfg) == ["g1"]
+    assert tb.groups(cfg) == ["g1"]
     first, second = tb.read_group(cfg, "g1", JOINTS)
     assert (first.sequence_id, first.label, second.label) == ("mine/g1/first", "wave", "hug")
     np.testing.assert_array_equal(first.positions, pos[:5].astype(np.float32))
     np.testing.assert_array_equal(second.positions, pos[5:].astype(np.float32))
     np.testing.assert_array_equal(second.source_frames, np.arange(5, 12))
-    assert tb.folds(cfg, {}) == {"g1": 3}
+    assert tb.fold_map(cfg, {}) == {"g1": 3}
 
 
 def test_folds_config_then_leave_one_group_out(tmp_path):
@@ -225,8 +225,8 @@ def test_folds_config_then_leave_one_group_out(tmp_path):
         _write_long(tmp_path / g / "wave" / "s.csv", _positions(2, 2), ["A", "B"])
     cfg = _cfg(root=str(tmp_path), files="{group}/{label}/{sequence}.csv", layout="long",
                fps=30)
-    assert tb.folds(cfg, {}) == {"g1": 1, "g2": 2, "g3": 3}
-    assert tb.folds(cfg, {"g1": 1, "g2": 1, "g3": 2}) == {"g1": 1, "g2": 1, "g3": 2}
+    assert tb.fold_map(cfg, {}) == {"g1": 1, "g2": 2, "g3": 3}
+    assert tb.fold_map(cfg, {"g1": 1, "g2": 1, "g3": 2}) == {"g1": 1, "g2": 1, "g3": 2}
 
 
 def test_joints_a_map_does_not_need_may_be_absent(tmp_path):
@@ -260,9 +260,9 @@ def test_kind_table_is_registered_validated_and_skipped_when_absent(tmp_path, sb
         "sbu_as_table"]
     spec = DatasetSpec.from_dict("sbu", {**entry, "root": str(sbu_root)})
     assert spec.kind == "table" and spec.kind_impl.unavailable(spec) is None
-    assert spec.groups() == sbu.list_groups(sbu_root)
+    assert spec.groups() == sbu.groups(sbu_root)
     assert spec.group_inputs("s01s02") == sbu.group_files(sbu_root / "s01s02")
-    assert spec.fold_map() == sbu.fold_of_set()
+    assert spec.fold_map() == sbu.fold_map()
     ours = spec.read_group("s02s01")
     theirs = sbu.read_group(sbu_root / "s02s01", dataset="sbu")
     assert captures_to_table(ours, TOPO).equals(captures_to_table(theirs, TOPO))

@@ -54,8 +54,8 @@ def write_trio_table(root: Path, seqs: dict[str, np.ndarray]) -> dict:
 
 def test_three_person_table_through_rp_jd_srbp(sbu_root, tmp_path):
     seqs = three_person_sequences(sbu_root)
-    cfg = tb.TableConfig.from_options("trio", write_trio_table(tmp_path, seqs))
-    assert tb.list_groups(cfg) == ["grp1", "grp2"]
+    cfg = tb.TableSettings.from_options("trio", write_trio_table(tmp_path, seqs))
+    assert tb.groups(cfg) == ["grp1", "grp2"]
     for group, name in (("grp1", "t1"), ("grp2", "t2")):
         (cap,) = tb.read_group(cfg, group, JOINTS)
         assert cap.persons == ("A", "B", "C") and cap.participants == ()
@@ -95,7 +95,7 @@ def test_one_person_table(tmp_path, persons):
     head = ["frame"] + [f"{j}.{a}" for j in JOINTS for a in "xyz"]
     path.write_text("\n".join([",".join(head)] + [
         ",".join([str(t), *map(repr, pos[t, 0].reshape(-1).tolist())]) for t in range(5)]))
-    cfg = tb.TableConfig.from_options("one", {
+    cfg = tb.TableSettings.from_options("one", {
         "root": str(tmp_path), "files": "{group}/{label}/{sequence}.csv",
         "coordinates": "{joint}.{axis}", "columns": {"frame": "frame"}, "fps": 30})
     (cap,) = tb.read_group(cfg, "g", JOINTS)

@@ -14,12 +14,11 @@ from srbp.cli import main
 from srbp.datasets.sbu import read_group
 from srbp.dtw import distance_matrix
 from srbp.dtw.store import load_feature_sequences
-from srbp.errors import ConfigError
+from srbp.errors import ConfigError, InputError
 from srbp.features import joint_distances, relative_positions, srbp
-from srbp.features._names import default_person_ids, person_labels
 from srbp.features.extract import extract_group
 from srbp.features.relations import srbp_columns
-from srbp.frames import Capture, read_captures, write_frames
+from srbp.frames import Capture, default_person_ids, person_labels, read_captures, write_frames
 
 from .scenes import KINECT
 
@@ -58,7 +57,7 @@ def test_default_person_ids() -> None:
     ids = default_person_ids(30)
     assert ids[25:] == ("Z", "AA", "AB", "AC", "AD") and len(set(ids)) == 30
     assert default_person_ids(26 + 26 * 26 + 1)[-1] == "AAA"
-    with pytest.raises(ValueError, match=r"without '\.' or '~'"):
+    with pytest.raises(InputError, match=r"without '\.' or '~'"):
         person_labels(2, ["A", "B.1"])
 
 
@@ -135,7 +134,7 @@ def test_person_order_survives_the_frames_file(tmp_path: Path) -> None:
     assert back["d/g/c/2"].persons == ("p10", "p2", "p1")
     np.testing.assert_array_equal(back["d/g/c/1"].positions, pos)
     np.testing.assert_array_equal(back["d/g/c/2"].positions, pos[:, :3])
-    with pytest.raises(ValueError, match="3 people need as many distinct person ids"):
+    with pytest.raises(InputError, match="3 people need as many distinct person ids"):
         Capture("d/g/c/3", "d", "g", "c", pos[:, :3], np.arange(3), 15.0, persons=("A", "B"))
 
 

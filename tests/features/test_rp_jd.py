@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from srbp.errors import InputError
 from srbp.features import joint_distances, relative_positions
 
 from .scenes import KINECT, random_rotation, scene, yaw
@@ -89,5 +90,5 @@ def test_jd_invariant_to_rigid_motion():
 
 
 def test_wrong_joint_count_is_rejected():
-    with pytest.raises(ValueError, match="joints"):
+    with pytest.raises(InputError, match="joints"):
         joint_distances(np.zeros((2, 2, 14, 3)), KINECT)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
+from srbp.errors import InputError
 from srbp.features import sample_points, srbp
 from srbp.features.relations import srbp_with_stats, tetrahedralise
 
@@ -206,11 +207,11 @@ def test_deterministic():
 
 def test_bad_arguments():
     pos = scene(np.random.default_rng(15), n_frames=1)
-    with pytest.raises(ValueError, match="level"):
+    with pytest.raises(InputError, match="level"):
         srbp(pos, KINECT, level="joint")
-    with pytest.raises(ValueError, match="pairs"):
+    with pytest.raises(InputError, match="pairs"):
         srbp(pos, KINECT, pairs="cross")
-    with pytest.raises(ValueError, match="step"):
+    with pytest.raises(InputError, match="step"):
         srbp(pos, KINECT, step=0.0)
 
 

@@ -160,10 +160,10 @@ def test_synthetic_only_shows_only_what_applies():
 
 
 def test_a_dataset_with_an_added_set_is_flagged_beside_the_paper():
-    from srbp.datasets.sbu import fold_of_set
+    from srbp.datasets.sbu import fold_map
     from srbp.report.tables import release_differences
 
-    official = fold_of_set()
+    official = fold_map()
     ids = [f"sbu/{g}/01/001" for g in official] + ["sbu/s08s01/01/001"]
     folds = [official[g] for g in official] + [3]
     pred = pd.DataFrame({"sequence_id": ids, "dataset": "sbu", "fold": folds})
