@@ -73,6 +73,19 @@ def test_bad_input_exits_2_names_file_and_line_and_writes_nothing(
     assert not out.parent.exists() or not any(out.parent.iterdir())  # no temporary left over
 
 
+def test_input_error_is_one_line_exit_2_without_traceback(tmp_path: Path) -> None:
+    """An :class:`srbp.errors.InputError` (here: captures of 15 joints written on a topology of
+    31) is printed as one line naming what is wrong, exit status 2, nothing written."""
+    out = tmp_path / "frames" / "p01p02.parquet"
+    res = _run("ingest", "--dataset", "synthetic", "--spec", "n_sets=1", "--group", "p01p02",
+               "--topology", "cmu31_mb", "--out", str(out))
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        "srbp ingest: error: synthetic/p01p02/01/001: 15 joints, topology cmu31_mb has 31"]
+    assert "Traceback" not in res.stderr
+    assert not out.exists()
+
+
 def test_parser_imports_no_heavy_module() -> None:
     """Every job starts a process: building the parser must not pull in the numeric stack."""
     code = (

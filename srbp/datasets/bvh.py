@@ -157,8 +157,8 @@ def _take_from_entry(entry: Mapping[str, Any], k: int, base: Path, where: str,
         raise ConfigError(f"{at}: fps must be a number > 0, not {fps!r}")
     start, stop = entry.get("start"), entry.get("stop")
     return SequenceRow(
-        source=at, name=str(entry["sequence"]), group=str(entry["group"]), label=label,
-        files=files,
+        source=at, line=None, name=str(entry["sequence"]), group=str(entry["group"]),
+        files=files, label=label,
         fold=None if entry.get("fold") is None else integer("fold", entry["fold"], 1),
         start=None if start is None else integer("start", start, 0),
         stop=None if stop is None else integer("stop", stop, 1),
@@ -599,8 +599,8 @@ def read_capture(settings: BvhSettings, files: Sequence[Path], name: str) -> Cap
     else:
         sources = tuple(PersonFile(f, p) for f, p in
                         zip(files, default_person_ids(len(files)), strict=True))
-    take = SequenceRow(source=f"capture {name!r}", name=name, group="query", label="",
-                       files=sources)
+    take = SequenceRow(source=f"capture {name!r}", line=None, name=name, group="query",
+                       files=sources, label="")
     cap = read_take(settings, take)
     for r in cap.repairs:
         log.warning("%s: repaired: %s", cap.source, r)

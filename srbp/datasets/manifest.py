@@ -83,13 +83,13 @@ class SequenceRow:
 
     #: the manifest file, or the configuration key of an inline entry
     source: Path | str
+    #: the 1-based manifest line (``None`` for an inline entry)
+    line: int | None
     #: the sequence's name within its group (the ``sequence`` column)
     name: str
     group: str
-    label: str
     files: tuple[PersonFile, ...]
-    #: the 1-based manifest line (``None`` for an inline entry)
-    line: int | None = None
+    label: str
     #: the ``fold`` column: the group's cross-validation fold (>= 1)
     fold: int | None = None
     #: the segment ``start:stop`` in frames after the offsets (``None``: the recording's end)

@@ -46,9 +46,6 @@ from srbp.topology import Topology
 from srbp.topology import load as load_topology
 from srbp.topology_map import TopologyMap, load_map
 
-#: The keys this module reads from a dataset entry.
-SKELETON_KEYS = ("topology", "map_to", "fps_out", "max_gap_s")
-
 
 @dataclass(frozen=True)
 class SkeletonSettings:

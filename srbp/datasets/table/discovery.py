@@ -181,8 +181,7 @@ def group_files(cfg: TableSettings, group: str) -> list[Path]:
     """Source files of one group (its ingest job's inputs; those that exist). Never raises
     for a problem of the group's content: that is its ingest job's error."""
     if cfg.manifest is not None:
-        m = load_manifest(cfg)
-        return sorted({f.path for r in m.rows_of(group) for f in r.files if f.path.is_file()})
+        return [p for p in load_manifest(cfg).files_of(group) if p.is_file()]
     return sorted(path for path, _ in _pattern_files(cfg, group))
 
 
