@@ -58,7 +58,7 @@ def kind_of(name: str) -> DatasetKind:
 
 def check_entry(name: str, entry: dict[str, Any], kind: DatasetKind) -> None:
     """Validate one ``datasets.<name>`` entry against its kind's schema (one-line error)."""
-    import jsonschema
+    import jsonschema  # about 0.1 s to import: only when an entry is checked
 
     schema = kind.schema()
     unknown = sorted(set(entry) - set(schema["properties"]))

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from srbp.errors import SrbpError
+from srbp.errors import InputError, SrbpError
 from srbp.features.featuresets import FeatureSpec, as_spec, compute, params_digest
 from srbp.features.relations import check_people
 from srbp.frames import read_captures
@@ -67,7 +67,7 @@ def _limit_blas() -> None:
     """Limit BLAS/OpenMP pools to one thread, once per process (workers call it too)."""
     global _BLAS_LIMITED
     if not _BLAS_LIMITED:
-        from threadpoolctl import threadpool_limits
+        from threadpoolctl import threadpool_limits  # slow to import: once, when first needed
 
         threadpool_limits(1)
         _BLAS_LIMITED = True
@@ -161,41 +161,12 @@ def _table(captures: list, results: list[tuple], spec: FeatureSpec) -> pa.Table:
     return pa.Table.from_arrays(arrays, names=["sequence_id", "frame", *columns])
 
 
-def extract_group(
-    frames_path: str | Path,
-    out_path: str | Path,
-    name: str,
-    spec: FeatureSpec | Mapping[str, Any],
-    threads: int = 1,
-    scheduler: str | None = None,
-    topology: Topology | None = None,
-    progress: Callable[[str], None] | None = None,
-) -> ExtractResult:
-    """Compute feature set ``name`` (``spec``) for every sequence of a frames file.
-
-    Parameters
-    ----------
-    frames_path:
-        frames Parquet file of one capture group (:func:`srbp.frames.write_frames`).
-    out_path:
-        features Parquet file to write (atomically); format in the module docstring.
-    name:
-        the feature set's name (config key), stored in the metadata.
-    spec:
-        a :class:`FeatureSpec` or its config dict.
-    threads:
-        Dask workers of the local scheduler (exactly this many).
-    scheduler:
-        ``None`` (local threads), ``"threads"``, ``"processes"``, ``"synchronous"``, or the
-        address of a distributed scheduler (``distributed.Client(address)``).
-    topology:
-        defaults to the topology stored in the frames file.
-    progress:
-        called with a progress line; defaults to ``logging`` at INFO (stderr under the CLI).
-    """
-    return extract_groups(
-        [(frames_path, out_path)], name, spec, threads, scheduler, topology, progress
-    )[0]
+def extract_group(frames_path: str | Path, out_path: str | Path, name: str,
+                  spec: FeatureSpec | Mapping[str, Any], **options: Any) -> ExtractResult:
+    """Compute feature set ``name`` (``spec``) for every sequence of the frames file
+    ``frames_path`` into ``out_path``: :func:`extract_groups` for one group; ``options`` are
+    its ``threads``, ``scheduler``, ``topology`` and ``progress``."""
+    return extract_groups([(frames_path, out_path)], name, spec, **options)[0]
 
 
 def _group_topology(frames_path: str | Path, topology: Topology | None) -> Topology:
@@ -216,30 +187,39 @@ def extract_groups(
     topology: Topology | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[ExtractResult]:
-    """:func:`extract_group` for several ``(frames_path, out_path)`` groups in one Dask graph.
+    """Compute feature set ``name`` (``spec``) for every sequence of several groups, in one
+    Dask graph.
 
     The sequences of all groups are one pool of tasks, so the workers stay busy across group
     boundaries (a small group alone leaves a worker idle at its end); each group's file is
     written once its sequences are done.
+
+    Parameters
+    ----------
+    pairs:
+        ``(frames_path, out_path)`` of each group: a frames Parquet file of one capture group
+        (:func:`srbp.frames.write_frames`) and the features Parquet file to write (atomically;
+        format in the module docstring).
+    name:
+        the feature set's name (config key), stored in the metadata.
+    spec:
+        a :class:`FeatureSpec` or its config dict.
+    threads:
+        Dask workers of the local scheduler (exactly this many).
+    scheduler:
+        ``None`` (local threads), ``"threads"``, ``"processes"``, ``"synchronous"``, or the
+        address of a distributed scheduler (``distributed.Client(address)``).
+    topology:
+        defaults to the topology stored in each frames file.
+    progress:
+        called with a progress line; defaults to ``logging`` at INFO (stderr under the CLI).
     """
     t0 = time.perf_counter()
     spec = as_spec(spec)
     if threads < 1:
-        raise SrbpError(f"threads must be >= 1, not {threads}")
+        raise InputError(f"threads must be >= 1, not {threads}")
     say = progress or log.info
-    groups = []
-    tasks: list[tuple] = []
-    for frames_path, out_path in pairs:
-        topo = _group_topology(frames_path, topology)
-        captures = list(read_captures(frames_path, topo))
-        if not captures:
-            raise SrbpError(f"{frames_path}: no sequences")
-        if spec.kind == "srbp":
-            few = min(captures, key=lambda c: c.n_persons)
-            check_people(few.n_persons, spec.pairs, f"{frames_path}: {few.sequence_id}: "
-                         f"feature set {name}")
-        groups.append((frames_path, out_path, topo, captures, len(tasks)))
-        tasks += [(spec, c.positions, topo, c.persons) for c in captures]
+    groups, tasks = _group_tasks(pairs, name, spec, topology)
     n = len(tasks)
     where = Path(pairs[0][0]).name if len(pairs) == 1 else f"{len(pairs)} groups"
     step = max(1, n // 10)
@@ -273,6 +253,26 @@ def extract_groups(
     say(f"features {name}: {n} sequences in {len(pairs)} group(s), "
         f"{time.perf_counter() - t0:.2f} s ({used})")
     return out
+
+
+def _group_tasks(pairs: Sequence[tuple[str | Path, str | Path]], name: str, spec: FeatureSpec,
+                 topology: Topology | None) -> tuple[list[tuple], list[tuple]]:
+    """Each group's ``(frames_path, out_path, topology, captures, first task)`` and the tasks
+    (one a sequence) of all groups, in order; the groups' people checked against ``spec``."""
+    groups = []
+    tasks: list[tuple] = []
+    for frames_path, out_path in pairs:
+        topo = _group_topology(frames_path, topology)
+        captures = list(read_captures(frames_path, topo))
+        if not captures:
+            raise SrbpError(f"{frames_path}: no sequences")
+        if spec.kind == "srbp":
+            few = min(captures, key=lambda c: c.n_persons)
+            check_people(few.n_persons, spec.pairs, f"{frames_path}: {few.sequence_id}: "
+                         f"feature set {name}")
+        groups.append((frames_path, out_path, topo, captures, len(tasks)))
+        tasks += [(spec, c.positions, topo, c.persons) for c in captures]
+    return groups, tasks
 
 
 def _write_group(

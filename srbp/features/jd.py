@@ -31,23 +31,15 @@ def jd_columns(topology: Topology, persons: Sequence[str]) -> list[str]:
 def joint_distances(
     pos: np.ndarray, topology: Topology, persons: Sequence[str] | None = None
 ) -> tuple[np.ndarray, list[str]]:
-    """JD features of every frame.
+    """JD features of every frame: the distance between every two joints of all people.
 
-    Parameters
-    ----------
-    pos:
-        ``(T, P, J, 3)`` joint positions, metres.
-    topology:
-        the skeleton (only its joint names are used).
-    persons:
-        ``P`` person labels for the column names (default ``A, B, ...``).
+    Takes what every feature function of :mod:`srbp.features` takes: ``pos``, the ``(T, P, J,
+    3)`` joint positions in metres; ``topology``, the skeleton (only its joint names are used
+    here); ``persons``, ``P`` person labels for the column names (default ``A, B, ...``).
 
-    Returns
-    -------
-    values:
-        ``(T, C(P * J, 2))`` float64 distances, metres (NaN where an end is not finite).
-    columns:
-        names ``"<person>.<joint>~<person>.<joint>"``, see :func:`jd_columns`.
+    Returns ``values``, ``(T, C(P * J, 2))`` float64 distances in metres (NaN where an end is
+    not finite), and ``columns``, their names ``"<person>.<joint>~<person>.<joint>"``
+    (:func:`jd_columns`).
     """
     pos = as_positions(pos, topology.n_joints)
     T, P, J, _ = pos.shape

@@ -63,7 +63,7 @@ _EDGE_B = np.array([1, 2, 3, 2, 3, 3])
 
 @dataclass
 class SrbpStats:
-    """Bookkeeping of one :func:`srbp_with_stats` call."""
+    """Bookkeeping of one :func:`srbp` call (its ``stats`` argument)."""
 
     n_frames: int = 0
     joggled: list[int] = field(default_factory=list)  # frames that needed Qhull QJ
@@ -261,15 +261,70 @@ def relation_sums(
     return out
 
 
-def srbp_with_stats(
+def _tetrahedralise_frames(fp: FeaturePoints, stats: SrbpStats
+                           ) -> tuple[list[np.ndarray], np.ndarray]:
+    """The tetrahedra of every valid frame's feature points (local point indices) and the
+    frames they belong to; frames that fail are recorded in ``stats``."""
+    simplices: list[np.ndarray] = []
+    done: list[int] = []
+    for t in range(fp.n_frames):
+        if not fp.valid[t]:
+            stats.failed.append(t)
+            continue
+        simp, joggled = tetrahedralise(fp.points[fp.offsets[t] : fp.offsets[t + 1]])
+        if joggled:
+            stats.joggled.append(t)
+        if simp is None:
+            stats.failed.append(t)
+            continue
+        simplices.append(simp)
+        done.append(t)
+    return simplices, np.array(done, dtype=np.int64)
+
+
+def srbp(
     pos: np.ndarray,
     topology: Topology,
     step: float = DEFAULT_STEP,
     level: str = "limb",
     pairs: str = "inter",
     persons: Sequence[str] | None = None,
-) -> tuple[np.ndarray, list[str], SrbpStats]:
-    """:func:`srbp` plus the frames that were joggled or left NaN."""
+    stats: SrbpStats | None = None,
+) -> tuple[np.ndarray, list[str]]:
+    """SRBP features of every frame.
+
+    Parameters
+    ----------
+    pos:
+        ``(T, P, J, 3)`` joint positions, metres, all people in one world frame.
+    topology:
+        the skeleton (bones, limb groups).
+    step:
+        feature-point spacing along a bone, metres (``n = max(1, ceil(L / step))`` per bone).
+    level:
+        ``"limb"`` (parts = limb groups) or ``"body"`` (parts = bones).
+    pairs:
+        ``"inter"`` (parts of different people), ``"intra"`` (distinct parts of one person) or
+        ``"all"`` (inter, then intra); see :func:`part_pairs` for the order.
+    persons:
+        ``P`` person labels for the column names (default ``A, B, ...``).
+    stats:
+        if given, filled with the frames that were joggled or left NaN (:class:`SrbpStats`).
+
+    Any number of people ``P >= 1``: ``inter`` has one block of columns per person pair
+    X < Y (A~B, A~C, B~C for three), ``intra`` one block per person; ``inter`` with one person
+    raises :class:`~srbp.errors.ConfigError` (see :func:`check_people`).
+
+    Returns
+    -------
+    values:
+        ``(T, K)`` float64, 1/m per point (sum of inverse edge lengths over the number of feature
+        points of the two parts); NaN rows for frames that could not be tetrahedralised.
+    columns:
+        ``K`` names ``"<person>.<part>~<person>.<part>"``: two people give 36 (limb, inter),
+        196 (body, inter), 15 per person (limb, intra); ``h`` people ``36 * h * (h - 1) / 2``
+        (limb, inter) with kinect15.
+    """
     if np.ndim(pos) == 4:
         check_people(np.shape(pos)[1], pairs)
     fp = sample_points(pos, topology, step)
@@ -291,71 +346,13 @@ def srbp_with_stats(
     onehot[np.flatnonzero(has), gpart[has]] = 1.0
     n_part = fp.counts.reshape(T, P * B).astype(np.float64) @ onehot
 
-    stats = SrbpStats(n_frames=T)
-    simplices: list[np.ndarray] = []
-    done: list[int] = []
-    for t in range(T):
-        if not fp.valid[t]:
-            stats.failed.append(t)
-            continue
-        simp, joggled = tetrahedralise(fp.points[fp.offsets[t] : fp.offsets[t + 1]])
-        if joggled:
-            stats.joggled.append(t)
-        if simp is None:
-            stats.failed.append(t)
-            continue
-        simplices.append(simp)
-        done.append(t)
-    sums = relation_sums(
-        fp, simplices, np.array(done, dtype=np.int64), part_of_point, column_of_pair
-    )
+    stats = SrbpStats() if stats is None else stats
+    stats.n_frames = T
+    simplices, done = _tetrahedralise_frames(fp, stats)
+    sums = relation_sums(fp, simplices, done, part_of_point, column_of_pair)
     with np.errstate(invalid="ignore", divide="ignore"):
         values = sums / (n_part[:, pp[:, 0]] + n_part[:, pp[:, 1]])
     values[stats.failed] = np.nan
     if stats.joggled:
         log.debug("SRBP: %d frame(s) tetrahedralised with joggled input", len(stats.joggled))
-    return values, srbp_columns(topology, labels, level, pairs), stats
-
-
-def srbp(
-    pos: np.ndarray,
-    topology: Topology,
-    step: float = DEFAULT_STEP,
-    level: str = "limb",
-    pairs: str = "inter",
-    persons: Sequence[str] | None = None,
-) -> tuple[np.ndarray, list[str]]:
-    """SRBP features of every frame.
-
-    Parameters
-    ----------
-    pos:
-        ``(T, P, J, 3)`` joint positions, metres, all people in one world frame.
-    topology:
-        the skeleton (bones, limb groups).
-    step:
-        feature-point spacing along a bone, metres (``n = max(1, ceil(L / step))`` per bone).
-    level:
-        ``"limb"`` (parts = limb groups) or ``"body"`` (parts = bones).
-    pairs:
-        ``"inter"`` (parts of different people), ``"intra"`` (distinct parts of one person) or
-        ``"all"`` (inter, then intra); see :func:`part_pairs` for the order.
-    persons:
-        ``P`` person labels for the column names (default ``A, B, ...``).
-
-    Any number of people ``P >= 1``: ``inter`` has one block of columns per person pair
-    X < Y (A~B, A~C, B~C for three), ``intra`` one block per person; ``inter`` with one person
-    raises :class:`~srbp.errors.ConfigError` (see :func:`check_people`).
-
-    Returns
-    -------
-    values:
-        ``(T, K)`` float64, 1/m per point (sum of inverse edge lengths over the number of feature
-        points of the two parts); NaN rows for frames that could not be tetrahedralised.
-    columns:
-        ``K`` names ``"<person>.<part>~<person>.<part>"``: two people give 36 (limb, inter),
-        196 (body, inter), 15 per person (limb, intra); ``h`` people ``36 * h * (h - 1) / 2``
-        (limb, inter) with kinect15.
-    """
-    values, columns, _ = srbp_with_stats(pos, topology, step, level, pairs, persons)
-    return values, columns
+    return values, srbp_columns(topology, labels, level, pairs)

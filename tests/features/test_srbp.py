@@ -8,7 +8,7 @@ from scipy.spatial import Delaunay
 
 from srbp.errors import InputError
 from srbp.features import sample_points, srbp
-from srbp.features.relations import srbp_with_stats, tetrahedralise
+from srbp.features.relations import SrbpStats, tetrahedralise
 
 from .scenes import KINECT, chain_through_midpoints, chain_topology, random_rotation, scene
 
@@ -177,7 +177,8 @@ def test_scales_as_inverse_of_scene_scale(s, pairs):
 def test_coplanar_frame_is_joggled():
     pos = scene(np.random.default_rng(12), n_frames=2)
     pos[1, :, :, 2] = 2.0  # every joint of frame 1 in the plane z = 2
-    values, _, stats = srbp_with_stats(pos, KINECT)
+    stats = SrbpStats()
+    values, _ = srbp(pos, KINECT, stats=stats)
     assert stats.joggled == [1] and stats.failed == []
     assert np.isfinite(values).all() and (values[1] > 0).any()
 
@@ -185,7 +186,8 @@ def test_coplanar_frame_is_joggled():
 def test_nan_input_gives_nan_row():
     pos = scene(np.random.default_rng(13), n_frames=3)
     pos[2, 1, 7, 0] = np.nan
-    values, _, stats = srbp_with_stats(pos, KINECT)
+    stats = SrbpStats()
+    values, _ = srbp(pos, KINECT, stats=stats)
     assert stats.failed == [2]
     assert np.isnan(values[2]).all() and np.isfinite(values[:2]).all()
 
@@ -194,7 +196,8 @@ def test_too_few_points_gives_nan():
     one_bone = chain_topology()
     pos = np.zeros((1, 1, 4, 3))
     pos[0, 0, :, 0] = [0.0, 0.05, 0.1, 0.15]  # 3 points, collinear: cannot be joggled to 3D
-    values, _, stats = srbp_with_stats(pos, one_bone, step=1.0, pairs="intra")
+    stats = SrbpStats()
+    values, _ = srbp(pos, one_bone, step=1.0, pairs="intra", stats=stats)
     assert stats.failed == [0] and np.isnan(values).all()
 
 

@@ -6,9 +6,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
+import srbp.datasets.table.discovery as discovery
 from srbp.datasets.kind import DatasetEntry, DatasetKind
 from srbp.datasets.skeleton import SkeletonSettings
-from srbp.datasets.table import discovery
 from srbp.datasets.table.sequences import read_capture, read_group
 from srbp.datasets.table.settings import SETTINGS, TableSettings
 from srbp.frames import Capture

@@ -3,8 +3,8 @@
 Text files are split by this module rather than by ``pyarrow.csv``, because pyarrow's parser
 reports neither the line of a row with the wrong number of values (``InvalidRow.number`` is
 ``None``) nor blank lines (they become rows of nulls), and every error must name its line.
-No quoting: a delimiter inside a value is not supported. Parquet files are read with pyarrow
-(imported on first use); their errors name the row (1-based).
+No quoting: a delimiter inside a value is not supported. Parquet files are read with pyarrow;
+their errors name the row (1-based).
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from srbp.datasets.table.settings import TableSettings
 from srbp.errors import CaptureError
@@ -150,9 +152,6 @@ def _split(line: str, delimiter: str | None) -> list[str]:
 
 def read_parquet(path: Path) -> RawTable:
     """A Parquet file's columns (numeric columns as NumPy arrays, others as Python values)."""
-    import pyarrow as pa  # heavy: imported when a Parquet file is read
-    import pyarrow.parquet as pq
-
     try:
         table = pq.read_table(path)
     except (OSError, pa.ArrowException) as exc:
