@@ -14,7 +14,8 @@ Names: one concept, one name, in every kind.
     and :class:`~srbp.datasets.skeleton.SkeletonSettings` (the ``topology`` / ``map_to`` /
     ``fps_out`` keys every reader honours); each is built by ``from_options`` from the entry's
     options and raises a one-line :class:`~srbp.errors.ConfigError`. "Options" is the raw
-    mapping, "settings" its parsed form.
+    mapping, "settings" its parsed form; a settings object names its dataset ``dataset``
+    (the dataset itself, :class:`~srbp.datasets.registry.DatasetSpec`, has a ``name``).
 ``groups``
     the capture groups of a dataset, sorted: ``DatasetKind.groups(spec)``,
     ``DatasetSpec.groups()``, ``sbu.groups(root)``, ``synthetic.groups(settings)``,

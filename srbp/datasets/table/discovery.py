@@ -71,11 +71,11 @@ def _pattern_files(cfg: TableSettings, group: str | None) -> list[tuple[Path, di
     """Files matching the path pattern (of one group, or all), with their fields."""
     root = cfg.root
     if root is None or not root.is_dir():
-        raise ConfigError(f"datasets.{cfg.name}.root: folder {str(root)!r} does not exist")
+        raise ConfigError(f"datasets.{cfg.dataset}.root: folder {str(root)!r} does not exist")
     pattern = cfg.files or ""
     if group is not None:  # only the group's files: its name in the pattern
         if not manifest_mod.NAME_PATTERN.match(group):
-            raise ConfigError(f"datasets.{cfg.name}: {group!r} is not a group name")
+            raise ConfigError(f"datasets.{cfg.dataset}: {group!r} is not a group name")
         pattern = pattern.replace("{group}", group)
     regex, glob, _ = _pattern_regex(pattern)
     # a listed person's name first (``high_five_A`` is high_five / A), else any split (so
@@ -105,7 +105,7 @@ def discover(cfg: TableSettings, group: str) -> list[SequenceSource]:
     if cfg.manifest is not None:
         m = load_manifest(cfg)
         m.check(group)
-        return [SequenceSource(sequence_id=r.sequence_id(cfg.name), group=r.group,
+        return [SequenceSource(sequence_id=r.sequence_id(cfg.dataset), group=r.group,
                                label=_label(cfg, r.label, r.where), files=r.files, row=r)
                 for r in m.rows_of(group)]
     names = _pattern_regex(cfg.files or "")[2]
@@ -133,7 +133,7 @@ def discover(cfg: TableSettings, group: str) -> list[SequenceSource]:
                           for p in persons)
         else:
             files = (manifest_mod.PersonFile(path=files_by_person[None]),)
-        out.append(SequenceSource(sequence_id=f"{cfg.name}/{'/'.join(key)}", group=group,
+        out.append(SequenceSource(sequence_id=f"{cfg.dataset}/{'/'.join(key)}", group=group,
                                   label=label, files=files))
     return out
 
@@ -195,7 +195,7 @@ def fold_map(cfg: TableSettings, config_folds: Mapping[str, int]) -> dict[str, i
                        and config_folds[g] != manifest_folds[g])
         if clash:
             g = clash[0]
-            raise ConfigError(f"datasets.{cfg.name}.folds: group {g!r} has fold "
+            raise ConfigError(f"datasets.{cfg.dataset}.folds: group {g!r} has fold "
                               f"{config_folds[g]} here but {manifest_folds[g]} in the manifest "
                               f"{cfg.manifest}")
     return manifest_mod.resolve_fold_map(names, manifest_folds, dict(config_folds))

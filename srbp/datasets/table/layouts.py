@@ -135,7 +135,7 @@ def _wide_columns(raw: RawTable, cfg: TableSettings, jmap: _JointMap,
                     cols[p, t] = (base, base + 1, base + 2)
         missing = [jmap.topo[t] for t in range(J) if cols[0, t, 0] < 0 and jmap.required[t]]
         if missing:
-            raise ConfigError(f"datasets.{cfg.name}.joints: no column for topology joint(s) "
+            raise ConfigError(f"datasets.{cfg.dataset}.joints: no column for topology joint(s) "
                               f"{', '.join(missing)} (rename with joint_names)")
         return persons, cols
     template = cfg.coordinates or ""

@@ -68,7 +68,7 @@ def read_sequence(src: SequenceSource, cfg: TableSettings, topo_joints: Sequence
     checksum = (parts[0].checksum if len(parts) == 1 else hashlib.sha256(
         "\n".join(p.checksum for p in parts).encode()).hexdigest())
     return Capture(
-        sequence_id=src.sequence_id, dataset=cfg.name, group=src.group, label=src.label,
+        sequence_id=src.sequence_id, dataset=cfg.dataset, group=src.group, label=src.label,
         positions=pos, source_frames=numbers.astype(np.int32), fps=float(fps),
         source="; ".join(str(p.path) for p in parts), participants=participants,
         checksum=checksum, repairs=repairs,
@@ -84,7 +84,7 @@ def read_group(cfg: TableSettings, group: str, topo_joints: Sequence[str],
     """
     sources = sorted(discover(cfg, group), key=lambda s: s.sequence_id)
     if not sources:
-        raise ConfigError(f"datasets.{cfg.name}: no sequence of group {group!r}")
+        raise ConfigError(f"datasets.{cfg.dataset}: no sequence of group {group!r}")
     cache: dict = {}
     caps = []
     for src in sources:
@@ -110,7 +110,7 @@ def read_capture(cfg: TableSettings, skeleton: SkeletonSettings, files: Sequence
         names = list(cfg.persons) if cfg.persons else list(default_person_ids(len(files)))
         if len(names) != len(files):
             raise ConfigError(f"capture {name!r}: {len(files)} person files, the dataset "
-                              f"{cfg.name!r} has {len(names)} persons ({', '.join(names)})")
+                              f"{cfg.dataset!r} has {len(names)} persons ({', '.join(names)})")
         people = tuple(manifest_mod.PersonFile(path=f, person=p)
                        for f, p in zip(files, names, strict=True))
     src = SequenceSource(sequence_id=f"query/{name}", group="query", label="", files=people)

@@ -77,7 +77,8 @@ class TableSettings:
     (metres for ``units``); ``offset`` is in source units, added after ``scale``.
     """
 
-    name: str
+    #: the dataset's name (the ``datasets.<name>`` key)
+    dataset: str
     root: Path | None = None
     files: str | None = None
     manifest: Path | None = None
@@ -103,14 +104,14 @@ class TableSettings:
     labelled: bool = True
 
     @classmethod
-    def from_options(cls, name: str, options: Mapping[str, Any],
+    def from_options(cls, dataset: str, options: Mapping[str, Any],
                      captures_only: bool = False) -> TableSettings:
         """Parse a dataset entry's settings; :class:`ConfigError` naming the key.
 
         ``captures_only``: for reading captures outside the dataset's files (``srbp query``),
         which then need no ``files`` pattern or manifest."""
         o = dict(options)
-        w = f"datasets.{name}"
+        w = f"datasets.{dataset}"
         root, files, manifest = _sources(o, w, captures_only)
         layout, fmt, delimiter = _file_format(o, w)
         columns = _columns(o, w)
@@ -121,7 +122,7 @@ class TableSettings:
         scale, offset, up = _geometry(o, w)
         fps = _fps(o, w, columns, manifest, captures_only)
         return cls(
-            name=name, root=root, files=files,
+            dataset=dataset, root=root, files=files,
             manifest=Path(manifest).expanduser() if manifest else None,
             format=fmt, delimiter=delimiter, header=bool(_get(o, "header", True)),
             skip_rows=int(_get(o, "skip_rows", 0)), layout=layout, columns=columns,
@@ -142,7 +143,7 @@ class TableSettings:
             return self.format
         fmt = _EXTENSIONS.get(path.suffix.lower())
         if fmt is None:
-            raise ConfigError(f"datasets.{self.name}: cannot tell the format of {path.name!r} "
+            raise ConfigError(f"datasets.{self.dataset}: cannot tell the format of {path.name!r} "
                               f"from its extension; set `format` ({', '.join(FORMATS)})")
         return fmt
 
