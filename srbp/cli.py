@@ -17,10 +17,14 @@ import logging
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from srbp import __version__
 from srbp.cliutil import parse_spec
 from srbp.errors import ConfigError, SrbpError
+
+if TYPE_CHECKING:
+    from srbp.datasets.registry import DatasetSpec
 
 log = logging.getLogger("srbp")
 
@@ -71,9 +75,9 @@ def _dataset_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _spec(args: argparse.Namespace):
+def _spec(args: argparse.Namespace) -> DatasetSpec:
     """The dataset of ``--dataset``: from ``--spec``, else from the config's entry."""
-    from srbp.datasets.registry import DatasetSpec
+    from srbp.datasets.registry import DatasetSpec  # imports pyarrow
 
     if args.spec is not None:
         return DatasetSpec.from_dict(args.dataset, parse_spec(args.spec))
@@ -146,8 +150,8 @@ def _cmd_topology(args: argparse.Namespace) -> int:
 
 def _ingest_args(p: argparse.ArgumentParser) -> None:
     _dataset_args(p)
-    p.add_argument("--group", required=True,
-                   help="capture group (an SBU set folder, a synthetic set, ...: srbp groups)")
+    p.add_argument("--group", required=True, help="capture group (an SBU set folder, a "
+                   "synthetic set, ...; srbp groups lists them)")
     p.add_argument("--out", required=True, help="frames Parquet file to write")
     p.add_argument("--topology", default="kinect15", help="topology name or YAML file")
     p.add_argument("--summary", help="also write the job summary (JSON) here")

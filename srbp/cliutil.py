@@ -30,7 +30,8 @@ def plain(doc: str | None) -> str:
     return text.strip()
 
 
-def subcommand(subparsers, name: str, help: str, doc: str | None, **kw) -> argparse.ArgumentParser:
+def subcommand(subparsers: argparse._SubParsersAction, name: str, help: str, doc: str | None,
+               **kw: object) -> argparse.ArgumentParser:
     """Add subcommand ``name`` whose ``--help`` prints ``doc`` as plain text, layout kept."""
     return subparsers.add_parser(
         name, help=help, description=plain(doc),
