@@ -16,6 +16,10 @@ dataset's name when that is a kind):
     by a manifest; groups come from the ``{group}`` field or the manifest
     (:mod:`srbp.datasets.table`).
 
+``ntu``
+    NTU RGB+D / NTU RGB+D 120 ``.skeleton`` files; groups are setup and performer (or
+    camera), folds the published train/test split (:mod:`srbp.datasets.ntu`).
+
 **Adding a kind**: write one module (or package) that defines a
 :class:`~srbp.datasets.kind.DatasetKind` subclass and an instance ``KIND`` (its settings'
 schema, layout settings, source files, and how it lists and reads its groups; see
@@ -42,6 +46,7 @@ KINDS: dict[str, str] = {
     "synthetic": "srbp.datasets.synthetic",
     "bvh": "srbp.datasets.bvh",
     "table": "srbp.datasets.table",
+    "ntu": "srbp.datasets.ntu",
 }
 
 

@@ -1,0 +1,329 @@
+"""Kind ``ntu``: the ``.skeleton`` format read exactly, the two people chosen by the documented
+rule, malformed files quarantined in one line, and the published splits.
+
+Files are generated (``tests/datasets/ntu_files.py``) from real SBU sequences: read back on
+kinect15 they must give the SBU frames they were made from, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from srbp.datasets import ntu
+from srbp.datasets import sbu as sbu_reader
+from srbp.datasets.registry import DatasetSpec
+from srbp.errors import CaptureError, ConfigError
+from tests.datasets import ntu_files as gen
+
+SET = "s01s02"
+
+
+def _name(setup: int, camera: int, performer: int, rep: int, action: int) -> str:
+    return f"S{setup:03d}C{camera:03d}P{performer:03d}R{rep:03d}A{action:03d}"
+
+
+@pytest.fixture(scope="module")
+def sbu_set(sbu_root: Path):
+    """The real captures of one SBU set."""
+    return sbu_reader.read_group(sbu_root / SET)
+
+
+def _from_sbu(root: Path, caps, setup: int = 1, performer: int = 1, camera: int = 1
+              ) -> dict[str, object]:
+    """One NTU file per SBU capture (class k -> action 49 + k, its n-th take -> replication
+    n); returns sample name -> the capture."""
+    out, seen = {}, {}
+    for cap in caps:
+        k = int(cap.sequence_id.split("/")[2])
+        seen[k] = seen.get(k, 0) + 1
+        name = _name(setup, camera, performer, seen[k], 49 + k)
+        gen.write(root / f"{name}.skeleton",
+                  gen.two_person_frames(gen.to_kinect25(cap.positions)))
+        out[name] = cap
+    return out
+
+
+def _spec(root: Path, **options) -> DatasetSpec:
+    return DatasetSpec.from_dict("ntu", {"kind": "ntu", "root": str(root), **options})
+
+
+# --------------------------------------------------------------------------- the format
+def test_a_hand_written_file_is_read_exactly(tmp_path: Path) -> None:
+    a = np.arange(75, dtype=float).reshape(25, 3) / 100
+    b = np.round(-a - 0.5, 2)
+    path = gen.write(tmp_path / "S001C002P003R002A058.skeleton",
+                     [[(11, a), (22, b)], [(22, b + 1)], []])
+    sk = ntu.read_skeleton(path)
+    assert sk.n_frames == 3
+    assert sk.ids == [[11, 22], [22], []]
+    # line 1: 3 frames; line 2: 2 bodies; line 3: body 11; line 4: 25; lines 5-29: joints
+    assert sk.lines == [[3, 30], [58], []]  # frame 2: line 57 its body count
+    np.testing.assert_array_equal(sk.xyz[0][0], a)
+    np.testing.assert_array_equal(sk.xyz[0][1], b)
+    np.testing.assert_array_equal(sk.xyz[1][0], np.vectorize(lambda v: float(f"{v:.9g}"))(b + 1))
+    assert sk.xyz[0][0][24].tolist() == [0.72, 0.73, 0.74]
+    assert sk.xyz[2].shape == (0, 25, 3)
+    s = ntu.Sample.parse(path)
+    assert (s.setup, s.camera, s.performer, s.replication, s.action) == (1, 2, 3, 2, 58)
+    assert ntu.ACTIONS[s.action] == "handshaking"
+    assert ntu.Sample.parse("S001C002P003R002A058x.skeleton") is None
+
+
+def test_published_lists() -> None:
+    """The class names and training subjects of the dataset's README and papers."""
+    assert len(ntu.ACTIONS) == 120
+    assert ntu.ACTION_NAMES[50] == "punching/slapping other person"
+    assert ntu.ACTIONS[50] == "punching_slapping_other_person"
+    assert ntu.ACTIONS[112] == "high_five"
+    assert ntu.ACTION_NAMES[120] == "finger-guessing game (playing rock-paper-scissors)"
+    assert len(set(ntu.ACTIONS.values())) == 120
+    assert list(ntu.MUTUAL_60) == list(range(50, 61))
+    assert list(ntu.MUTUAL_120) == [*range(50, 61), *range(106, 121)]
+    assert list(ntu.CROSS_SUBJECT_TRAIN_60) == [
+        1, 2, 4, 5, 8, 9, 13, 14, 15, 16, 17, 18, 19, 25, 27, 28, 31, 34, 35, 38]
+    assert list(ntu.CROSS_SUBJECT_TRAIN_120) == [
+        1, 2, 4, 5, 8, 9, 13, 14, 15, 16, 17, 18, 19, 25, 27, 28, 31, 34, 35, 38, 45, 46, 47,
+        49, 50, 52, 53, 54, 55, 56, 57, 58, 59, 70, 74, 78, 80, 81, 82, 83, 84, 85, 86, 89,
+        91, 92, 93, 94, 95, 97, 98, 100, 103]
+
+
+def test_splits() -> None:
+    assert ntu.split_of("S001P001", "cross_subject", 60) == "train"
+    assert ntu.split_of("S001P003", "cross_subject", 60) == "test"
+    assert ntu.split_of("S020P045", "cross_subject", 60) == "test"
+    assert ntu.split_of("S020P045", "cross_subject", 120) == "train"
+    assert ntu.split_of("S001C001", "cross_view", 60) == "test"
+    assert [ntu.split_of(f"S001C00{c}", "cross_view", 60) for c in (2, 3)] == ["train"] * 2
+    assert ntu.split_of("S002P001", "cross_setup", 120) == "train"
+    assert ntu.split_of("S031P001", "cross_setup", 120) == "test"
+
+
+# --------------------------------------------------------------------------- SBU round trip
+def test_files_made_from_sbu_give_the_sbu_frames(tmp_path: Path, sbu_set) -> None:
+    made = _from_sbu(tmp_path / "ntu", sbu_set)
+    spec = _spec(tmp_path / "ntu", min_track_frames=1, classes=list(range(50, 58)))
+    assert spec.groups() == ["S001P001"]
+    caps = spec.read_group("S001P001")
+    assert len(caps) == len(made) == len(sbu_set)
+    for cap in caps:
+        src = made[cap.sequence_id.rsplit("/", 1)[1]]
+        assert cap.sequence_id == f"ntu/S001P001/{cap.sequence_id.rsplit('/', 1)[1]}"
+        np.testing.assert_array_equal(cap.positions, src.positions)
+        assert cap.fps == 30.0 and cap.persons == ("A", "B")
+        k = int(src.sequence_id.split("/")[2])
+        assert cap.label == ntu.ACTIONS[49 + k]
+        assert cap.repairs == []
+    assert spec.kind_impl.frames_topology(spec).name == "kinect15"
+
+
+def test_kinect25_kept_without_map(tmp_path: Path, sbu_set) -> None:
+    cap = sbu_set[0]
+    pos25 = gen.to_kinect25(cap.positions)
+    gen.write(tmp_path / "S001C001P001R001A050.skeleton", gen.two_person_frames(pos25))
+    spec = _spec(tmp_path, map_to=None, min_track_frames=1)
+    out = spec.read_group("S001P001")[0]
+    assert out.positions.shape == (cap.n_frames, 2, 25, 3)
+    np.testing.assert_array_equal(out.positions, pos25.astype(np.float32))
+    assert spec.kind_impl.frames_topology(spec).name == "kinect25"
+
+
+def test_two_main_bodies_id_change_noise_and_missing_frames(tmp_path: Path, sbu_set,
+                                                            caplog) -> None:
+    cap = max(sbu_set, key=lambda c: c.n_frames)
+    pos = gen.to_kinect25(cap.positions)
+    n = len(pos)
+    table = gen.table_body(n)
+    frames = []
+    for t in range(n):
+        bodies = []
+        if t not in (4, 5):  # person A not tracked in two frames
+            bodies.append((101, pos[t, 0]))
+        bodies.append((202 if t < n // 2 else 303, pos[t, 1]))  # B's id changes halfway
+        bodies.append((909, table[t]))  # a table, tracked all along
+        if t < 3:  # a passer-by seen in three frames
+            bodies.append((808, pos[t, 0] + np.array([1.5, 0.0, 1.0])))
+        frames.append(bodies)
+    path = gen.write(tmp_path / "S001C001P001R001A058.skeleton", frames)
+    two = ntu.two_people(ntu.read_skeleton(path))
+    assert two.first == 0 and two.positions.shape == (n, 2, 25, 3)
+    keep = [t for t in range(n) if t not in (4, 5)]
+    f32 = two.positions.astype(np.float32)  # the values of the file, as the frames hold them
+    np.testing.assert_array_equal(f32[keep, 0], pos[keep, 0].astype(np.float32))
+    np.testing.assert_array_equal(f32[:, 1], pos[:, 1].astype(np.float32))
+    np.testing.assert_allclose(two.positions[4, 0], pos[3, 0] + (pos[6, 0] - pos[3, 0]) / 3,
+                               atol=1e-12)
+    text = " | ".join(two.repairs)
+    assert "person A missing in 2 of" in text
+    assert "person B: 2 body ids joined (202, 303)" in text or \
+        "person B: 2 body ids joined (303, 202)" in text
+    assert f"{n} frame(s) with an extra body" in text
+    assert "2 body id(s) judged noise" in text
+    with caplog.at_level(logging.WARNING):
+        caps = _spec(tmp_path).read_group("S001P001")
+    assert len(caps) == 1 and caps[0].repairs == two.repairs
+    assert "repaired: person A missing in 2 of" in caplog.text
+
+
+def test_person_order_is_as_recorded(tmp_path: Path, sbu_set) -> None:
+    """B listed first in the file is person A of the capture, whoever moves more."""
+    cap = sbu_set[3]
+    pos = gen.to_kinect25(cap.positions)
+    frames = [[(2, pos[t, 1]), (1, pos[t, 0])] for t in range(len(pos))]
+    path = gen.write(tmp_path / "S001C001P001R001A052.skeleton", frames)
+    two = ntu.two_people(ntu.read_skeleton(path), min_track_frames=1)
+    f32, pos = two.positions.astype(np.float32), pos.astype(np.float32)
+    np.testing.assert_array_equal(f32[:, 0], pos[:, 1])
+    np.testing.assert_array_equal(f32[:, 1], pos[:, 0])
+
+
+def test_quarantine_keeps_the_group(tmp_path: Path, sbu_set, caplog) -> None:
+    root = tmp_path / "ntu"
+    made = _from_sbu(root, sbu_set[:4])
+    names = sorted(made)
+    # one take whose second person vanishes for good after frame 3: a long gap at the end
+    pos = gen.to_kinect25(sbu_set[4].positions)
+    frames = [[(1, pos[t, 0])] + ([(2, pos[t, 1])] if t < 3 else []) for t in range(len(pos))]
+    gap = gen.write(root / _name(1, 1, 1, 1, 60), frames)
+    gap = gap.rename(gap.with_suffix(".skeleton"))
+    # one truncated file
+    bad = root / f"{names[1]}.skeleton"
+    bad.write_bytes(bad.read_bytes()[:-200])
+    spec = _spec(root, min_track_frames=1, max_missing_frames=5)
+    with caplog.at_level(logging.WARNING):
+        caps = spec.read_group("S001P001")
+    got = sorted(c.sequence_id.rsplit("/", 1)[1] for c in caps)
+    assert got == [names[0], *names[2:]]
+    lines = [r.getMessage() for r in caplog.records if "quarantined" in r.getMessage()]
+    assert len(lines) == 2
+    assert any(str(bad) in ln and "truncated" in ln for ln in lines)
+    assert any(str(gap) in ln and "person B is missing in" in ln for ln in lines), lines
+
+
+def test_missing_list_and_empty_files(tmp_path: Path, sbu_set, caplog) -> None:
+    root = tmp_path / "ntu"
+    made = sorted(_from_sbu(root, sbu_set[:3]))
+    empty = gen.write(root / f"{_name(1, 1, 1, 1, 59)}.skeleton", [[] for _ in range(20)])
+    listed = tmp_path / "missing.txt"
+    listed.write_text(f"{made[0]}\n\n")
+    spec = _spec(root, min_track_frames=1, missing_list=str(listed))
+    assert made[0] not in {p.stem for p in spec.group_inputs("S001P001")}
+    with caplog.at_level(logging.WARNING):
+        caps = spec.read_group("S001P001")
+    assert sorted(c.sequence_id.rsplit("/", 1)[1] for c in caps) == made[1:]
+    assert f"quarantined: {empty}: no body in any frame" in caplog.text
+    listed.write_text("S001C001P001R001A05\n")
+    with pytest.raises(ConfigError, match=r"missing.txt:1: .* is not a sample name"):
+        _spec(root, missing_list=str(listed)).groups()
+
+
+def test_default_classes_follow_the_release(tmp_path: Path, sbu_set) -> None:
+    pos = gen.two_person_frames(gen.to_kinect25(sbu_set[0].positions))
+    for action in (1, 50, 60):
+        gen.write(tmp_path / f"{_name(1, 1, 1, 1, action)}.skeleton", pos)
+    spec = _spec(tmp_path)
+    assert {s.action for s, _ in spec.kind_impl._settings(spec).samples()} == {50, 60}
+    gen.write(tmp_path / f"{_name(18, 1, 45, 1, 106)}.skeleton", pos)
+    gen.write(tmp_path / f"{_name(18, 1, 45, 1, 61)}.skeleton", pos)
+    spec = _spec(tmp_path)
+    assert {s.action for s, _ in spec.kind_impl._settings(spec).samples()} == {50, 60, 106}
+    assert spec.groups() == ["S001P001", "S018P045"]
+    assert spec.fold_map() == {"S001P001": 1, "S018P045": 1}  # both train (NTU 120 list)
+    spec = _spec(tmp_path, protocol="cross_setup")
+    assert spec.fold_map() == {"S001P001": 2, "S018P045": 1}
+    spec = _spec(tmp_path, protocol="cross_view", classes=["A001"])
+    assert spec.groups() == ["S001C001"] and spec.fold_map() == {"S001C001": 2}
+    assert spec.group_labels() == {"S001C001": frozenset({"drink_water"})}
+
+
+# --------------------------------------------------------------------------- malformed files
+def _valid(tmp_path: Path, sbu_set) -> Path:
+    pos = gen.to_kinect25(sbu_set[0].positions[:12])
+    return gen.write(tmp_path / "S001C001P001R001A050.skeleton", gen.two_person_frames(pos))
+
+
+def _edit_line(path: Path, n: int, text: str | None) -> None:
+    lines = path.read_bytes().decode().split("\r\n")
+    if text is None:
+        del lines[n - 1]
+    else:
+        lines[n - 1] = text
+    path.write_bytes("\r\n".join(lines).encode())
+
+
+MALFORMED = {  # name -> (line to edit, its new text or None to delete, line named, message)
+    "frame-count-not-integer": (1, "12.5", 1, r"the frame count is not an integer: '12.5'"),
+    "frame-count-two-values": (1, "12 3", 1, r"expected the frame count \(one integer\)"),
+    "body-count-too-large": (2, "7", 2, r"body count of frame 1 7 is out of range \(0..6\)"),
+    "body-line-short": (3, "1 0 1 1 1 1 0 0.01 2", 3, r"body info line .* 9 values, expected 10"),
+    "body-id-not-integer": (3, "x1 0 1 1 1 1 0 0.01 -0.04 2", 3, r"body id 'x1' is not"),
+    "joint-count-not-25": (4, "20", 4, r"joint count of body 1 of frame 1 20 is out of range"),
+    "joint-line-short": (5, "0.1 0.2 0.3 1 2 3 4 0.9 0.1 0.2 0.3", 5,
+                         r"joint 1 line has 11 values, expected 12"),
+    "joint-value-not-a-number": (6, "0.1 abc 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2", 6,
+                                 r"value 'abc' is not a number"),
+    "joint-value-nan": (7, "0.1 nan 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2", 7, r"joint 3 y is not finite"),
+    "joint-value-inf": (8, "inf 0.2 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2", 8, r"joint 4 x is not finite"),
+    "joint-value-huge": (9, "0.1 0.2 1e308 1 2 3 4 0.9 0.1 0.2 0.3 2", 9,
+                         r"joint 5 z = 1e\+308 m is not a position"),
+    "joint-line-deleted": (10, None, None, r"(truncated file|values, expected)"),
+}
+
+
+@pytest.mark.parametrize("case", list(MALFORMED), ids=list(MALFORMED))
+def test_malformed_file_is_one_line(tmp_path: Path, sbu_set, case: str) -> None:
+    path = _valid(tmp_path, sbu_set)
+    n, text, line, message = MALFORMED[case]
+    _edit_line(path, n, text)
+    with pytest.raises(CaptureError, match=message) as err:
+        ntu.read_skeleton(path)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(str(path))
+    if line is not None:
+        assert msg.startswith(f"{path}:{line}: ")
+
+
+def test_other_malformed_files(tmp_path: Path, sbu_set) -> None:
+    path = _valid(tmp_path, sbu_set)
+    good = path.read_bytes()
+    path.write_bytes(good + b"1\r\n")
+    with pytest.raises(CaptureError, match=r":\d+: data after the last of the 12 frames"):
+        ntu.read_skeleton(path)
+    path.write_bytes(good[: len(good) // 2])
+    with pytest.raises(CaptureError, match=r"truncated file"):
+        ntu.read_skeleton(path)
+    path.write_bytes(b"")
+    with pytest.raises(CaptureError, match=r"file ends after line 0, expected the frame count"):
+        ntu.read_skeleton(path)
+    path.write_bytes(b"\x00\xff\x10")
+    with pytest.raises(CaptureError, match=r"not a text file"):
+        ntu.read_skeleton(path)
+    path.unlink()
+    path.mkdir()
+    with pytest.raises(CaptureError, match=r"not a regular file"):
+        ntu.read_skeleton(path)
+
+
+def test_ingest_quarantines_a_bad_file_and_writes_the_others(tmp_path: Path, sbu_set) -> None:
+    """Through the real ``srbp ingest``: exit 0, the good takes written, one line for the bad."""
+    root = tmp_path / "ntu"
+    made = sorted(_from_sbu(root, sbu_set[:3]))
+    bad = root / f"{made[1]}.skeleton"
+    _edit_line(bad, 6, "0.1 abc 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2")
+    out = tmp_path / "frames.parquet"
+    spec = {"kind": "ntu", "root": str(root), "min_track_frames": 1}
+    res = subprocess.run([sys.executable, "-m", "srbp.cli", "ingest", "--dataset", "ntu",
+                          "--spec", json.dumps(spec), "--group", "S001P001", "--out", str(out)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+    q = [ln for ln in res.stderr.splitlines() if "quarantined" in ln]
+    assert len(q) == 1 and f"{bad}:6: joint 2 line: value 'abc' is not a number" in q[0]
+    seqs = set(pq.read_table(out, columns=["sequence_id"]).column(0).to_pylist())
+    assert seqs == {f"ntu/S001P001/{made[0]}", f"ntu/S001P001/{made[2]}"}
