@@ -45,10 +45,14 @@ of all its joints) and its common preprocessing:
 1. bodies are grouped into *tracks* by body id;
 2. a track of fewer than ``min_track_frames`` (default 11) frames is noise, and so is one whose
    x spread exceeds 0.8 times its y spread (max - min over the joints, per frame) in more
-   than half of its frames (a table or a chair seen as a body);
-3. the tracks are taken in descending order of motion; the first is the first actor; each
-   next track joins the first actor if they share no frame (an id change), else the second
-   actor if they share no frame with it, else it is an extra body and dropped;
+   than 69.754 % of its frames (a table or a chair seen as a body; the thresholds of the
+   common preprocessing);
+3. the tracks that are not noise are taken in descending order of motion; the first is the
+   first actor; each next track joins the first actor if they share no frame (an id change),
+   else the second actor if they share no frame with it, else it is an extra body and
+   dropped; when this gives fewer than two actors, the noise tracks of most motion make up
+   the missing ones (a real person can be wider than tall in most frames: arms stretched
+   towards the camera's x axis), else the take is quarantined;
 4. the two actors are ordered by first appearance (frame, then position in the frame): person
    ``A`` is the one the file lists first, as recorded (``people: unordered`` makes the order
    irrelevant to the study).
@@ -104,6 +108,10 @@ JOINTS = 25
 MAX_METRES = 1.0e3
 #: most bodies a Kinect v2 tracks in one frame
 MAX_BODIES = 6
+#: a frame of a body is wide when its x spread exceeds this times its y spread, and a body is
+#: noise when more than NOISE_WIDE_SHARE of its frames are wide (the thresholds of the common
+#: NTU preprocessing, the dataset authors' "Y spread over X spread" filter)
+NOISE_SPREAD_RATIO, NOISE_WIDE_SHARE = 0.8, 0.69754
 
 #: The published action names (the dataset's README), A1 .. A120.
 ACTION_NAMES: dict[int, str] = dict(enumerate((
@@ -374,8 +382,8 @@ class _Track:
             return True
         pos = np.stack(self.xyz)  # (F, 25, 3)
         spread = pos.max(axis=1) - pos.min(axis=1)
-        wide = spread[:, 0] > 0.8 * spread[:, 1]
-        return bool(wide.mean() > 0.5)
+        wide = spread[:, 0] > NOISE_SPREAD_RATIO * spread[:, 1]
+        return bool(wide.mean() > NOISE_WIDE_SHARE)
 
 
 @dataclass
@@ -402,8 +410,10 @@ def _tracks(sk: SkeletonFile) -> list[_Track]:
     return list(by_id.values())
 
 
-def _actors(tracks: list[_Track]) -> list[list[_Track]]:
-    """Tracks in descending motion, merged into at most two actors (module docstring)."""
+def _actors(tracks: list[_Track], noise: list[_Track]) -> list[list[_Track]]:
+    """Tracks in descending motion, merged into at most two actors (module docstring); the
+    noise tracks only when fewer than two actors are found without them, and then each
+    starts an actor of its own (it never joins one)."""
     actors: list[list[_Track]] = []
     busy: list[set[int]] = []
     for t in sorted(tracks, key=lambda t: (-t.motion(), t.order[0])):
@@ -416,6 +426,9 @@ def _actors(tracks: list[_Track]) -> list[list[_Track]]:
             if len(actors) < 2:
                 actors.append([t])
                 busy.append(set(t.frames))
+    for t in sorted(noise, key=lambda t: (-t.motion(), t.order[0])):
+        if len(actors) < 2:
+            actors.append([t])
     return actors
 
 
@@ -452,13 +465,14 @@ def two_people(sk: SkeletonFile, max_missing_frames: int = 10,
     actors remain or an actor's gap exceeds ``max_missing_frames``.
     """
     tracks = _tracks(sk)
-    kept = [t for t in tracks if not t.is_noise(min_track_frames)]
-    noise = len(tracks) - len(kept)
-    actors = _actors(kept)
+    judged = {id(t): t.is_noise(min_track_frames) for t in tracks}
+    actors = _actors([t for t in tracks if not judged[id(t)]],
+                     [t for t in tracks if judged[id(t)]])
     if len(actors) < 2:
-        raise CaptureError(sk.path, f"{len(actors)} body track(s) of a person found (of "
-                                    f"{len(tracks)} body id(s), {noise} noise): a two-person "
-                                    "take needs two; quarantined")
+        raise CaptureError(sk.path, f"{len(tracks)} body id(s) in the file, one person: a "
+                                    "two-person take needs two; quarantined")
+    kept_noise = sum(judged[id(t)] for a in actors for t in a)
+    noise = sum(judged.values()) - kept_noise
     actors.sort(key=lambda a: min(t.order[0] for t in a))
     first = min(t.frames[0] for a in actors for t in a)
     last = max(t.frames[-1] for a in actors for t in a)
@@ -488,6 +502,9 @@ def two_people(sk: SkeletonFile, max_missing_frames: int = 10,
         repairs.append(f"{extra} frame(s) with an extra body (noise or a third body): dropped")
     if noise:
         repairs.append(f"{noise} body id(s) judged noise (short or wider than tall): dropped")
+    if kept_noise:
+        repairs.append("a body judged noise (short or wider than tall) kept as a person: "
+                       "no other body to take")
     trimmed = sk.n_frames - n
     if trimmed:
         repairs.append(f"{trimmed} frame(s) before or after both people: left out")

@@ -327,3 +327,20 @@ def test_ingest_quarantines_a_bad_file_and_writes_the_others(tmp_path: Path, sbu
     assert len(q) == 1 and f"{bad}:6: joint 2 line: value 'abc' is not a number" in q[0]
     seqs = set(pq.read_table(out, columns=["sequence_id"]).column(0).to_pylist())
     assert seqs == {f"ntu/S001P001/{made[0]}", f"ntu/S001P001/{made[2]}"}
+
+
+def test_a_wide_person_of_two_is_kept(tmp_path: Path, sbu_set) -> None:
+    """Judged noise (wider than tall), but the only other body: kept, and the repair said."""
+    cap = max(sbu_set, key=lambda c: c.n_frames)
+    pos = gen.to_kinect25(cap.positions)
+    centre = pos[:, 1].mean(axis=(0, 1))
+    pos[:, 1, :, 0] = (centre[0] + 4 * (pos[:, 1, :, 0] - centre[0])).astype(np.float32)
+    path = gen.write(tmp_path / "S001C001P001R001A058.skeleton", gen.two_person_frames(pos))
+    two = ntu.two_people(ntu.read_skeleton(path))
+    np.testing.assert_array_equal(two.positions.astype(np.float32), pos.astype(np.float32))
+    assert two.repairs == ["a body judged noise (short or wider than tall) kept as a person: "
+                           "no other body to take"]
+    one = gen.write(tmp_path / "S001C001P001R001A059.skeleton",
+                    [[(5, pos[t, 0])] for t in range(len(pos))])
+    with pytest.raises(CaptureError, match=r"1 body id\(s\) in the file, one person"):
+        ntu.two_people(ntu.read_skeleton(one))
