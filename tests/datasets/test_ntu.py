@@ -334,7 +334,7 @@ def test_a_wide_person_of_two_is_kept(tmp_path: Path, sbu_set) -> None:
     cap = max(sbu_set, key=lambda c: c.n_frames)
     pos = gen.to_kinect25(cap.positions)
     centre = pos[:, 1].mean(axis=(0, 1))
-    pos[:, 1, :, 0] = (centre[0] + 4 * (pos[:, 1, :, 0] - centre[0])).astype(np.float32)
+    pos[:, 1, :, 0] = (centre[0] + 10 * (pos[:, 1, :, 0] - centre[0])).astype(np.float32)
     path = gen.write(tmp_path / "S001C001P001R001A058.skeleton", gen.two_person_frames(pos))
     two = ntu.two_people(ntu.read_skeleton(path))
     np.testing.assert_array_equal(two.positions.astype(np.float32), pos.astype(np.float32))
