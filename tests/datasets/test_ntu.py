@@ -1,5 +1,6 @@
 """Kind ``ntu``: the ``.skeleton`` format read exactly, the two people chosen by the documented
-rule, malformed files quarantined in one line, and the published splits.
+rule, takes quarantined in one line, and the published splits (the malformed files are cases
+of the reliability corpus, ``tests/reliability/cases_ntu.py``).
 
 Files are generated (``tests/datasets/ntu_files.py``) from real SBU sequences: read back on
 kinect15 they must give the SBU frames they were made from, bit for bit.
@@ -7,14 +8,10 @@ kinect15 they must give the SBU frames they were made from, bit for bit.
 
 from __future__ import annotations
 
-import json
 import logging
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
 
 from srbp.datasets import ntu
@@ -241,92 +238,6 @@ def test_default_classes_follow_the_release(tmp_path: Path, sbu_set) -> None:
     spec = _spec(tmp_path, protocol="cross_view", classes=["A001"])
     assert spec.groups() == ["S001C001"] and spec.fold_map() == {"S001C001": 2}
     assert spec.group_labels() == {"S001C001": frozenset({"drink_water"})}
-
-
-# --------------------------------------------------------------------------- malformed files
-def _valid(tmp_path: Path, sbu_set) -> Path:
-    pos = gen.to_kinect25(sbu_set[0].positions[:12])
-    return gen.write(tmp_path / "S001C001P001R001A050.skeleton", gen.two_person_frames(pos))
-
-
-def _edit_line(path: Path, n: int, text: str | None) -> None:
-    lines = path.read_bytes().decode().split("\r\n")
-    if text is None:
-        del lines[n - 1]
-    else:
-        lines[n - 1] = text
-    path.write_bytes("\r\n".join(lines).encode())
-
-
-MALFORMED = {  # name -> (line to edit, its new text or None to delete, line named, message)
-    "frame-count-not-integer": (1, "12.5", 1, r"the frame count is not an integer: '12.5'"),
-    "frame-count-two-values": (1, "12 3", 1, r"expected the frame count \(one integer\)"),
-    "body-count-too-large": (2, "7", 2, r"body count of frame 1 7 is out of range \(0..6\)"),
-    "body-line-short": (3, "1 0 1 1 1 1 0 0.01 2", 3, r"body info line .* 9 values, expected 10"),
-    "body-id-not-integer": (3, "x1 0 1 1 1 1 0 0.01 -0.04 2", 3, r"body id 'x1' is not"),
-    "joint-count-not-25": (4, "20", 4, r"joint count of body 1 of frame 1 20 is out of range"),
-    "joint-line-short": (5, "0.1 0.2 0.3 1 2 3 4 0.9 0.1 0.2 0.3", 5,
-                         r"joint 1 line has 11 values, expected 12"),
-    "joint-value-not-a-number": (6, "0.1 abc 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2", 6,
-                                 r"value 'abc' is not a number"),
-    "joint-value-nan": (7, "0.1 nan 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2", 7, r"joint 3 y is not finite"),
-    "joint-value-inf": (8, "inf 0.2 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2", 8, r"joint 4 x is not finite"),
-    "joint-value-huge": (9, "0.1 0.2 1e308 1 2 3 4 0.9 0.1 0.2 0.3 2", 9,
-                         r"joint 5 z = 1e\+308 m is not a position"),
-    "joint-line-deleted": (10, None, None, r"(truncated file|values, expected)"),
-}
-
-
-@pytest.mark.parametrize("case", list(MALFORMED), ids=list(MALFORMED))
-def test_malformed_file_is_one_line(tmp_path: Path, sbu_set, case: str) -> None:
-    path = _valid(tmp_path, sbu_set)
-    n, text, line, message = MALFORMED[case]
-    _edit_line(path, n, text)
-    with pytest.raises(CaptureError, match=message) as err:
-        ntu.read_skeleton(path)
-    msg = str(err.value)
-    assert "\n" not in msg and msg.startswith(str(path))
-    if line is not None:
-        assert msg.startswith(f"{path}:{line}: ")
-
-
-def test_other_malformed_files(tmp_path: Path, sbu_set) -> None:
-    path = _valid(tmp_path, sbu_set)
-    good = path.read_bytes()
-    path.write_bytes(good + b"1\r\n")
-    with pytest.raises(CaptureError, match=r":\d+: data after the last of the 12 frames"):
-        ntu.read_skeleton(path)
-    path.write_bytes(good[: len(good) // 2])
-    with pytest.raises(CaptureError, match=r"truncated file"):
-        ntu.read_skeleton(path)
-    path.write_bytes(b"")
-    with pytest.raises(CaptureError, match=r"file ends after line 0, expected the frame count"):
-        ntu.read_skeleton(path)
-    path.write_bytes(b"\x00\xff\x10")
-    with pytest.raises(CaptureError, match=r"not a text file"):
-        ntu.read_skeleton(path)
-    path.unlink()
-    path.mkdir()
-    with pytest.raises(CaptureError, match=r"not a regular file"):
-        ntu.read_skeleton(path)
-
-
-def test_ingest_quarantines_a_bad_file_and_writes_the_others(tmp_path: Path, sbu_set) -> None:
-    """Through the real ``srbp ingest``: exit 0, the good takes written, one line for the bad."""
-    root = tmp_path / "ntu"
-    made = sorted(_from_sbu(root, sbu_set[:3]))
-    bad = root / f"{made[1]}.skeleton"
-    _edit_line(bad, 6, "0.1 abc 0.3 1 2 3 4 0.9 0.1 0.2 0.3 2")
-    out = tmp_path / "frames.parquet"
-    spec = {"kind": "ntu", "root": str(root), "min_track_frames": 1}
-    res = subprocess.run([sys.executable, "-m", "srbp.cli", "ingest", "--dataset", "ntu",
-                          "--spec", json.dumps(spec), "--group", "S001P001", "--out", str(out)],
-                         capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr[-2000:]
-    q = [ln for ln in res.stderr.splitlines() if "quarantined" in ln]
-    assert len(q) == 1 and f"{bad}:6: joint 2 line: value 'abc' is not a number" in q[0]
-    seqs = set(pq.read_table(out, columns=["sequence_id"]).column(0).to_pylist())
-    assert seqs == {f"ntu/S001P001/{made[0]}", f"ntu/S001P001/{made[2]}"}
 
 
 def test_a_wide_person_of_two_is_kept(tmp_path: Path, sbu_set) -> None:

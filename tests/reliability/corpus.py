@@ -13,7 +13,10 @@ its own process (``test_corpus.py``). For an error case the test requires
   capture group of the same damaged dataset), it still exits 0 and writes its output.
 
 A case marked ``repaired=True`` is a defect the reader repairs: exit status 0, the output
-written, and a ``repaired:`` line logged naming the file.
+written, and a ``repaired:`` line logged naming the file. A case marked ``quarantined=True``
+is a capture the reader leaves out while it reads the rest of the group: exit status 0, the
+output written without any sequence of the damaged file, and exactly one ``quarantined:`` line
+naming the file (and line) and what is wrong.
 
 Adding cases (the capture-format issues: BVH, tabular formats, ...)
 --------------------------------------------------------------------
@@ -80,6 +83,9 @@ class Case:
     damage: Callable[[Path], Where]
     expect: str  # regular expression searched in the error line (after the path)
     repaired: bool = False
+    #: the reader leaves the damaged capture out and reads the rest of its group: exit 0, the
+    #: output written without it, one ``quarantined: <path>[:<line>]: <expect>`` line
+    quarantined: bool = False
 
     @property
     def id(self) -> str:
@@ -89,14 +95,15 @@ class Case:
 CASES: list[Case] = []
 
 
-def case(fmt: Format, name: str, expect: str = "", repaired: bool = False
+def case(fmt: Format, name: str, expect: str = "", repaired: bool = False,
+         quarantined: bool = False
          ) -> Callable[[Callable[[Path], Where]], Callable[[Path], Where]]:
     """Register the decorated ``damage(root) -> Where`` as a case of ``fmt``."""
 
     def register(fn: Callable[[Path], Where]) -> Callable[[Path], Where]:
         if any(c.id == f"{fmt.name}:{name}" for c in CASES):
             raise ValueError(f"duplicate corpus case {fmt.name}:{name}")
-        CASES.append(Case(fmt, name, fn, expect, repaired))
+        CASES.append(Case(fmt, name, fn, expect, repaired, quarantined))
         return fn
 
     return register

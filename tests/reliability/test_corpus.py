@@ -69,6 +69,10 @@ def test_case(case: Case, tmp_path: Path) -> None:
         assert out.is_file()
         assert re.search(rf"{re.escape(str(where.path))}: repaired: .*{case.expect}", res.stderr)
         return
+    if case.quarantined:
+        _check_quarantined(case, where, res, out)
+        _check_other(case, root, out_dir)
+        return
     assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
     assert "Traceback" not in res.stderr
     errors = [ln for ln in res.stderr.splitlines() if ": error: " in ln]
@@ -81,8 +85,30 @@ def test_case(case: Case, tmp_path: Path) -> None:
     assert re.search(case.expect, line[m.end():]), line
     assert not out.exists()
     assert not out_dir.exists() or not any(out_dir.iterdir())  # no temporary left over
-    if case.format.other is not None:  # one bad capture does not lose the others
+    _check_other(case, root, out_dir)
+
+
+def _check_other(case: Case, root: Path, out_dir: Path) -> None:
+    """One bad capture does not lose the others: the format's other group still ingests."""
+    if case.format.other is not None:
         other = out_dir / case.format.other_output
         res = _run(case.format.other(root, other))
         assert res.returncode == 0, res.stderr[-2000:]
         assert other.is_file()
+
+
+def _check_quarantined(case: Case, where, res: subprocess.CompletedProcess, out: Path) -> None:
+    """Exit 0, the group written without the damaged file's sequence, one line naming it."""
+    import pyarrow.parquet as pq
+
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "Traceback" not in res.stderr and ": error: " not in res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if "quarantined: " in ln]
+    assert len(lines) == 1, res.stderr[-2000:]
+    place = re.escape(str(where.path)) + (f":{where.line}" if where.line else "(:[0-9]+)?")
+    m = re.search(rf"quarantined: {place}: ", lines[0])
+    assert m, lines[0]
+    assert re.search(case.expect, lines[0][m.end():]), lines[0]
+    assert len(lines[0]) <= 400, lines[0]
+    ids = set(pq.read_table(out, columns=["sequence_id"]).column(0).to_pylist())
+    assert ids and not any(s.endswith("/" + where.path.stem) for s in ids), ids
