@@ -82,18 +82,15 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
-from srbp.datasets.kind import DatasetKind
-from srbp.datasets.skeleton import SkeletonOptions
+from srbp.datasets.kind import DatasetEntry, DatasetKind
+from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
 from srbp.topology import Topology
-
-if TYPE_CHECKING:
-    from srbp.datasets.registry import DatasetSpec
 
 log = logging.getLogger(__name__)
 
@@ -572,7 +569,7 @@ class NtuSettings:
     protocol: str
     classes: tuple[int, ...] | None
     max_missing_frames: int
-    skeleton: SkeletonOptions
+    skeleton: SkeletonSettings
     min_track_frames: int = 11
 
     @classmethod
@@ -595,7 +592,7 @@ class NtuSettings:
         short = options.get("min_track_frames", 11)
         if isinstance(short, bool) or not isinstance(short, int) or short < 1:
             raise ConfigError(f"{key}.min_track_frames: a number of frames >= 1, not {short!r}")
-        skel = SkeletonOptions.from_options(
+        skel = SkeletonSettings.from_options(
             dataset, {"map_to": "kinect15", **{k: v for k, v in options.items()
                                                if k in ("topology", "map_to", "fps_out",
                                                         "max_gap_s")}},
@@ -692,10 +689,10 @@ class NTUKind(DatasetKind):
     protocols = ("unordered",)
 
     @staticmethod
-    def _settings(spec: DatasetSpec) -> NtuSettings:
+    def _settings(spec: DatasetEntry) -> NtuSettings:
         return NtuSettings.from_options(spec.name, spec.options)
 
-    def unavailable(self, spec: DatasetSpec) -> str | None:
+    def unavailable(self, spec: DatasetEntry) -> str | None:
         root = spec.options.get("root")
         if root and Path(str(root)).expanduser().is_dir():
             return None
@@ -703,34 +700,34 @@ class NTUKind(DatasetKind):
         return (f"{why}. To add it, download the NTU RGB+D skeleton files and set "
                 f"datasets.{spec.name}.root.")
 
-    def groups(self, spec: DatasetSpec) -> list[str]:
+    def groups(self, spec: DatasetEntry) -> list[str]:
         s = self._settings(spec)
         return sorted({sample.group(s.protocol) for sample, _ in s.samples()})
 
-    def group_inputs(self, spec: DatasetSpec, group: str) -> list[Path]:
+    def group_inputs(self, spec: DatasetEntry, group: str) -> list[Path]:
         return [p for _, p in settings_group(self._settings(spec), group)]
 
-    def read_group(self, spec: DatasetSpec, group: str) -> list[Capture]:
+    def read_group(self, spec: DatasetEntry, group: str) -> list[Capture]:
         return read_group(self._settings(spec), group)
 
-    def folds(self, spec: DatasetSpec) -> dict[str, int]:
+    def fold_map(self, spec: DatasetEntry) -> dict[str, int]:
         """Group -> 1 (the protocol's training part) or 2 (its test part)."""
         s = self._settings(spec)
         release = s.release()
         return {g: 1 if split_of(g, s.protocol, release) == "train" else 2
                 for g in self.groups(spec)}
 
-    def group_labels(self, spec: DatasetSpec) -> dict[str, frozenset[str]]:
+    def group_labels(self, spec: DatasetEntry) -> dict[str, frozenset[str]]:
         s = self._settings(spec)
         out: dict[str, set[str]] = {}
         for sample, _ in s.samples():
             out.setdefault(sample.group(s.protocol), set()).add(ACTIONS[sample.action])
         return {g: frozenset(v) for g, v in out.items()}
 
-    def frames_topology(self, spec: DatasetSpec) -> Topology:
+    def frames_topology(self, spec: DatasetEntry) -> Topology:
         return self._settings(spec).skeleton.output_topology
 
-    def read_capture(self, spec: DatasetSpec, files: Sequence[Path], name: str) -> Capture:
+    def read_capture(self, spec: DatasetEntry, files: Sequence[Path], name: str) -> Capture:
         """One ``.skeleton`` file (both people), read as the ingest reads it."""
         if len(files) != 1:
             raise ConfigError(f"an NTU capture is one .skeleton file (both people), not "
