@@ -255,3 +255,16 @@ def test_a_wide_person_of_two_is_kept(tmp_path: Path, sbu_set) -> None:
                     [[(5, pos[t, 0])] for t in range(len(pos))])
     with pytest.raises(CaptureError, match=r"1 body id\(s\) in the file, one person"):
         ntu.two_people(ntu.read_skeleton(one))
+
+
+def test_read_capture_reads_one_file_as_the_ingest(tmp_path: Path, sbu_set) -> None:
+    """``srbp query``'s reader: one .skeleton file, any name, the dataset's settings."""
+    cap = sbu_set[2]
+    path = gen.write(tmp_path / "new take.skeleton",
+                     gen.two_person_frames(gen.to_kinect25(cap.positions)))
+    spec = _spec(tmp_path / "library", min_track_frames=1)
+    got = spec.kind_impl.read_capture(spec, [path], "new")
+    assert got.sequence_id == "query/new" and got.label == ""
+    np.testing.assert_array_equal(got.positions, cap.positions)
+    with pytest.raises(ConfigError, match=r"one .skeleton file \(both people\), not 2"):
+        spec.kind_impl.read_capture(spec, [path, path], "new")
