@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import IO
 
 from srbp.errors import SrbpError
+from srbp.layout import Layout
 
 log = logging.getLogger(__name__)
 
@@ -107,7 +108,7 @@ def exclusive(target: str | Path, wait: bool = True, what: str = "output") -> It
 def results_lock_target(results: str | Path) -> Path:
     """What a run's lock of ``results`` guards: ``<results>/srbp-run`` (lock file
     ``<results>/.srbp-run.lock``, inside the results folder)."""
-    return Path(results) / "srbp-run"
+    return Path(Layout(str(results)).run_lock())
 
 
 #: lock files this process holds until it exits (see :func:`hold_results_lock`)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from srbp.errors import ConfigError
+from srbp.layout import Layout
 from srbp.query import model as qm
 
 log = logging.getLogger(__name__)
@@ -68,14 +69,15 @@ class Answer:
 
 def models_available(results: Path, dataset: str) -> list[str]:
     """Model folders of ``dataset`` under ``results/models``."""
-    root = results / "models" / dataset
+    root = Path(Layout(str(results)).models(dataset))
     return sorted(p.name for p in root.glob("*") if (p / qm.MODEL_FILE).exists())
 
 
 def _feature_files(results: Path, dataset: str, name: str) -> list[Path]:
-    files = sorted((results / "features" / dataset / name).glob("*.parquet"))
+    folder = Path(Layout(str(results)).features(dataset, name))
+    files = sorted(folder.glob("*.parquet"))
     if not files:
-        raise ConfigError(f"{results / 'features' / dataset / name}: no feature files of "
+        raise ConfigError(f"{folder}: no feature files of "
                           f"the library (run the workflow for dataset {dataset})")
     return files
 
@@ -91,18 +93,19 @@ class Engine:
 
         t0 = time.perf_counter()
         self.results = Path(results)
+        self.layout = Layout(str(results))
         self.dataset = dataset
         self.k = int(k)
         have = models_available(self.results, dataset)
         if evaluation is None:
             if not have:
-                raise ConfigError(f"{self.results / 'models' / dataset}: no model (run the "
+                raise ConfigError(f"{Path(self.layout.models(dataset))}: no model (run the "
                                   "workflow's models rule, or srbp model)")
             evaluation = "selected" if "selected" in have else have[0]
         elif evaluation not in have:
-            raise ConfigError(f"{self.results / 'models' / dataset / evaluation}: no such "
+            raise ConfigError(f"{Path(self.layout.model(dataset, evaluation))}: no such "
                               f"model; available: {', '.join(have) or 'none'}")
-        self.model = qm.load(self.results / "models" / dataset / evaluation)
+        self.model = qm.load(Path(self.layout.model(dataset, evaluation)))
         self.evaluation = evaluation
         files = {f.name: _feature_files(self.results, dataset, f.name)
                  for rep in self.model.representations for f in rep.features}
@@ -110,7 +113,7 @@ class Engine:
                              for f in r.features]
         self.topology = self._topology(files[self.feature_sets[0][0]][0])
         self.reader = self._reader(capture_spec)
-        table = pq.read_table(self.results / "index" / f"{dataset}.parquet",
+        table = pq.read_table(Path(self.layout.index(dataset)),
                               columns=["sequence_id", "label", "group", "frames_file"])
         cols = table.to_pydict()
         self.index = {sid: {"label": lab, "group": grp, "frames_file": ff}
@@ -120,7 +123,7 @@ class Engine:
         self.reps: list[LibraryRep] = []
         for rep in self.model.representations:
             ids, library, columns, metas = self._library(rep, files)
-            qm.check_library(self.model, metas, where=str(self.results / "features" / dataset),
+            qm.check_library(self.model, metas, where=str(Path(self.layout.feature_sets(dataset))),
                              only=[f.name for f in rep.features])
             perms, roles, persons = self._perms(columns)
             self.reps.append(LibraryRep(rep, ids, library, columns, perms, roles, persons))
@@ -148,7 +151,7 @@ class Engine:
         from srbp.query.search import Library
 
         blocks = [files[f.name] for f in rep.features]
-        folder = self.results / "cache" / "query" / self.dataset
+        folder = Path(self.layout.library_cache(self.dataset))
         key = library_cache.cache_key(rep.to_dict(), blocks)
         hit = library_cache.load(folder, rep.name, key)
         if hit is not None:

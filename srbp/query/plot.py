@@ -14,6 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from srbp.errors import ConfigError
+from srbp.frames import read_captures
+from srbp.io.atomic import atomic_target
+from srbp.layout import Layout
 
 #: neighbours drawn beside the query
 N_POSES = 3
@@ -45,8 +48,11 @@ def warping_path(a: np.ndarray, b: np.ndarray, window: int | None = None
 
 
 def _frames_file(results: Path, dataset: str, stored: str) -> Path:
-    for p in (Path(stored), results.parent / stored, results / "frames" / dataset /
-              Path(stored).name):
+    """A library frames file as the index records it: as written, relative to the folder
+    holding ``results``, or the same group's file under ``results``."""
+    group = Path(stored).name.removesuffix(".parquet")
+    for p in (Path(stored), results.parent / stored,
+              Path(Layout(str(results)).frames(dataset, group))):
         if p.exists():
             return p
     raise ConfigError(f"frames file {stored} of the library not found")
@@ -73,9 +79,6 @@ def plot_answer(engine, answer, out: str | Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from srbp.frames import read_captures
-    from srbp.io.atomic import atomic_target
 
     out = Path(out)
     nbs = answer.neighbours[:N_POSES]

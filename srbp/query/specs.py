@@ -25,6 +25,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from srbp.errors import ConfigError
+from srbp.layout import Layout
 
 #: person-order protocol of the matrices :func:`model_spec` names
 #: (``<results>/dtw/<dataset>/<rep>``: people in file order)
@@ -76,7 +77,7 @@ def model_spec(config: Mapping[str, Any], results: str, dataset: str, evaluation
                               "be persisted as one model")
         reps.append({
             "name": r,
-            "matrix": f"{results}/dtw/{dataset}/{r}{suffix}",
+            "matrix": Layout(results).matrix(dataset, f"{r}{suffix}"),
             "features": [{"name": f, "spec": dict(config["features"][f])}
                          for f in entry["features"]],
             "transforms": entry.get("transforms"),
@@ -123,7 +124,9 @@ def plan_model_spec(plan: Any, dataset: str, evaluation: str) -> dict[str, Any]:
     window = ev.window if ev.window is not None else plan.dtw_window
     for rep in spec["representations"]:
         rep["window"] = window
-        rep["matrix"] = plan.matrix_dir(dataset, rep["name"], ev.window, ev.people)
+        rep["matrix"] = plan.layout.matrix(
+            dataset, plan.matrix_name(rep["name"], ev.window, ev.people),
+            foldwise=plan.is_foldwise(rep["name"]))
     spec["people"] = plan_people(plan, dataset, evaluation)
     return spec
 

@@ -17,6 +17,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from srbp.layout import Layout
+
 #: A warning line of a job log (the package's logging format).
 _WARNING = re.compile(r"\bWARNING\s+(?P<logger>[\w.]+):\s*(?P<message>.*)$")
 #: At most this many distinct warnings are printed (the rest are counted).
@@ -84,7 +86,7 @@ def inbox_lines(results: Path) -> list[str]:
     its captures and how many were new when it was written."""
     from srbp.io.parquet import read_metadata
 
-    files = sorted((results / "queries").glob("*/*.parquet"))
+    files = sorted(Path(Layout(str(results)).queries()).glob("*/*.parquet"))
     if not files:
         return []
     lines = ["", "Inbox (new captures answered against a library):"]
@@ -101,7 +103,8 @@ def terminal_summary(results: str | Path, html: str | Path = "report.html",
                      classifier: str = "svm_linear") -> str:
     """The end-of-run text: report files, Table 1's main rows, the warnings of the job logs."""
     results = Path(results)
-    report = results / "report"
+    layout = Layout(str(results))
+    report = Path(layout.report_dir())
     html = Path(html)
     lines = ["", "=" * 72, f"srbp: the study's results are in {results}/", ""]
     for name, what in (("summary.md", "what ran, paper vs ours, timings, notes"),
@@ -114,7 +117,7 @@ def terminal_summary(results: str | Path, html: str | Path = "report.html",
     lines += ["", f"Table 1, classifier {classifier}, accuracy % (mean of folds):",
               *table1_rows(report / "table1.csv", classifier)]
     lines += inbox_lines(results)
-    warnings = collect_warnings(results / "logs")
+    warnings = collect_warnings(Path(layout.logs()))
     lines.append("")
     if not warnings:
         lines.append(f"No warnings in the job logs ({results}/logs/).")

@@ -5,9 +5,11 @@
 of each, the feature sets and representations (the configured ones and those the step sweep
 generates), every evaluation, the C / window sweep points, the evaluation batches, the
 candidates of the nested selection, Figure 3's dataset and representations, and the code
-digest of every stage. It also gives each job's paths and command-line arguments (every path
-shell-quoted). ``workflow/rules/common.smk`` builds it once; the rules only read it (and run
-the ``srbp`` of the interpreter that runs Snakemake, :func:`put_srbp_on_path`)::
+digest of every stage. The files of each job come from :mod:`srbp.study.targets` (inputs and
+outputs, every path the plan's :class:`srbp.layout.Layout`'s), their command-line arguments
+from :mod:`srbp.study.jobs` (every path shell-quoted). ``workflow/rules/common.smk`` builds the
+plan once; the rules only read it (and run the ``srbp`` of the interpreter that runs Snakemake,
+:func:`put_srbp_on_path`)::
 
     from srbp.study import build_plan
     plan = build_plan(yaml.safe_load(open("config/config.yaml")))
@@ -38,6 +40,7 @@ property of one kind only goes into that kind's ``settings`` instead.
 """
 
 from srbp.errors import ConfigError
+from srbp.study.build import build_plan
 from srbp.study.environment import put_srbp_on_path, srbp_scripts_dir
 from srbp.study.plan import (
     DEFAULTS,
@@ -47,7 +50,6 @@ from srbp.study.plan import (
     Figure3,
     Plan,
     SkippedDataset,
-    build_plan,
     step_name,
 )
 

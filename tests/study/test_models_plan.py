@@ -10,14 +10,14 @@ from pathlib import Path
 
 import yaml
 
-from srbp.study import build_plan
+from srbp.study import build_plan, jobs, targets
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
 
 
 def spec(plan, dataset: str, model: str) -> dict:
-    return json.loads(shlex.split(plan.model_spec_json(dataset, model))[0])
+    return json.loads(shlex.split(jobs.model_spec_json(plan, dataset, model))[0])
 
 
 def test_synthetic_models_are_file_order_with_the_selection_winner() -> None:
@@ -25,17 +25,18 @@ def test_synthetic_models_are_file_order_with_the_selection_winner() -> None:
     assert plan.model_people("synthetic") == "ordered"
     assert plan.models_of("synthetic") == {e: e for e in ("jd", "srbp_paper", "jd+srbp_paper")}
     selection, cands = plan.model_selection("synthetic")
+    selection = plan.layout.selection("synthetic", selection)
     assert selection == "results/eval/synthetic/selected.json"
     assert cands == list(plan.selection_candidates)
     assert plan.model_names("synthetic") == ["jd", "srbp_paper", "jd+srbp_paper", "selected"]
-    outs = plan.all_outputs()
+    outs = targets.all_outputs(plan)
     for m in plan.model_names("synthetic"):
         assert f"results/models/synthetic/{m}" in outs
     s = spec(plan, "synthetic", "jd+srbp_paper")
     assert s["people"] == "ordered" and s["evaluation"] == "jd+srbp_paper"
     assert [r["matrix"] for r in s["representations"]] == [
         "results/dtw/synthetic/jd", "results/dtw/synthetic/srbp_paper"]
-    inputs = plan.model_inputs("synthetic", "selected")
+    inputs = targets.model_inputs(plan, "synthetic", "selected")
     assert inputs["selection"] == selection and "results/dtw/synthetic/jd" in inputs["matrices"]
     sel = spec(plan, "synthetic", "selected")
     # per-fold block weights cannot be persisted: not a candidate of the model
@@ -55,7 +56,7 @@ def test_sbu_models_use_the_unordered_matrices_and_the_preregistered_winner(sbu_
     assert [r["matrix"] for r in s["representations"]] == [
         "results/dtw/sbu/jd.unordered", "results/dtw/sbu/srbp_paper.unordered"]
     selection, cands = plan.model_selection("sbu")
-    assert selection == "results/eval/sbu/selected_preregistered.json"
+    assert plan.layout.selection("sbu", selection) == "results/eval/sbu/selected_preregistered.json"
     assert cands == ["jd.unordered", "srbp_paper.unordered", "jd+srbp_paper.unordered",
                      "jd+jd_vel.unordered"]
     sel = spec(plan, "sbu", "selected")

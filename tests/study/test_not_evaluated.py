@@ -15,7 +15,7 @@ import yaml
 
 from srbp.datasets.registry import DatasetSpec
 from srbp.errors import ConfigError
-from srbp.study import build_plan
+from srbp.study import build_plan, jobs, targets
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
@@ -40,8 +40,9 @@ def config(datasets: dict, **overrides) -> dict:
 
 def no_eval_outputs(plan, dataset: str) -> None:
     """Nothing of ``dataset`` is an evaluation, selection or confusion output or input."""
-    targets = plan.all_outputs() + [p for v in plan.report_inputs().values() for p in v]
-    assert not [t for t in targets if f"/eval/{dataset}/" in t]
+    files = targets.all_outputs(plan) + [p for v in targets.report_inputs(plan).values()
+                                         for p in v]
+    assert not [t for t in files if f"/eval/{dataset}/" in t]
     assert plan.evaluations_of(dataset) == [] and plan.selection_candidates_of(dataset) == []
     assert plan.confusion_names(dataset) == [] and dataset not in plan.preregistered_datasets()
 
@@ -63,13 +64,14 @@ def test_cmu_takes_are_ingested_with_matrices_and_figure3_but_not_evaluated(cmu_
     assert why is not None and "no class is in two or more folds" in why
     assert "3 groups with a fold, 3 classes" in why
     no_eval_outputs(plan, "cmu")
-    outs = plan.all_outputs()
+    outs = targets.all_outputs(plan)
     for rep in ("jd", "srbp_paper"):  # the matrices of main: jd, srbp_paper, jd+srbp_paper
         assert f"results/dtw/cmu/{rep}" in outs
     assert not [o for o in outs if "trainweighted" in o]
-    assert plan.figure3.dataset == "cmu" and plan.report_inputs()["figure3"]
-    assert plan.report_inputs()["metrics"] == [] and plan.report_inputs()["sweep"] == []
-    assert plan.not_evaluated_args().startswith("--not-evaluated 'cmu=no class is in two")
+    assert plan.figure3.dataset == "cmu" and targets.report_inputs(plan)["figure3"]
+    report = targets.report_inputs(plan)
+    assert report["metrics"] == [] and report["sweep"] == []
+    assert jobs.not_evaluated_args(plan).startswith("--not-evaluated 'cmu=no class is in two")
 
 
 def test_unlabelled_dataset_is_featurised_not_evaluated(tmp_path, sbu_root):
@@ -82,24 +84,24 @@ def test_unlabelled_dataset_is_featurised_not_evaluated(tmp_path, sbu_root):
     assert plan.datasets["new"].not_evaluated.startswith("unlabelled (labelled: false)")
     assert plan.evaluated("synthetic") and plan.evaluated_datasets() == ["synthetic"]
     no_eval_outputs(plan, "new")
-    outs = plan.all_outputs()
+    outs = targets.all_outputs(plan)
     assert [o for o in outs if "/new/" in o or o.endswith("/new.parquet")] == [
         "results/index/new.parquet", "results/features/new/jd", "results/features/new/rp",
         "results/features/new/srbp_limb", "results/queries/new/synthetic.parquet"]
     # the inbox: answered against the labelled dataset's selected model
     assert dict(plan.inbox) == {"new": ("synthetic",)}
     assert plan.inbox_models["synthetic"] == "selected"
-    inputs = plan.query_inputs("new", "synthetic")
+    inputs = targets.query_inputs(plan, "new", "synthetic")
     assert inputs["model"] == "results/models/synthetic/selected"
     assert inputs["frames"] == ["results/frames/new/b1.parquet", "results/frames/new/b2.parquet"]
-    assert "--previous results/cache/queries/new/synthetic.parquet" in plan.query_args(
-        "new", "synthetic")
-    assert plan.report_inputs()["queries"] == ["results/queries/new/synthetic.parquet"]
+    assert "--previous results/cache/queries/new/synthetic.parquet" in jobs.query_args(
+        plan, "new", "synthetic")
+    assert targets.report_inputs(plan)["queries"] == ["results/queries/new/synthetic.parquet"]
     assert plan.figure3.dataset == "synthetic"  # never the unlabelled one
-    assert "eval/synthetic/jd/metrics.json" in " ".join(plan.report_inputs()["metrics"])
+    assert "eval/synthetic/jd/metrics.json" in " ".join(targets.report_inputs(plan)["metrics"])
     # the labels are not read: the ingest spec says so, and the frames get label ""
-    assert '"labelled": false' in plan.ingest_spec_json("new")
-    spec = DatasetSpec.from_dict("new", json.loads(plan.dataset_spec_json("new")))
+    assert '"labelled": false' in jobs.ingest_spec_json(plan, "new")
+    spec = DatasetSpec.from_dict("new", json.loads(jobs.dataset_spec_json(plan, "new")))
     assert {c.label for c in spec.read_group("b1")} == {""}
     with pytest.raises(ConfigError, match=r"unlabelled .* Figure 3 compares classes"):
         build_plan(config(datasets, report={**BASE["report"], "figure3_dataset": "new"}))
@@ -125,7 +127,7 @@ def test_each_class_in_one_group_is_not_evaluated_two_groups_of_a_class_is(tmp_p
     assert "no class is in two or more folds (2 groups with a fold, 2 classes" in (
         plan.datasets["lab"].not_evaluated)
     no_eval_outputs(plan, "lab")
-    assert "results/dtw/lab/jd" in plan.all_outputs()
+    assert "results/dtw/lab/jd" in targets.all_outputs(plan)
     # pushing in both groups: cross-group classification is possible
     shutil.copytree(sbu_root / "s03s04/04/001", root / "g2" / "04" / "001")
     plan = build_plan(config({"lab": entry}))
@@ -141,7 +143,7 @@ def test_sbu_and_synthetic_are_evaluated_as_before(sbu_root):
     plan = build_plan(config({"synthetic": BASE["datasets"]["synthetic"],
                               "sbu": {**BASE["datasets"]["sbu"], "root": str(sbu_root)}}))
     assert plan.evaluated_datasets() == ["synthetic", "sbu"] and plan.not_evaluated() == {}
-    assert plan.not_evaluated_args() == ""
+    assert jobs.not_evaluated_args(plan) == ""
     labels = plan.datasets["sbu"].spec.group_labels()
     assert len(labels) == 21 and all(len(v) >= 6 for v in labels.values())
 
@@ -154,8 +156,8 @@ def test_inbox_settings_and_skeleton_checks(tmp_path, sbu_root):
     plan = build_plan(config({"synthetic": synthetic, "new": entry},
                              inbox={"k": 4, "model": "jd"}))
     assert plan.inbox_k == 4 and plan.inbox_models == {"synthetic": "jd"}
-    assert "--model jd --k 4" in plan.query_args("new", "synthetic")
-    assert plan.query_inputs("new", "synthetic")["features"] == [
+    assert "--model jd --k 4" in jobs.query_args(plan, "new", "synthetic")
+    assert targets.query_inputs(plan, "new", "synthetic")["features"] == [
         "results/features/synthetic/jd"]
     with pytest.raises(ConfigError, match=r"inbox\.model: 'nope' is not a model"):
         build_plan(config({"synthetic": synthetic, "new": entry}, inbox={"model": "nope"}))
@@ -172,4 +174,4 @@ def test_inbox_settings_and_skeleton_checks(tmp_path, sbu_root):
     plan = build_plan(config({"synthetic": synthetic, "new": {**entry, "root": str(empty)}}))
     assert dict(plan.inbox) == {} and "(unlabelled) has no captures yet" in " ".join(
         plan.warnings)
-    assert not [o for o in plan.all_outputs() if "new" in o]
+    assert not [o for o in targets.all_outputs(plan) if "new" in o]

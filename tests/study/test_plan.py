@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from srbp.errors import ConfigError
-from srbp.study import build_plan, step_name
+from srbp.study import build_plan, jobs, step_name, targets
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
@@ -87,8 +87,8 @@ def test_step_sweep_names_reuse_and_series() -> None:
     assert plan.step_series == "srbp_paper"
     assert plan.evaluations["srbp_paper"].step == 0.09
     assert "srbp_paper" not in plan.step_only and "srbp_paper_3cm" in plan.step_only
-    assert "--step 0.03 --tag series=srbp_paper" in plan.evaluate_options("srbp_paper_3cm")
-    items = json.loads(shlex.split(plan.many_json("synthetic", ["srbp_paper"]))[0])
+    assert "--step 0.03 --tag series=srbp_paper" in jobs.evaluate_options(plan, "srbp_paper_3cm")
+    items = json.loads(shlex.split(jobs.many_json(plan, "synthetic", ["srbp_paper"]))[0])
     assert items[0]["step"] == 0.09 and items[0]["tags"] == {"series": "srbp_paper"}
 
 
@@ -162,14 +162,14 @@ def test_batches_sweep_points_and_selection_candidates() -> None:
     assert plan.evaluations["jd.w3"].window == 3 and plan.evaluations["jd.C10"].C == 10.0
     assert "jd.w3" in plan.selection_candidates and "jd.C1" not in plan.selection_candidates
     assert "srbp_paper_3cm" in plan.selection_candidates
-    assert "--C 1.0 --C-select fixed" in plan.evaluate_options("jd.C1")
-    assert "--tag window=6" in plan.evaluate_options("jd.w6")
+    assert "--C 1.0 --C-select fixed" in jobs.evaluate_options(plan, "jd.C1")
+    assert "--tag window=6" in jobs.evaluate_options(plan, "jd.w6")
     # the window equal to the default window is the main evaluation itself
     plan6 = build_plan(config(dtw={**BASE["dtw"], "window": 6}))
     assert "w6" not in plan6.sweep_points and plan6.matrix_name("jd", 6) == "jd"
     assert plan6.matrix_name("jd", 3) == "jd.w3" and plan6.split_matrix("jd") == ("jd", 6)
     # foldwise matrices live under dtw_folds/
-    shared, folds = plan.eval_matrices("synthetic", "jd+srbp_paper_trainweighted")
+    shared, folds = targets.eval_matrices(plan, "synthetic", "jd+srbp_paper_trainweighted")
     assert shared == ["results/dtw/synthetic/jd"]
     assert folds == "results/dtw_folds/synthetic/srbp_paper_trainweighted"
 
@@ -201,7 +201,8 @@ def test_what_a_new_sweep_value_or_representation_adds() -> None:
 def test_empty_sweeps_give_no_sweep_work() -> None:
     plan = build_plan(with_sweeps(step=[], C=[], window=[]))
     assert plan.step_sweep == {} and plan.sweep_points == {} and plan.step_only == ()
-    assert plan.report_inputs()["sweep"] == [] and plan.report_inputs()["param_sweep"] == []
+    report = targets.report_inputs(plan)
+    assert report["sweep"] == [] and report["param_sweep"] == []
     assert plan.evaluations["srbp_paper"].step is None
 
 
@@ -211,7 +212,7 @@ def test_figure3_from_the_config() -> None:
     assert plan.figure3.representations == ("jd", "srbp_body", "srbp_limb")
     plan = build_plan(config(report={"figure3_representations": ["rp"]}))
     assert plan.figure3.representations == ("rp",)
-    assert "rp=results/features/synthetic/rp/*.parquet" in plan.figure3_args()
+    assert "rp=results/features/synthetic/rp/*.parquet" in jobs.figure3_args(plan)
     fails(config(report={"figure3_representations": ["nope"]}),
           "report.figure3_representations: unknown")
     fails(config(report={"figure3_dataset": "sbu"}),
@@ -220,29 +221,29 @@ def test_figure3_from_the_config() -> None:
 
 def test_paths_with_spaces_are_quoted_in_every_argument() -> None:
     plan = build_plan(config(results="/tmp/res with space"))
-    assert plan.feature_dir("synthetic", "jd") == "/tmp/res with space/features/synthetic/jd"
-    args = shlex.split(plan.dtw_feature_args("synthetic", "srbp_paper"))
+    assert plan.layout.features("synthetic", "jd") == "/tmp/res with space/features/synthetic/jd"
+    args = shlex.split(jobs.dtw_feature_args(plan, "synthetic", "srbp_paper"))
     assert args == ["--features", "/tmp/res with space/features/synthetic/rp/*.parquet",
                     "--features", "/tmp/res with space/features/synthetic/srbp_limb/*.parquet"]
-    args = shlex.split(plan.eval_matrix_args("synthetic", "jd+srbp_paper_trainweighted"))
+    args = shlex.split(jobs.eval_matrix_args(plan, "synthetic", "jd+srbp_paper_trainweighted"))
     assert args == ["--matrix", "/tmp/res with space/dtw/synthetic/jd", "--fold-matrices",
                     "/tmp/res with space/dtw_folds/synthetic/srbp_paper_trainweighted"]
-    items = json.loads(shlex.split(plan.many_json("synthetic", ["jd"]))[0])
+    items = json.loads(shlex.split(jobs.many_json(plan, "synthetic", ["jd"]))[0])
     assert items[0]["out_metrics"] == "/tmp/res with space/eval/synthetic/jd/metrics.json"
-    fig3 = shlex.split(plan.figure3_args())
+    fig3 = shlex.split(jobs.figure3_args(plan))
     assert fig3[1] == "/tmp/res with space/index/synthetic.parquet"
     assert "jd=/tmp/res with space/dtw/synthetic/jd" in fig3
 
 
 def test_ingest_spec_holds_only_group_content_and_digests_are_per_kind() -> None:
     plan = build_plan(BASE)
-    spec = json.loads(plan.ingest_spec_json("synthetic"))
+    spec = json.loads(jobs.ingest_spec_json(plan, "synthetic"))
     assert spec == {"seed": 0, "sequences_per_class": 1, "noise_m": 0.015}
     grown = config(datasets={**BASE["datasets"],
                              "synthetic": {**BASE["datasets"]["synthetic"], "n_sets": 12}})
     plan12 = build_plan(grown)
-    assert plan12.ingest_spec_json("synthetic") == plan.ingest_spec_json("synthetic")
-    assert plan12.dataset_spec_json("synthetic") != plan.dataset_spec_json("synthetic")
+    assert plan12.ingest_spec_json("synthetic") == jobs.ingest_spec_json(plan, "synthetic")
+    assert plan12.dataset_spec_json("synthetic") != jobs.dataset_spec_json(plan, "synthetic")
     assert len(plan12.datasets["synthetic"].groups) == 12
     assert set(plan.code.ingest) == {"synthetic"}
     assert plan.feature_code("jd") == plan.feature_code("jd_vel") != plan.feature_code("rp")
@@ -280,13 +281,13 @@ def test_people_protocols_default_and_twins() -> None:
     assert "srbp_paper_3cm.unordered" in plan.step_only
     assert plan.batches["combinations_unordered"][0] == "jd+srbp_paper.unordered"
     # the matrices: named apart, `--people` passed, the shared folder of both protocols absent
-    assert plan.eval_matrices("synthetic", "jd+srbp_paper.unordered.w3")[0] == [
+    assert targets.eval_matrices(plan, "synthetic", "jd+srbp_paper.unordered.w3")[0] == [
         "results/dtw/synthetic/jd.unordered.w3", "results/dtw/synthetic/srbp_paper.unordered.w3"]
     assert plan.split_matrix("jd.unordered.w3") == ("jd", 3)
     assert plan.matrix_people("jd.unordered") == "unordered"
-    assert "--people unordered" in plan.dtw_options("jd.unordered", "synthetic")
-    assert "--people" not in plan.dtw_options("jd", "synthetic")
-    assert plan.eval_matrices("synthetic", "srbp_paper_trainweighted.unordered")[1] == (
+    assert "--people unordered" in jobs.dtw_options(plan, "jd.unordered", "synthetic")
+    assert "--people" not in jobs.dtw_options(plan, "jd", "synthetic")
+    assert targets.eval_matrices(plan, "synthetic", "srbp_paper_trainweighted.unordered")[1] == (
         "results/dtw_folds/synthetic/srbp_paper_trainweighted.unordered")
     # the ordered study is today's: same evaluations, same selection candidates
     ordered = build_plan(BASE)
@@ -299,9 +300,9 @@ def test_people_protocols_default_and_twins() -> None:
     # Figure 3 and the confusion matrices under both protocols
     assert plan.figure3.names[-1] == "srbp_limb.unordered"
     assert "--fig3-unordered jd.unordered srbp_body.unordered srbp_limb.unordered" in (
-        plan.figure3_args())
+        jobs.figure3_args(plan))
     assert plan.confusion_names("synthetic")[-1] == "jd+srbp_paper.unordered"
-    assert plan.preregistered_file("synthetic") in plan.all_outputs()
+    assert targets.preregistered_file(plan, "synthetic") in targets.all_outputs(plan)
 
 
 def test_unordered_only_and_people_groups() -> None:
@@ -309,7 +310,7 @@ def test_unordered_only_and_people_groups() -> None:
     assert plan.evaluations_of("synthetic")[0] == "jd.unordered"
     assert all(e.endswith(".unordered") or ".unordered." in e
                for e in plan.selection_candidates_of("synthetic"))
-    assert "--people A,B" in plan.dtw_options("jd.unordered", "synthetic")
+    assert "--people A,B" in jobs.dtw_options(plan, "jd.unordered", "synthetic")
     assert plan.confusion_names("synthetic") == [e + ".unordered" for e in plan.main]
 
 

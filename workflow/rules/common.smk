@@ -1,6 +1,8 @@
 # The study plan (srbp.study: datasets, groups, feature sets, representations, evaluations,
-# sweeps, batches, code digests) built once from the validated config; the rules read it.
-# Every path in a shell command is quoted ({output:q}, or shlex.quote in the plan's arguments).
+# sweeps, batches, code digests) built once from the validated config; the rules read it, every
+# path from its layout (srbp.layout: LAYOUT), the inputs from srbp.study.targets, the
+# command-line arguments from srbp.study.jobs.
+# Every path in a shell command is quoted ({output:q}, or shlex.quote in the jobs' arguments).
 
 import os
 import shlex
@@ -10,10 +12,11 @@ from pathlib import Path
 from snakemake.logging import logger as LOG
 from snakemake.settings.types import DeploymentMethod
 
-from srbp.study import build_plan, put_srbp_on_path
+from srbp.study import build_plan, jobs, put_srbp_on_path, targets
 
 PLAN = build_plan(config)
 RESULTS = PLAN.results
+LAYOUT = PLAN.layout
 # Snakemake's own logger: these messages also go to the run's log in .snakemake/log/
 for _message in PLAN.warnings:
     LOG.warning(_message)
@@ -44,23 +47,23 @@ MAIN_MODELS = "|".join(re.escape(e) for e in PLAN.main if e != "selected") or "(
 
 
 def eval_file(dataset, evaluation, kind):
-    return PLAN.eval_file(dataset, evaluation, kind)
+    return LAYOUT.evaluation(dataset, evaluation, kind)
 
 
 def group_inputs(wc):
-    return PLAN.group_inputs(wc.dataset, wc.group)
+    return targets.group_inputs(PLAN, wc.dataset, wc.group)
 
 
 def frames_files(wc):
-    return PLAN.frames_files(wc.dataset)
+    return targets.frames_files(PLAN, wc.dataset)
 
 
 def dtw_inputs(wc):
-    return PLAN.dtw_inputs(wc.dataset, wc.matrix)
+    return targets.dtw_inputs(PLAN, wc.dataset, wc.matrix)
 
 
 def eval_inputs(wc):
-    return PLAN.many_inputs(wc.dataset, [wc.evaluation])
+    return targets.many_inputs(PLAN, wc.dataset, [wc.evaluation])
 
 
 def sweep_points(people):
@@ -69,7 +72,7 @@ def sweep_points(people):
 
 
 def sweep_inputs(wc, people="ordered"):
-    return PLAN.many_inputs(wc.dataset, sweep_points(people)[wc.point])
+    return targets.many_inputs(PLAN, wc.dataset, sweep_points(people)[wc.point])
 
 
 def sweep_outputs(kind, people="ordered"):
@@ -90,4 +93,4 @@ def report_figure(path, caption, category, **kw):
 
 
 def all_outputs():
-    return PLAN.all_outputs()
+    return targets.all_outputs(PLAN)

@@ -6,20 +6,20 @@ rule dtw:
     input:
         unpack(dtw_inputs),
     output:
-        directory(f"{RESULTS}/dtw/{{dataset}}/{{matrix}}"),
+        directory(LAYOUT.matrix("{dataset}", "{matrix}")),
     log:
-        f"{RESULTS}/logs/dtw/{{dataset}}/{{matrix}}.log",
+        LAYOUT.log("dtw", "{dataset}", "{matrix}"),
     benchmark:
-        f"{RESULTS}/benchmarks/dtw/{{dataset}}/{{matrix}}.tsv"
+        LAYOUT.benchmark("dtw", "{dataset}", "{matrix}")
     conda:
         "../envs/srbp.yaml"
     threads: PLAN.threads
     params:
-        features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
-        options=lambda wc: PLAN.dtw_options(wc.matrix, wc.dataset),
+        features=lambda wc: jobs.dtw_feature_args(PLAN, wc.dataset, wc.matrix),
+        options=lambda wc: jobs.dtw_options(PLAN, wc.matrix, wc.dataset),
         tile=PLAN.dtw_tile_size,
-        cache=lambda wc: f"{RESULTS}/cache/dtw/{wc.dataset}/{wc.matrix}",
-        scheduler=PLAN.scheduler_arg(),
+        cache=lambda wc: LAYOUT.dtw_cache(wc.dataset, wc.matrix),
+        scheduler=jobs.scheduler_arg(PLAN),
         code=PLAN.code.dtw,
     shell:
         "srbp dtw {params.features} {params.options} --out {output:q} "
@@ -32,21 +32,21 @@ rule dtw_folds:
     # equal variance on that fold's training sequences only.
     input:
         unpack(dtw_inputs),
-        index=f"{RESULTS}/index/{{dataset}}.parquet",
+        index=LAYOUT.index("{dataset}"),
     output:
-        directory(f"{RESULTS}/dtw_folds/{{dataset}}/{{matrix}}"),
+        directory(LAYOUT.matrix("{dataset}", "{matrix}", foldwise=True)),
     log:
-        f"{RESULTS}/logs/dtw_folds/{{dataset}}/{{matrix}}.log",
+        LAYOUT.log("dtw_folds", "{dataset}", "{matrix}"),
     benchmark:
-        f"{RESULTS}/benchmarks/dtw_folds/{{dataset}}/{{matrix}}.tsv"
+        LAYOUT.benchmark("dtw_folds", "{dataset}", "{matrix}")
     conda:
         "../envs/srbp.yaml"
     threads: PLAN.threads
     params:
-        features=lambda wc: PLAN.dtw_feature_args(wc.dataset, wc.matrix),
-        options=lambda wc: PLAN.dtw_options(wc.matrix, wc.dataset),
+        features=lambda wc: jobs.dtw_feature_args(PLAN, wc.dataset, wc.matrix),
+        options=lambda wc: jobs.dtw_options(PLAN, wc.matrix, wc.dataset),
         tile=PLAN.dtw_tile_size,
-        scheduler=PLAN.scheduler_arg(),
+        scheduler=jobs.scheduler_arg(PLAN),
         code=PLAN.code.dtw,
     shell:
         "srbp dtw-folds --index {input.index:q} {params.features} {params.options} "

@@ -10,19 +10,19 @@ rule evaluate:
     input:
         unpack(eval_inputs),
     output:
-        metrics=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/metrics.json",
-        predictions=f"{RESULTS}/eval/{{dataset}}/{{evaluation}}/predictions.parquet",
+        metrics=eval_file("{dataset}", "{evaluation}", "metrics"),
+        predictions=eval_file("{dataset}", "{evaluation}", "predictions"),
     log:
-        f"{RESULTS}/logs/evaluate/{{dataset}}/{{evaluation}}.log",
+        LAYOUT.log("evaluate", "{dataset}", "{evaluation}"),
     benchmark:
-        f"{RESULTS}/benchmarks/evaluate/{{dataset}}/{{evaluation}}.tsv"
+        LAYOUT.benchmark("evaluate", "{dataset}", "{evaluation}")
     wildcard_constraints:
         evaluation=SINGLE_EVALUATIONS,
     conda:
         "../envs/srbp.yaml"
     params:
-        matrices=lambda wc: PLAN.eval_matrix_args(wc.dataset, wc.evaluation),
-        options=lambda wc: PLAN.evaluate_options(wc.evaluation),
+        matrices=lambda wc: jobs.eval_matrix_args(PLAN, wc.dataset, wc.evaluation),
+        options=lambda wc: jobs.evaluate_options(PLAN, wc.evaluation),
         code=PLAN.code.evaluate,
     shell:
         "srbp evaluate --index {input.index:q} {params.matrices} "
@@ -40,19 +40,19 @@ for _batch in PLAN.batches:
         name:
             f"evaluate_{_batch}"
         input:
-            unpack(lambda wc, b=_batch: PLAN.many_inputs(wc.dataset, PLAN.batches[b])),
+            unpack(lambda wc, b=_batch: targets.many_inputs(PLAN, wc.dataset, PLAN.batches[b])),
         output:
             metrics=batch_outputs(_batch, "metrics"),
             predictions=batch_outputs(_batch, "predictions"),
         log:
-            f"{RESULTS}/logs/evaluate_{_batch}/{{dataset}}.log",
+            LAYOUT.log(f"evaluate_{_batch}", "{dataset}"),
         benchmark:
-            f"{RESULTS}/benchmarks/evaluate_{_batch}/{{dataset}}.tsv"
+            LAYOUT.benchmark(f"evaluate_{_batch}", "{dataset}")
         conda:
             "../envs/srbp.yaml"
         params:
-            many=lambda wc, b=_batch: PLAN.many_json(wc.dataset, PLAN.batches[b]),
-            options=PLAN.evaluate_options(),
+            many=lambda wc, b=_batch: jobs.many_json(PLAN, wc.dataset, PLAN.batches[b]),
+            options=jobs.evaluate_options(PLAN),
             code=PLAN.code.evaluate,
         shell:
             "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
@@ -78,14 +78,14 @@ for _people, _suffix in (("ordered", ""), ("unordered", "_unordered")):
             metrics=sweep_outputs("metrics", _people),
             predictions=sweep_outputs("predictions", _people),
         log:
-            f"{RESULTS}/logs/evaluate_sweep{_suffix}/{{dataset}}/{{point}}.log",
+            LAYOUT.log(f"evaluate_sweep{_suffix}", "{dataset}", "{point}"),
         benchmark:
-            f"{RESULTS}/benchmarks/evaluate_sweep{_suffix}/{{dataset}}/{{point}}.tsv"
+            LAYOUT.benchmark(f"evaluate_sweep{_suffix}", "{dataset}", "{point}")
         conda:
             "../envs/srbp.yaml"
         params:
-            many=lambda wc, p=_people: PLAN.many_json(wc.dataset, sweep_points(p)[wc.point]),
-            options=lambda wc, p=_people: PLAN.evaluate_options(sweep_points(p)[wc.point][0]),
+            many=lambda wc, p=_people: jobs.many_json(PLAN, wc.dataset, sweep_points(p)[wc.point]),
+            options=lambda wc, p=_people: jobs.evaluate_options(PLAN, sweep_points(p)[wc.point][0]),
             code=PLAN.code.evaluate,
         shell:
             "srbp evaluate --index {input.index:q} --many {params.many} {params.options} "
@@ -100,9 +100,9 @@ rule select:
             eval_file(wc.dataset, e, "metrics") for e in PLAN.selection_candidates_of(wc.dataset)
         ],
     output:
-        f"{RESULTS}/eval/{{dataset}}/selected.json",
+        targets.selected_file(PLAN, "{dataset}"),
     log:
-        f"{RESULTS}/logs/select/{{dataset}}.log",
+        LAYOUT.log("select", "{dataset}"),
     conda:
         "../envs/srbp.yaml"
     params:
@@ -119,9 +119,9 @@ if PLAN.preregistered is not None:
         input:
             [eval_file("{dataset}", e, "metrics") for e in PLAN.preregistered["evaluations"]],
         output:
-            f"{RESULTS}/eval/{{dataset}}/selected_preregistered.json",
+            targets.preregistered_file(PLAN, "{dataset}"),
         log:
-            f"{RESULTS}/logs/select_preregistered/{{dataset}}.log",
+            LAYOUT.log("select_preregistered", "{dataset}"),
         conda:
             "../envs/srbp.yaml"
         params:

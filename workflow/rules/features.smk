@@ -9,20 +9,20 @@ rule features:
     input:
         frames_files,
     output:
-        directory(f"{RESULTS}/features/{{dataset}}/{{fset}}"),
+        directory(LAYOUT.features("{dataset}", "{fset}")),
     log:
-        f"{RESULTS}/logs/features/{{dataset}}/{{fset}}.log",
+        LAYOUT.log("features", "{dataset}", "{fset}"),
     benchmark:
-        f"{RESULTS}/benchmarks/features/{{dataset}}/{{fset}}.tsv"
+        LAYOUT.benchmark("features", "{dataset}", "{fset}")
     conda:
         "../envs/srbp.yaml"
     threads: PLAN.threads
     params:
-        spec=lambda wc: PLAN.feature_spec_json(wc.fset),
-        outs=lambda wc, output: PLAN.feature_outputs(wc.dataset, output[0]),
-        cache=lambda wc: f"{RESULTS}/cache/features/{wc.dataset}/{wc.fset}",
+        spec=lambda wc: jobs.feature_spec_json(PLAN, wc.fset),
+        outs=lambda wc, output: targets.feature_outputs(PLAN, wc.dataset, output[0]),
+        cache=lambda wc: LAYOUT.features_cache(wc.dataset, wc.fset),
         code=lambda wc: PLAN.feature_code(wc.fset),
-        scheduler=PLAN.scheduler_arg(),
+        scheduler=jobs.scheduler_arg(PLAN),
     shell:
         "srbp features --frames {input:q} --out {params.outs:q} --name {wildcards.fset} "
         "--spec {params.spec:q} --cache {params.cache:q} --cache-key {params.code} "

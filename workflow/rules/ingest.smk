@@ -5,15 +5,15 @@ rule ingest:
     input:
         group_inputs,
     output:
-        f"{RESULTS}/frames/{{dataset}}/{{group}}.parquet",
+        LAYOUT.frames("{dataset}", "{group}"),
     log:
-        f"{RESULTS}/logs/ingest/{{dataset}}/{{group}}.log",
+        LAYOUT.log("ingest", "{dataset}", "{group}"),
     benchmark:
-        f"{RESULTS}/benchmarks/ingest/{{dataset}}/{{group}}.tsv"
+        LAYOUT.benchmark("ingest", "{dataset}", "{group}")
     conda:
         "../envs/srbp.yaml"
     params:
-        spec=lambda wc: PLAN.ingest_spec_json(wc.dataset),
+        spec=lambda wc: jobs.ingest_spec_json(PLAN, wc.dataset),
         code=lambda wc: PLAN.ingest_code(wc.dataset),
     shell:
         "srbp ingest --dataset {wildcards.dataset} --spec {params.spec:q} "
@@ -24,13 +24,13 @@ rule index:
     input:
         frames_files,
     output:
-        f"{RESULTS}/index/{{dataset}}.parquet",
+        LAYOUT.index("{dataset}"),
     log:
-        f"{RESULTS}/logs/index/{{dataset}}.log",
+        LAYOUT.log("index", "{dataset}"),
     conda:
         "../envs/srbp.yaml"
     params:
-        spec=lambda wc: PLAN.dataset_spec_json(wc.dataset),
+        spec=lambda wc: jobs.dataset_spec_json(PLAN, wc.dataset),
         code=lambda wc: PLAN.ingest_code(wc.dataset),
     shell:
         "srbp index --dataset {wildcards.dataset} --spec {params.spec:q} "
@@ -40,4 +40,4 @@ rule index:
 rule ingest_all:
     # Target: every dataset's frames and index (the ingest stage alone).
     input:
-        [PLAN.index_file(name) for name in PLAN.datasets],
+        [LAYOUT.index(name) for name in PLAN.datasets],

@@ -7,13 +7,13 @@
 
 rule model:
     input:
-        unpack(lambda wc: PLAN.model_inputs(wc.dataset, wc.model)),
+        unpack(lambda wc: targets.model_inputs(PLAN, wc.dataset, wc.model)),
     output:
-        directory(f"{RESULTS}/models/{{dataset}}/{{model}}"),
+        directory(LAYOUT.model("{dataset}", "{model}")),
     log:
-        f"{RESULTS}/logs/models/{{dataset}}/{{model}}.log",
+        LAYOUT.log("models", "{dataset}", "{model}"),
     benchmark:
-        f"{RESULTS}/benchmarks/models/{{dataset}}/{{model}}.tsv"
+        LAYOUT.benchmark("models", "{dataset}", "{model}")
     wildcard_constraints:
         model=MAIN_MODELS,
     conda:
@@ -21,8 +21,8 @@ rule model:
     # one LIBSVM fit at a time (srbp model is single-threaded)
     threads: 1
     params:
-        spec=lambda wc: PLAN.model_spec_json(wc.dataset, wc.model),
-        options=PLAN.evaluate_options(),
+        spec=lambda wc: jobs.model_spec_json(PLAN, wc.dataset, wc.model),
+        options=jobs.evaluate_options(PLAN),
         code=PLAN.code.models,
     shell:
         "srbp model --index {input.index:q} --spec {params.spec} {params.options} "
@@ -33,19 +33,19 @@ rule model_selected:
     # The nested selection's winner (evaluation and classifier chosen in the most outer folds),
     # retrained on every labelled sequence.
     input:
-        unpack(lambda wc: PLAN.model_inputs(wc.dataset, "selected")),
+        unpack(lambda wc: targets.model_inputs(PLAN, wc.dataset, "selected")),
     output:
-        directory(f"{RESULTS}/models/{{dataset}}/selected"),
+        directory(LAYOUT.model("{dataset}", "selected")),
     log:
-        f"{RESULTS}/logs/models/{{dataset}}/selected.log",
+        LAYOUT.log("models", "{dataset}", "selected"),
     benchmark:
-        f"{RESULTS}/benchmarks/models/{{dataset}}/selected.tsv"
+        LAYOUT.benchmark("models", "{dataset}", "selected")
     conda:
         "../envs/srbp.yaml"
     threads: 1
     params:
-        spec=lambda wc: PLAN.model_spec_json(wc.dataset, "selected"),
-        options=PLAN.evaluate_options(),
+        spec=lambda wc: jobs.model_spec_json(PLAN, wc.dataset, "selected"),
+        options=jobs.evaluate_options(PLAN),
         code=PLAN.code.models,
     shell:
         "srbp model --index {input.index:q} --spec {params.spec} --selected "
@@ -55,4 +55,4 @@ rule model_selected:
 rule models_all:
     # Target: every model of every evaluated dataset.
     input:
-        PLAN.model_outputs(),
+        targets.model_outputs(PLAN),

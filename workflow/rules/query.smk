@@ -6,20 +6,20 @@
 
 rule query_inbox:
     input:
-        unpack(lambda wc: PLAN.query_inputs(wc.dataset, wc.library)),
+        unpack(lambda wc: targets.query_inputs(PLAN, wc.dataset, wc.library)),
     output:
-        f"{RESULTS}/queries/{{dataset}}/{{library}}.parquet",
+        LAYOUT.answers("{dataset}", "{library}"),
     log:
-        f"{RESULTS}/logs/query_inbox/{{dataset}}/{{library}}.log",
+        LAYOUT.log("query_inbox", "{dataset}", "{library}"),
     benchmark:
-        f"{RESULTS}/benchmarks/query_inbox/{{dataset}}/{{library}}.tsv"
+        LAYOUT.benchmark("query_inbox", "{dataset}", "{library}")
     wildcard_constraints:
         library="[A-Za-z0-9_]+",
     conda:
         "../envs/srbp.yaml"
     threads: PLAN.threads
     params:
-        options=lambda wc: PLAN.query_args(wc.dataset, wc.library),
+        options=lambda wc: jobs.query_args(PLAN, wc.dataset, wc.library),
         code=PLAN.code.query,
     shell:
         "srbp query --frames {input.frames:q} {params.options} --threads {threads} "

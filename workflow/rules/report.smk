@@ -4,11 +4,11 @@
 rule figure3:
     # Figure 3 needs features and matrices only: drawn while the evaluations run.
     input:
-        **PLAN.figure3_inputs(),
+        **targets.figure3_inputs(PLAN),
     output:
         **{
             f"figure3_{kind}_{rep}": report_figure(
-                f"{RESULTS}/report/figure3_{kind}_{rep}.png",
+                LAYOUT.report(f"figure3_{kind}_{rep}.png"),
                 "figure3",
                 "Figure 3",
                 subcategory=kind,
@@ -16,16 +16,16 @@ rule figure3:
             for kind in ("pose", "sequence")
             for rep in PLAN.figure3.names
         },
-        ratios=PLAN.figure3_ratios,
-        table=f"{RESULTS}/report/figure3_ratios.csv",
+        ratios=targets.figure3_ratios(PLAN),
+        table=LAYOUT.report("figure3_ratios.csv"),
     log:
-        f"{RESULTS}/logs/figure3/figure3.log",
+        LAYOUT.log("figure3", "figure3"),
     benchmark:
-        f"{RESULTS}/benchmarks/figure3/figure3.tsv"
+        LAYOUT.benchmark("figure3", "figure3")
     conda:
         "../envs/srbp.yaml"
     params:
-        figure3=PLAN.figure3_args(),
+        figure3=jobs.figure3_args(PLAN),
         out=lambda wc, output: os.path.dirname(output.ratios),
         code=PLAN.code.report,
     shell:
@@ -34,33 +34,33 @@ rule figure3:
 
 rule report:
     input:
-        **PLAN.report_inputs(),
+        **targets.report_inputs(PLAN),
         notes=NOTES,
     output:
         # Figure 2 exists only when the step sweep has points (on an evaluated dataset)
         **(
             {
                 "figure2": report_figure(
-                    f"{RESULTS}/report/figure2_accuracy_vs_step.png", "figure2", "Figure 2"
+                    LAYOUT.report("figure2_accuracy_vs_step.png"), "figure2", "Figure 2"
                 )
             }
-            if PLAN.report_inputs()["sweep"]
+            if targets.report_inputs(PLAN)["sweep"]
             else {}
         ),
         **(
             {
                 "sweeps": report(
-                    f"{RESULTS}/report/sweeps.md",
+                    LAYOUT.report("sweeps.md"),
                     caption="../report/sweeps.rst",
                     category="Sweeps",
                 )
             }
-            if PLAN.report_inputs()["param_sweep"]
+            if targets.report_inputs(PLAN)["param_sweep"]
             else {}
         ),
         **{
             f"confusion_{d}_{e}": report_figure(
-                f"{RESULTS}/report/confusion_{d}_{e}.png",
+                LAYOUT.report(f"confusion_{d}_{e}.png"),
                 "confusion",
                 "Confusion matrices",
                 subcategory=d,
@@ -68,16 +68,16 @@ rule report:
             for d in PLAN.datasets
             for e in PLAN.confusion_names(d)
         },
-        summary=report_figure(f"{RESULTS}/report/summary.md", "summary", "Summary"),
-        table=report_figure(f"{RESULTS}/report/table1.csv", "table1", "Table 1"),
+        summary=report_figure(LAYOUT.report("summary.md"), "summary", "Summary"),
+        table=report_figure(LAYOUT.report("table1.csv"), "table1", "Table 1"),
     log:
-        f"{RESULTS}/logs/report/report.log",
+        LAYOUT.log("report", "report"),
     conda:
         "../envs/srbp.yaml"
     params:
-        benchmarks=f"{RESULTS}/benchmarks",
+        benchmarks=LAYOUT.benchmarks(),
         out=lambda wc, output: os.path.dirname(output.summary),
-        not_evaluated=PLAN.not_evaluated_args(),
+        not_evaluated=jobs.not_evaluated_args(PLAN),
         code=PLAN.code.report,
     shell:
         "srbp report --metrics {input.metrics:q} --predictions {input.predictions:q} "
