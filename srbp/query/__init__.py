@@ -3,6 +3,8 @@
 * :mod:`srbp.query.model`: classifiers trained on every labelled sequence, persisted as data
   (JSON + NumPy arrays, digests checked on load; nothing pickled);
 * :mod:`srbp.query.search`: exact top-k DTW search with lower bounds and early abandoning;
+* :mod:`srbp.query.engine`: the library loaded once, one capture answered at a time;
+* :mod:`srbp.query.answers`: a list of captures answered, printed, written and drawn;
 * :mod:`srbp.query.command`: ``srbp query`` (captures in, neighbours and prediction out);
 * :mod:`srbp.query.model_command`: ``srbp model`` (train and write a model).
 """

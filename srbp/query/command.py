@@ -26,31 +26,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
-import sys
 from pathlib import Path
-from typing import Any
 
-from srbp.errors import ConfigError, SrbpError
-
-log = logging.getLogger(__name__)
-
-ROW_DOCS: dict[str, str] = {
-    "capture": "the capture as named on the command line (with --frames: its sequence id)",
-    "checksum": "SHA-256 of the capture's source file",
-    "n_frames": "frames of the capture",
-    "rank": "neighbour rank, 1 = nearest",
-    "sequence_id": "library sequence",
-    "label": "its class",
-    "group": "its capture group",
-    "distance": "DTW distance of the capture to it (units of the representation's features)",
-    "representation": "the representation the neighbours are ranked by",
-    "person_order": "person ordering of the capture that gave the distance ('as recorded', "
-                    "or query person = library person)",
-    "model": "the model (evaluation) that classified the capture",
-    "classifier": "the model's primary classifier",
-    "predicted_label": "its predicted class of the capture",
-}
+from srbp.cliutil import parse_spec
+from srbp.errors import ConfigError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -83,106 +62,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=1, help="numba threads of the DTW (1)")
 
 
-def answers_frame(answers: list, model: str, classes: list[str]):  # -> pandas.DataFrame
-    """One row per capture and neighbour rank (see :data:`ROW_DOCS`) + decision columns."""
-    import pandas as pd
-
-    rows = []
-    for a in answers:
-        prim = a.predictions[a.primary]
-        for nb in a.neighbours:
-            row = {"capture": a.source, "checksum": a.checksum, "n_frames": a.n_frames,
-                   **{k: nb[k] for k in ("rank", "sequence_id", "label", "group", "distance",
-                                         "representation", "person_order")},
-                   "model": model, "classifier": a.primary, "predicted_label": prim["label"]}
-            row.update({f"decision_{c}": prim["decision"][c] for c in classes})
-            rows.append(row)
-    cols = [*ROW_DOCS, *(f"decision_{c}" for c in classes)]
-    df = pd.DataFrame(rows, columns=cols)
-    return df.astype({"rank": "int32", "n_frames": "int32", "distance": "float64"})
-
-
-def answers_table(df, meta: dict[str, Any], classes: list[str]):  # -> pyarrow.Table
-    """The Arrow table of :func:`answers_frame`'s rows, documented, with ``meta``."""
-    import pyarrow as pa
-
-    from srbp.io.parquet import with_metadata
-
-    docs = dict(ROW_DOCS)
-    docs.update({f"decision_{c}": f"primary classifier's one-vs-all decision value of {c}"
-                 for c in classes})
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    return with_metadata(table, {"kind": "query_answers", "classes": classes, **meta}, docs)
-
-
-def library_digest(engine: Any) -> str:
-    """Digest of what an answer depends on besides the capture: model, library ids, k."""
-    import hashlib
-
-    blob = json.dumps([engine.model.meta["model_digest"], engine.reps[0].ids, engine.k])
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
-
-
-def reusable(previous: Path | None, digest: str):  # -> pandas.DataFrame | None
-    """The rows of an earlier answers file made with the same model, library and k."""
-    if previous is None or not previous.exists():
-        return None
-    import pandas as pd
-
-    from srbp.io.parquet import read_metadata
-
-    try:
-        meta = read_metadata(previous)
-    except Exception:  # an unreadable earlier file is only a lost shortcut
-        log.warning("%s: unreadable; every capture is answered anew", previous)
-        return None
-    if meta.get("library_digest") != digest:
-        log.info("%s: other model, library or k; every capture is answered anew", previous)
-        return None
-    return pd.read_parquet(previous)
-
-
-def print_answer(a: Any, out: Any = None) -> None:
-    """The human-readable answer of one capture (on ``out``, default stdout)."""
-    out = out or sys.stdout
-    prim = a.predictions[a.primary]
-    print(f"{a.source} ({a.n_frames} frames): {prim['label']} ({a.primary})", file=out)
-    print("  decision: " + ", ".join(f"{c} {v:+.3f}" for c, v in sorted(
-        prim["decision"].items(), key=lambda kv: -kv[1])), file=out)
-    others = [f"{n}: {p['label']}" for n, p in a.predictions.items() if n != a.primary]
-    if others:
-        print("  other classifiers: " + ", ".join(others), file=out)
-    print(f"  {'rank':>4}  {'distance':>10}  {'label':<18} {'group':<8} {'person order':<12} "
-          "sequence", file=out)
-    for nb in a.neighbours:
-        print(f"  {nb['rank']:>4}  {nb['distance']:>10.4f}  {nb['label'] or '':<18} "
-              f"{nb['group'] or '':<8} {nb['person_order']:<12} {nb['sequence_id']}", file=out)
-
-
-def plot_path(base: Path, k: int, n: int) -> Path:
-    """``base`` for one capture; ``base``, ``base-2``, ... for several."""
-    return base if n == 1 or k == 0 else base.with_name(f"{base.stem}-{k + 1}{base.suffix}")
-
-
-def _frames_captures(files: list[Path]) -> list[tuple[str, Any]]:
-    """``(sequence id, capture with its checksum)`` of every sequence of ingested frames."""
-    from srbp.frames import read_captures
-    from srbp.io.parquet import read_metadata
-
-    out = []
-    for f in files:
-        sums = {s["sequence_id"]: s.get("checksum", "")
-                for s in read_metadata(f).get("sequences", [])}
-        for cap in read_captures(f):
-            cap.checksum = sums.get(cap.sequence_id, "")
-            out.append((cap.sequence_id, cap))
-    return out
-
-
-def run(args: argparse.Namespace) -> int:
-    """Answer every capture; exit 2 if any was rejected (the others are still answered)."""
-    import time
-
+def check_args(args: argparse.Namespace) -> None:
+    """Refuse contradictory or impossible options (a one-line :class:`ConfigError`)."""
     if args.k < 1:
         raise ConfigError(f"--k must be >= 1, got {args.k}")
     if not args.captures and not args.frames:
@@ -192,71 +73,25 @@ def run(args: argparse.Namespace) -> int:
     if (args.previous is not None or args.keep_copy is not None) and (
             args.out is None or args.out.suffix != ".parquet"):
         raise ConfigError("--previous and --keep-copy need a Parquet --out")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Answer every capture; exit 2 if any was rejected (the others are still answered)."""
+    check_args(args)
     import numba
 
     numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
+    from srbp.query.answers import Outputs, answer_captures  # pyarrow, numba
     from srbp.query.engine import Engine
 
-    capture_spec = None
-    if args.capture_spec is not None:
-        from srbp.cliutil import parse_spec
-
-        capture_spec = parse_spec(args.capture_spec, "--capture-spec")
+    capture_spec = (None if args.capture_spec is None
+                    else parse_spec(args.capture_spec, "--capture-spec"))
     engine = Engine(args.library, args.dataset, args.model, k=args.k,
                     capture_spec=capture_spec)
-    digest = library_digest(engine)
-    old = reusable(args.previous, digest)
-    done = set() if old is None else set(zip(old["capture"], old["checksum"], strict=True))
-    answers, failed, reused = [], 0, []
-    todo: list[tuple[str, Any]] = [(str(p), None) for p in args.captures]
-    todo += _frames_captures(args.frames)
-    for name, cap in todo:
-        if cap is not None and (name, cap.checksum) in done:
-            reused.append(name)
-            continue
-        try:
-            a = (engine.answer(name) if cap is None
-                 else engine.answer_capture(cap, name, time.perf_counter()))
-        except SrbpError as exc:
-            print(f"srbp query: error: {exc}", file=sys.stderr)
-            failed += 1
-            continue
-        answers.append(a)
-        print_answer(a)
-    classes = engine.model.classes
-    if args.out is not None and args.out.suffix == ".json" and answers:
-        from srbp.io.atomic import write_json_atomic
-
-        write_json_atomic([a.as_dict() for a in answers], args.out)
-    elif args.out is not None:
-        import pandas as pd
-
-        from srbp.io.parquet import write_atomic
-
-        df = answers_frame(answers, engine.evaluation, classes)
-        if reused:
-            df = pd.concat([old[old["capture"].isin(reused)], df], ignore_index=True)
-            df = df.sort_values(["capture", "rank"], kind="stable").reset_index(drop=True)
-        meta = {"rows": "one per capture and neighbour rank (1 = nearest); the capture's "
-                        "predicted label and decision values repeated on each of its rows",
-                "model": engine.evaluation, "dataset": args.dataset,
-                "model_digest": engine.model.meta["model_digest"],
-                "library_digest": digest, "k": args.k,
-                "captures": len(answers) + len(reused), "new": len(answers),
-                "reused": len(reused), "rejected": failed}
-        table = answers_table(df, meta, classes)
-        write_atomic(table, args.out)
-        if args.keep_copy is not None:
-            args.keep_copy.parent.mkdir(parents=True, exist_ok=True)
-            write_atomic(table, args.keep_copy)
-    if args.plot is not None:
-        from srbp.query.plot import plot_answer
-
-        for k, a in enumerate(answers):
-            plot_answer(engine, a, plot_path(args.plot, k, len(answers)))
-    log.info("query: %d answered, %d reused, %d rejected; model %s; library loaded in %.2f s",
-             len(answers), len(reused), failed, engine.evaluation, engine.load_seconds)
-    summary = {"answered": len(answers), "reused": len(reused), "rejected": failed,
-               "model": engine.evaluation, "out": str(args.out) if args.out else None}
+    done = answer_captures(engine, args.captures, args.frames,
+                           Outputs(args.out, args.keep_copy, args.plot), args.previous)
+    summary = {"answered": len(done.answers), "reused": len(done.reused),
+               "rejected": done.rejected, "model": engine.evaluation,
+               "out": str(args.out) if args.out else None}
     print(json.dumps(summary))
-    return 2 if failed else 0
+    return 2 if done.rejected else 0
