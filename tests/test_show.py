@@ -11,7 +11,7 @@ from PIL import Image
 from srbp.cli import main
 from srbp.datasets.registry import DatasetSpec
 from srbp.ingest import ingest_group
-from srbp.show import GIF_PX, STRIP_POSE_PX, key_frames, load_sequence, mesh_edges
+from srbp.sequence_drawing import GIF_PX, STRIP_POSE_PX, key_frames, load_sequence, mesh_edges
 
 
 @pytest.fixture(scope="module")
