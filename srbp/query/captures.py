@@ -33,16 +33,22 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from srbp.datasets.registry import DatasetSpec
+from srbp.dtw.store import _fill_nan
 from srbp.errors import CaptureError, ConfigError
+from srbp.features.featuresets import FeatureSpec, compute
 from srbp.frames import Capture
+from srbp.io.parquet import read_metadata
+from srbp.layout import Layout
 from srbp.topology import Topology
 
-if TYPE_CHECKING:
-    from srbp.datasets.registry import DatasetSpec
+#: what an index's metadata records of its dataset, read to read captures like the library's
+#: (``srbp index`` writes them: :func:`srbp.ingest.build_index`)
+INDEX_KEYS = ("dataset_kind", "dataset_settings")
 
 
 @dataclass
@@ -68,47 +74,26 @@ def capture_files(name: str | Path) -> list[Path]:
 def library_dataset(results: str | Path, dataset: str) -> DatasetSpec:
     """The library dataset as its index records it (kind and settings).
 
-    An index written before the settings were recorded names no settings: a dataset of kind
-    ``sbu`` or ``synthetic`` (told by its frames files) needs none; any other is a
-    :class:`ConfigError` asking for a rerun of ``srbp index`` or a ``--capture-spec``.
+    The index's metadata must hold :data:`INDEX_KEYS` (``srbp index`` writes them); an index
+    without them is of another format: a one-line :class:`ConfigError` asking for a rerun of
+    ``srbp index`` or a ``--capture-spec``.
     """
-    from srbp.datasets.registry import DatasetSpec
-    from srbp.io.parquet import read_metadata
-
-    index = Path(results) / "index" / f"{dataset}.parquet"
+    index = Path(Layout(str(results)).index(dataset))
     if not index.is_file():
         raise ConfigError(f"{index}: no index of the library dataset {dataset!r} (run the "
                           "workflow for it)")
     meta = read_metadata(index)
-    kind, settings = meta.get("dataset_kind"), meta.get("dataset_settings")
-    if kind is None:
-        kind = _frames_kind(Path(results), index)
-        if kind not in ("sbu", "synthetic"):
-            raise ConfigError(f"{index}: does not record the settings of dataset {dataset!r} "
-                              f"(kind {kind}), written before srbp index recorded them: rerun "
-                              "the workflow (or srbp index), or give --capture-spec")
-        settings = {}
-    return DatasetSpec.from_dict(dataset, {"kind": kind, **(settings or {})})
-
-
-def _frames_kind(results: Path, index: Path) -> str | None:
-    """``dataset_kind`` of the first frames file an (older) index names."""
-    import pyarrow.parquet as pq
-
-    from srbp.io.parquet import read_metadata
-
-    files = pq.read_table(index, columns=["frames_file"]).column(0).to_pylist()
-    for f in files[:1]:
-        path = Path(f) if Path(f).is_absolute() else results / f
-        if path.is_file():
-            return read_metadata(path).get("dataset_kind")
-    return None
+    missing = [k for k in INDEX_KEYS if k not in meta]
+    if missing:
+        raise ConfigError(f"{index}: an index of another format (no {', '.join(missing)} in its "
+                          f"metadata) does not record the settings of dataset {dataset!r}: "
+                          "rerun the workflow (or srbp index), or give --capture-spec")
+    return DatasetSpec.from_dict(dataset, {"kind": meta["dataset_kind"],
+                                           **(meta["dataset_settings"] or {})})
 
 
 def capture_dataset(name: str, spec: Mapping[str, Any]) -> DatasetSpec:
     """A ``--capture-spec`` (a dataset entry with its ``kind``) as a dataset named ``name``."""
-    from srbp.datasets.registry import DatasetSpec
-
     if "kind" not in spec:
         raise ConfigError("--capture-spec: name the captures' kind (kind: sbu, bvh or table)")
     return DatasetSpec.from_dict(name, dict(spec))
@@ -123,8 +108,6 @@ def read_capture(path: str | Path, spec: DatasetSpec | None = None) -> Capture:
     """Read one capture (see the module docstring) with ``spec``'s reader and settings
     (default: an SBU capture); raises :class:`CaptureError`."""
     if spec is None:
-        from srbp.datasets.registry import DatasetSpec
-
         spec = DatasetSpec.from_dict("query", {"kind": "sbu"})
     files = capture_files(path)
     for f in files:
@@ -136,9 +119,6 @@ def read_capture(path: str | Path, spec: DatasetSpec | None = None) -> Capture:
 def featurise(capture: Capture, feature_sets: Sequence[tuple[str, dict]],
               topology: Topology) -> Featurised:
     """Compute each ``(name, spec)`` feature set of ``capture`` as the features stage does."""
-    from srbp.dtw.store import _fill_nan
-    from srbp.features.featuresets import FeatureSpec, compute
-
     blocks, columns = {}, {}
     for name, spec in feature_sets:
         if name in blocks:

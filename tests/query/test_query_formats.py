@@ -190,10 +190,10 @@ def test_a_table_with_a_missing_column_gets_one_line(table_library, tables, tmp_
     assert [a["capture"] for a in answers] == [good]
 
 
-def test_an_older_index_of_another_kind_is_one_line(
+def test_an_index_of_another_format_is_one_line(
         bvh_library, tmp_path):
-    """An index written before the settings were recorded, of a kind other than SBU: one
-    line asking for a rerun or --capture-spec (an SBU one still reads SBU captures, below)."""
+    """An index whose metadata records no dataset kind and settings: one line asking for a
+    rerun or --capture-spec (with which an SBU one still reads SBU captures, below)."""
     import pyarrow.parquet as pq
 
     lib = tmp_path / "results"
@@ -205,13 +205,16 @@ def test_an_older_index_of_another_kind_is_one_line(
     pq.write_table(t.replace_schema_metadata({b"srbp": json.dumps(meta).encode()}), index)
     from srbp.errors import ConfigError
 
-    with pytest.raises(ConfigError, match=r"does not record the settings of dataset 'cmu' "
-                                          r"\(kind bvh\).*--capture-spec"):
+    with pytest.raises(ConfigError, match=r"another format \(no dataset_kind, dataset_settings "
+                                          r".*of dataset 'cmu'.*--capture-spec"):
         library_dataset(lib, "cmu")
 
 
-def test_an_older_sbu_index_still_reads_sbu_captures(library, sbu_root, tmp_path):
+def test_an_sbu_index_of_another_format_reads_sbu_captures_with_a_capture_spec(
+        library, sbu_root, tmp_path):
     import pyarrow.parquet as pq
+
+    from srbp.errors import ConfigError
 
     lib = tmp_path / "results"
     shutil.copytree(library, lib)
@@ -220,6 +223,9 @@ def test_an_older_sbu_index_still_reads_sbu_captures(library, sbu_root, tmp_path
     meta = json.loads(t.schema.metadata[b"srbp"])
     assert meta.pop("dataset_kind") == "sbu" and meta.pop("dataset_settings")["root"]
     pq.write_table(t.replace_schema_metadata({b"srbp": json.dumps(meta).encode()}), index)
-    a = Engine(lib, "sbu", "jd").answer(sbu_root / "s01s02" / "04" / "001")
+    with pytest.raises(ConfigError, match=r"another format .*--capture-spec"):
+        Engine(lib, "sbu", "jd")
+    a = Engine(lib, "sbu", "jd", capture_spec={"kind": "sbu"}).answer(
+        sbu_root / "s01s02" / "04" / "001")
     assert a.neighbours[0]["sequence_id"] == "sbu/s01s02/04/001"
     assert a.neighbours[0]["distance"] == 0.0
