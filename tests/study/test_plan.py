@@ -242,8 +242,8 @@ def test_ingest_spec_holds_only_group_content_and_digests_are_per_kind() -> None
     grown = config(datasets={**BASE["datasets"],
                              "synthetic": {**BASE["datasets"]["synthetic"], "n_sets": 12}})
     plan12 = build_plan(grown)
-    assert plan12.ingest_spec_json("synthetic") == jobs.ingest_spec_json(plan, "synthetic")
-    assert plan12.dataset_spec_json("synthetic") != jobs.dataset_spec_json(plan, "synthetic")
+    assert jobs.ingest_spec_json(plan12, "synthetic") == jobs.ingest_spec_json(plan, "synthetic")
+    assert jobs.dataset_spec_json(plan12, "synthetic") != jobs.dataset_spec_json(plan, "synthetic")
     assert len(plan12.datasets["synthetic"].groups) == 12
     assert set(plan.code.ingest) == {"synthetic"}
     assert plan.feature_code("jd") == plan.feature_code("jd_vel") != plan.feature_code("rp")
