@@ -11,31 +11,22 @@ from typing import Any
 from srbp.datasets.registry import DatasetSpec, kind_of
 from srbp.errors import ConfigError
 from srbp.study import digests
-from srbp.study.plan import (
-    DEFAULTS,
-    UNORDERED,
-    CodeDigests,
-    DatasetPlan,
-    Evaluation,
-    Figure3,
-    Plan,
-    SkippedDataset,
-    frozen,
-    step_name,
-    unordered_twin,
-)
+from srbp.study import plan as sp
+from srbp.study.plan import DEFAULTS, UNORDERED, Plan, frozen, step_name, unordered_twin
 from srbp.topology import load as load_topology
 
 
-def _datasets(config: Mapping[str, Any]):
-    active: dict[str, DatasetPlan] = {}
-    skipped: list[SkippedDataset] = []
+def _datasets(config: Mapping[str, Any]
+              ) -> tuple[dict[str, sp.DatasetPlan], tuple[sp.SkippedDataset, ...], tuple[str, ...]]:
+    """The datasets in use (with their schema defaults and groups), those skipped, warnings."""
+    active: dict[str, sp.DatasetPlan] = {}
+    skipped: list[sp.SkippedDataset] = []
     warnings: list[str] = []
     for name, entry in (config.get("datasets") or {}).items():
         entry = dict(entry or {})
         spec = DatasetSpec.from_dict(name, entry)
         if not entry.get("enabled", True):
-            skipped.append(SkippedDataset(name, "enabled: false", disabled=True))
+            skipped.append(sp.SkippedDataset(name, "enabled: false", disabled=True))
             continue
         kind = kind_of(spec.kind)
         # the schema's defaults (as Snakemake's validation sets them for the other keys)
@@ -44,11 +35,11 @@ def _datasets(config: Mapping[str, Any]):
                 entry.setdefault(key, prop["default"])
         why = kind.unavailable(spec)
         if why is not None:
-            skipped.append(SkippedDataset(name, why))
+            skipped.append(sp.SkippedDataset(name, why))
             warnings.append(f"dataset {name!r} is not used: {why}")
             continue
         groups = tuple(spec.groups())
-        active[name] = DatasetPlan(name=name, kind=spec.kind, spec=spec, entry=frozen(entry),
+        active[name] = sp.DatasetPlan(name=name, kind=spec.kind, spec=spec, entry=frozen(entry),
                                    groups=groups, not_evaluated=_not_evaluated(spec, groups))
     if not active:
         raise ConfigError("no dataset is enabled in the configuration")
@@ -104,7 +95,8 @@ def _point_name(what: str, base: str, step: float, taken: Mapping[str, Any]) -> 
     return name
 
 
-def _step_sweep(config, features, reps):
+def _step_sweep(config: Mapping[str, Any], features: dict[str, dict], reps: dict[str, dict]
+                ) -> tuple[dict[float, str], str]:
     """Add the feature sets and representations of the step sweep; step -> representation.
 
     A sweep point whose feature set equals a configured one reuses it, and one whose
@@ -149,7 +141,9 @@ def _step_sweep(config, features, reps):
     return sweep, base_rep
 
 
-def _check_representations(features, reps) -> None:
+def _check_representations(features: Mapping[str, Any], reps: Mapping[str, Any]) -> None:
+    """Each representation's feature sets exist, its scales/transforms fit, and ``scales`` is
+    not combined with ``weights: train``."""
     for rname, rep in reps.items():
         for f in rep["features"]:
             if f not in features:
@@ -163,8 +157,11 @@ def _check_representations(features, reps) -> None:
                               "`weights: train` (the weights fitted per fold replace the scales)")
 
 
-def _evaluations(config, reps, step_sweep, dtw_window, unordered=False
-                 ) -> dict[str, Evaluation]:
+def _evaluations(config: Mapping[str, Any], reps: Mapping[str, Any],
+                 step_sweep: Mapping[float, str], dtw_window: int | None,
+                 unordered: bool = False) -> dict[str, sp.Evaluation]:
+    """Every evaluation: each representation's, each combination's, the C and window sweep
+    points of the main ones, and (``unordered``) their people-unordered twins."""
     cfg = config["evaluation"]
     sweeps = config.get("sweeps") or {}
     ev: dict[str, dict[str, Any]] = {rep: {"reps": (rep,)} for rep in reps}
@@ -188,7 +185,7 @@ def _evaluations(config, reps, step_sweep, dtw_window, unordered=False
             if w != dtw_window:
                 ev[f"{name}.w{w}"] = {"reps": ev[name]["reps"], "window": int(w),
                                       "sweep": "window", "point": f"w{w}"}
-    out = {name: Evaluation(name=name, **v) for name, v in ev.items()}
+    out = {name: sp.Evaluation(name=name, **v) for name, v in ev.items()}
     for e in out.values():
         if sum(reps[r].get("weights", "fixed") == "train" for r in e.reps) > 1:
             raise ConfigError(f"evaluation {e.name!r}: at most one per-fold representation "
@@ -203,7 +200,8 @@ def _evaluations(config, reps, step_sweep, dtw_window, unordered=False
     return out
 
 
-def _preregistered(config, evaluations, datasets) -> Mapping[str, Any] | None:
+def _preregistered(config: Mapping[str, Any], evaluations: Mapping[str, sp.Evaluation],
+                   datasets: Mapping[str, sp.DatasetPlan]) -> Mapping[str, Any] | None:
     """``evaluation.preregistered`` checked: its candidates exist and were run (with C by
     inner CV) under its protocol, its classifiers are configured."""
     pre = (config["evaluation"] or {}).get("preregistered")
@@ -228,7 +226,9 @@ def _preregistered(config, evaluations, datasets) -> Mapping[str, Any] | None:
                     "classifiers": list(pre["classifiers"])})
 
 
-def _figure3(config, datasets, reps) -> Figure3:
+def _figure3(config: Mapping[str, Any], datasets: Mapping[str, sp.DatasetPlan],
+             reps: Mapping[str, Any]) -> sp.Figure3:
+    """Figure 3's dataset (configured, else the first real labelled one) and representations."""
     report = config.get("report") or {}
     dataset = report.get("figure3_dataset")
     labelled = [d for d, p in datasets.items() if p.labelled]
@@ -252,17 +252,18 @@ def _figure3(config, datasets, reps) -> Figure3:
         if reps[r].get("weights", "fixed") == "train":
             raise ConfigError(f"report.figure3_representations: {r!r} has per-fold matrices "
                               "(weights: train); Figure 3 needs one matrix")
-    return Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)),
+    return sp.Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)),
                    unordered="unordered" in datasets[dataset].spec.protocols)
 
 
-def _topology_of(d: DatasetPlan) -> tuple[str, str]:
+def _topology_of(d: sp.DatasetPlan) -> tuple[str, str]:
     """``(name, digest)`` of the skeleton of the frames ``d``'s ingest writes."""
     topo = d.spec.kind_impl.frames_topology(d.spec) or load_topology("kinect15")
     return topo.name, topo.digest
 
 
-def _inbox(config, plan: Plan) -> tuple[dict[str, tuple[str, ...]], dict[str, str], list[str]]:
+def _inbox(config: Mapping[str, Any], plan: Plan
+           ) -> tuple[dict[str, tuple[str, ...]], dict[str, str], list[str]]:
     """The inbox (unlabelled dataset -> libraries), each library's model, warnings.
 
     A library is an evaluated (labelled) dataset with models whose frames have the inbox's
@@ -314,8 +315,9 @@ def _inbox(config, plan: Plan) -> tuple[dict[str, tuple[str, ...]], dict[str, st
     return inbox, models, warnings
 
 
-def _code(kinds) -> CodeDigests:
-    return CodeDigests(
+def _code(kinds: set[str]) -> sp.CodeDigests:
+    """The code digests of every stage (ingest: of the dataset kinds in use)."""
+    return sp.CodeDigests(
         ingest=frozen({k: digests.code_digest((*digests.INGEST_COMMON, *kind_of(k).sources))
                         for k in kinds}),
         features=frozen({k: digests.code_digest((*digests.FEATURE_COMMON, *files))
