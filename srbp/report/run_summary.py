@@ -117,19 +117,20 @@ def terminal_summary(results: str | Path, html: str | Path = "report.html",
     lines += ["", f"Table 1, classifier {classifier}, accuracy % (mean of folds):",
               *table1_rows(report / "table1.csv", classifier)]
     lines += inbox_lines(results)
-    warnings = collect_warnings(Path(layout.logs()))
+    logs = layout.logs()
+    warnings = collect_warnings(Path(logs))
     lines.append("")
     if not warnings:
-        lines.append(f"No warnings in the job logs ({results}/logs/).")
+        lines.append(f"No warnings in the job logs ({logs}/).")
     else:
         lines.append(f"Warnings in the job logs ({len(warnings)} distinct, "
-                     f"{results}/logs/):")
+                     f"{logs}/):")
         for w in warnings[:MAX_WARNINGS]:
             more = f" (+{len(w.logs) - 1} more)" if len(w.logs) > 1 else ""
             lines.append(f"  - {w.message}  [{w.logs[0]}{more}]")
         if len(warnings) > MAX_WARNINGS:
             lines.append(f"  ... and {len(warnings) - MAX_WARNINGS} more: grep -r WARNING "
-                         f"{results}/logs")
+                         f"{logs}")
     lines += ["=" * 72, ""]
     return "\n".join(lines)
 
