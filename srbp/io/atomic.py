@@ -9,12 +9,15 @@ shared ``results/``; folders made by :func:`link_tree` likewise get 0777 minus t
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+from srbp.io.jsonfile import json_safe
 
 
 def current_umask() -> int:
@@ -67,10 +70,12 @@ def write_text_atomic(text: str, path: str | Path) -> Path:
 
 
 def write_json_atomic(obj: object, path: str | Path) -> Path:
-    """Write ``obj`` as indented JSON (key order kept) atomically; returns ``path``."""
-    import json
+    """Write ``obj`` as JSON indented by 2 (key order kept) atomically; returns ``path``.
 
-    return write_text_atomic(json.dumps(obj, indent=2) + "\n", path)
+    Non-finite floats are written as ``null`` and NumPy scalars as numbers
+    (:func:`srbp.io.jsonfile.json_safe`).
+    """
+    return write_text_atomic(json.dumps(json_safe(obj), indent=2) + "\n", path)
 
 
 def _link_or_copy(src: str | Path, dst: str | Path) -> None:
