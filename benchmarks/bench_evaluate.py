@@ -4,7 +4,7 @@
    n = 48, and of SBU, n = 180): milliseconds per fit through the public
    ``SVC(kernel="precomputed").fit`` and through :func:`srbp.evaluate.binary_svm.fit_binary_libsvm`
    (the LIBSVM binding that ``SVC.fit`` calls), best of 3 runs of 300 fits.
-2. :func:`srbp.evaluate.command.evaluate` with the workflow's default options (svm_linear,
+2. :func:`srbp.evaluate.evaluation.evaluate` with the workflow's default options (svm_linear,
    nn1, svm_rbf_dtw; C grid 0.01..100 chosen by inner CV; sigma grid 0.5 1 2) on a seeded
    random distance problem shaped like the synthetic default (80 sequences, 8 classes,
    5 folds): seconds with each fit path, and whether the metrics are identical.
@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from srbp.evaluate import binary_svm
-from srbp.evaluate.command import evaluate
+from srbp.evaluate.evaluation import evaluate
 from srbp.evaluate.protocol import make_problem
 
 REPO = Path(__file__).resolve().parents[1]

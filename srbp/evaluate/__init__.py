@@ -2,8 +2,11 @@
 
 :mod:`.protocol` (fold splits, training-only statistics, accuracy summaries),
 :mod:`.classifiers` (``svm_linear``, ``nn1``, ``svm_rbf_dtw``), :mod:`.retrieval`
-(mAP, P@k), :mod:`.selection` (nested selection across evaluations) and :mod:`.command`
-(the ``srbp evaluate`` subcommand).
+(mAP, P@k), :mod:`.inputs` (stored matrices, left-out sequences, per-fold matrix folders),
+:mod:`.evaluation` (running evaluations), :mod:`.outputs` (the metrics and predictions files),
+:mod:`.metrics` (reading metrics files back), :mod:`.selection` (nested selection across
+evaluations); :mod:`.command` and :mod:`.select_command` parse the options of ``srbp
+evaluate`` and ``srbp select``.
 
 The names below are resolved on first use, so that ``srbp select`` (which needs no
 classifier) does not load scikit-learn.

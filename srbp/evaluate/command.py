@@ -36,267 +36,16 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
-import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
-
+from srbp.cliutil import subcommand
 from srbp.errors import ConfigError
-from srbp.evaluate.classifiers import (
-    CLASSIFIERS,
-    USES_C,
-    USES_SIGMA,
-    CVResult,
-    check_sigma_grid,
-    cross_validate,
-)
-from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
-from srbp.evaluate.retrieval import DEFAULT_KS, RetrievalResult, evaluate_retrieval
-from srbp.io.atomic import write_json_atomic as write_json
-from srbp.io.parquet import with_metadata, write_atomic
-from srbp.io.paths import recorded, recorded_one
+from srbp.evaluate.classifiers import CLASSIFIERS
+from srbp.evaluate.evaluation import STUDY_PROTOCOL, Options, Target, run_targets
+from srbp.evaluate.retrieval import DEFAULT_KS
 
 log = logging.getLogger(__name__)
-
-#: The defaults of ``srbp evaluate``: the study's protocol, equal to the ``evaluation:`` block
-#: of the shipped ``config/config.yaml`` (tested), so that an evaluation run by hand gives the
-#: workflow's figures.
-STUDY_PROTOCOL: dict[str, Any] = {
-    "classifiers": ["svm_linear", "nn1", "svm_rbf_dtw"],
-    "C_grid": [0.01, 0.1, 1.0, 10.0, 100.0],
-    "sigma_grid": [0.5, 1.0, 2.0],
-}
-
-PREDICTION_DOCS: dict[str, str] = {
-    "sequence_id": "tested sequence",
-    "dataset": "dataset name",
-    "fold": "outer fold the sequence was tested in (1..k)",
-    "representation": "representation name (one or more DTW matrices joined)",
-    "classifier": "svm_linear | nn1 | svm_rbf_dtw",
-    "C": "SVM C used for this fold (null for nn1)",
-    "true_label": "class of the sequence",
-    "predicted_label": "predicted class",
-}
-
-
-def fold_matrix_dirs(directory: str | Path, index: pd.DataFrame) -> dict[int, Path]:
-    """Outer fold -> ``directory/fold<f>`` for every non-null fold of ``index`` (all must exist)."""
-    folds = sorted({int(f) for f in index["fold"].dropna()})
-    out = {f: Path(directory) / f"fold{f}" for f in folds}
-    missing = [str(p) for p in out.values() if not p.exists()]
-    if missing:
-        raise ConfigError(f"--fold-matrices {directory}: missing {', '.join(missing)}")
-    return out
-
-
-def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """``(ids, D)`` of a stored matrix (:func:`srbp.dtw.store.read_matrix`), float64."""
-    from srbp.dtw.store import read_matrix as store_read
-
-    ids, D = store_read(path)
-    return [str(s) for s in ids], np.asarray(D, dtype=np.float64)
-
-
-def matrices_people(paths: Sequence[str | Path]) -> str:
-    """``"ordered"`` or ``"unordered"``: the people protocol shared by the matrices (from their
-    manifests, :func:`srbp.dtw.store.matrix_people`); a mix stops with one line naming them."""
-    from srbp.dtw.store import matrix_people
-
-    found = {str(p): matrix_people(p) for p in paths}
-    kinds = set(found.values())
-    if len(kinds) > 1:
-        raise ConfigError("the matrices of one evaluation mix people protocols: "
-                          + ", ".join(f"{p} ({k})" for p, k in found.items()))
-    return kinds.pop() if kinds else "ordered"
-
-
-def excluded_sequences(matrices: Sequence[str | Path]) -> dict[str, str]:
-    """Sequences the matrices left out (id -> reason, from their manifests; the reasons of
-    several matrices joined with ``"; "``)."""
-    from srbp.dtw.store import read_excluded
-
-    out: dict[str, list[str]] = {}
-    for m in matrices:
-        for sid, why in read_excluded(m).items():
-            reasons = out.setdefault(str(sid), [])
-            if why not in reasons:
-                reasons.append(why)
-    return {sid: "; ".join(reasons) for sid, reasons in sorted(out.items())}
-
-
-def drop_excluded(index: pd.DataFrame, excluded: Mapping[str, str], name: str) -> pd.DataFrame:
-    """``index`` without the sequences of ``excluded`` (each one logged with its reason)."""
-    if not excluded:
-        return index
-    drop = index["sequence_id"].astype(str).isin(set(excluded))
-    for sid in sorted(index.loc[drop, "sequence_id"].astype(str)):
-        log.warning("%s: sequence %s left out of the evaluation: %s", name, sid, excluded[sid])
-    return index.loc[~drop].reset_index(drop=True)
-
-
-def predictions_table(problem: Problem, representation: str, results: Sequence[CVResult]
-                      ) -> pa.Table:
-    """Arrow table of every tested sequence for every classifier (see PREDICTION_DOCS)."""
-    classes = np.array(problem.classes, dtype=object)
-    frames = []
-    for res in results:
-        for fr in res.folds:
-            df = pd.DataFrame({
-                "sequence_id": [problem.ids[i] for i in fr.test],
-                "dataset": problem.dataset,
-                "fold": np.full(len(fr.test), fr.fold, dtype=np.int32),
-                "representation": representation,
-                "classifier": res.classifier,
-                "C": pd.array([fr.C] * len(fr.test), dtype="Float64"),
-                "true_label": problem.labels[fr.test].astype(str),
-                "predicted_label": classes[fr.predicted].astype(str),
-            })
-            for k, c in enumerate(problem.classes):
-                df[f"decision_{c}"] = fr.decision[:, k].astype(np.float64)
-            frames.append(df)
-    df = pd.concat(frames, ignore_index=True)
-    return pa.Table.from_pandas(df, preserve_index=False)
-
-
-def _finite(x: Any) -> Any:
-    """JSON-safe: NaN / inf -> None, numpy scalars -> Python, recursively."""
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else None
-    return x
-
-
-def write_json_atomic(obj: Any, path: str | Path) -> Path:
-    """Write ``obj`` as indented JSON (non-finite floats as null) atomically."""
-    return write_json(_finite(obj), path)
-
-
-def classifier_metrics(res: CVResult) -> dict[str, Any]:
-    """JSON block of one classifier: accuracies (fractions), C and sigma per fold, inner CV.
-
-    ``inner_cv_mean_accuracy``: per outer fold, C -> mean inner accuracy (for ``svm_rbf_dtw``
-    at the chosen width multiplier s, so its maximum is the best inner score of the whole
-    grid); ``inner_cv_mean_accuracy_by_sigma``: per outer fold, s -> C -> mean inner accuracy
-    (when more than one s was tried); ``sigma_scale_per_fold``: the chosen s.
-    """
-    s = res.summary
-    out: dict[str, Any] = {
-        "accuracy_per_fold": {str(f): a for f, a in s.per_fold.items()},
-        "n_test_per_fold": {str(f): n for f, n in s.n_test.items()},
-        "n_correct_per_fold": {str(f): n for f, n in s.n_correct.items()},
-        "accuracy_mean_of_folds": s.mean_of_folds,
-        "accuracy_std_of_folds": s.std_of_folds,
-        "accuracy_pooled": s.pooled,
-        "parameters": res.parameters,
-    }
-    if res.classifier in USES_C:
-        out["C_per_fold"] = {str(f.fold): f.C for f in res.folds}
-    if res.classifier in USES_SIGMA:
-        out["sigma_per_fold"] = {str(f.fold): f.record["sigma"] for f in res.folds}
-        out["sigma_scale_per_fold"] = {str(f.fold): f.record["sigma_scale"] for f in res.folds}
-    inner = {str(f.fold): {str(c): v for c, v in f.record["inner_cv"]["scores"].items()}
-             for f in res.folds if "inner_cv" in f.record}
-    if inner:
-        out["inner_cv_mean_accuracy"] = inner
-    by_sigma = {str(f.fold): {str(s): {str(c): v for c, v in per_c.items()}
-                              for s, per_c in f.record["inner_cv"]["scores_by_sigma"].items()}
-                for f in res.folds
-                if len(f.record.get("inner_cv", {}).get("scores_by_sigma", {})) > 1}
-    if by_sigma:
-        out["inner_cv_mean_accuracy_by_sigma"] = by_sigma
-    return out
-
-
-def retrieval_per_fold(fold_problems: Mapping[int, Problem], ks: Sequence[int] = DEFAULT_KS
-                       ) -> RetrievalResult:
-    """Retrieval where a query of fold ``f`` is ranked with the distances of fold ``f``.
-
-    Queries without a fold use the smallest fold's distances. Candidates and relevance are
-    those of :func:`~srbp.evaluate.retrieval.evaluate_retrieval`.
-    """
-    folds = sorted(fold_problems)
-    first = fold_problems[folds[0]]
-    fold_of = dict(zip(first.ids, first.folds.tolist(), strict=True))
-    parts = []
-    for f in folds:
-        table = evaluate_retrieval(fold_problems[f], ks=ks).per_query
-        mine = table["sequence_id"].map(fold_of)
-        keep = (mine == f) | ((mine == NO_FOLD) & (f == folds[0]))
-        parts.append(table[keep.to_numpy()])
-    table = pd.concat(parts).sort_values("sequence_id", kind="stable").reset_index(drop=True)
-    return RetrievalResult.from_table(table, ks)
-
-
-def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
-             C: float = 1.0, C_grid: Sequence[float] | None = None, C_select: str = "fixed",
-             ks: Sequence[int] = DEFAULT_KS,
-             fold_problems: Mapping[int, Problem] | None = None,
-             sigma_grid: Sequence[float] | None = None,
-             ) -> tuple[list[CVResult], dict[str, Any]]:
-    """Run every classifier and the retrieval; return results and the metrics dictionary.
-
-    With ``fold_problems`` (outer fold -> problem), test fold ``f`` is classified with the
-    distances of ``fold_problems[f]`` only, and its queries are ranked with them.
-    ``sigma_grid``: the ``svm_rbf_dtw`` width multipliers (default ``[1]``).
-    """
-    t0 = time.perf_counter()
-    sigma_grid = check_sigma_grid(sigma_grid)
-    results = [cross_validate(problem, c, C=C, C_grid=C_grid, C_select=C_select,
-                              fold_problems=fold_problems, sigma_grid=sigma_grid)
-               for c in classifiers]
-    if fold_problems is None:
-        retrieval = evaluate_retrieval(problem, ks=ks)
-    else:
-        retrieval = retrieval_per_fold(fold_problems, ks=ks)
-    no_fold = [problem.ids[i] for i in np.flatnonzero(problem.folds == NO_FOLD)]
-    metrics: dict[str, Any] = {
-        "kind": "evaluate_metrics",
-        "representation": representation,
-        "dataset": problem.dataset,
-        "classes": list(problem.classes),
-        "n_sequences": problem.n,
-        "n_tested": int(np.sum(problem.folds != NO_FOLD)),
-        "sequences_without_fold": no_fold,
-        "parameters": {
-            "classifiers": list(classifiers),
-            "C_select": C_select,
-            "C": float(C) if C_select == "fixed" else None,
-            "C_grid": sorted(float(c) for c in C_grid) if C_grid else None,
-            "sigma_grid": sigma_grid,
-            "n_matrices": len(problem.matrices),
-            "folds": "given per sequence; test fold f, train = other folds; null fold: unused",
-            "accuracy_mean": "mean of per-fold accuracies (accuracy_pooled: all folds pooled)",
-            "svm_linear": "distances to training sequences, train mean/std standardised per "
-                          "matrix, concatenated; one-vs-all linear SVC (LIBSVM, fitted on the "
-                          "Gram matrix X X^T: the same problem as kernel='linear'); argmax",
-            "svm_rbf_dtw": "SVC on exp(-sum_m (d_m/sigma_m)^2), sigma_m = s x median "
-                           "off-diagonal training-training distance, s from sigma_grid chosen "
-                           "with C by the same inner CV (fixed C: s alone if the grid has "
-                           "several values; ties: s = 1, then s nearest 1 by ratio, the larger "
-                           "of two, then the smallest C); one-vs-all; argmax",
-            "nn1": "1-NN on sum_m d_m/sigma_m (single matrix: raw d); ties by sequence id",
-            "retrieval_ks": list(ks),
-            "distances": "one set of matrices per outer fold (test fold f: every fit, the "
-                         "inner CV, the test distances and fold f's retrieval queries use "
-                         "fold f's matrices)" if fold_problems is not None else "shared",
-        },
-        "classifiers": {r.classifier: classifier_metrics(r) for r in results},
-        "retrieval": retrieval.as_dict(),
-    }
-    log.info("%s: evaluated in %.2f s", representation, time.perf_counter() - t0)
-    return results, metrics
 
 
 def _tag(text: str) -> tuple[str, Any]:
@@ -311,8 +60,6 @@ def _tag(text: str) -> tuple[str, Any]:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``evaluate`` subcommand."""
-    from srbp.cliutil import subcommand
-
     p = subcommand(subparsers, "evaluate",
                    "cross-validated classification + retrieval of one representation", __doc__)
     p.add_argument("--index", required=True, help="dataset index Parquet file")
@@ -353,20 +100,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="extra KEY=VALUE (JSON value) stored in the metrics file")
     p.add_argument("--out-predictions", help="predictions Parquet to write")
     p.add_argument("--out-metrics", help="metrics JSON to write")
-
-
-@dataclass(frozen=True)
-class Target:
-    """One evaluation: a representation's matrices and the two files it writes."""
-
-    name: str
-    matrix: tuple[str, ...]
-    fold_matrices: str | None
-    out_predictions: str
-    out_metrics: str
-    #: this evaluation's --step and --tag entries (over the shared ones)
-    step: float | None = None
-    tags: tuple[tuple[str, Any], ...] = ()
 
 
 _TARGET_KEYS = {"name", "matrix", "fold_matrices", "out_predictions", "out_metrics", "step",
@@ -488,84 +221,7 @@ def resolve_protocol(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     """Execute ``srbp evaluate``: every target, in order, each output written atomically."""
     C_select = resolve_protocol(args)
-    todo = targets(args)
-    index = pq.read_table(args.index).to_pandas()
-    matrices: dict[str, tuple[list[str], np.ndarray]] = {}
-
-    def read_once(path: str | Path) -> tuple[list[str], np.ndarray]:
-        # read-only, so that no evaluation can change what the next one reads
-        if str(path) not in matrices:
-            ids, D = read_matrix(path)
-            D.flags.writeable = False
-            matrices[str(path)] = (ids, D)
-        return matrices[str(path)]
-
-    for t in todo:
-        run_target(args, index, t, C_select, read_once)
+    options = Options(args.index, list(args.classifiers), args.C, args.C_grid, C_select,
+                      args.sigma_grid, list(args.ks), args.step, tuple(args.tag))
+    run_targets(options, targets(args))
     return 0
-
-
-def run_target(args: argparse.Namespace, index: pd.DataFrame, t: Target, C_select: str,
-               read: Callable[[str | Path], tuple[list[str], np.ndarray]] = read_matrix
-               ) -> None:
-    """Evaluate one target with the shared options of ``args``; write its two files.
-
-    ``read``: ``path -> (ids, D)`` (:func:`read_matrix`, or a reader that keeps what it read).
-    Sequences of the index that a matrix left out (recorded in its manifest with the reason,
-    e.g. no valid frame) are left out of the evaluation and named in the metrics
-    (``excluded_sequences``); any other sequence a matrix lacks is an error.
-    """
-    index_ids = [str(s) for s in index["sequence_id"]]
-    mats = [read(p) for p in t.matrix]
-    fold_problems = None
-    matrices = [str(p) for p in t.matrix]
-    fold_dirs = fold_matrix_dirs(t.fold_matrices, index) if t.fold_matrices else {}
-    excluded = excluded_sequences([*t.matrix, *fold_dirs.values()])
-    index = drop_excluded(index, excluded, t.name)
-    if t.fold_matrices:
-        fold_problems = {f: make_problem(index, [read(d), *mats])
-                         for f, d in fold_dirs.items()}
-        problem = fold_problems[min(fold_problems)]
-        matrices = [str(Path(t.fold_matrices) / "fold{f}"), *matrices]
-    else:
-        problem = make_problem(index, mats)
-    results, metrics = evaluate(problem, t.name, args.classifiers, C=args.C,
-                                C_grid=args.C_grid, C_select=C_select, ks=args.ks,
-                                fold_problems=fold_problems, sigma_grid=args.sigma_grid)
-    outs = [t.out_metrics, t.out_predictions]
-    metrics["excluded_sequences"] = {sid: excluded[sid] for sid in sorted(excluded)
-                                     if sid in set(index_ids)}
-    metrics["paths"] = "relative to the results folder (the folder holding the index, the "
-    metrics["paths"] += "matrices and this file)"
-    metrics["index"] = recorded_one(args.index, outs)
-    metrics["matrices"] = recorded(matrices, outs)
-    if t.fold_matrices:
-        metrics["fold_matrices"] = recorded_one(t.fold_matrices, outs)
-        wfile = Path(t.fold_matrices) / "_weights.json"
-        if wfile.exists():
-            weights = json.loads(wfile.read_text())
-            for key in ("seconds", "index"):  # (timings and paths of another file's run)
-                weights.pop(key, None)
-            for fold in weights.get("folds", {}).values():
-                fold.pop("seconds", None)
-            metrics["fold_weights"] = weights
-    people = matrices_people([*t.matrix, *fold_dirs.values()] if t.fold_matrices else t.matrix)
-    if people != "ordered":  # absent = people in file order, as in earlier versions
-        metrics["people"] = people
-    metrics["step"] = t.step if t.step is not None else args.step
-    metrics["tags"] = {**dict(args.tag), **dict(t.tags)}
-    table = predictions_table(problem, t.name, results)
-    docs = dict(PREDICTION_DOCS)
-    docs.update({f"decision_{c}": f"one-vs-all decision value of class {c} (nn1: minus the "
-                 "distance to the nearest training sequence of the class)"
-                 for c in problem.classes})
-    table = with_metadata(table, {"kind": "predictions", "representation": t.name,
-                                  "dataset": problem.dataset, "classes": list(problem.classes),
-                                  "classifiers": list(args.classifiers), "C_select": C_select,
-                                  "matrices": metrics["matrices"]}, docs)
-    write_atomic(table, t.out_predictions)
-    write_json_atomic(metrics, t.out_metrics)
-    for name, block in metrics["classifiers"].items():
-        log.info("%s %s: mean of folds %.4f, pooled %.4f", t.name, name,
-                 block["accuracy_mean_of_folds"], block["accuracy_pooled"])
-    log.info("%s retrieval: mAP %.4f", t.name, metrics["retrieval"]["mAP"])

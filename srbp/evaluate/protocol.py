@@ -129,20 +129,6 @@ def make_problem(
     )
 
 
-def subset(problem: Problem, keep: np.ndarray) -> Problem:
-    """The problem restricted to sequence indices ``keep`` (sorted int64)."""
-    keep = np.asarray(keep, dtype=np.int64)
-    return Problem(
-        ids=tuple(problem.ids[i] for i in keep),
-        labels=problem.labels[keep],
-        groups=problem.groups[keep],
-        folds=problem.folds[keep],
-        matrices=tuple(D[np.ix_(keep, keep)] for D in problem.matrices),
-        classes=problem.classes,
-        dataset=problem.dataset,
-    )
-
-
 def fold_splits(folds: np.ndarray, ids: Sequence[str] | None = None) -> list[Split]:
     """Outer splits: for each fold ``f`` (ascending), test = fold ``f``, train = other folds.
 

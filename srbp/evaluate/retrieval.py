@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from srbp.errors import InputError
 from srbp.evaluate.protocol import Problem, median_offdiagonal
 
 #: Default cut-offs of precision at k.
@@ -38,7 +39,7 @@ def average_precision(relevant: Sequence[bool]) -> float:
 def precision_at_k(relevant: Sequence[bool], k: int) -> float:
     """Relevant fraction of the top ``k`` (divided by ``k`` even when fewer are ranked)."""
     if k < 1:
-        raise ValueError(f"k must be >= 1, got {k}")
+        raise InputError(f"retrieval cut-off k must be >= 1, got {k}")
     rel = np.asarray(relevant, dtype=bool)
     return float(rel[:k].sum() / k)
 

@@ -13,12 +13,19 @@ unlike the best row of a table, which is chosen by looking at the test folds.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from srbp.errors import ConfigError
+from srbp.evaluate.metrics import read_metrics
+from srbp.io.atomic import write_json_atomic
+from srbp.io.paths import recorded
+
+log = logging.getLogger(__name__)
 
 #: name of the pseudo-classifier under which a selection is reported
 SELECTED = "selected_by_inner_cv"
@@ -108,3 +115,21 @@ def select(metrics: Sequence[Mapping[str, Any]], classifiers: Sequence[str] | No
            else {}),
         "retrieval": {},
     }
+
+
+def select_files(paths: Sequence[str | Path], out: str | Path,
+                 classifiers: Sequence[str] | None = None, name: str = "selected"
+                 ) -> dict[str, Any]:
+    """:func:`select` over the metrics files ``paths``, written to ``out`` with the files'
+    paths (``metrics_files``, relative to the results folder: :mod:`srbp.io.paths`); logs the
+    choice of every fold. Returns what it wrote."""
+    result = select(read_metrics(paths), classifiers, name)
+    result["metrics_files"] = recorded(paths, [out])
+    write_json_atomic(result, out)
+    block = result["classifiers"][SELECTED]
+    for fold, choice in block["choice_per_fold"].items():
+        log.info("fold %s: %s (inner %.4f) -> test %.4f", fold, choice,
+                 block["inner_score_per_fold"][fold], block["accuracy_per_fold"][fold])
+    log.info("selected by inner CV: mean of folds %.4f over %d candidates",
+             block["accuracy_mean_of_folds"], len(result["candidates"]))
+    return result

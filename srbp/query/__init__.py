@@ -6,5 +6,6 @@
 * :mod:`srbp.query.engine`: the library loaded once, one capture answered at a time;
 * :mod:`srbp.query.answers`: a list of captures answered, printed, written and drawn;
 * :mod:`srbp.query.command`: ``srbp query`` (captures in, neighbours and prediction out);
-* :mod:`srbp.query.model_command`: ``srbp model`` (train and write a model).
+* :mod:`srbp.query.training`: training a model from a spec and writing it;
+* :mod:`srbp.query.model_command`: ``srbp model`` (its options).
 """

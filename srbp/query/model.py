@@ -25,7 +25,8 @@ specs and parameter digests, transforms, scales, window, the matrix's digest and
 version), ``code`` (digest of the classifier code, scikit-learn's version), ``classifiers``
 (per name: C, width multiplier s, widths, inner-CV scores, and its arrays), ``arrays`` (file
 name -> SHA-256, shape, dtype) and ``model_digest`` (SHA-256 of the canonical JSON of every
-other key).
+other key). Non-finite values are written as ``null``
+(:func:`srbp.io.jsonfile.json_safe`) and read back as ``None``.
 
 Arrays: ``svm_linear``: per matrix ``mean_m`` / ``std_m`` (n_train,) standardisation
 statistics (distance units), ``xtr`` (n_train, M n_train) the standardised training rows (the
@@ -47,7 +48,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,7 +55,14 @@ from typing import Any
 
 import numpy as np
 
-from srbp.errors import SrbpError
+from srbp.dtw.people import PeopleSpec
+from srbp.errors import DTWInputError, SrbpError
+from srbp.evaluate.binary_svm import BinarySVM
+from srbp.evaluate.classifiers import OneVsAllSVC, nn1_decision, rbf_kernel, run_fold
+from srbp.evaluate.protocol import NO_FOLD, Split
+from srbp.features.featuresets import FeatureSpec, params_digest
+from srbp.io.atomic import atomic_dir
+from srbp.io.jsonfile import json_safe
 
 FORMAT = "srbp-model/1"
 MODEL_FILE = "model.json"
@@ -92,8 +99,6 @@ class FeatureRef:
     @property
     def params_digest(self) -> str:
         """The digest the installed feature code gives this spec."""
-        from srbp.features.featuresets import params_digest
-
         return params_digest(self.spec)
 
 
@@ -114,8 +119,6 @@ class Representation:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Representation:
         """From the ``representations`` entry of a model spec or ``model.json``."""
-        from srbp.features.featuresets import FeatureSpec
-
         if d.get("weights") not in (None, "none"):
             raise ModelError(f"representation {d.get('name')!r}: weights {d['weights']!r} "
                              "(fitted per fold) cannot be persisted yet")
@@ -165,8 +168,6 @@ class Fitted:
 
 def _fitted_from_fold(name: str, fr: Any, n_classes: int, codes_train: np.ndarray) -> Fitted:
     """A :class:`Fitted` from a :class:`~srbp.evaluate.classifiers.FoldResult`."""
-    from srbp.evaluate.binary_svm import BinarySVM
-
     prep = fr.fitted
     params: dict[str, Any] = {"C": fr.C}
     inner = fr.record.get("inner_cv")
@@ -206,9 +207,6 @@ def fit(problem: Any, classifiers: Sequence[str], train: np.ndarray | None = Non
     ``C_grid``, else the fixed ``C``) and the RBF width multiplier (from ``sigma_grid``) by
     leave-one-training-fold-out inner CV over the folds of ``train``.
     """
-    from srbp.evaluate.classifiers import run_fold
-    from srbp.evaluate.protocol import NO_FOLD, Split
-
     train = (np.flatnonzero(problem.folds != NO_FOLD) if train is None
              else np.sort(np.asarray(train, dtype=np.int64)))
     split = Split(fold=0, train=train, test=np.empty(0, dtype=np.int64))
@@ -249,9 +247,6 @@ class Model:
         :attr:`representations`): DTW distances of the new sequences to the training
         sequences (in :attr:`training_ids` order). ``classifier`` defaults to ``primary``.
         """
-        from srbp.evaluate.binary_svm import BinarySVM
-        from srbp.evaluate.classifiers import OneVsAllSVC, nn1_decision, rbf_kernel
-
         name = classifier or self.meta["primary"]
         if name not in self.fitted:
             raise ModelError(f"the model has no classifier {name!r} "
@@ -288,12 +283,7 @@ def build(problem: Any, fitted: Mapping[str, Fitted], representations: Sequence[
           dataset: str, evaluation: str, people: str = "ordered", primary: str | None = None,
           train: np.ndarray | None = None, extra: Mapping[str, Any] | None = None) -> Model:
     """A :class:`Model` from :func:`fit`'s output and what it was trained on."""
-    from srbp.evaluate.protocol import NO_FOLD
-
     if people not in PEOPLE:  # or groups of interchangeable person labels
-        from srbp.dtw.people import PeopleSpec
-        from srbp.errors import DTWInputError
-
         try:
             PeopleSpec.parse(people)
         except DTWInputError:
@@ -332,18 +322,6 @@ def _canonical(obj: Any) -> bytes:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
 
 
-def _json_safe(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _json_safe(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else repr(float(x))
-    return x
-
-
 def _npy_bytes(a: np.ndarray) -> bytes:
     buf = io.BytesIO()
     np.save(buf, np.ascontiguousarray(a), allow_pickle=False)
@@ -352,13 +330,11 @@ def _npy_bytes(a: np.ndarray) -> bytes:
 
 def save(model: Model, out: str | Path) -> Path:
     """Write ``model`` to folder ``out`` (replaced as a whole: readers never see a mixture)."""
-    from srbp.io.atomic import atomic_dir
-
     out = Path(out)
     with atomic_dir(out) as tmp:
         (tmp / ARRAYS).mkdir()
         listing: dict[str, Any] = {}
-        meta = _json_safe(dict(model.meta))
+        meta = json_safe(dict(model.meta))
         for name, f in model.fitted.items():
             files = {}
             for key, a in f.arrays.items():
@@ -368,18 +344,11 @@ def save(model: Model, out: str | Path) -> Path:
                 listing[fname] = {"sha256": hashlib.sha256(data).hexdigest(),
                                   "shape": list(a.shape), "dtype": str(a.dtype)}
                 files[key] = fname
-            meta["classifiers"][name] = {**_json_safe(f.params), "arrays": files}
+            meta["classifiers"][name] = {**json_safe(f.params), "arrays": files}
         meta["arrays"] = listing
         meta["model_digest"] = hashlib.sha256(_canonical(meta)).hexdigest()
         (tmp / MODEL_FILE).write_text(json.dumps(meta, indent=1) + "\n")
     return out
-
-
-def _float(x: Any) -> Any:
-    """Undo :func:`_json_safe` for non-finite floats ('inf', '-inf', 'nan')."""
-    if isinstance(x, str) and x in ("inf", "-inf", "nan"):
-        return float(x)
-    return x
 
 
 def load(path: str | Path) -> Model:
@@ -423,7 +392,7 @@ def load(path: str | Path) -> Model:
         arrays = {}
         for key, fname in files.items():
             arrays[key] = _load_array(path / ARRAYS / fname, listing.get(fname), mfile)
-        fitted[name] = Fitted(name, {k: _float(v) for k, v in params.items()}, arrays)
+        fitted[name] = Fitted(name, params, arrays)
     meta["model_digest"] = stored
     return Model(meta, fitted)
 

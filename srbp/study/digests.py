@@ -25,9 +25,11 @@ FEATURE_KIND_FILES = {"rp": ("features/rp.py",), "jd": ("features/jd.py",),
                       "srbp": ("features/points.py", "features/relations.py")}
 DTW_FILES = ("dtw/*.py",)
 EVALUATE_FILES = ("evaluate/*.py", "dtw/store.py", "io/*.py", "errors.py")
-REPORT_FILES = ("report/*.py",)
+#: srbp report and srbp figure3: the report's code and the metrics files' reader
+REPORT_FILES = ("report/*.py", "evaluate/metrics.py")
 #: srbp model: the classifier code (the evaluation's), the model format and its specs
-MODEL_FILES = (*EVALUATE_FILES, "query/model.py", "query/model_command.py", "query/specs.py")
+MODEL_FILES = (*EVALUATE_FILES, "query/model.py", "query/model_command.py", "query/specs.py",
+               "query/training.py")
 #: srbp query (the inbox): reading frames, the features, the search, the model's decisions
 QUERY_FILES = ("query/*.py", *FEATURE_COMMON, *(f for fs in FEATURE_KIND_FILES.values()
                                                  for f in fs), *DTW_FILES, *EVALUATE_FILES)

@@ -18,6 +18,8 @@ import yaml
 
 from srbp.errors import ConfigError
 from srbp.evaluate import command
+from srbp.evaluate.evaluation import STUDY_PROTOCOL
+from srbp.evaluate.inputs import read_matrix
 from srbp.io.parquet import read_metadata
 
 
@@ -30,6 +32,14 @@ def write_long_matrix(ids: list[str], D: np.ndarray, folder: Path) -> Path:
                   "distance": D.ravel()})
     pq.write_table(t, folder / "part-0000.parquet")
     return folder
+
+
+def _cli(argv: list[str]) -> int:
+    """Run a subcommand of ``srbp`` in this process, letting its errors through."""
+    from srbp.cli import build_parser
+
+    parser, handlers = build_parser(argv[0])
+    return handlers[argv[0]](parser.parse_args(argv))
 
 
 def _run(argv: list[str]) -> int:
@@ -55,7 +65,7 @@ def files(tmp_path, make_clustered):
 
 def test_matrix_reader_sorts_ids(files, make_clustered):
     _tmp, index, m1, _ = files
-    ids, D = command.read_matrix(m1)
+    ids, D = read_matrix(m1)
     assert ids == sorted(index["sequence_id"])
     np.testing.assert_allclose(D, D.T)
     _, D1 = make_clustered(n_groups=10, spread=1.5, seed=0)  # as written, in index order
@@ -135,7 +145,7 @@ def test_study_protocol_is_the_configs_default():
         "classifiers": ev["classifiers"],
         "C_grid": [float(c) for c in ev["C_grid"]],
         "sigma_grid": [float(s) for s in ev["sigma_grid"]],
-    } == command.STUDY_PROTOCOL
+    } == STUDY_PROTOCOL
 
 
 def test_evaluate_cli_fixed_c_says_it_is_not_the_study(files, caplog):
@@ -205,6 +215,16 @@ def test_evaluate_cli_records_the_sigma_choice_and_select_reads_it(files):
             assert params["sigma_scale"] == src["sigma_scale_per_fold"][f]
         else:
             assert "sigma_scale" not in params
+    # a file that is no metrics file is refused in one line naming it, by select and report
+    other = tmp / "other.json"
+    other.write_text(json.dumps({"kind": "dtw_summary", "representation": "a"}))
+    for argv in (["select", "--metrics", str(other), "--out", str(tmp / "s.json")],
+                 ["report", "--metrics", str(other), "--out", str(tmp / "report")]):
+        with pytest.raises(ConfigError, match=rf"^{other}: not a metrics file .*'dtw_summary'"):
+            _cli(argv)
+    other.write_text("[1]")
+    with pytest.raises(ConfigError, match=rf"^{other}: not a metrics file .* \(it needs"):
+        _cli(["select", "--metrics", str(other), "--out", str(tmp / "s.json")])
 
 
 def _without_timing(metrics: dict) -> dict:

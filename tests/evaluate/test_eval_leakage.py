@@ -153,7 +153,7 @@ def _fold_problems(tmp_path, rows, a, b, tag):
     import pandas as pd
 
     from srbp.dtw.foldwise import compute_fold_matrices
-    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.inputs import read_matrix
     from srbp.evaluate.protocol import make_problem
     from tests.dtw.conftest import write_features
     from tests.dtw.test_foldwise import write_index
@@ -207,7 +207,7 @@ CLASSES_SHIFT = {"a": "b", "b": "c", "c": "a"}
 
 def test_fold_problems_equal_to_shared_problem_give_the_shared_results(toy):
     from srbp.evaluate.classifiers import cross_validate
-    from srbp.evaluate.command import retrieval_per_fold
+    from srbp.evaluate.evaluation import retrieval_per_fold
     from srbp.evaluate.retrieval import evaluate_retrieval
 
     folds = {sp.fold: toy for sp in fold_splits(toy.folds)}

@@ -95,3 +95,15 @@ def test_nothing_pickled(tmp_path):
     for f in (path / "arrays").iterdir():
         a = np.load(f, allow_pickle=False)
         assert a.dtype != object
+
+
+def test_non_finite_parameters_are_written_as_null_and_read_as_none(tmp_path):
+    problem = _problem()
+    fitted = qm.fit(problem, ["nn1"])
+    fitted["nn1"].params["inner_cv_mean_accuracy"] = {"1.0": float("nan")}
+    fitted["nn1"].params["C"] = float("inf")
+    path = qm.save(qm.build(problem, fitted, REPS, "toy", "toy"), tmp_path / "model")
+    text = (path / "model.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text and '"nan"' not in text
+    params = qm.load(path).fitted["nn1"].params
+    assert params["C"] is None and params["inner_cv_mean_accuracy"] == {"1.0": None}

@@ -41,7 +41,7 @@ def test_model_of_a_fold_matches_srbp_evaluate(library, tmp_path):
                  "--sigma-grid", "0.5", "1", "2", "--out-predictions",
                  str(tmp_path / "p.parquet"), "--out-metrics", str(tmp_path / "m.json")]) == 0
     preds = pd.read_parquet(tmp_path / "p.parquet")
-    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.inputs import read_matrix
     from srbp.evaluate.protocol import make_problem
 
     index = pd.read_parquet(idx)

@@ -26,7 +26,7 @@ def test_a_library_sequence_finds_itself_and_is_classified(library, sbu_root):
     a = eng.answer(sbu_root / "s01s02" / "04" / "001")
     assert a.neighbours[0]["sequence_id"] == seq and a.neighbours[0]["distance"] == 0.0
     assert a.neighbours[0]["label"] == "pushing" and a.neighbours[0]["group"] == "s01s02"
-    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.inputs import read_matrix
 
     for r, d in zip(eng.reps, a.distances, strict=True):
         ids, D = read_matrix(library / "dtw" / "sbu" / r.rep.name)

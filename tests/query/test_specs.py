@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from srbp.errors import ConfigError
-from srbp.query.model_command import winner
 from srbp.query.specs import model_spec, persistable, selection_spec
+from srbp.query.training import winner
 
 CONFIG = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "config.yaml")
                         .read_text())

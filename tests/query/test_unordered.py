@@ -56,7 +56,7 @@ def test_unordered_model_answers_a_swapped_capture_as_the_original(library, sbu_
 
 
 def test_unordered_library_member_has_its_stored_unordered_row(library, sbu_root):
-    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.inputs import read_matrix
 
     eng = Engine(library, "sbu", "jd.unordered", k=3)
     seq = "sbu/s01s03/06/001"
@@ -76,7 +76,7 @@ def test_unordered_model_of_a_fold_matches_srbp_evaluate(library, tmp_path):
                  "10", "--sigma-grid", "0.5", "1", "2", "--out-predictions",
                  str(tmp_path / "p.parquet"), "--out-metrics", str(tmp_path / "m.json")]) == 0
     preds = pd.read_parquet(tmp_path / "p.parquet")
-    from srbp.evaluate.command import read_matrix
+    from srbp.evaluate.inputs import read_matrix
     from srbp.evaluate.protocol import make_problem
 
     problem = make_problem(pd.read_parquet(idx), [read_matrix(mat)])
