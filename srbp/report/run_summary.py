@@ -17,6 +17,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from srbp.cliutil import subcommand
 from srbp.layout import Layout
 
 #: A warning line of a job log (the package's logging format).
@@ -137,8 +138,6 @@ def terminal_summary(results: str | Path, html: str | Path = "report.html",
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``summary`` subcommand."""
-    from srbp.cliutil import subcommand
-
     p = subcommand(subparsers, "summary", "print the end-of-run summary (report files, "
                    "Table 1's main rows, every warning of the job logs)", __doc__)
     p.add_argument("--results", default="results", help="results folder (default results)")

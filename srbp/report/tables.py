@@ -6,7 +6,6 @@ All accuracies in the tables are percentages; "ours" is the mean of the per-fold
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import re
@@ -17,7 +16,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from srbp.errors import ConfigError
+from srbp.datasets.sbu import fold_map
+from srbp.errors import ConfigError, InputError
+from srbp.io.parquet import read_metadata
 
 log = logging.getLogger(__name__)
 
@@ -64,16 +65,6 @@ def base_name(name: str, people: str) -> str:
         head, _, tail = name.partition(UNORDERED_SUFFIX)
         return head + tail
     return name
-
-
-def load_metrics(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
-    """Metrics dictionaries written by ``srbp evaluate`` (each gets ``_path``)."""
-    out = []
-    for p in paths:
-        m = json.loads(Path(p).read_text())
-        m["_path"] = str(p)
-        out.append(m)
-    return out
 
 
 def natural_key(text: str) -> tuple:
@@ -175,8 +166,6 @@ def inbox_markdown(paths: Sequence[str | Path]) -> list[str]:
     """The summary's inbox section: per answers file of ``srbp query`` (an unlabelled
     dataset against a library), how many captures it holds and how many were new when it was
     written, then each capture's predicted class and nearest library sequence."""
-    from srbp.io.parquet import read_metadata
-
     if not paths:
         return []
     lines = ["", "## Inbox: new captures answered against the library", ""]
@@ -226,7 +215,6 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
     datasets = list(dict.fromkeys(main["dataset"]))
     sets = {d: main.loc[main["dataset"] == d, "paper_set"].iloc[0] for d in datasets}
     both = "people" in main.columns and (main["people"] == "unordered").any()
-    protocols = ["ordered", "unordered"] if both else ["ordered"]
     if both:
         lines[-1:-1] = ["Two protocols: *people in file order* compares person A with A and B "
                         "with B; *people unordered* takes the smaller DTW distance over the "
@@ -240,8 +228,22 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
                   "figures are shown.", ""]
     for note in release_notes or []:
         lines += [f"**Not the official release.** {note}", ""]
+    lines += _table1_main(main, sets, compared, both)
+    lines += _table1_per_fold(df, main, sets, classifier)
+    lines += _table1_other_classifiers(df, main, classifier)
+    lines += ["", "Retrieval (mAP, P@k, fractions) queries sequences of other capture groups "
+              "only; it does not depend on the classifier.", ""]
+    return "\n".join(lines)
+
+
+def _table1_main(main: pd.DataFrame, sets: Mapping[str, str | None],
+                 compared: Mapping[str, bool], both: bool) -> list[str]:
+    """Table 1 proper: one row per representation, per dataset (``sets``: dataset -> paper
+    set, in column order) ours, and where ``compared`` the paper's figure and the gap; with
+    ``both`` people protocols, ours and the gap for each."""
+    protocols = ["ordered", "unordered"] if both else ["ordered"]
     header = ["Method", "representation"]
-    for d in datasets:
+    for d in sets:
         t = _dataset_title(d, sets[d])
         if both:
             ours = [f"{t}: ours, {PEOPLE_TITLES['ordered']}",
@@ -257,7 +259,7 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
         prow = sub["paper_row"].iloc[0]
         title = "(extra)" if pd.isna(prow) else PAPER_ROW_TITLES.get(prow, prow)
         row: list[Any] = [title, rep]
-        for d in datasets:
+        for d in sets:
             cells = {}
             for people in protocols:
                 r = sub[(sub["dataset"] == d)
@@ -268,10 +270,16 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
             gaps = [None if cells[p] is None else cells[p]["gap_pct"] for p in protocols]
             row += [*ours, paper, *gaps] if compared[d] else ours
         body.append(row)
-    lines += _md_table(header, body)
+    return _md_table(header, body)
+
+
+def _table1_per_fold(df: pd.DataFrame, main: pd.DataFrame, sets: Mapping[str, str | None],
+                     classifier: str) -> list[str]:
+    """Per dataset, the per-fold accuracies of ``classifier`` and the retrieval figures."""
+    lines: list[str] = []
     fold_cols = sorted((c for c in df.columns if c.startswith("fold_")),
                        key=lambda c: int(c.split("_")[1]))
-    for d in datasets:
+    for d in sets:
         lines += ["", f"## Per fold — {_dataset_title(d, sets[d])}, `{classifier}`", ""]
         sub = main[main["dataset"] == d]
         hdr = ["representation", *[c.removesuffix("_pct").replace("_", " ") for c in fold_cols],
@@ -281,24 +289,29 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
                                   r["accuracy_pooled_pct"], r["n_tested"],
                                   *[_fmt(r[k], 3) for k in RETRIEVAL_KEYS]]
                                  for _, r in sub.iterrows()])
+    return lines
+
+
+def _table1_other_classifiers(df: pd.DataFrame, main: pd.DataFrame, classifier: str
+                              ) -> list[str]:
+    """The other classifiers beside ``classifier`` (same representation and data); empty when
+    there are none."""
     others = df[df["classifier"] != classifier]
-    if not others.empty:
-        base = main.set_index(["representation", "dataset"])["accuracy_pct"]
-        lines += ["", f"## Other classifiers (mean of folds / pooled, %), beside `{classifier}`",
-                  "", f"Same representation, same data, same folds; the difference is to "
-                  f"`{classifier}` (the paper's figures are a linear SVM's, so they are "
-                  "compared in the table above only).", ""]
-        rows = []
-        for _, r in others.iterrows():
-            ref = base.get((r["representation"], r["dataset"]))
-            rows.append([r["representation"], r["dataset"], r["classifier"],
-                         r["accuracy_pct"], r["accuracy_pooled_pct"], ref,
-                         None if ref is None else r["accuracy_pct"] - ref])
-        lines += _md_table(["representation", "dataset", "classifier", "mean", "pooled",
-                            f"{classifier} mean", f"− {classifier}"], rows)
-    lines += ["", "Retrieval (mAP, P@k, fractions) queries sequences of other capture groups "
-              "only; it does not depend on the classifier.", ""]
-    return "\n".join(lines)
+    if others.empty:
+        return []
+    base = main.set_index(["representation", "dataset"])["accuracy_pct"]
+    lines = ["", f"## Other classifiers (mean of folds / pooled, %), beside `{classifier}`",
+             "", f"Same representation, same data, same folds; the difference is to "
+             f"`{classifier}` (the paper's figures are a linear SVM's, so they are "
+             "compared in the table above only).", ""]
+    rows = []
+    for _, r in others.iterrows():
+        ref = base.get((r["representation"], r["dataset"]))
+        rows.append([r["representation"], r["dataset"], r["classifier"],
+                     r["accuracy_pct"], r["accuracy_pooled_pct"], ref,
+                     None if ref is None else r["accuracy_pct"] - ref])
+    return lines + _md_table(["representation", "dataset", "classifier", "mean", "pooled",
+                              f"{classifier} mean", f"− {classifier}"], rows)
 
 
 def release_differences(
@@ -314,8 +327,6 @@ def release_differences(
     and sets ingested without a fold. One sentence per dataset that differs; none when the
     data are the release's.
     """
-    from srbp.datasets.sbu import fold_map
-
     set_map = DEFAULT_SET_MAP if set_map is None else set_map
     official = fold_map()
     notes = []
@@ -354,13 +365,13 @@ def confusion_matrix(true: Sequence[str], pred: Sequence[str], classes: Sequence
                      ) -> np.ndarray:
     """(K, K) int64 counts: row = true class, column = predicted class, in ``classes`` order.
 
-    Labels outside ``classes`` raise ``ValueError``.
+    Labels outside ``classes`` raise :class:`~srbp.errors.InputError`.
     """
     pos = {c: i for i, c in enumerate(classes)}
     cm = np.zeros((len(classes), len(classes)), dtype=np.int64)
     for t, p in zip(true, pred, strict=True):
         if t not in pos or p not in pos:
-            raise ValueError(f"label {t!r} or {p!r} not among the classes")
+            raise InputError(f"label {t!r} or {p!r} not among the classes {list(classes)}")
         cm[pos[t], pos[p]] += 1
     return cm
 

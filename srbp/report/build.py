@@ -1,0 +1,193 @@
+"""The files of ``srbp report``, from the evaluations' metrics and predictions.
+
+Every output has a stable name in the output folder: ``table1.md``, ``table1.csv``
+(:mod:`srbp.report.tables`), ``predictions.parquet`` (every prediction file stacked),
+``confusion.csv`` and ``confusion_<dataset>_<representation>.png`` (pooled over folds),
+``figure2.csv`` and ``figure2_accuracy_vs_step.png`` (the step sweep), ``sweeps.csv`` and
+``sweeps.md`` (the C and window sweeps), Figure 3's files (:mod:`srbp.report.figure3`),
+``timings.csv`` (Snakemake benchmarks) and ``summary.md``, which lists them all.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from srbp.errors import ConfigError
+from srbp.evaluate.metrics import read_metrics
+from srbp.io.atomic import write_text_atomic
+from srbp.io.parquet import with_metadata, write_atomic
+from srbp.io.paths import recorded
+from srbp.report import figures, similarity, tables
+from srbp.report.figure3 import Figure3Inputs, figure3_files, figure3_listed, safe_name, write_csv
+
+log = logging.getLogger(__name__)
+
+
+def concat_predictions(paths: Sequence[str | Path]) -> pd.DataFrame:
+    """All prediction files stacked (decision columns of absent classes are null)."""
+    frames = [pq.read_table(p).to_pandas() for p in paths]
+    return pd.concat(frames, ignore_index=True, sort=False) if frames else pd.DataFrame()
+
+
+def write_confusions(pred: pd.DataFrame, classifier: str, representations: Sequence[str] | None,
+                     out: Path) -> tuple[list[Path], pd.DataFrame]:
+    """Confusion PNG per (dataset, representation) of ``classifier``, pooled over folds, and
+    the counts (``dataset, representation, classifier, true_label, predicted_label, count``)."""
+    sub = pred[pred["classifier"] == classifier]
+    if representations is not None:
+        sub = sub[sub["representation"].isin(representations)]
+    pngs, rows = [], []
+    for (ds, rep), g in sub.groupby(["dataset", "representation"], sort=True):
+        classes = similarity.class_order(pd.concat([g["true_label"], g["predicted_label"]]))
+        cm = tables.confusion_matrix(g["true_label"], g["predicted_label"], classes)
+        acc = 100.0 * np.trace(cm) / cm.sum()
+        pngs.append(figures.plot_confusion(
+            cm, classes, f"{rep} on {ds}, {classifier} (pooled over folds, {acc:.2f}%)",
+            out / f"confusion_{safe_name(ds)}_{safe_name(rep)}.png"))
+        for i, t in enumerate(classes):
+            for j, p in enumerate(classes):
+                rows.append({"dataset": ds, "representation": rep, "classifier": classifier,
+                             "true_label": t, "predicted_label": p, "count": int(cm[i, j])})
+    cols = ["dataset", "representation", "classifier", "true_label", "predicted_label", "count"]
+    return pngs, pd.DataFrame(rows, columns=cols)
+
+
+def sweep_points(metrics: Sequence[Mapping[str, Any]], classifier: str) -> pd.DataFrame:
+    """Figure-2 points: ``dataset, representation, series, step, accuracy_pct, pooled_pct,
+    fold_std_pct, fold_min_pct, fold_max_pct`` (the spread of the per-fold accuracies: their
+    population standard deviation, minimum and maximum).
+
+    The step (metres) is the metrics' ``step``, else the tag ``step`` (``--tag step=...``).
+    """
+    rows = []
+    for m in metrics:
+        step = m.get("step", None)
+        if step is None:
+            step = (m.get("tags") or {}).get("step")
+        if step is None:
+            raise ConfigError(f"{m.get('_path')}: sweep metrics carry no step")
+        block = m["classifiers"].get(classifier)
+        if block is None:
+            raise ConfigError(f"{m.get('_path')}: no results for classifier {classifier}")
+        unordered = tables.people_of(m) == "unordered"
+        folds = [100.0 * a for a in block["accuracy_per_fold"].values() if a is not None]
+        rows.append({"dataset": m["dataset"], "representation": m["representation"],
+                     "series": f"{m['dataset']} / "
+                               f"{(m.get('tags') or {}).get('series', m['representation'])}"
+                               + (", people unordered" if unordered else ""),
+                     "step": float(step),
+                     "accuracy_pct": 100.0 * block["accuracy_mean_of_folds"],
+                     "pooled_pct": 100.0 * block["accuracy_pooled"],
+                     "fold_std_pct": float(np.std(folds)) if folds else float("nan"),
+                     "fold_min_pct": min(folds, default=float("nan")),
+                     "fold_max_pct": max(folds, default=float("nan"))})
+    return pd.DataFrame(rows).sort_values(["series", "step"]).reset_index(drop=True)
+
+
+@dataclass(frozen=True)
+class ReportInputs:
+    """What ``srbp report`` reads.
+
+    ``metrics``: metrics files of the evaluations and selections (Table 1, the summary);
+    ``predictions``: their prediction files; ``sweep_metrics``: the step sweep's (Figure 2);
+    ``param_sweep_metrics``: the C and window sweeps'; ``classifier``: that of Table 1, the
+    confusions and Figure 2; ``row_map`` / ``set_map``: representation -> paper row and
+    dataset -> paper set (over :data:`~srbp.report.tables.DEFAULT_ROW_MAP` /
+    :data:`~srbp.report.tables.DEFAULT_SET_MAP`); ``confusion_all``: confusions of every
+    representation, not only the paper rows; ``not_evaluated``: dataset -> why;
+    ``figure3``: Figure 3 drawn here; ``figure3_ratios``: Figure 3s drawn by ``srbp figure3``;
+    ``queries``: inbox answers files; ``benchmarks``: folder of Snakemake benchmark TSVs;
+    ``notes``: markdown file for the summary's Notes section.
+    """
+
+    metrics: Sequence[str] = ()
+    predictions: Sequence[str] = ()
+    sweep_metrics: Sequence[str] = ()
+    param_sweep_metrics: Sequence[str] = ()
+    classifier: str = "svm_linear"
+    row_map: Mapping[str, str] = field(default_factory=dict)
+    set_map: Mapping[str, str] = field(default_factory=dict)
+    confusion_all: bool = False
+    not_evaluated: Mapping[str, str] = field(default_factory=dict)
+    figure3: Figure3Inputs = field(default_factory=lambda: Figure3Inputs(None))
+    figure3_ratios: Sequence[str] = ()
+    queries: Sequence[str] = ()
+    benchmarks: str | None = None
+    notes: str | None = None
+
+
+def build_report(r: ReportInputs, out: Path) -> list[str]:
+    """Write every file of the report into folder ``out`` (created); the names written, the
+    summary last."""
+    out.mkdir(parents=True, exist_ok=True)
+    row_map = {**tables.DEFAULT_ROW_MAP, **r.row_map}
+    set_map = {**tables.DEFAULT_SET_MAP, **r.set_map}
+    bad = sorted(set(row_map.values()) - set(tables.PAPER_TABLE1))
+    if bad:
+        raise ConfigError(f"--row-map: unknown paper rows {bad}; use {list(tables.PAPER_TABLE1)}")
+    metrics = read_metrics(r.metrics)
+    t1 = tables.table1_frame(metrics, row_map, set_map)
+    pred = concat_predictions(r.predictions) if r.predictions else None
+    release = tables.release_differences(metrics, pred, set_map)
+    for note in release:
+        log.warning("%s", note)
+    written = [write_csv(t1, out / "table1.csv"),
+               write_text_atomic(tables.table1_markdown(t1, r.classifier, release,
+                                                        r.not_evaluated), out / "table1.md")]
+    if pred is not None:
+        written += _prediction_files(pred, r, row_map, out)
+    written += _figure_files(r, metrics, out)
+    timings = None
+    if r.benchmarks:
+        timings = tables.stage_timings(tables.read_benchmarks(r.benchmarks))
+        written.append(write_csv(timings, out / "timings.csv"))
+    notes = Path(r.notes).read_text() if r.notes else None
+    names = [p.name for p in written] + ["summary.md"]
+    write_text_atomic(tables.summary_markdown(metrics, t1, r.classifier, timings, notes,
+                                              names, release, r.not_evaluated, r.queries),
+                      out / "summary.md")
+    return names
+
+
+def _prediction_files(pred: pd.DataFrame, r: ReportInputs, row_map: Mapping[str, str],
+                      out: Path) -> list[Path]:
+    """``predictions.parquet``, the confusion PNGs and ``confusion.csv``."""
+    sources = recorded(r.predictions, [out / "predictions.parquet"])
+    table = with_metadata(pa.Table.from_pandas(pred, preserve_index=False),
+                          {"kind": "predictions", "sources": sources})
+    written = [write_atomic(table, out / "predictions.parquet")]
+    present = set(pred["representation"])
+    # the paper rows, and their people-unordered twins (`jd.unordered`) when run
+    rows = [*row_map, *(rep + tables.UNORDERED_SUFFIX for rep in row_map)]
+    reps = None if r.confusion_all else [rep for rep in rows if rep in present] or None
+    pngs, conf = write_confusions(pred, r.classifier, reps, out)
+    return [*written, *pngs, write_csv(conf, out / "confusion.csv")]
+
+
+def _figure_files(r: ReportInputs, metrics: Sequence[Mapping[str, Any]], out: Path
+                  ) -> list[Path]:
+    """Figure 2, Figure 3 (drawn here, or listed from ``srbp figure3``) and the C and window
+    sweeps, in that order."""
+    written: list[Path] = []
+    if r.sweep_metrics:
+        pts = sweep_points(read_metrics(r.sweep_metrics), r.classifier)
+        written.append(write_csv(pts, out / "figure2.csv"))
+        written.append(figures.plot_sweep(pts, out / "figure2_accuracy_vs_step.png"))
+    if r.figure3.wanted:
+        written += figure3_files(r.figure3, out)
+    for ratios in r.figure3_ratios:
+        written += figure3_listed(ratios)
+    if r.param_sweep_metrics:
+        sweep = tables.param_sweep_frame(read_metrics(r.param_sweep_metrics), metrics)
+        written.append(write_csv(sweep, out / "sweeps.csv"))
+        written.append(write_text_atomic(tables.param_sweep_markdown(sweep), out / "sweeps.md"))
+    return written
