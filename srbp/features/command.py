@@ -23,21 +23,22 @@ more than the features), and a new capture group then costs only its own feature
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import logging
 import sys
 from pathlib import Path
 
+from srbp.cliutil import parse_spec, subcommand
 from srbp.errors import ConfigError
+from srbp.features.cache import FeatureCache, extract_cached
+from srbp.features.featuresets import FeatureSpec
+from srbp.io.atomic import write_json_atomic
+from srbp.topology import load as load_topology
 
 NAME = "features"
 
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``features`` subcommand to an ``argparse`` subparsers object."""
-    from srbp.cliutil import subcommand
-
     p = subcommand(subparsers, NAME, "compute one feature set (rp, jd, srbp) of capture groups",
                    __doc__)
     p.add_argument("--frames", required=True, nargs="+",
@@ -76,8 +77,6 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 def spec_from_args(args: argparse.Namespace) -> dict:
     """The feature-set dict from ``--spec`` or ``--kind/--step/--level/--pairs/--velocity``."""
-    from srbp.cliutil import parse_spec
-
     extra = {k: getattr(args, k) for k in ("step", "level", "pairs", "velocity")
              if getattr(args, k, None)}
     if args.spec:
@@ -101,10 +100,6 @@ def out_paths(args: argparse.Namespace) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit status (errors raise :class:`SrbpError`)."""
-    from srbp.features.extract import extract_groups
-    from srbp.features.featuresets import FeatureSpec
-    from srbp.io.atomic import link_file
-
     if not logging.getLogger().handlers:
         logging.basicConfig(
             level=logging.INFO,
@@ -112,74 +107,17 @@ def run(args: argparse.Namespace) -> int:
             format="%(asctime)s %(levelname)s %(name)s: %(message)s",
         )
     spec = FeatureSpec.from_dict(spec_from_args(args))
-    topology = None
-    if args.topology:
-        from srbp.topology import load
-
-        topology = load(args.topology)
-    args.out = out_paths(args)
-    if len(args.frames) != len(args.out):
-        raise ConfigError(f"{len(args.frames)} --frames files but {len(args.out)} --out files")
+    topology = load_topology(args.topology) if args.topology else None
+    outs = out_paths(args)
+    if len(args.frames) != len(outs):
+        raise ConfigError(f"{len(args.frames)} --frames files but {len(outs)} --out files")
     for frames in args.frames:
         if not Path(frames).is_file():
             raise ConfigError(f"{frames}: no such frames file")
-    name = args.name or spec.kind
-    log = logging.getLogger(__name__)
-    summaries: list[dict] = []
-    todo: list[tuple[str, str, Path | None]] = []
-    for frames, out in zip(args.frames, args.out, strict=True):
-        cached = _cache_entry(args, frames, out, name, spec) if args.cache else None
-        if cached is not None and cached.exists() and _usable(cached, log):
-            link_file(cached, out)
-            log.info("%s: reused %s", out, cached)
-            summaries.append({"path": out, "reused": str(cached)})
-        else:
-            todo.append((frames, out, cached))
-    if todo:
-        results = extract_groups(
-            [(f, o) for f, o, _ in todo], name, spec, threads=args.threads,
-            scheduler=args.scheduler, topology=topology,
-        )
-        for (_, out, cached), result in zip(todo, results, strict=True):
-            if cached is not None:
-                for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
-                    old.unlink(missing_ok=True)  # another job may have removed it first
-                link_file(out, cached)
-            summaries.append(result.to_dict())
-    log.info("features %s: %d group(s) computed, %d reused", name, len(todo),
-             len(summaries) - len(todo))
+    cache = FeatureCache(Path(args.cache), args.cache_key, args.topology) if args.cache else None
+    summaries = extract_cached(args.frames, outs, args.name or spec.kind, spec, cache,
+                               threads=args.threads, scheduler=args.scheduler,
+                               topology=topology)
     if args.summary:
-        from srbp.io.atomic import write_json_atomic
-
         write_json_atomic(summaries[0] if len(summaries) == 1 else summaries, args.summary)
     return 0
-
-
-def _usable(cached: Path, log: logging.Logger) -> bool:
-    """Whether a cache file can be reused: a readable Parquet file holding the number of rows
-    its metadata records (``n_frames``); a damaged one is logged and recomputed."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from srbp.io.parquet import read_metadata
-
-    try:
-        rows = pq.read_metadata(cached).num_rows
-        recorded = read_metadata(cached).get("n_frames")
-    except (OSError, ValueError, pa.ArrowException) as exc:
-        why = f"unreadable ({exc})"
-    else:
-        if recorded is None or rows == recorded:
-            return True
-        why = f"{rows} rows, its metadata records {recorded}"
-    log.warning("cache entry %s is damaged (%s): not reused, recomputed", cached, why)
-    return False
-
-
-def _cache_entry(args: argparse.Namespace, frames: str, out: str, name: str, spec) -> Path:
-    """Cache file of one group: keyed by the frames file's bytes, the set and ``--cache-key``."""
-    from srbp.features.featuresets import params_digest
-
-    h = hashlib.sha256(Path(frames).read_bytes())
-    h.update(json.dumps([name, params_digest(spec), args.cache_key, args.topology]).encode())
-    return Path(args.cache) / f"{Path(out).stem}.{h.hexdigest()[:20]}.parquet"
