@@ -57,6 +57,8 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
         if os.path.isfile(tmp) and not os.path.islink(tmp) and os.stat(tmp).st_nlink == 1:
             os.chmod(tmp, plain_mode())
         os.replace(tmp, path)
+        if os.path.lexists(tmp):  # two links to one file: the rename did nothing
+            os.unlink(tmp)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

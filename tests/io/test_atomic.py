@@ -32,6 +32,10 @@ def test_link_file_shares_the_inode_and_replaces(tmp_path: Path) -> None:
     assert dst.read_text() == "data" and dst.stat().st_ino == src.stat().st_ino
     src.unlink()  # the replica survives the deletion of its source (Snakemake deletes outputs)
     assert dst.read_text() == "data"
+    dst2 = link_file(dst, tmp_path / "d.txt")
+    link_file(dst, dst2)  # linking a file onto a link of itself leaves no temporary behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c", "d.txt"]
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["dst.txt"]
 
 
 def test_link_tree_swaps_the_whole_folder(tmp_path: Path) -> None:
