@@ -64,7 +64,7 @@ def main() -> int:
 
     import numpy as np
 
-    from srbp.dtw.command import load_blocks, people_arguments
+    from srbp.dtw.blocks import load_blocks, people_arguments
     from srbp.dtw.store import read_matrix, read_permutations
     from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
 

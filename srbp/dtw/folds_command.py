@@ -18,24 +18,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 from pathlib import Path
 
-log = logging.getLogger(__name__)
+from srbp.cliutil import subcommand
+from srbp.dtw.options import add_common_arguments
+from srbp.io.atomic import write_json_atomic
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``srbp dtw-folds``: those of ``srbp dtw`` without scales and cache."""
-    from srbp.dtw.command import add_common_arguments
-
     p.add_argument("--index", required=True, type=Path, help="dataset index Parquet (folds)")
     add_common_arguments(p, what="per-fold output (fold<f>/ ...)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``dtw-folds`` subcommand to ``subparsers``; dispatch to :func:`run`."""
-    from srbp.cliutil import subcommand
-
     p = subcommand(subparsers, "dtw-folds",
                    "DTW matrices per fold, block weights fitted on training folds", __doc__)
     add_arguments(p)
@@ -44,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Compute the per-fold matrices, print (and optionally write) the JSON summary."""
-    from srbp.dtw.foldwise import compute_fold_matrices
+    from srbp.dtw.foldwise import compute_fold_matrices  # numba, dask
 
     summary = compute_fold_matrices(
         args.index,
@@ -62,8 +59,6 @@ def run(args: argparse.Namespace) -> int:
     )
     summary = {"out": str(args.out), **summary}
     if args.summary:
-        from srbp.io.atomic import write_json_atomic
-
         write_json_atomic(summary, args.summary)
     print(json.dumps(summary))
     return 0

@@ -27,12 +27,19 @@ import json
 import logging
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow.parquet as pq
 
+from srbp.dtw.blocks import join_sequences, load_block_arrays, people_arguments
+from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
+from srbp.dtw.transforms import apply_transforms, check_transforms, is_identity
 from srbp.errors import DTWInputError
+from srbp.io.atomic import write_text_atomic
+from srbp.io.paths import recorded_one
 
 log = logging.getLogger(__name__)
 
@@ -92,8 +99,6 @@ def fold_weights(
 
 def read_fold_map(index_path: str | Path) -> dict[str, int | None]:
     """``sequence_id -> fold`` (``None`` when null) from the dataset index Parquet file."""
-    import pyarrow.parquet as pq
-
     t = pq.read_table(index_path, columns=["sequence_id", "fold"]).to_pydict()
     return {
         str(s): (None if f is None else int(f))
@@ -104,9 +109,7 @@ def read_fold_map(index_path: str | Path) -> dict[str, int | None]:
 def fold_digest(metas: Sequence[Mapping[str, Any]], weights: Sequence[float],
                 transforms: Sequence[str] | None = None) -> str:
     """Matrix digest of a weighted join: the blocks' digests, the weights, the rule and the
-    transforms (left out when all are ``none``, so that earlier digests stay valid)."""
-    from srbp.dtw.transforms import is_identity
-
+    transforms (left out when all are ``none``)."""
     parts: list[Any] = [[m["params_digest"] for m in metas], [float(w) for w in weights],
                         "trainweighted-1"]
     if transforms is not None and not is_identity(transforms):
@@ -141,12 +144,6 @@ def compute_fold_matrices(
     the permutations of the reference's people (:mod:`srbp.dtw.people`; block weights commute
     with the permutations). Returns the summary that is also written to ``_weights.json``.
     """
-    from srbp.dtw.command import join_sequences, load_block_arrays, people_arguments
-    from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
-    from srbp.dtw.transforms import apply_transforms, check_transforms
-    from srbp.io.atomic import write_text_atomic
-    from srbp.io.paths import recorded_one
-
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     transforms = check_transforms(transforms, len(blocks))
@@ -158,7 +155,6 @@ def compute_fold_matrices(
     test_folds = sorted({f for f in folds.values() if f is not None})
     if len(test_folds) < 2:
         raise DTWInputError(f"the index {index_path} has fewer than 2 folds: {test_folds}")
-    blocks_by_id = [dict(zip(ids, seqs, strict=True)) for seqs in per_block]
     feature_set = name or "+".join(m["feature_set"] for m in metas)
     out_dir.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {
@@ -177,49 +173,63 @@ def compute_fold_matrices(
         "excluded": excluded,
         "folds": {},
     }
+    joined = _JoinedBlocks(ids, per_block, metas, transforms, folds, excluded)
     for f in test_folds:
-        train = training_ids(ids, folds, f)
-        variances = block_total_variances(blocks_by_id, train)
-        weights = fold_weights(blocks_by_id, folds, f)
-        key = MatrixKey(feature_set, fold_digest(metas, weights, transforms), window,
-                        people=people_key)
         prev = Path(previous) / f"fold{f}" if previous is not None else None
         if prev is not None and not (prev / "_manifest.json").exists():
             prev = None
-        res = compute_matrix_dataset(
-            ids,
-            join_sequences(per_block, weights),
-            out_dir / f"fold{f}",
-            key,
-            tile_size=tile_size,
-            n_jobs=threads,
-            scheduler=scheduler,
-            previous=prev,
-            progress=progress,
-            perms=perms,
-            excluded=excluded,
-        )
-        log.info(
-            "fold %d: weights %s, %d training sequences, %.1f s",
-            f,
-            weights,
-            len(train),
-            res.seconds,
-        )
-        summary["folds"][str(f)] = {
-            "matrix": f"fold{f}",
-            "weights": weights,
-            "n_train_sequences": len(train),
-            "n_train_frames": int(sum(len(blocks_by_id[0][s]) for s in train)),
-            "block_total_variance_train": variances,
-            "params_digest": key.params_digest,
-            "evaluations": res.evaluations,
-            "pairs_reused": res.pairs_reused,
-        }
+        key_args = {"feature_set": feature_set, "window": window, "people": people_key}
+        summary["folds"][str(f)] = _fold_matrix(
+            joined, f, out_dir / f"fold{f}", key_args, perms, tile_size=tile_size,
+            n_jobs=threads, scheduler=scheduler, previous=prev, progress=progress)
     # (no timings in _weights.json, an output: they are in the log and Snakemake's benchmark)
     log.info("fold matrices in %.1f s", time.perf_counter() - t0)
     write_text_atomic(json.dumps(summary, indent=2) + "\n", out_dir / "_weights.json")
     return summary
+
+
+@dataclass(frozen=True)
+class _JoinedBlocks:
+    """The loaded, transformed blocks of :func:`compute_fold_matrices`: ``per_block[b][i]``
+    the ``(T_i, K_b)`` values of ``ids[i]``, each block's metadata, the fold map."""
+
+    ids: list[str]
+    per_block: list[list[np.ndarray]]
+    metas: list[dict]
+    transforms: list[str]
+    folds: dict[str, int | None]
+    excluded: dict[str, str]
+
+    def by_id(self) -> list[dict[str, np.ndarray]]:
+        """Per block, sequence id -> values."""
+        return [dict(zip(self.ids, seqs, strict=True)) for seqs in self.per_block]
+
+
+def _fold_matrix(joined: _JoinedBlocks, f: int, out: Path, key_args: dict[str, Any],
+                 perms: np.ndarray | None, **compute: Any) -> dict[str, Any]:
+    """Fit fold ``f``'s block weights, compute its matrix into ``out`` (``compute``: the
+    options of :func:`srbp.dtw.tiles.compute_matrix_dataset`); its ``_weights.json`` entry."""
+    blocks_by_id = joined.by_id()
+    train = training_ids(joined.ids, joined.folds, f)
+    variances = block_total_variances(blocks_by_id, train)
+    weights = fold_weights(blocks_by_id, joined.folds, f)
+    key = MatrixKey(key_args["feature_set"], fold_digest(joined.metas, weights,
+                                                         joined.transforms),
+                    key_args["window"], people=key_args["people"])
+    res = compute_matrix_dataset(joined.ids, join_sequences(joined.per_block, weights), out,
+                                 key, perms=perms, excluded=joined.excluded, **compute)
+    log.info("fold %d: weights %s, %d training sequences, %.1f s", f, weights, len(train),
+             res.seconds)
+    return {
+        "matrix": f"fold{f}",
+        "weights": weights,
+        "n_train_sequences": len(train),
+        "n_train_frames": int(sum(len(blocks_by_id[0][s]) for s in train)),
+        "block_total_variance_train": variances,
+        "params_digest": key.params_digest,
+        "evaluations": res.evaluations,
+        "pairs_reused": res.pairs_reused,
+    }
 
 
 def read_weights(out_dir: str | Path) -> dict[str, Any]:

@@ -1,4 +1,9 @@
-"""Numba dynamic-programming kernels for multivariate DTW.
+"""Numba kernels for multivariate DTW: the block kernels of every matrix, the exact reference.
+
+Each kernel runs the one recurrence of :mod:`srbp.dtw.recurrence` over its rows, with local
+costs from a BLAS block in :func:`dtw_pairs_block` and :func:`dtw_pairs_block_perm`
+(:func:`~srbp.dtw.recurrence.gram_row`), from the frames' differences in :func:`dtw_direct`
+(:func:`~srbp.dtw.recurrence.frame_row`).
 
 Local cost between frame ``a_i`` and ``b_j`` (both ``d``-vectors, float64) is the squared
 Euclidean distance ``c_ij = ||a_i - b_j||^2``; steps ``(i-1, j)``, ``(i, j-1)``, ``(i-1, j-1)``;
@@ -33,13 +38,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from srbp.dtw.recurrence import band, frame_row, gram_row
+
 #: Version of the DTW definition and kernel: stored distances are reused only under the same
 #: value.  Bump it whenever the results of the kernel may change.
-#: 2: every tile of a matrix centres its Gram product on the matrix's frame mean (was the
-#: tile's), so that distances do not depend on the tile layout (rounding-level change).
-#: 3: people unordered: the grid-group blocks and whole-matrix centre of file order (was
-#: blocks of up to 4,096 frames, computed whole across the diagonal, and the tile's mean);
-#: a few ulps.
 DTW_CODE_VERSION = "srbp-dtw-3"
 
 #: Target bound on the relative error of one accepted BLAS-derived local cost.
@@ -57,17 +59,20 @@ def cancellation_kappa(d: int) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _band(i: int, ta: int, tb: int, window: int) -> tuple[int, int]:
-    """Inclusive column range ``[lo, hi]`` of row ``i`` under the Sakoe-Chiba band."""
-    if window <= 0:
-        return 0, tb - 1
-    lo = i - max(0, ta - tb) - window + 1
-    hi = i + max(0, tb - ta) + window - 1
-    if lo < 0:
-        lo = 0
-    if hi > tb - 1:
-        hi = tb - 1
-    return lo, hi
+def dtw_direct_cost(a: np.ndarray, b: np.ndarray, window: int) -> float:
+    """Minimal cumulative squared-Euclidean cost between ``a`` (T_a, d) and ``b`` (T_b, d),
+    local costs from the frames' differences (no BLAS); ``window <= 0`` means no band."""
+    ta = a.shape[0]
+    tb = b.shape[0]
+    prev = np.empty(tb + 1)
+    cur = np.empty(tb + 1)
+    prev[: tb + 1] = np.inf
+    prev[0] = 0.0
+    for i in range(ta):
+        lo, hi = band(i, ta, tb, window)
+        frame_row(a, i, b, 0, lo, hi, prev, cur)
+        prev, cur = cur, prev
+    return prev[tb]
 
 
 @njit(cache=True, nogil=True)
@@ -77,88 +82,7 @@ def dtw_direct(a: np.ndarray, b: np.ndarray, window: int) -> float:
     Reference implementation (no BLAS); ``window <= 0`` means no band.  Returns the distance
     (square root of the minimal cumulative squared-Euclidean cost), in feature units.
     """
-    ta = a.shape[0]
-    tb = b.shape[0]
-    d = a.shape[1]
-    inf = np.inf
-    prev = np.full(tb + 1, inf)
-    cur = np.full(tb + 1, inf)
-    prev[0] = 0.0  # virtual cell (-1, -1)
-    for i in range(ta):
-        lo, hi = _band(i, ta, tb, window)
-        cur[:] = inf
-        for j in range(lo, hi + 1):
-            s = 0.0
-            for k in range(d):
-                diff = a[i, k] - b[j, k]
-                s += diff * diff
-            best = prev[j]  # diagonal (i-1, j-1), shifted by one column
-            if prev[j + 1] < best:
-                best = prev[j + 1]
-            if cur[j] < best:
-                best = cur[j]
-            cur[j + 1] = s + best
-        prev, cur = cur, prev
-        prev[0] = inf
-    return np.sqrt(prev[tb])
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _dp_row(
-    gram: np.ndarray,
-    gi: int,
-    rs_block: int,
-    ni: float,
-    r_norm: np.ndarray,
-    rs: int,
-    q_frames: np.ndarray,
-    r_frames: np.ndarray,
-    fi: int,
-    cols: np.ndarray,
-    lo: int,
-    hi: int,
-    kappa: float,
-    prev: np.ndarray,
-    cur: np.ndarray,
-) -> tuple[float, int]:
-    """One row of the dynamic programme: cells ``lo .. hi`` of row ``i`` into ``cur``.
-
-    ``gram[gi, rs_block + j]`` is ``<a'_i, b'_j>`` (``rs_block``: the reference sequence's
-    first frame in block columns), ``ni + r_norm[rs + j]`` the cell's squared-norm sum; a cell
-    at risk of cancellation (see the module docstring) is recomputed exactly from the original
-    frames as ``sum_k (q_frames[fi, k] - r_frames[rs + j, cols[k]])^2`` (``cols``: the
-    reference's column permutation, the identity in file order). ``prev[j]`` / ``cur[j]`` hold
-    column ``j - 1`` of the previous / this row (index 0: the virtual column). Returns the
-    row's minimum cumulative cost and the number of cells recomputed exactly.
-    """
-    d = q_frames.shape[1]
-    n_exact = 0
-    row_min = np.inf
-    # the next row reads this one at columns lo .. hi + 2 only (the band moves by at most
-    # one column per row): only the two cells bordering the band need resetting
-    cur[lo] = np.inf
-    if hi + 2 < cur.shape[0]:
-        cur[hi + 2] = np.inf
-    for j in range(lo, hi + 1):
-        fj = rs + j
-        s_norm = ni + r_norm[fj]
-        c = s_norm - 2.0 * gram[gi, rs_block + j]
-        if c <= kappa * s_norm:
-            c = 0.0
-            for k in range(d):
-                diff = q_frames[fi, k] - r_frames[fj, cols[k]]
-                c += diff * diff
-            n_exact += 1
-        best = prev[j]  # diagonal (i-1, j-1), shifted by one column
-        if prev[j + 1] < best:
-            best = prev[j + 1]
-        if cur[j] < best:
-            best = cur[j]
-        v = c + best
-        cur[j + 1] = v
-        if v < row_min:
-            row_min = v
-    return row_min, n_exact
+    return np.sqrt(dtw_direct_cost(a, b, window))
 
 
 @njit(cache=True, nogil=True)
@@ -182,22 +106,11 @@ def _pair_span(q_off: np.ndarray, r_off: np.ndarray, iq: int, ir: int) -> tuple[
 
 
 @njit(cache=True, nogil=True)
-def dtw_pairs_block(
-    gram: np.ndarray,
-    qf0: int,
-    rf0: int,
-    q_norm: np.ndarray,
-    r_norm: np.ndarray,
-    q_frames: np.ndarray,
-    r_frames: np.ndarray,
-    q_off: np.ndarray,
-    r_off: np.ndarray,
-    pair_q: np.ndarray,
-    pair_r: np.ndarray,
-    window: int,
-    kappa: float,
-    out: np.ndarray,
-) -> tuple[int, int, int]:
+def dtw_pairs_block(gram: np.ndarray, qf0: int, rf0: int, q_norm: np.ndarray,
+                    r_norm: np.ndarray, q_frames: np.ndarray, r_frames: np.ndarray,
+                    q_off: np.ndarray, r_off: np.ndarray, pair_q: np.ndarray,
+                    pair_r: np.ndarray, window: int, kappa: float,
+                    out: np.ndarray) -> tuple[int, int, int]:
     """DTW distances of a list of (query, reference) pairs from one block of dot products.
 
     Parameters
@@ -234,8 +147,8 @@ def dtw_pairs_block(
         prev[: tb + 1] = np.inf
         prev[0] = 0.0
         for i in range(ta):
-            lo, hi = _band(i, ta, tb, window)
-            _, e = _dp_row(gram, qs + i - qf0, rs - rf0, q_norm[qs + i], r_norm, rs, q_frames,
+            lo, hi = band(i, ta, tb, window)
+            _, e = gram_row(gram, qs + i - qf0, rs - rf0, q_norm[qs + i], r_norm, rs, q_frames,
                            r_frames, qs + i, identity, lo, hi, kappa, prev, cur[: tb + 1])
             n_exact += e
             n_cells += hi - lo + 1
@@ -246,22 +159,10 @@ def dtw_pairs_block(
 
 @njit(cache=True, nogil=True)
 def dtw_pairs_block_perm(
-    grams: np.ndarray,
-    qf0: int,
-    rf0: int,
-    q_norm: np.ndarray,
-    r_norm: np.ndarray,
-    q_frames: np.ndarray,
-    r_frames: np.ndarray,
-    perms: np.ndarray,
-    q_off: np.ndarray,
-    r_off: np.ndarray,
-    pair_q: np.ndarray,
-    pair_r: np.ndarray,
-    window: int,
-    kappa: float,
-    out: np.ndarray,
-    out_perm: np.ndarray,
+    grams: np.ndarray, qf0: int, rf0: int, q_norm: np.ndarray, r_norm: np.ndarray,
+    q_frames: np.ndarray, r_frames: np.ndarray, perms: np.ndarray, q_off: np.ndarray,
+    r_off: np.ndarray, pair_q: np.ndarray, pair_r: np.ndarray, window: int, kappa: float,
+    out: np.ndarray, out_perm: np.ndarray,
 ) -> tuple[int, int, int]:
     """Like :func:`dtw_pairs_block`, the minimum over column permutations of the reference.
 
@@ -271,7 +172,8 @@ def dtw_pairs_block_perm(
     leaves unchanged, so that the squared norms ``r_norm`` hold for every ``p``. For each pair,
     ``out`` receives ``min_p DTW(a, pi_p(b))`` and ``out_perm`` the first ``p`` reaching it.
     Each permutation's programme is :func:`dtw_pairs_block`'s, row for row (the same
-    :func:`_dp_row`), so one permutation gives that kernel's distances bit for bit.
+    :func:`srbp.dtw.recurrence.gram_row`), so one permutation gives that kernel's distances
+    bit for bit.
 
     Exact: a permutation's dynamic programme stops as soon as the minimum of a row exceeds the
     best cumulative cost so far (every path crosses every row and costs are non-negative, so
@@ -293,8 +195,8 @@ def dtw_pairs_block_perm(
             prev[0] = 0.0
             abandoned = False
             for i in range(ta):
-                lo, hi = _band(i, ta, tb, window)
-                row_min, e = _dp_row(grams[k], qs + i - qf0, rs - rf0, q_norm[qs + i], r_norm,
+                lo, hi = band(i, ta, tb, window)
+                row_min, e = gram_row(grams[k], qs + i - qf0, rs - rf0, q_norm[qs + i], r_norm,
                                      rs, q_frames, r_frames, qs + i, perms[k], lo, hi, kappa,
                                      prev, cur[: tb + 1])
                 n_exact += e

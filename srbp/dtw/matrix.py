@@ -10,7 +10,7 @@ so exactly ``n_jobs`` cores are busy.
 from __future__ import annotations
 
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import dataclass, field
@@ -19,6 +19,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from srbp.dtw.kernel import cancellation_kappa, dtw_pairs_block, dtw_pairs_block_perm
+from srbp.dtw.people import inverse_indices
 from srbp.errors import DTWInputError
 
 #: Frames per block on the query side and on the reference side of one BLAS product
@@ -87,8 +88,8 @@ def validate_window(window: int | None) -> int:
 def pack(seqs: Sequence[np.ndarray], dim: int | None = None, what: str = "sequence") -> Packed:
     """Validate and stack sequences of shape (T_i, d) (1-D arrays are taken as d = 1).
 
-    Raises ``ValueError`` naming the index of the first sequence that is empty, of the wrong
-    dimension, or contains NaN / infinite values.
+    Raises :class:`~srbp.errors.DTWInputError` naming the index of the first sequence that is
+    empty, of the wrong dimension, or contains NaN / infinite values.
     """
     arrays = []
     for idx, s in enumerate(seqs):
@@ -182,15 +183,38 @@ def _block_pairs(qg: tuple[int, int], rg: tuple[int, int],
     return pq, pr
 
 
-def _run_grid(block, q_groups: list[tuple[int, int]], r_groups: list[tuple[int, int]],
+def _run_grid(block: Callable[..., None], q: Packed, r: Packed, r_frames: int,
               symmetric: bool, n_jobs: int, limit_blas: bool) -> None:
-    """Run ``block(qg, rg)`` for every block of the grid (``symmetric``: those not entirely
-    below the diagonal) on ``n_jobs`` threads, BLAS held to one thread unless ``limit_blas`` is
-    false (the caller has limited it)."""
-    tasks = [lambda qg=qg, rg=rg: block(qg, rg) for qg in q_groups for rg in r_groups
+    """Run ``block(pq, pr, qf0, qf1, rf0, rf1)`` for every block of the grid (query groups of
+    :data:`BLOCK_Q_FRAMES`, reference groups of ``r_frames`` frames: :func:`_grid_groups`;
+    ``symmetric``: those not entirely below the diagonal) that holds pairs (``pq``, ``pr``:
+    :func:`_block_pairs`; frames ``qf0:qf1`` of ``q``, ``rf0:rf1`` of ``r``), on ``n_jobs``
+    threads, BLAS held to one thread unless ``limit_blas`` is false (the caller has limited
+    it)."""
+
+    def run(qg: tuple[int, int], rg: tuple[int, int]) -> None:
+        pq, pr = _block_pairs(qg, rg, symmetric)
+        if len(pq):
+            block(pq, pr, q.offsets[qg[0]], q.offsets[qg[1]], r.offsets[rg[0]],
+                  r.offsets[rg[1]])
+
+    q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
+    r_groups = _grid_groups(r.lengths(), r_frames)
+    tasks = [lambda qg=qg, rg=rg: run(qg, rg) for qg in q_groups for rg in r_groups
              if not (symmetric and rg[1] <= qg[0])]
     with threadpool_limits(limits=1, user_api="blas") if limit_blas else nullcontext():
         _run_blocks(tasks, n_jobs)
+
+
+def _checked_window(q: Packed, r: Packed, window: int | None, n_jobs: int) -> int:
+    """The kernel window code of ``window`` once the arguments are checked (``n_jobs >= 1``,
+    the same dimension on both sides when neither is empty)."""
+    if n_jobs < 1:
+        raise DTWInputError(f"n_jobs must be >= 1, got {n_jobs}")
+    w = validate_window(window)
+    if q.n and r.n and q.dim != r.dim:
+        raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
+    return w
 
 
 def compute_pairs(
@@ -212,26 +236,15 @@ def compute_pairs(
     frames of ``q`` and ``r``); a tiled matrix passes the whole matrix's, so that with the
     grid groups (:data:`GRID_SEQUENCES`) no distance depends on the tile layout.
     """
-    if n_jobs < 1:
-        raise ValueError(f"n_jobs must be >= 1, got {n_jobs}")
-    w = validate_window(window)
+    w = _checked_window(q, r, window, n_jobs)
     out = np.zeros((q.n, r.n), dtype=np.float64)
     if q.n == 0 or r.n == 0:
         return out
-    if q.dim != r.dim:
-        raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
     qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center)
-    q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
-    r_groups = _grid_groups(r.lengths(), BLOCK_R_FRAMES)
 
-    def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
-        pq, pr = _block_pairs(qg, rg, symmetric)
-        if len(pq) == 0:
-            return
-        qf0, qf1 = q.offsets[qg[0]], q.offsets[qg[1]]
-        rf0, rf1 = r.offsets[rg[0]], r.offsets[rg[1]]
+    def block(pq: np.ndarray, pr: np.ndarray, qf0: int, qf1: int, rf0: int, rf1: int) -> None:
         gram = qc[qf0:qf1] @ rc[rf0:rf1].T
         res = np.empty(len(pq))
         counts = dtw_pairs_block(
@@ -243,7 +256,7 @@ def compute_pairs(
         if symmetric:
             out[pr, pq] = res
 
-    _run_grid(block, q_groups, r_groups, symmetric, n_jobs, limit_blas)
+    _run_grid(block, q, r, BLOCK_R_FRAMES, symmetric, n_jobs, limit_blas)
     return out
 
 
@@ -312,6 +325,42 @@ def involution_split(pi: np.ndarray):
     return split
 
 
+def _perm_grams(qc: np.ndarray, rc: np.ndarray, perms: np.ndarray, symmetric: bool
+                ) -> tuple[Callable[[int, int, int, int], np.ndarray], int]:
+    """``(grams, kappa_dim)``: ``grams(qf0, qf1, rf0, rf1)`` the ``(P, qf1 - qf0, rf1 - rf0)``
+    dot products of the centred query frames ``qc[qf0:qf1]`` with the centred reference frames
+    ``rc[rf0:rf1]`` permuted by each row of ``perms``; ``kappa_dim`` the dimension the
+    cancellation threshold is computed for. Two people (one exchange): both grams of a block
+    come from one product's worth of BLAS work (:func:`involution_split`; the threshold is
+    widened for the extra rounding of the change of basis); more people: one product per
+    permutation."""
+    n_perm = len(perms)
+    split = involution_split(perms[1]) if n_perm == 2 else None
+    if split is not None:
+        q_plus, q_minus = split(qc)
+        r_plus, r_minus = (q_plus, q_minus) if symmetric else split(rc)
+
+        def grams(qf0: int, qf1: int, rf0: int, rf1: int) -> np.ndarray:
+            out = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
+            np.matmul(q_plus[qf0:qf1], r_plus[rf0:rf1].T, out=out[0])
+            np.matmul(q_minus[qf0:qf1], r_minus[rf0:rf1].T, out=out[1])
+            plus = out[0].copy()
+            out[0] += out[1]  # <a, b>
+            np.subtract(plus, out[1], out=out[1])  # <a, pi b>
+            return out
+
+        return grams, 2 * qc.shape[1] + 8
+    r_perm = [rc if k == 0 else np.ascontiguousarray(rc[:, p]) for k, p in enumerate(perms)]
+
+    def grams(qf0: int, qf1: int, rf0: int, rf1: int) -> np.ndarray:
+        out = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
+        for k in range(n_perm):
+            np.matmul(qc[qf0:qf1], r_perm[k][rf0:rf1].T, out=out[k])
+        return out
+
+    return grams, qc.shape[1]
+
+
 def compute_pairs_perm(
     q: Packed,
     r: Packed,
@@ -336,61 +385,28 @@ def compute_pairs_perm(
     whole-matrix mean) averaged over each orbit of columns (a vector that every permutation
     leaves unchanged, exactly), so one squared norm per frame serves every permutation; blocks
     follow the grid groups of :func:`compute_pairs`, so that tiles whose side is a multiple of
-    :data:`GRID_SEQUENCES` give the in-memory matrix bit for bit. Two people (one exchange):
-    both grams of a block come from one product's worth of BLAS work
-    (:func:`involution_split`; the cancellation threshold is widened for the extra rounding of
-    the change of basis); more people: one product per permutation.
+    :data:`GRID_SEQUENCES` give the in-memory matrix bit for bit. The products of a block:
+    :func:`_perm_grams`.
     """
-    from srbp.dtw.people import inverse_indices
-
-    if n_jobs < 1:
-        raise ValueError(f"n_jobs must be >= 1, got {n_jobs}")
-    w = validate_window(window)
+    w = _checked_window(q, r, window, n_jobs)
     out = np.zeros((q.n, r.n), dtype=np.float64)
     win = np.zeros((q.n, r.n), dtype=np.int16)
     if q.n == 0 or r.n == 0:
         return out, win
-    if q.dim != r.dim:
-        raise DTWInputError(f"query dimension {q.dim} != reference dimension {r.dim}")
     perms = check_perms(perms, q.dim)
     inverse = inverse_indices(perms) if symmetric else None
     n_perm = len(perms)
     stats = stats if stats is not None else DTWStats()
-    kappa = cancellation_kappa(q.dim)
     qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center,
                                       lambda mu: orbit_mean(mu, perms))
-    q_groups = _grid_groups(q.lengths(), BLOCK_Q_FRAMES)
-    r_groups = _grid_groups(r.lengths(), max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2)))
-    split = involution_split(perms[1]) if n_perm == 2 else None
-    if split is not None:
-        # two people: one GEMM's worth of products gives both grams (see involution_split)
-        kappa = cancellation_kappa(2 * q.dim + 8)
-        q_plus, q_minus = split(qc)
-        r_plus, r_minus = (q_plus, q_minus) if symmetric else split(rc)
-    else:
-        r_perm = [rc if k == 0 else np.ascontiguousarray(rc[:, p]) for k, p in enumerate(perms)]
+    grams, kappa_dim = _perm_grams(qc, rc, perms, symmetric)
+    kappa = cancellation_kappa(kappa_dim)
 
-    def block(qg: tuple[int, int], rg: tuple[int, int]) -> None:
-        pq, pr = _block_pairs(qg, rg, symmetric)
-        if len(pq) == 0:
-            return
-        qf0, qf1 = q.offsets[qg[0]], q.offsets[qg[1]]
-        rf0, rf1 = r.offsets[rg[0]], r.offsets[rg[1]]
-        grams = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
-        if split is not None:
-            np.matmul(q_plus[qf0:qf1], r_plus[rf0:rf1].T, out=grams[0])
-            np.matmul(q_minus[qf0:qf1], r_minus[rf0:rf1].T, out=grams[1])
-            plus = grams[0].copy()
-            grams[0] += grams[1]  # <a, b>
-            np.subtract(plus, grams[1], out=grams[1])  # <a, pi b>
-            del plus
-        else:
-            for k in range(n_perm):
-                np.matmul(qc[qf0:qf1], r_perm[k][rf0:rf1].T, out=grams[k])
+    def block(pq: np.ndarray, pr: np.ndarray, qf0: int, qf1: int, rf0: int, rf1: int) -> None:
         res = np.empty(len(pq))
         best = np.empty(len(pq), dtype=np.int64)
         counts = dtw_pairs_block_perm(
-            grams, qf0, rf0, q_norm, r_norm, q.frames, r.frames, perms,
+            grams(qf0, qf1, rf0, rf1), qf0, rf0, q_norm, r_norm, q.frames, r.frames, perms,
             q.offsets, r.offsets, pq, pr, w, kappa, res, best,
         )  # fmt: skip
         stats.add(*counts)
@@ -400,7 +416,8 @@ def compute_pairs_perm(
             out[pr, pq] = res
             win[pr, pq] = inverse[best]
 
-    _run_grid(block, q_groups, r_groups, symmetric, n_jobs, limit_blas)
+    r_frames = max(BLOCK_Q_FRAMES, BLOCK_R_FRAMES * 2 // max(n_perm, 2))
+    _run_grid(block, q, r, r_frames, symmetric, n_jobs, limit_blas)
     return out, win
 
 
@@ -436,12 +453,7 @@ def distance_matrix(
     its minimum over the permutations); with ``return_permutation`` ``(D, W)``.
     """
     p = pack(seqs)
-    if perms is None:
-        if return_permutation:
-            raise ValueError("return_permutation needs perms")
-        return compute_pairs(p, p, symmetric=True, window=window, n_jobs=n_jobs, stats=stats)
-    D, W = compute_pairs_perm(p, p, True, window, perms, n_jobs=n_jobs, stats=stats)
-    return (D, W) if return_permutation else D
+    return _matrix(p, p, True, window, n_jobs, stats, perms, return_permutation)
 
 
 def cross_distances(
@@ -452,21 +464,35 @@ def cross_distances(
     stats: DTWStats | None = None,
     perms: np.ndarray | None = None,
     return_permutation: bool = False,
+    center: np.ndarray | None = None,
 ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """DTW distances between every query and every reference sequence.
 
     ``queries``: list of (T_i, d) arrays, ``references``: list of (T_j, d) arrays (same d).
     ``window``, ``n_jobs``, ``stats``, ``perms`` and ``return_permutation`` as in
     :func:`distance_matrix` (``perms`` permute the references' columns; any set of
-    permutations whose row 0 is the identity).
+    permutations whose row 0 is the identity). ``center`` (d,): the frame mean the products
+    are centred on (default: the mean of all frames of both sides); the frame mean of a
+    library's matrix gives, with the references in that matrix's order, the products that
+    matrix computed (:mod:`srbp.query.engine`).
     Returns (len(queries), len(references)) float64 distances in feature units (with
     ``return_permutation``: and the winning permutation's row, int16).
     """
     q = pack(queries, what="query")
     r = pack(references, dim=q.dim if q.n else None, what="reference")
+    return _matrix(q, r, False, window, n_jobs, stats, perms, return_permutation, center)
+
+
+def _matrix(q: Packed, r: Packed, symmetric: bool, window: int | None, n_jobs: int,
+            stats: DTWStats | None, perms: np.ndarray | None, return_permutation: bool,
+            center: np.ndarray | None = None) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """:func:`compute_pairs`, or with ``perms`` :func:`compute_pairs_perm` (and its winning
+    permutations when ``return_permutation``)."""
     if perms is None:
         if return_permutation:
-            raise ValueError("return_permutation needs perms")
-        return compute_pairs(q, r, symmetric=False, window=window, n_jobs=n_jobs, stats=stats)
-    D, W = compute_pairs_perm(q, r, False, window, perms, n_jobs=n_jobs, stats=stats)
+            raise DTWInputError("return_permutation needs perms")
+        return compute_pairs(q, r, symmetric=symmetric, window=window, n_jobs=n_jobs,
+                             stats=stats, center=center)
+    D, W = compute_pairs_perm(q, r, symmetric, window, perms, n_jobs=n_jobs, stats=stats,
+                              center=center)
     return (D, W) if return_permutation else D

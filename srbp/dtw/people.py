@@ -231,8 +231,8 @@ def people_protocol(
 ) -> tuple[np.ndarray | None, dict | None]:
     """``(perms, key)`` of a representation under the ``people`` protocol.
 
-    ``"ordered"`` gives ``(None, None)`` (people in file order: no permutation, the matrix key
-    of earlier versions). Otherwise ``perms`` are :func:`representation_permutations` and
+    ``"ordered"`` gives ``(None, None)`` (people in file order: no permutation, no ``people``
+    entry in the matrix key). Otherwise ``perms`` are :func:`representation_permutations` and
     ``key`` the JSON-able description stored in the matrix key (``people``, ``persons``,
     ``permutations`` as roles), so that stored distances are reused only under the same
     protocol.

@@ -45,7 +45,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from srbp.errors import DTWInputError
-from srbp.io.atomic import write_text_atomic
+from srbp.io.atomic import atomic_target, write_text_atomic
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
 
 if TYPE_CHECKING:
@@ -143,8 +143,6 @@ def compact_parts(directory: Path, names: Sequence[str], target: str, meta: dict
     Incremental runs copy the previous parts and add a few new tiles, so without this the
     number of small files grows with every new capture group.
     """
-    from srbp.io.atomic import atomic_target
-
     base = matrix_schema("permutation" in pq.read_schema(directory / names[0]).names)
     schema = with_metadata(base.empty_table(), {**meta, "compacted_parts": len(names)},
                            _docs(base)).schema
@@ -159,12 +157,6 @@ def compact_parts(directory: Path, names: Sequence[str], target: str, meta: dict
     for name in names:
         (directory / name).unlink()
     return target
-
-
-def part_metadata(path: str | Path) -> dict[str, Any]:
-    """The ``srbp`` JSON metadata of one part file."""
-    raw = (pq.read_schema(path).metadata or {}).get(METADATA_KEY)
-    return json.loads(raw) if raw else {}
 
 
 def write_manifest(directory: Path, manifest: dict[str, Any]) -> None:
@@ -190,8 +182,8 @@ def verify_matrix(path: str | Path) -> str | None:
 
     Checks the manifest's promise without reading the distances: it exists, every part it
     lists is present with the row count it records, and the rows add up to N^2 (both halves
-    and the diagonal). Manifests written before row counts were recorded are checked for the
-    presence of their parts and the N^2 total.
+    and the diagonal). A manifest without row counts is checked for the presence of its parts
+    and the N^2 total.
     """
     path = Path(path)
     try:
@@ -409,8 +401,11 @@ def load_feature_sequences(
             else np.zeros((len(frame), 0))
         )
         uniq, inverse = np.unique(sid.astype(str), return_inverse=True)
+        # the rows of each sequence, ascending: one stable sort, not one scan per sequence
+        by_seq = np.argsort(inverse, kind="stable")
+        ends = np.cumsum(np.bincount(inverse, minlength=len(uniq)))
         for u, name in enumerate(uniq):
-            rows = np.flatnonzero(inverse == u)
+            rows = by_seq[ends[u - 1] if u else 0:ends[u]]
             if name in parts:
                 raise DTWInputError(f"{p}: sequence {name!r} also appears in another file")
             f = frame[rows]

@@ -54,6 +54,7 @@ from srbp.dtw.matrix import (
     pack,
     validate_window,
 )
+from srbp.dtw.people import inverse_indices
 from srbp.dtw.store import (
     FORMAT,
     compact_parts,
@@ -66,8 +67,10 @@ from srbp.dtw.store import (
     write_manifest,
     write_part,
 )
+from srbp.errors import DTWInputError
+from srbp.io.atomic import replace_dir
 from srbp.io.lock import exclusive
-from srbp.parallel import local_get
+from srbp.parallel import connect, describe_client, local_get
 
 log = logging.getLogger(__name__)
 
@@ -80,7 +83,7 @@ class MatrixKey:
     params_digest: str
     window: int | None = None
     dtw_code_version: str = DTW_CODE_VERSION
-    #: ``None``: people in file order (the key of earlier versions); else JSON-able
+    #: ``None``: people in file order (no ``people`` entry in the key); else JSON-able
     #: ``{"people": "unordered" or groups, "persons": [...], "permutations": [[...], ...]}``
     people: dict[str, Any] | None = field(default=None, hash=False)
 
@@ -215,8 +218,6 @@ def compute_tile(
                           limit_blas=limit_blas, center=center)
         table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric)
     else:
-        from srbp.dtw.people import inverse_indices
-
         D, W = compute_pairs_perm(q, r, symmetric, window, perms, n_jobs=n_jobs, stats=stats,
                                   limit_blas=limit_blas, center=center)
         table = tile_table(q_data[2], r_ids, D, both_orientations=not symmetric, W=W,
@@ -344,8 +345,6 @@ def compute_matrix_dataset(
         if scheduler is None:
             return _compute_matrix_dataset(ids, seqs, out, key, tile_size, n_jobs, None,
                                            previous, progress, max_parts, perms, excluded or {})
-        from srbp.parallel import connect
-
         own = isinstance(scheduler, str)
         client = connect(scheduler) if own else scheduler
         try:
@@ -371,25 +370,23 @@ def _compute_matrix_dataset(
     excluded: dict[str, str],
 ) -> MatrixResult:
     """:func:`compute_matrix_dataset` with its ``distributed`` client (``None``: local), once
-    the lock of ``out`` is held."""
+    the lock of ``out`` is held: reuse the previous matrix's parts, compute the missing tiles,
+    then write the manifest and move the matrix into place."""
     t_start = time.perf_counter()
     window = validate_window(key.window) or None
     if (perms is None) != (key.people is None):
-        raise ValueError("perms and key.people go together (people unordered)")
+        raise DTWInputError("perms and key.people go together (people unordered)")
     if tile_size != "auto" and int(tile_size) < 1:
-        raise ValueError(f"tile_size must be >= 1 or 'auto', got {tile_size}")
+        raise DTWInputError(f"tile_size must be >= 1 or 'auto', got {tile_size}")
     if len(set(ids)) != len(ids) or len(ids) != len(seqs):
-        raise ValueError("ids must be unique and match seqs one to one")
+        raise DTWInputError("ids must be unique and match seqs one to one")
     # absolute: tasks may run in worker processes with another working directory
     staging = out.with_name(out.name + ".partial")
     staging.mkdir(parents=True, exist_ok=True)
     meta = {"kind": "dtw_distance_matrix", **key.as_dict(), "layout": "long, both halves"}
-
     if client is None:
         workers, where = n_jobs, f"local threads x{n_jobs}"
     else:
-        from srbp.parallel import describe_client
-
         workers, where = sum(client.nthreads().values()), describe_client(client)
     prev_path = Path(previous).absolute() if previous is not None else None
     reuse_ids, note = _reusable(prev_path, key, ids)
@@ -400,46 +397,17 @@ def _compute_matrix_dataset(
     # one centre for every tile: the tile layout (tile_size, workers) never changes a distance
     center = packed.frames.mean(axis=0) if len(order) else None
     result = MatrixResult(path=out, ids=sorted(ids), reuse_note=note)
-
     parts: list[str] = []
     if reuse_ids:
         assert prev_path is not None
-        man = read_manifest(prev_path)
-        dropped = set(man["ids"]) - reuse_set
-        for f in part_files(prev_path):
-            name = (
-                "reused-"
-                + hashlib.sha256(json.dumps([f.name, sorted(dropped)]).encode()).hexdigest()[:20]
-                + ".parquet"
-            )
-            target = staging / name
-            if not target.exists():
-                if dropped:
-                    t = filter_part(f, reuse_set)
-                    write_part(t, target, {**meta, "reused_from": f.name})
-                else:
-                    tmp = staging / f".{name}.tmp"
-                    shutil.copyfile(f, tmp)
-                    os.replace(tmp, target)
-            parts.append(name)
+        parts += _reuse_parts(prev_path, reuse_set, staging, meta)
         n = len(reuse_ids)
         result.pairs_reused = n * (n - 1) // 2
-
     if tile_size == "auto":
         tile_size = auto_tile_size(len(order), workers)
     result.tile_size = int(tile_size)
     tiles = plan_tiles(len(reuse_ids), len(order) - len(reuse_ids), int(tile_size))
     result.tiles_total = len(tiles)
-    blocks: dict[tuple[int, int], Any] = {}
-
-    def block(sel: np.ndarray) -> Any:
-        k = (int(sel[0]), len(sel))
-        if k not in blocks:
-            data = _block_data(packed, sel, order)
-            name = "dtw-data-" + dask.base.tokenize(data)
-            blocks[k] = dask.delayed(data, name=name, traverse=False)
-        return blocks[k]
-
     todo = []
     for t in tiles:
         name = _tile_name(key, [order[i] for i in t.rows], [order[i] for i in t.cols])
@@ -449,13 +417,73 @@ def _compute_matrix_dataset(
             continue
         todo.append((t, name))
     total_pairs = sum(t.n_pairs() for t, _ in todo)
-    prog = _Progress(len(todo), total_pairs, progress)
     if progress:
         print(
             f"dtw: {len(ids)} sequences, {note}; {len(todo)} tiles of {tile_size} to compute "
             f"({result.tiles_resumed} resumed), {total_pairs} pairs, on {where}",
             file=sys.stderr,
         )
+    if todo:
+        _run_tiles(todo, _TileInputs(packed, order, window, meta, perms, center), staging,
+                   result, _Progress(len(todo), total_pairs, progress), client, n_jobs)
+    result.pairs_computed = total_pairs
+    _finish(staging, parts, out, key, ids, excluded, max_parts, meta, result)
+    result.seconds = time.perf_counter() - t_start
+    return result
+
+
+def _reuse_parts(prev_path: Path, reuse_set: set[str], staging: Path,
+                 meta: dict[str, Any]) -> list[str]:
+    """Copy the part files of the previous matrix ``prev_path`` into ``staging`` (filtered to
+    the pairs among ``reuse_set`` when sequences were dropped); their names."""
+    man = read_manifest(prev_path)
+    dropped = set(man["ids"]) - reuse_set
+    parts = []
+    for f in part_files(prev_path):
+        name = (
+            "reused-"
+            + hashlib.sha256(json.dumps([f.name, sorted(dropped)]).encode()).hexdigest()[:20]
+            + ".parquet"
+        )
+        target = staging / name
+        if not target.exists():
+            if dropped:
+                t = filter_part(f, reuse_set)
+                write_part(t, target, {**meta, "reused_from": f.name})
+            else:
+                tmp = staging / f".{name}.tmp"
+                shutil.copyfile(f, tmp)
+                os.replace(tmp, target)
+        parts.append(name)
+    return parts
+
+
+@dataclass(frozen=True)
+class _TileInputs:
+    """What every tile task of one matrix needs: the packed sequences in matrix order, the
+    window, the part files' metadata, the permutations and the matrix's frame mean."""
+
+    packed: Packed
+    order: list[str]
+    window: int | None
+    meta: dict[str, Any]
+    perms: np.ndarray | None
+    center: np.ndarray | None
+
+
+def _run_tiles(todo: list[tuple[_Tile, str]], inputs: _TileInputs, staging: Path,
+               result: MatrixResult, prog: _Progress, client: Any, n_jobs: int) -> None:
+    """Compute the tiles ``todo`` (tile, part file name) into ``staging`` on the local
+    threaded scheduler or ``client``, adding their work counts to ``result``."""
+    blocks: dict[tuple[int, int], Any] = {}
+
+    def block(sel: np.ndarray) -> Any:
+        k = (int(sel[0]), len(sel))
+        if k not in blocks:
+            data = _block_data(inputs.packed, sel, inputs.order)
+            name = "dtw-data-" + dask.base.tokenize(data)
+            blocks[k] = dask.delayed(data, name=name, traverse=False)
+        return blocks[k]
 
     def on_tile(res: dict[str, Any]) -> None:
         result.evaluations += res["evaluations"]
@@ -464,32 +492,36 @@ def _compute_matrix_dataset(
         result.tile_seconds.append(res["seconds"])
         prog.done(res["evaluations"])
 
-    if todo:
-        distributed = client is not None
-        # unique per call: jobs sharing one distributed cluster must never share a task key
-        # (the scheduler would hand one job's tile to the other, whose file is never written)
-        run = uuid.uuid4().hex
-        inner = 1 if distributed else max(1, n_jobs // len(todo))
-        tasks = [
-            dask.delayed(compute_tile, pure=False)(
-                block(t.rows), None if t.symmetric else block(t.cols), window, meta,
-                str(staging / name), inner, distributed, perms, center,
-                dask_key_name=f"dtw-tile-{k}-{run}",
-            )
-            for k, (t, name) in enumerate(todo)
-        ]  # fmt: skip
-        if distributed:
-            _run_distributed(tasks, client, on_tile)
-        else:
-            with threadpool_limits(limits=1, user_api="blas"), _TileCallback(on_tile):
-                dask.compute(*tasks, scheduler=local_get("threads"),
-                             num_workers=min(n_jobs, len(todo)))
-    result.pairs_computed = total_pairs
+    distributed = client is not None
+    # unique per call: jobs sharing one distributed cluster must never share a task key
+    # (the scheduler would hand one job's tile to the other, whose file is never written)
+    run = uuid.uuid4().hex
+    inner = 1 if distributed else max(1, n_jobs // len(todo))
+    tasks = [
+        dask.delayed(compute_tile, pure=False)(
+            block(t.rows), None if t.symmetric else block(t.cols), inputs.window, inputs.meta,
+            str(staging / name), inner, distributed, inputs.perms, inputs.center,
+            dask_key_name=f"dtw-tile-{k}-{run}",
+        )
+        for k, (t, name) in enumerate(todo)
+    ]  # fmt: skip
+    if distributed:
+        _run_distributed(tasks, client, on_tile)
+    else:
+        with threadpool_limits(limits=1, user_api="blas"), _TileCallback(on_tile):
+            dask.compute(*tasks, scheduler=local_get("threads"),
+                         num_workers=min(n_jobs, len(todo)))
+
+
+def _finish(staging: Path, parts: list[str], out: Path, key: MatrixKey, ids: Sequence[str],
+            excluded: dict[str, str], max_parts: int, meta: dict[str, Any],
+            result: MatrixResult) -> None:
+    """Merge the parts when too many, check that every part is present with N^2 rows in all,
+    drop stale parts, write the manifest and move ``staging`` to ``out``."""
     if len(parts) > max_parts:
         digest = hashlib.sha256(json.dumps(sorted(parts)).encode()).hexdigest()[:20]
         parts = [compact_parts(staging, sorted(parts), f"compacted-{digest}.parquet", meta)]
         result.compacted = True
-
     missing = [p for p in parts if not (staging / p).is_file()]
     if missing:  # cannot happen under the lock; never mark an incomplete matrix complete
         raise RuntimeError(f"{staging}: {len(missing)} parts vanished, e.g. {missing[0]}")
@@ -515,8 +547,6 @@ def _compute_matrix_dataset(
         },
     )
     _swap_into_place(staging, out)
-    result.seconds = time.perf_counter() - t_start
-    return result
 
 
 def _run_distributed(tasks: list, client: Any, on_tile: Callable[[dict], None]) -> None:
@@ -529,6 +559,4 @@ def _run_distributed(tasks: list, client: Any, on_tile: Callable[[dict], None]) 
 
 def _swap_into_place(staging: Path, out: Path) -> None:
     """Move the finished staging directory to ``out`` (replacing an older one whole)."""
-    from srbp.io.atomic import replace_dir
-
     replace_dir(staging, out)

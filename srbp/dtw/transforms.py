@@ -13,7 +13,7 @@ through an elementwise transform of its per-frame values, applied *before* the b
     sensible input, and a component of exactly -1 is refused).
 
 The transforms of a matrix are part of its parameter digest (see
-:func:`srbp.dtw.command.join_digest`), so stored distances are never reused across transforms.
+:func:`srbp.dtw.blocks.join_digest`), so stored distances are never reused across transforms.
 """
 
 from __future__ import annotations

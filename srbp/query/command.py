@@ -11,10 +11,11 @@ units, frame rate, map and resampling; ``--capture-spec`` reads them as another 
 one file per person joined by ``+``: ``a.bvh+b.bvh``; see :mod:`srbp.query.captures`). A
 rejected capture gets the ingest's one-line error, and the others are still answered (exit
 status 2 then). Then compute the features
-of the model's representations with the library dataset's settings, exact DTW to every library
-sequence (minimised over person orderings when the library's dataset has ``people:
-unordered``), and print the ``k`` nearest sequences (id, label, group, distance, which person
-ordering matched) and the model's predicted class with its decision values (the model:
+of the model's representations with the library dataset's settings, the exact ``k`` nearest
+library sequences and the DTW to them and to the model's training sequences (minimised over
+person orderings when the library's dataset has ``people: unordered``; see
+:mod:`srbp.query.engine`), and print the ``k`` nearest sequences (id, label, group, distance,
+which person ordering matched) and the model's predicted class with its decision values (the model:
 ``results/models/<dataset>/<model>/``, default ``selected`` when present, else the first;
 see :mod:`srbp.query.model`). ``--out`` writes the same (``.json``: a list of answers;
 ``.parquet``: one row per capture and neighbour rank, documented columns); ``--plot`` draws the

@@ -1,15 +1,31 @@
-"""Answering new captures against a library: features, exact DTW to every sequence, the model.
+"""Answering new captures against a library: features, DTW to the library, the model.
 
 :class:`Engine` loads once what every answer needs (the persisted model, checked; the library's
 feature sequences of each representation, checked against the model's digests; the index) and
 then answers captures one by one (:meth:`Engine.answer`): read (the reader of the library
 dataset's kind, with its recorded settings or ``capture_spec``: :mod:`srbp.query.captures`),
-features (the library's feature code, topology and settings), exact DTW to every library
-sequence of each representation (:func:`srbp.query.search.all_distances`, the distance of
-:mod:`srbp.dtw`; minimised over person orderings when the model's ``people`` protocol is
-``unordered``), the k nearest sequences by the first representation's distance, and every
-classifier's decision values from the distances to the training sequences
-(:meth:`srbp.query.model.Model.decide`).
+features (the library's feature code, topology and settings), the DTW of :mod:`srbp.dtw`
+(minimised over person orderings when the model's ``people`` protocol is ``unordered``), the
+k nearest sequences by the first representation's distance, and every classifier's decision
+values from the distances to the training sequences (:meth:`srbp.query.model.Model.decide`).
+
+Two codes, one distance:
+
+* **Ranking**: the k nearest library sequences come from :func:`srbp.query.search.topk`, the
+  exact top k with LB_Kim / LB_Keogh bounds and early abandoning (the fast path that
+  ``benchmarks/bench_search.py`` measures): its local costs come from the frames' differences,
+  so its ranking is the brute-force ranking of those costs exactly (ties: smaller library
+  index first), and its person ordering the first that reaches the minimum.
+* **Distances**: every distance reported or given to the model (to the k neighbours and to
+  every training sequence) comes from the matrix code (:func:`srbp.dtw.matrix.cross_distances`
+  against the library sequences in library order, centred on the library's frame mean, as the
+  library's matrix was), so the model sees the distances it was trained on: for a capture that
+  is a library sequence they are the library matrix's row, bit for bit for most entries and
+  within 2 ulp for the others (BLAS rounds a dot product according to the shape of the product
+  it is part of and its place in it, and the matrix's blocks hold other sequences beside the
+  capture's; only recomputing the matrix's own blocks would give every bit). The two codes'
+  local costs agree to ~1e-10 relative, so the ranking and the reported distances can disagree
+  only between sequences whose distances tie to that precision.
 """
 
 from __future__ import annotations
@@ -22,30 +38,58 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow.parquet as pq
 
+from srbp.dtw.blocks import join_sequences, load_blocks
+from srbp.dtw.matrix import cross_distances
+from srbp.dtw.people import PeopleSpec, inverse_indices, representation_permutations, roles_label
+from srbp.dtw.store import feature_metadata
+from srbp.dtw.transforms import apply_transforms
 from srbp.errors import ConfigError
+from srbp.features.extract import _group_topology
+from srbp.io.parquet import read_metadata
 from srbp.layout import Layout
+from srbp.query import library_cache
 from srbp.query import model as qm
+from srbp.query.captures import (
+    capture_dataset,
+    capture_topology,
+    featurise,
+    library_dataset,
+    read_capture,
+)
+from srbp.query.search import Library, topk
+from srbp.topology import builtin_names
+from srbp.topology import load as load_topology
 
 log = logging.getLogger(__name__)
 
 
 @dataclass
 class LibraryRep:
-    """One representation's library: ids (sorted), packed sequences, feature-set columns."""
+    """One representation's library: ids (sorted), packed sequences (float64), feature-set
+    columns, the person orderings and the library's frame mean (d,), the centre of its
+    matrix's products."""
 
     rep: qm.Representation
     ids: list[str]
-    library: Any  # srbp.query.search.Library
+    library: Library
     columns: list[list[str]]
     perms: np.ndarray  # (P, d) column permutations of the query
     roles: list[tuple[str, ...]]
     persons: tuple[str, ...]
+    center: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.center = self.library.frames.mean(axis=0)
 
 
 @dataclass
 class Answer:
-    """The answer for one capture."""
+    """The answer for one capture. ``distances[r]`` / ``orderings[r]`` (n,): per library
+    sequence, the DTW distance of representation ``r`` and the index of the query's column
+    permutation that gave it, computed for the training sequences and the neighbours (NaN /
+    -1 elsewhere: every sequence when the library is the training set)."""
 
     source: str
     n_frames: int
@@ -89,8 +133,6 @@ class Engine:
                  k: int = 10, capture_spec: Mapping[str, Any] | None = None) -> None:
         """``capture_spec``: a dataset entry (with ``kind``) to read captures with instead of
         the library dataset's recorded settings."""
-        import pyarrow.parquet as pq
-
         t0 = time.perf_counter()
         self.results = Path(results)
         self.layout = Layout(str(results))
@@ -143,13 +185,6 @@ class Engine:
         """``(ids, search library, columns per feature set, feature metadata)`` of one
         representation's library: from the packed copy (:mod:`srbp.query.library_cache`) when
         its feature files are unchanged, else read from them (and the copy written)."""
-        import pyarrow.parquet as pq
-
-        from srbp.dtw.command import load_blocks
-        from srbp.dtw.store import feature_metadata
-        from srbp.query import library_cache
-        from srbp.query.search import Library
-
         blocks = [files[f.name] for f in rep.features]
         folder = Path(self.layout.library_cache(self.dataset))
         key = library_cache.cache_key(rep.to_dict(), blocks)
@@ -172,8 +207,6 @@ class Engine:
     def _reader(self, capture_spec: Mapping[str, Any] | None):  # -> DatasetSpec
         """The dataset (kind, settings) captures are read as; its skeleton must be the
         library's."""
-        from srbp.query.captures import capture_dataset, capture_topology, library_dataset
-
         if capture_spec is None:
             spec, what = library_dataset(self.results, self.dataset), "the library's settings"
         else:
@@ -189,14 +222,10 @@ class Engine:
     def _topology(path: Path):
         """The library's topology: the built-in one its features name (same digest), else the
         one stored in its frames file."""
-        from srbp.features.extract import _group_topology
-        from srbp.io.parquet import read_metadata
-        from srbp.topology import builtin_names, load
-
         meta = read_metadata(path)
         name = meta.get("topology")
         if name in builtin_names():
-            topo = load(name)
+            topo = load_topology(name)
             if topo.digest == meta.get("topology_digest"):
                 return topo
         frames = meta.get("frames_file")
@@ -208,12 +237,6 @@ class Engine:
         d = sum(len(c) for c in cols)
         if self.model.meta.get("people", "ordered") == "ordered":
             return np.arange(d, dtype=np.int64)[None, :], [("as recorded",)], ()
-        from srbp.dtw.people import (  # the person-order module (people: unordered)
-            PeopleSpec,
-            inverse_indices,
-            representation_permutations,
-        )
-
         perms, roles, persons = representation_permutations(
             cols, PeopleSpec.parse(self.model.meta["people"]))
         # the query is permuted, the library is not: querying with pi equals comparing with the
@@ -223,55 +246,85 @@ class Engine:
 
     def ordering_label(self, rep: LibraryRep, p: int) -> str:
         """Text of permutation ``p``: ``as recorded`` or ``A=B,B=A`` (query = library)."""
-        if not rep.persons:
+        if not rep.persons or p == 0:
             return "as recorded"
-        if p == 0:
-            return "as recorded"
-        return ",".join(f"{a}={b}" for a, b in zip(rep.persons, rep.roles[p], strict=True))
+        return roles_label(rep.persons, rep.roles[p])
 
     def answer(self, path: str | Path) -> Answer:
         """Read, featurise, search and classify one capture (raises on a rejected capture)."""
-        from srbp.query.captures import read_capture
-
         t0 = time.perf_counter()
         return self.answer_capture(read_capture(path, self.reader), str(path), t0)
 
     def answer_capture(self, cap: Any, name: str, t0: float | None = None) -> Answer:
         """Featurise, search and classify one :class:`~srbp.frames.Capture` named ``name``."""
-        from srbp.dtw.command import join_sequences
-        from srbp.dtw.transforms import apply_transforms
-        from srbp.query.captures import featurise
-        from srbp.query.search import all_distances
-
         t0 = time.perf_counter() if t0 is None else t0
         feats = featurise(cap, self.feature_sets, self.topology)
-        dists, which, qseqs = [], [], []
-        for r in self.reps:
-            blocks = [[feats.blocks[f.name]] for f in r.rep.features]
-            if [feats.columns[f.name] for f in r.rep.features] != r.columns:
-                raise ConfigError(f"{cap.source}: its features have other columns than the "
-                                  f"library's {r.rep.name} (other people or topology?)")
-            blocks = apply_transforms(blocks, list(r.rep.transforms),
-                                      [f.name for f in r.rep.features], [cap.source])
-            q = join_sequences(blocks, list(r.rep.scales))[0]
-            d, w = all_distances(r.library, q, r.rep.window, list(r.perms))
+        qseqs = [self._query_sequence(r, feats, cap.source) for r in self.reps]
+        rep0 = self.reps[0]
+        near = topk(rep0.library, qseqs[0], self.k, rep0.rep.window, list(rep0.perms))
+        dists, which = [], []
+        for r, q in zip(self.reps, qseqs, strict=True):
+            d, w = self._distances(r, q, near.index)
             dists.append(d)
             which.append(w)
-            qseqs.append(q)
-        order = np.lexsort((np.arange(len(dists[0])), dists[0]))[: self.k]
+        which[0][near.index] = near.perm
+        neighbours = [self._neighbour(rank, int(i), float(dists[0][i]), int(p))
+                      for rank, (i, p) in enumerate(zip(near.index, near.perm, strict=True),
+                                                    start=1)]
+        preds, names = self._predictions([d[self.train_pos][None, :] for d in dists])
+        return Answer(name, cap.n_frames, neighbours, preds, names[0],
+                      time.perf_counter() - t0, dists, which, feats, qseqs,
+                      checksum=cap.checksum)
+
+    def _query_sequence(self, r: LibraryRep, feats: Any, source: str) -> np.ndarray:
+        """The capture's joined ``(T, d)`` sequence of representation ``r`` (the library's
+        transforms and scales)."""
+        blocks = [[feats.blocks[f.name]] for f in r.rep.features]
+        if [feats.columns[f.name] for f in r.rep.features] != r.columns:
+            raise ConfigError(f"{source}: its features have other columns than the "
+                              f"library's {r.rep.name} (other people or topology?)")
+        blocks = apply_transforms(blocks, list(r.rep.transforms),
+                                  [f.name for f in r.rep.features], [source])
+        return join_sequences(blocks, list(r.rep.scales))[0]
+
+    def _distances(self, r: LibraryRep, q: np.ndarray, near: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """``(distance (n,), query permutation (n,))`` of ``q`` to the training sequences and
+        the sequences ``near`` by the matrix code (see the module docstring); NaN / -1 at the
+        other library sequences."""
+        n = r.library.n
+        refs = np.union1d(self.train_pos, near).astype(np.int64)
+        seqs = [r.library.sequence(int(i)) for i in refs]
+        dist = np.full(n, np.nan)
+        which = np.full(n, -1, dtype=np.int64)
+        if len(r.perms) == 1:
+            dist[refs] = cross_distances([q], seqs, r.rep.window, center=r.center)[0]
+            which[refs] = 0
+            return dist, which
+        D, W = cross_distances([q], seqs, r.rep.window, perms=r.perms, center=r.center,
+                               return_permutation=True)
+        dist[refs] = D[0]
+        # the winner permutes the reference: the query permuted by its inverse
+        which[refs] = inverse_indices(r.perms)[W[0].astype(np.int64)]
+        return dist, which
+
+    def _neighbour(self, rank: int, i: int, distance: float, p: int) -> dict[str, Any]:
+        """The listing of library sequence ``i`` (of the first representation) at ``rank``."""
         rep0 = self.reps[0]
-        neighbours = []
-        for rank, i in enumerate(order, start=1):
-            sid = rep0.ids[i]
-            row = self.index.get(sid)
-            neighbours.append({
-                "rank": rank, "sequence_id": sid,
-                "label": None if row is None else str(row["label"]),
-                "group": None if row is None else str(row["group"]),
-                "distance": float(dists[0][i]), "representation": rep0.rep.name,
-                "person_order": self.ordering_label(rep0, int(which[0][i])),
-            })
-        blocks = [d[self.train_pos][None, :] for d in dists]
+        sid = rep0.ids[i]
+        row = self.index.get(sid)
+        return {
+            "rank": rank, "sequence_id": sid,
+            "label": None if row is None else str(row["label"]),
+            "group": None if row is None else str(row["group"]),
+            "distance": distance, "representation": rep0.rep.name,
+            "person_order": self.ordering_label(rep0, p),
+        }
+
+    def _predictions(self, blocks: list[np.ndarray]
+                     ) -> tuple[dict[str, dict[str, Any]], list[str]]:
+        """Every classifier's label and decision values from the distance ``blocks`` (one
+        ``(1, n_train)`` per representation); the classifiers' names, the primary first."""
         preds = {}
         classes = self.model.classes
         names = [self.model.meta["primary"]] + [n for n in self.model.fitted
@@ -279,8 +332,6 @@ class Engine:
         for clf in names:
             dec, pred = self.model.decide(blocks, clf)
             preds[clf] = {"label": classes[int(pred[0])],
-                           "decision": {c: float(v) for c, v in zip(classes, dec[0],
-                                                                    strict=True)}}
-        return Answer(name, cap.n_frames, neighbours, preds, names[0],
-                      time.perf_counter() - t0, dists, which, feats, qseqs,
-                      checksum=cap.checksum)
+                          "decision": {c: float(v) for c, v in zip(classes, dec[0],
+                                                                   strict=True)}}
+        return preds, names

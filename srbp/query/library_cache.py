@@ -13,12 +13,15 @@ never used. Written atomically; a copy that cannot be read is ignored (rebuilt).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import logging
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from srbp.io.atomic import atomic_target, write_text_atomic
 
 log = logging.getLogger(__name__)
 
@@ -51,10 +54,6 @@ def load(folder: Path, name: str, key: str) -> tuple[dict[str, Any], dict[str, n
 def store(folder: Path, name: str, key: str, info: dict[str, Any],
           arrays: dict[str, np.ndarray]) -> None:
     """Write a copy (atomically); older copies of the same representation are removed."""
-    import io
-
-    from srbp.io.atomic import write_text_atomic
-
     try:
         folder.mkdir(parents=True, exist_ok=True)
         for old in folder.glob(f"{name}.*.*"):
@@ -62,8 +61,6 @@ def store(folder: Path, name: str, key: str, info: dict[str, Any],
                 old.unlink(missing_ok=True)
         buf = io.BytesIO()
         np.savez(buf, **arrays)
-        from srbp.io.atomic import atomic_target
-
         with atomic_target(folder / f"{name}.{key}.npz") as tmp:
             tmp.write_bytes(buf.getvalue())
         write_text_atomic(json.dumps(info), folder / f"{name}.{key}.json")

@@ -135,8 +135,8 @@ class Representation:
 
     def digest(self) -> str:
         """The matrix digest ``srbp dtw`` gives this representation
-        (:func:`srbp.dtw.command.join_digest` of the feature digests, scales and transforms)."""
-        from srbp.dtw.command import join_digest
+        (:func:`srbp.dtw.blocks.join_digest` of the feature digests, scales and transforms)."""
+        from srbp.dtw.blocks import join_digest
 
         metas = [{"params_digest": f.params_digest} for f in self.features]
         return join_digest(metas, list(self.scales), list(self.transforms))

@@ -27,7 +27,8 @@ the swapped order; the identity alone = ordered people). The search is the UCR-s
 
 Every bound is scaled by ``1 - 1e-9`` before it prunes (a margin for rounding), and a sequence
 is pruned only when its bound is strictly above the k-th best, so the result is exactly the
-brute-force top k (ties: smaller library index first); tested against :func:`brute_force`.
+brute-force top k (ties: smaller library index first); tested against a brute-force
+reference (``tests/query/reference_dtw.py``).
 Library frames may be stored as float32 (half the memory): the distances are then those of
 the float32 values, within ~1e-7 relative of the float64 ones.
 
@@ -44,8 +45,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from srbp.dtw.kernel import _band
 from srbp.dtw.matrix import validate_window
+from srbp.dtw.recurrence import band, frame_cost, frame_row
 from srbp.errors import DTWInputError
 
 #: bounds are multiplied by this before they prune (rounding margin)
@@ -150,7 +151,7 @@ def _envelopes(q: np.ndarray, lengths: np.ndarray, window: int, up: np.ndarray,
     for m in range(lengths.shape[0]):
         tb = lengths[m]
         for j in range(tb):
-            i0, i1 = _band(j, tb, ta, window)
+            i0, i1 = band(j, tb, ta, window)
             for k in range(d):
                 hi = q[i0, k]
                 lw = q[i0, k]
@@ -164,15 +165,6 @@ def _envelopes(q: np.ndarray, lengths: np.ndarray, window: int, up: np.ndarray,
                 lo[m, j, k] = lw
 
 
-@njit(cache=True, nogil=True)
-def _cost(a: np.ndarray, ia: int, b: np.ndarray, ib: int) -> float:
-    s = 0.0
-    for k in range(a.shape[1]):
-        diff = b[ib, k] - a[ia, k]
-        s += diff * diff
-    return s
-
-
 @njit(cache=True, parallel=True)
 def _lb_kim(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
     """``out[p, c]``: LB_Kim of permuted query ``qs[p]`` (T, d) against library sequence c."""
@@ -183,24 +175,31 @@ def _lb_kim(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, out: np.nda
         e = offsets[c + 1] - 1
         for p in range(qs.shape[0]):
             q = qs[p]
-            v = _cost(q, 0, frames, s)
+            v = frame_cost(q, 0, frames, s)
             if ta > 1 or e > s:
-                v += _cost(q, ta - 1, frames, e)
+                v += frame_cost(q, ta - 1, frames, e)
             out[p, c] = v
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _outside(v: float, lw: float, hi: float) -> float:
+    """Squared distance of ``v`` to the interval ``[lw, hi]`` (0 inside)."""
+    if v > hi:
+        diff = v - hi
+        return diff * diff
+    if v < lw:
+        diff = lw - v
+        return diff * diff
+    return 0.0
 
 
 @njit(cache=True, nogil=True)
 def _keogh_row(frames: np.ndarray, f: int, up: np.ndarray, lo: np.ndarray, m: int,
                j: int) -> float:
+    """LB_Keogh term of library frame ``f`` (row ``j`` of a sequence of length id ``m``)."""
     s = 0.0
     for k in range(frames.shape[1]):
-        v = frames[f, k]
-        if v > up[m, j, k]:
-            diff = v - up[m, j, k]
-            s += diff * diff
-        elif v < lo[m, j, k]:
-            diff = lo[m, j, k] - v
-            s += diff * diff
+        s += _outside(frames[f, k], lo[m, j, k], up[m, j, k])
     return s
 
 
@@ -212,13 +211,7 @@ def _lb_range(q: np.ndarray, mn: np.ndarray, mx: np.ndarray, c: int, thr: float,
     acc = 0.0
     for i in range(q.shape[0]):
         for k in range(q.shape[1]):
-            v = q[i, k]
-            if v > mx[c, k]:
-                diff = v - mx[c, k]
-                acc += diff * diff
-            elif v < mn[c, k]:
-                diff = mn[c, k] - v
-                acc += diff * diff
+            acc += _outside(q[i, k], mn[c, k], mx[c, k])
         if acc * margin > thr:
             break
     return acc
@@ -269,38 +262,22 @@ def _dtw_abandon(q: np.ndarray, frames: np.ndarray, s: int, tb: int, up: np.ndar
                  row: np.ndarray, prev: np.ndarray, cur: np.ndarray) -> float:
     """Cumulative DTW cost of library frames ``s .. s + tb - 1`` against ``q`` (rows = library
     frames, columns = query frames: the same cells and sums as :func:`srbp.dtw.kernel.
-    dtw_direct`, transposed), ``inf`` once it certainly exceeds ``thr``."""
+    dtw_direct`, transposed), ``inf`` once it certainly exceeds ``thr``. ``row`` (tb + 1,),
+    ``prev`` and ``cur`` (T_q + 1,): work buffers."""
     ta = q.shape[0]
-    inf = np.inf
     # row[j] = sum of the LB_Keogh terms of library rows j+1 .. tb-1
     acc = 0.0
     for j in range(tb - 1, -1, -1):
         row[j] = acc
         acc += _keogh_row(frames, s + j, up, lo, m, j)
-    prev[: ta + 1] = inf
+    prev[: ta + 1] = np.inf
     prev[0] = 0.0
     for j in range(tb):
-        i0, i1 = _band(j, tb, ta, window)
-        cur[: ta + 1] = inf
-        rmin = inf
-        for i in range(i0, i1 + 1):
-            c = 0.0
-            for k in range(q.shape[1]):
-                diff = q[i, k] - frames[s + j, k]
-                c += diff * diff
-            best = prev[i]
-            if prev[i + 1] < best:
-                best = prev[i + 1]
-            if cur[i] < best:
-                best = cur[i]
-            v = c + best
-            cur[i + 1] = v
-            if v < rmin:
-                rmin = v
+        i0, i1 = band(j, tb, ta, window)
+        rmin = frame_row(frames, s + j, q, 0, i0, i1, prev, cur)
         if (rmin + row[j] * margin) > thr:
-            return inf
+            return np.inf
         prev, cur = cur, prev
-        prev[0] = inf
     return prev[ta]
 
 
@@ -381,6 +358,98 @@ def _queries(query: np.ndarray, perms: Sequence[np.ndarray] | None, d: int) -> n
     return np.ascontiguousarray(np.stack(out))
 
 
+@dataclass
+class _Search:
+    """One query's search state: the permuted queries ``qs`` (P, T, d), their envelopes per
+    library length, the DTW counts and the top k so far."""
+
+    library: Library
+    qs: np.ndarray
+    window: int
+    top: _TopK
+    up: np.ndarray = field(init=False)
+    lo: np.ndarray = field(init=False)
+    lid: np.ndarray = field(init=False)
+    counts: np.ndarray = field(init=False)  # DTW started, completed
+
+    def __post_init__(self) -> None:
+        n_perm, _ta, d = self.qs.shape
+        lengths, self.lid = self.library.length_ids()
+        maxlen = int(lengths.max())
+        self.up = np.empty((n_perm, len(lengths), maxlen, d))
+        self.lo = np.empty((n_perm, len(lengths), maxlen, d))
+        for p in range(n_perm):
+            _envelopes(self.qs[p], lengths, self.window, self.up[p], self.lo[p])
+        self.counts = np.zeros(2, dtype=np.int64)
+
+    def run(self, cands: np.ndarray, thr: float) -> None:
+        """DTW of the candidates ``cands`` (abandoned above ``thr``), merged into the top k."""
+        b = len(cands)
+        cost = np.empty(b)
+        perm = np.empty(b, dtype=np.int64)
+        started = np.empty(b, dtype=np.int64)
+        completed = np.empty(b, dtype=np.int64)
+        lib = self.library
+        _dtw_batch(self.qs, lib.frames, lib.offsets, self.lid, self.up, self.lo, self.window,
+                   cands, thr, LB_MARGIN, cost, perm, started, completed)
+        self.counts[0] += started.sum()
+        self.counts[1] += completed.sum()
+        self.top.merge(cost, cands, perm)
+
+    def bounds(self, kim: np.ndarray, thr: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(lower bound (n,), LB_Keogh computed (n,), range bound computed (n,))`` of every
+        library sequence against ``thr`` (:func:`_lb`)."""
+        lib = self.library
+        lb = np.empty(lib.n)
+        keogh_done = np.empty(lib.n, dtype=np.int64)
+        range_done = np.empty(lib.n, dtype=np.int64)
+        _lb(self.qs, kim, lib.frames, lib.offsets, lib.seq_min, lib.seq_max, self.lid, self.up,
+            self.lo, thr, LB_MARGIN, lb, keogh_done, range_done)
+        return lb, keogh_done, range_done
+
+    def visit(self, order: np.ndarray, lb: np.ndarray) -> None:
+        """DTW of the sequences ``order`` (ascending bound ``lb``) in batches, each run in
+        parallel with the threshold of the batch's start (a looser threshold only prunes
+        less); stops once the bound exceeds the k-th best."""
+        pos, batch = 0, 32
+        while pos < len(order):
+            thr = self.top.threshold
+            chunk = order[pos:pos + batch]
+            chunk = chunk[lb[chunk] <= thr]
+            if not len(chunk):
+                break
+            self.run(chunk, thr)
+            pos += batch
+            batch = min(batch * 2, 2048)
+
+
+def _stats(search: _Search, keogh_done: np.ndarray, range_done: np.ndarray,
+           times: list[float]) -> dict[str, float]:
+    """The work counts and the times of the steps (``times``: the clock at the start, after
+    the envelopes, LB_Kim, the seed DTWs, the bounds, the visit)."""
+    pairs = search.library.n * search.qs.shape[0]
+    started, completed = int(search.counts[0]), int(search.counts[1])
+    t0, t_env, t_kim, t_seed, t_lb, t_end = times
+    return {
+        "sequences": search.library.n,
+        "permutations": search.qs.shape[0],
+        "pairs": pairs,
+        "lb_range_computed": int(range_done.sum()),
+        "lb_keogh_computed": int(keogh_done.sum()),
+        "dtw_started": started,
+        "dtw_abandoned": started - completed,
+        "dtw_completed": completed,
+        "share_dtw_pruned": 1.0 - float(started) / pairs,
+        "share_full_dtw_avoided": 1.0 - float(completed) / pairs,
+        "seconds": t_end - t0,
+        "seconds_envelopes": t_env - t0,
+        "seconds_lb_kim": t_kim - t_env,
+        "seconds_seed_dtw": t_seed - t_kim,
+        "seconds_lb_range_keogh": t_lb - t_seed,
+        "seconds_visit_dtw": t_end - t_lb,
+    }
+
+
 def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = None,
          perms: Sequence[np.ndarray] | None = None) -> SearchResult:
     """The exact ``k`` nearest library sequences of ``query`` (T, d) under DTW.
@@ -388,6 +457,7 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     ``perms``: column permutations of the query (default: the identity); the distance to a
     library sequence is the minimum over them, and ``SearchResult.perm`` says which matched.
     ``window``: Sakoe-Chiba window in frames (dtaidistance convention), None = no band.
+    Distances in feature units, ``(k,)`` float64, ascending (ties: smaller index first).
     """
     t0 = time.perf_counter()
     w = validate_window(window)
@@ -396,140 +466,24 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     k = min(int(k), n)
     if k < 1:
         raise DTWInputError(f"k must be >= 1, got {k}")
-    P, _ta, d = qs.shape
-    lengths, lid = library.length_ids()
-    maxlen = int(lengths.max())
-    up = np.empty((P, len(lengths), maxlen, d))
-    lo = np.empty((P, len(lengths), maxlen, d))
-    for p in range(P):
-        _envelopes(qs[p], lengths, w, up[p], lo[p])
+    search = _Search(library, qs, w, _TopK(k))
     t_env = time.perf_counter()
-    kim = np.empty((P, n))
+    kim = np.empty((qs.shape[0], n))
     _lb_kim(qs, library.frames, library.offsets, kim)
-    kim_min = kim.min(axis=0)
-    counts = np.zeros(2, dtype=np.int64)  # DTW started, completed
-    top = _TopK(k)
-
-    def run(cands: np.ndarray, thr: float) -> None:
-        B = len(cands)
-        cost = np.empty(B)
-        perm = np.empty(B, dtype=np.int64)
-        started = np.empty(B, dtype=np.int64)
-        completed = np.empty(B, dtype=np.int64)
-        _dtw_batch(qs, library.frames, library.offsets, lid, up, lo, w, cands, thr,
-                   LB_MARGIN, cost, perm, started, completed)
-        counts[0] += started.sum()
-        counts[1] += completed.sum()
-        top.merge(cost, cands, perm)
-
     # seed: the SEED_FACTOR * k smallest LB_Kim, searched exactly (nothing to abandon against
     # yet; a few hundred DTWs give a k-th best close to the final one, so the bounds prune more)
-    seed = np.argsort(kim_min, kind="stable")[: min(n, SEED_FACTOR * k)].astype(np.int64)
+    seed = np.argsort(kim.min(axis=0), kind="stable")[: min(n, SEED_FACTOR * k)]
+    seed = seed.astype(np.int64)
     t_kim = time.perf_counter()
-    run(seed, np.inf)
-    thr = top.threshold
+    search.run(seed, np.inf)
+    thr = search.top.threshold
     t_seed = time.perf_counter()
-    lb = np.empty(n)
-    keogh_done = np.empty(n, dtype=np.int64)
-    range_done = np.empty(n, dtype=np.int64)
-    _lb(qs, kim, library.frames, library.offsets, library.seq_min, library.seq_max, lid, up,
-        lo, thr, LB_MARGIN, lb, keogh_done, range_done)
+    lb, keogh_done, range_done = search.bounds(kim, thr)
     lb[seed] = np.inf  # already visited
     t_lb = time.perf_counter()
     cand = np.flatnonzero(lb <= thr)
-    order = cand[np.argsort(lb[cand], kind="stable")].astype(np.int64)
-    # visit in ascending bound order, in batches (run in parallel with the threshold of the
-    # batch's start: a looser threshold only prunes less); stop once the bound exceeds it
-    pos, batch = 0, 32
-    while pos < len(order):
-        thr = top.threshold
-        chunk = order[pos:pos + batch]
-        chunk = chunk[lb[chunk] <= thr]
-        if not len(chunk):
-            break
-        run(chunk, thr)
-        pos += batch
-        batch = min(batch * 2, 2048)
-    pairs = n * P
-    stats = {
-        "sequences": n,
-        "permutations": P,
-        "pairs": pairs,
-        "lb_range_computed": int(range_done.sum()),
-        "lb_keogh_computed": int(keogh_done.sum()),
-        "dtw_started": int(counts[0]),
-        "dtw_abandoned": int(counts[0] - counts[1]),
-        "dtw_completed": int(counts[1]),
-        "share_dtw_pruned": 1.0 - float(counts[0]) / pairs,
-        "share_full_dtw_avoided": 1.0 - float(counts[1]) / pairs,
-        "seconds": time.perf_counter() - t0,
-        "seconds_envelopes": t_env - t0,
-        "seconds_lb_kim": t_kim - t_env,
-        "seconds_seed_dtw": t_seed - t_kim,
-        "seconds_lb_range_keogh": t_lb - t_seed,
-        "seconds_visit_dtw": time.perf_counter() - t_lb,
-    }
+    search.visit(cand[np.argsort(lb[cand], kind="stable")].astype(np.int64), lb)
+    stats = _stats(search, keogh_done, range_done,
+                   [t0, t_env, t_kim, t_seed, t_lb, time.perf_counter()])
+    top = search.top
     return SearchResult(top.index, np.sqrt(top.cost), top.perm, stats)
-
-
-@njit(cache=True, parallel=True)
-def _all_costs(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, window: int,
-               out: np.ndarray, which: np.ndarray) -> None:
-    n = offsets.shape[0] - 1
-    ta = qs.shape[1]
-    for c in prange(n):
-        prev = np.empty(ta + 1)
-        cur = np.empty(ta + 1)
-        s = offsets[c]
-        tb = offsets[c + 1] - s
-        best = np.inf
-        bp = -1
-        for p in range(qs.shape[0]):
-            q = qs[p]
-            prev[:] = np.inf
-            prev[0] = 0.0
-            for j in range(tb):
-                i0, i1 = _band(j, tb, ta, window)
-                cur[:] = np.inf
-                for i in range(i0, i1 + 1):
-                    v = 0.0
-                    for k in range(q.shape[1]):
-                        diff = q[i, k] - frames[s + j, k]
-                        v += diff * diff
-                    b = prev[i]
-                    if prev[i + 1] < b:
-                        b = prev[i + 1]
-                    if cur[i] < b:
-                        b = cur[i]
-                    cur[i + 1] = v + b
-                prev, cur = cur, prev
-                prev[0] = np.inf
-            if prev[ta] < best:
-                best = prev[ta]
-                bp = p
-        out[c] = best
-        which[c] = bp
-
-
-def all_distances(library: Library, query: np.ndarray, window: int | None = None,
-                  perms: Sequence[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Brute force: DTW of ``query`` to every library sequence, minimised over ``perms``.
-
-    Returns ``(distances (n,) float64, matching permutation (n,) int64)``; no bound, no
-    abandoning (the reference :func:`topk` is tested against, and its benchmark's baseline).
-    """
-    qs = _queries(query, perms, library.dim)
-    out = np.empty(library.n)
-    which = np.empty(library.n, dtype=np.int64)
-    _all_costs(qs, library.frames, library.offsets, validate_window(window), out, which)
-    return np.sqrt(out), which
-
-
-def brute_force(library: Library, query: np.ndarray, k: int = 10, window: int | None = None,
-                perms: Sequence[np.ndarray] | None = None) -> SearchResult:
-    """Top k from :func:`all_distances` (ties: smaller index first)."""
-    t0 = time.perf_counter()
-    d, which = all_distances(library, query, window, perms)
-    order = np.lexsort((np.arange(library.n), d))[: min(k, library.n)]
-    return SearchResult(order, d[order], which[order],
-                        {"seconds": time.perf_counter() - t0})

@@ -80,6 +80,17 @@ def joined_dtw_args(fa: Path, fb: Path, out: Path, cache: Path) -> list[str]:
             "--cache", str(cache), "--quiet", "--name", "paper"]
 
 
+def run_joined(tmp_path: Path, capsys, fa: Path, fb: Path) -> tuple[Path, Path, list[str], dict]:
+    """Run :func:`joined_dtw_args` into ``tmp_path / "m"`` (cache ``tmp_path / "cache"``):
+    ``(out, cache, args, printed summary)``."""
+    from srbp import cli
+
+    out, cache = tmp_path / "m", tmp_path / "cache"
+    args = joined_dtw_args(fa, fb, out, cache)
+    assert cli.main(args) == 0
+    return out, cache, args, printed_summary(capsys)
+
+
 def printed_summary(capsys) -> dict:
     """The JSON summary that ``srbp dtw`` / ``dtw-folds`` print as their last stdout line."""
     return json.loads(capsys.readouterr().out.strip().splitlines()[-1])

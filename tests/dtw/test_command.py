@@ -10,9 +10,9 @@ import pytest
 
 from srbp import cli
 from srbp.dtw import distance_matrix
-from srbp.dtw.command import load_blocks
+from srbp.dtw.blocks import load_blocks
 from srbp.dtw.store import read_matrix
-from tests.dtw.conftest import joined_dtw_args, printed_summary, two_blocks, write_features
+from tests.dtw.conftest import printed_summary, run_joined, two_blocks, write_features
 
 
 def _blocks(tmp_path: Path) -> tuple[Path, Path, dict, dict]:
@@ -39,10 +39,7 @@ def test_blocks_need_equal_frame_counts(tmp_path: Path) -> None:
 
 def test_cli_joined_matrix_and_cache_reuse(tmp_path: Path, capsys) -> None:
     fa, fb, a, b = _blocks(tmp_path)
-    out, cache = tmp_path / "m", tmp_path / "cache"
-    args = joined_dtw_args(fa, fb, out, cache)
-    assert cli.main(args) == 0
-    first = printed_summary(capsys)
+    out, _cache, args, first = run_joined(tmp_path, capsys, fa, fb)
     assert first["evaluations"] == 15 and first["feature_set"] == "paper"
     ids, D = read_matrix(out)
     joined = [np.hstack([a[s], b[s]]) for s in ids]

@@ -102,6 +102,16 @@ def test_weights_equalise_block_variances_on_training_frames() -> None:
         assert w[1] < w[0]  # the larger block is shrunk
 
 
+def two_block_study(tmp_path: Path) -> tuple:
+    """``(rows, a, b, index, fa, fb)``: :func:`synthetic` of 6 groups, its index file and its
+    two blocks' feature files (``rp`` and ``srbp_limb``)."""
+    rows, a, b = synthetic(n_groups=6)
+    index = write_index(tmp_path / "index.parquet", rows)
+    fa = write_features(tmp_path / "a.parquet", a, "rp", "da")
+    fb = write_features(tmp_path / "b.parquet", b, "srbp_limb", "db")
+    return rows, a, b, index, fa, fb
+
+
 def test_constant_block_is_an_error() -> None:
     rows, a, b = synthetic()
     flat = {k: np.ones_like(v) for k, v in b.items()}
@@ -110,10 +120,7 @@ def test_constant_block_is_an_error() -> None:
 
 
 def test_fold_matrices_equal_distance_matrix_of_weighted_join(tmp_path: Path) -> None:
-    rows, a, b = synthetic(n_groups=6)
-    index = write_index(tmp_path / "index.parquet", rows)
-    fa = write_features(tmp_path / "a.parquet", a, "rp", "da")
-    fb = write_features(tmp_path / "b.parquet", b, "srbp_limb", "db")
+    rows, a, b, index, fa, fb = two_block_study(tmp_path)
     out = tmp_path / "folds"
     summary = compute_fold_matrices(index, [[fa], [fb]], out, tile_size=7)
     folds = _folds(rows)
@@ -138,10 +145,7 @@ def test_fold_matrices_equal_distance_matrix_of_weighted_join(tmp_path: Path) ->
 def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
     """``srbp dtw-folds`` (its module's entry point, so the test does not depend on the
     subcommand being registered in srbp.cli), then ``srbp evaluate --fold-matrices``."""
-    rows, a, b = synthetic(n_groups=6)
-    index = write_index(tmp_path / "index.parquet", rows)
-    fa = write_features(tmp_path / "a.parquet", a, "rp", "da")
-    fb = write_features(tmp_path / "b.parquet", b, "srbp_limb", "db")
+    _rows, a, _b, index, fa, fb = two_block_study(tmp_path)
     out = tmp_path / "m"
     args = [
         "--index",
@@ -216,10 +220,7 @@ def test_cli_round_trip_and_reuse(tmp_path: Path, capsys) -> None:
 
 
 def test_evaluate_fold_matrices_joined_with_a_shared_matrix(tmp_path: Path) -> None:
-    rows, a, b = synthetic(n_groups=6)
-    index = write_index(tmp_path / "index.parquet", rows)
-    fa = write_features(tmp_path / "a.parquet", a, "rp", "da")
-    fb = write_features(tmp_path / "b.parquet", b, "srbp_limb", "db")
+    _rows, _a, _b, index, fa, fb = two_block_study(tmp_path)
     out = tmp_path / "m"
     compute_fold_matrices(index, [[fa], [fb]], out)
     met = tmp_path / "m.json"

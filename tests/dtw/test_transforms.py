@@ -10,12 +10,12 @@ import pytest
 
 from srbp import cli
 from srbp.dtw import distance_matrix
-from srbp.dtw.command import join_digest, load_blocks
+from srbp.dtw.blocks import join_digest, load_blocks
 from srbp.dtw.foldwise import compute_fold_matrices, fold_weights
 from srbp.dtw.store import read_manifest, read_matrix
 from srbp.dtw.transforms import TRANSFORMS, apply_transforms, check_transforms
 from srbp.errors import DTWInputError
-from tests.dtw.conftest import joined_dtw_args, printed_summary, two_blocks, write_features
+from tests.dtw.conftest import printed_summary, run_joined, two_blocks, write_features
 from tests.dtw.test_foldwise import _folds, synthetic, write_index
 
 
@@ -49,10 +49,7 @@ def test_transform_is_keyed_in_the_digest(tmp_path: Path) -> None:
 
 def test_cache_is_never_reused_across_transforms(tmp_path: Path, capsys) -> None:
     fa, fb, a, b = _blocks(tmp_path)
-    out, cache = tmp_path / "m", tmp_path / "cache"
-    base = joined_dtw_args(fa, fb, out, cache)
-    assert cli.main(base) == 0
-    first = printed_summary(capsys)
+    out, _cache, base, first = run_joined(tmp_path, capsys, fa, fb)
     assert first["transforms"] == ["none", "none"]
     shutil.rmtree(out)  # as Snakemake does before a rerun; the cache holds the plain matrix
     assert cli.main([*base, "--transforms", "none", "log1p"]) == 0

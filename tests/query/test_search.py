@@ -10,7 +10,8 @@ import pytest
 from srbp.dtw import cross_distances
 from srbp.dtw.store import load_feature_sequences
 from srbp.errors import DTWInputError
-from srbp.query.search import Library, all_distances, brute_force, topk
+from srbp.query.search import Library, topk
+from tests.query.reference_dtw import all_distances, brute_force
 
 SWAP = np.r_[6:12, 0:6]
 
