@@ -85,12 +85,9 @@ def _spec(args: argparse.Namespace) -> DatasetSpec:
     if path is None:
         log.info("dataset %r: built-in defaults (no --spec, no %s)", args.dataset, DEFAULT_CONFIG)
         return DatasetSpec.from_dict(args.dataset, {})
-    import yaml
+    from srbp.io.yamlfile import load_yaml
 
-    try:
-        cfg = yaml.safe_load(Path(path).read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    cfg = load_yaml(path, "configuration file") or {}
     entry = (cfg.get("datasets") or {}).get(args.dataset)
     if entry is None:
         raise ConfigError(f"{path}: no entry datasets.{args.dataset} (give --spec)")

@@ -48,6 +48,8 @@ def parse_spec(values: str | list[str] | None, option: str = "--spec") -> dict:
     """
     import yaml  # as much start-up as the rest of `srbp --help`
 
+    from srbp.io.yamlfile import safe_load  # refuses alias bombs
+
     if values is None:
         return {}
     words = [values] if isinstance(values, str) else list(values)
@@ -59,13 +61,13 @@ def parse_spec(values: str | list[str] | None, option: str = "--spec") -> dict:
         if "=" in text and not text.startswith(("{", "[")) and ":" not in text.split("=")[0]:
             key, _, raw = text.partition("=")
             try:
-                value = yaml.safe_load(raw) if raw.strip() else None
+                value = safe_load(raw) if raw.strip() else None
             except yaml.YAMLError as exc:
                 raise ConfigError(f"{option} {word!r}: value is not valid YAML: {exc}") from None
             out[key.strip()] = value
             continue
         try:
-            value = yaml.safe_load(text)
+            value = safe_load(text)
         except yaml.YAMLError as exc:
             msg = str(exc).splitlines()[0]
             raise ConfigError(f"{option} {word!r}: not JSON, YAML or KEY=VALUE ({msg})") from None

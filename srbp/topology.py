@@ -49,10 +49,9 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from srbp.errors import ConfigError, TopologyError
-from srbp.io.yamlfile import load_yaml
+from srbp.io.yamlfile import load_yaml, parse_yaml
 
 _AXES = {"X": 0, "Y": 1, "Z": 2}
 
@@ -237,7 +236,7 @@ def builtin_names() -> list[str]:
 @cache
 def _load_builtin(name: str) -> Topology:
     text = (resources.files("srbp") / "topologies" / f"{name}.yaml").read_text()
-    return from_dict(yaml.safe_load(text), source=f"builtin:{name}")
+    return from_dict(parse_yaml(text, f"builtin:{name}"), source=f"builtin:{name}")
 
 
 def load(name_or_path: str | Path) -> Topology:
@@ -246,12 +245,13 @@ def load(name_or_path: str | Path) -> Topology:
     if key in builtin_names():
         return _load_builtin(key)
     path = Path(key)
-    if not path.is_file():
+    if not path.exists() or path.is_dir():  # a FIFO or device: refused by load_yaml
         raise TopologyError(
             f"{key}: neither a built-in topology ({', '.join(builtin_names())}) nor a file"
         )
     try:
-        data = load_yaml(path)  # strict: duplicate keys and syntax errors name file and line
+        data = load_yaml(path, "topology file")  # strict: duplicate keys, syntax errors and
+        # alias bombs name the file and line
     except ConfigError as exc:
         raise TopologyError(f"{exc} (topology file)") from None
     return from_dict(data, source=str(path))

@@ -38,9 +38,9 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from srbp.errors import ConfigError, InputError, TopologyError
+from srbp.io.yamlfile import load_yaml, parse_yaml
 from srbp.topology import Topology, builtin_names
 from srbp.topology import load as load_topology
 
@@ -302,7 +302,8 @@ def builtin_map_names() -> list[str]:
 
 def _builtin_map(name: str, source: Topology | None) -> TopologyMap:
     text = (resources.files("srbp") / MAPS_FOLDER / f"{name}.yaml").read_text()
-    return map_from_dict(yaml.safe_load(text), source=source, origin=f"builtin:{name}")
+    return map_from_dict(parse_yaml(text, f"builtin:{name}"), source=source,
+                         origin=f"builtin:{name}")
 
 
 def load_map(
@@ -334,12 +335,8 @@ def load_map(
     else:
         key = str(target)
         path = Path(key)
-        if key not in builtin_names() and path.is_file():
-            try:
-                data = yaml.safe_load(path.read_text())
-            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-                raise ConfigError(f"{path}: cannot read topology map: "
-                                  f"{str(exc).splitlines()[0]}") from None
+        if key not in builtin_names() and path.exists() and not path.is_dir():
+            data = load_yaml(path, "topology map")  # strict; names the file and line
             if not (isinstance(data, Mapping) and "bones" in data):  # not a topology: a map
                 return map_from_dict(data, source=src, origin=str(path), base=path.parent)
         tgt = _topology(key, None, "map_to", "target")

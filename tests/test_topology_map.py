@@ -3,6 +3,7 @@ CMU rest poses of the real files mapped on kinect15 (plausible bone lengths)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -158,7 +159,12 @@ def test_no_map_between_topologies() -> None:
 def test_unreadable_map_file(tmp_path: Path) -> None:
     path = tmp_path / "broken.yaml"
     path.write_text("joints: [unclosed\n")
-    with pytest.raises(ConfigError, match=f"{path}: cannot read topology map"):
+    with pytest.raises(ConfigError, match=f"{path}:2:1: not valid YAML"):
+        load_map("kinect25", path)
+    path.unlink()
+    os.mkfifo(path)  # only regular files are read: a FIFO is refused, never waited on
+    with pytest.raises(ConfigError, match=f"{path}: cannot read topology map: not a regular "
+                       r"file \(a FIFO"):
         load_map("kinect25", path)
 
 

@@ -406,6 +406,56 @@ def stated_fps(frame_time: float) -> float:
     return float(whole) if whole > 0 and abs(fps - whole) <= 1e-4 * fps else fps
 
 
+#: The shortest and longest ``Frame Time`` a file may state when no ``fps`` is configured,
+#: seconds (100 000 down to 0.1 frames per second); outside them set ``fps``.
+FRAME_TIME_RANGE = (1e-5, 10.0)
+
+#: The largest magnitude of a coordinate in metres: frames are stored as float32.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def _checked_frame_time(parsed: bvh_io.BvhFile) -> float:
+    """The file's stated ``Frame Time`` when it lies in :data:`FRAME_TIME_RANGE`, else a
+    :class:`CaptureError` naming its line."""
+    lo, hi = FRAME_TIME_RANGE
+    if not lo <= parsed.frame_time <= hi:
+        raise CaptureError(parsed.path, f"Frame Time {parsed.frame_time:g} s is outside "
+                           f"{lo:g}..{hi:g} s (set fps in the dataset config)",
+                           line=parsed.first_frame_line - 1)
+    return parsed.frame_time
+
+
+def _check_range(parsed: bvh_io.BvhFile, pos: np.ndarray, nodes: Sequence[int],
+                 keep: np.ndarray) -> None:
+    """``pos`` ``(T, len(nodes) or J_out, 3)`` float64 metres must fit float32; else a
+    :class:`CaptureError` naming the largest OFFSET or position value of the first bad
+    frame on the chain of the first bad joint (its line and, for a MOTION value, its frame)."""
+    ok = np.abs(pos) <= FLOAT32_MAX  # False for inf and NaN too
+    if ok.all():
+        return
+    t, k = (int(v) for v in np.argwhere(~ok)[0][:2])
+    frame = int(keep[t])
+    node = nodes[k] if k < len(nodes) else nodes[-1]
+    chain = []
+    while node >= 0:
+        chain.append(parsed.joints[node])
+        node = parsed.joints[node].parent
+    best: tuple[float, str, int] = (-1.0, f"frame {frame}: a position", parsed.first_frame_line
+                                    + frame)
+    for j in chain:
+        for v in j.offset:
+            if abs(v) > best[0]:
+                best = (abs(v), f"OFFSET of joint {j.name!r} ({v:g} file units)",
+                        j.offset_line or j.line)
+        for c, ch in enumerate(j.channels):
+            v = float(parsed.values[frame, j.first_channel + c])
+            if ch.endswith("position") and abs(v) > best[0]:
+                best = (abs(v), f"frame {frame}: value {j.first_channel + c + 1} "
+                        f"({j.name}.{ch} = {v:g})", parsed.first_frame_line + frame)
+    raise CaptureError(parsed.path, f"{best[1]} is too large in magnitude: the positions "
+                       "overflow float32 metres", line=best[2])
+
+
 @dataclass
 class _Person:
     positions: np.ndarray  # (T, J_out, 3) metres on the output topology
@@ -432,19 +482,20 @@ def read_file(settings: BvhSettings, path: Path, take: SequenceRow) -> list[_Per
         raise CaptureError(path, f"no frames left after drop_frames {list(drops)}")
     fps = settings.file_setting(path, "fps") or take.fps or settings.fps
     if fps is None:
-        if not (parsed.frame_time > 0):
-            raise CaptureError(path, f"Frame Time {parsed.frame_time} is not > 0 (set fps in "
-                               "the dataset config)", line=parsed.first_frame_line - 1)
-        fps = stated_fps(parsed.frame_time)
-    world = bvh_io.forward_kinematics(parsed.joints, parsed.values[keep], end_sites=True)
-    world *= settings.metres_per_unit
+        fps = stated_fps(_checked_frame_time(parsed))
+    with np.errstate(over="ignore", invalid="ignore"):  # checked below, naming the value
+        world = bvh_io.forward_kinematics(parsed.joints, parsed.values[keep], end_sites=True)
+        world *= settings.metres_per_unit
     _ = settings.output_topology  # every topology must map to one target
     out = []
     for root in parsed.roots:
         opts, names, nodes = _person_joints(settings, parsed, root, path)
         pos = world[:, nodes]  # world holds every node, end sites too, in file order
+        _check_range(parsed, pos, nodes, keep)
         if opts.map is not None:
-            pos = opts.map.apply(pos, joints=names, where=str(path))
+            with np.errstate(over="ignore", invalid="ignore"):
+                pos = opts.map.apply(pos, joints=names, where=str(path))
+            _check_range(parsed, pos, nodes, keep)
         out.append(_Person(pos, keep.astype(np.int32), float(fps), path, parsed.sha256, None))
     return out
 

@@ -34,6 +34,14 @@ required; column order is free; cells are trimmed; blank lines are skipped):
     optional frame rate of the row's files (frames per second, > 0), overriding the one the
     file states or the dataset's.
 
+A file must lie inside the folder paths start from (the dataset's ``root``, else the
+manifest's folder), symlinks resolved: ``../../etc/passwd``, an absolute path elsewhere or a
+symlink pointing out of it is an error unless the dataset sets ``allow_outside_root: true``
+(:func:`outside_root`).
+
+Numbers are ASCII digits as C reads them: ``1_0`` (which Python's ``int()`` takes as 10) is
+not a number.
+
 Errors are :class:`srbp.errors.CaptureError` with the message ``<manifest>:<line>: <what is
 wrong>``.
 """
@@ -49,7 +57,7 @@ from pathlib import Path
 from typing import Any
 
 from srbp.errors import CaptureError
-from srbp.io.source import read_source
+from srbp.io.source import plain_number, read_source
 
 #: Allowed characters of group and sequence names (they become file names and Snakemake
 #: wildcard values).
@@ -175,8 +183,21 @@ class Manifest:
         return sorted({r.label for r in self.rows})
 
 
+def outside_root(path: Path, root: Path) -> str | None:
+    """Why ``path`` is not inside the folder ``root`` (both with symlinks resolved), else
+    ``None``: the message an entry naming it gets unless ``allow_outside_root`` is set."""
+    real, base = path.resolve(), root.resolve()
+    if real == base or base in real.parents:
+        return None
+    shown = "" if real == path.absolute() else f", which resolves to {real}"
+    return (f"{path}{shown} is outside the dataset root {base} (set allow_outside_root: true "
+            "to read it)")
+
+
 def _int_cell(path: Path, line: int, column: str, text: str, minimum: int) -> int:
     try:
+        if not plain_number(text):
+            raise ValueError(text)
         value = int(text)
     except ValueError:
         raise CaptureError(path, f"column {column!r}: {text!r} is not an integer",
@@ -205,6 +226,7 @@ def load(
     persons: Iterable[str] | None = None,
     check_files: bool = True,
     strict: bool = True,
+    allow_outside_root: bool = False,
 ) -> Manifest:
     """Read and validate a manifest CSV.
 
@@ -213,7 +235,8 @@ def load(
     ``check_files`` every named file must exist. Raises :class:`CaptureError`
     (``<manifest>:<line>: ...``) on the first problem; with ``strict=False`` a problem of a
     row whose group is known is kept for that group instead (:meth:`Manifest.check`), so that
-    the other groups can still be read (problems of the header stay errors).
+    the other groups can still be read (problems of the header stay errors). A file outside
+    the base folder is a row's problem unless ``allow_outside_root``.
     """
     path = Path(path)
     base_dir = Path(base).expanduser() if base is not None else path.parent
@@ -226,7 +249,7 @@ def load(
     reader = csv.reader(text.splitlines())
     header = _read_header(path, reader, allowed, labelled)
     manifest = Manifest(path=path, labelled=labelled)
-    reader_state = _RowState()
+    reader_state = _RowState(allow_outside_root=allow_outside_root)
     for row in reader:
         line = reader.line_num
         if not any(c.strip() for c in row):
@@ -311,6 +334,8 @@ class _RowState:
     keys: dict[tuple[str, str], int] = field(default_factory=dict)
     #: group -> (fold, line that gave it)
     group_fold: dict[str, tuple[int, int]] = field(default_factory=dict)
+    #: the load's setting: files outside the base folder are read (else an error)
+    allow_outside_root: bool = False
 
 
 class _Cells:
@@ -341,13 +366,18 @@ class _Cells:
         text = self(column)
         return _int_cell(self.path, self.line, column, text, minimum) if text else None
 
-    def file(self, column: str, base_dir: Path, check_files: bool) -> Path:
-        """A file path (relative to ``base_dir``), existing when ``check_files``."""
+    def file(self, column: str, base_dir: Path, check_files: bool,
+             allow_outside: bool = False) -> Path:
+        """A file path (relative to ``base_dir`` and inside it unless ``allow_outside``),
+        existing when ``check_files``."""
         value = self(column)
         if not value:
             raise CaptureError(self.path, f"column {column!r} is empty", line=self.line)
         p = Path(value).expanduser()
         p = p if p.is_absolute() else base_dir / p
+        why = None if allow_outside else outside_root(p, base_dir)
+        if why is not None:
+            raise CaptureError(self.path, f"column {column!r}: file {why}", line=self.line)
         if check_files and not p.is_file():
             raise CaptureError(self.path, f"file {value!r} ({p}) does not exist", line=self.line)
         return p
@@ -380,7 +410,8 @@ def _read_row(path: Path, row: list[str], line: int, header: _Header, state: _Ro
                            "start)", line=line)
     fps = _row_fps(cell)
     return SequenceRow(source=path, name=sequence, group=group, label=label,
-                       files=_row_files(cell, header, base_dir, check_files), line=line,
+                       files=_row_files(cell, header, base_dir, check_files,
+                                        state.allow_outside_root), line=line,
                        fold=fold, start=start, stop=stop, fps=fps)
 
 
@@ -389,7 +420,7 @@ def _row_fps(cell: _Cells) -> float | None:
     if not cell("fps"):
         return None
     try:
-        fps = float(cell("fps"))
+        fps = float(cell("fps")) if plain_number(cell("fps")) else math.nan
     except ValueError:
         fps = math.nan
     if not (math.isfinite(fps) and fps > 0):
@@ -399,14 +430,15 @@ def _row_fps(cell: _Cells) -> float | None:
 
 
 def _row_files(cell: _Cells, header: _Header, base_dir: Path,
-               check_files: bool) -> tuple[PersonFile, ...]:
+               check_files: bool, allow_outside: bool) -> tuple[PersonFile, ...]:
     """The row's ``file``, or one ``file_<P>`` (with offset and participant) per person."""
     if "file" in header.col:
-        return (PersonFile(path=cell.file("file", base_dir, check_files)),)
+        return (PersonFile(path=cell.file("file", base_dir, check_files, allow_outside)),)
     entries = []
     for person in header.per_person:
         offset = cell.integer(f"offset_{person}", 0)
-        entries.append(PersonFile(path=cell.file(f"file_{person}", base_dir, check_files),
+        entries.append(PersonFile(path=cell.file(f"file_{person}", base_dir, check_files,
+                                                 allow_outside),
                                   person=person, offset=0 if offset is None else offset,
                                   participant=cell(f"participant_{person}")))
     return tuple(entries)

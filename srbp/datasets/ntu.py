@@ -90,6 +90,7 @@ from srbp.datasets.kind import DatasetEntry, DatasetKind
 from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
+from srbp.io.source import plain_number, read_regular, read_source
 from srbp.topology import Topology
 
 log = logging.getLogger(__name__)
@@ -175,7 +176,7 @@ CROSS_SUBJECT_TRAIN_120: tuple[int, ...] = (
 CROSS_VIEW_TRAIN_CAMERAS: tuple[int, ...] = (2, 3)
 PROTOCOLS = ("cross_subject", "cross_view", "cross_setup")
 
-_NAME = re.compile(r"^S(\d{3})C(\d{3})P(\d{3})R(\d{3})A(\d{3})$")
+_NAME = re.compile(r"^S([0-9]{3})C([0-9]{3})P([0-9]{3})R([0-9]{3})A([0-9]{3})$")
 
 
 # --------------------------------------------------------------------------- file names
@@ -270,7 +271,7 @@ class _Lines:
             raise CaptureError(self.path, f"expected {what} (one integer), found "
                                           f"{len(tok)} values", lineno)
         try:
-            v = int(tok[0])
+            v = int(_plain(tok[0]))
         except ValueError:
             raise CaptureError(self.path, f"{what} is not an integer: {tok[0][:40]!r}",
                                lineno) from None
@@ -283,16 +284,24 @@ def _floats(path: Path, lineno: int, tok: list[str], n: int, what: str) -> list[
     if len(tok) != n:
         raise CaptureError(path, f"{what} has {len(tok)} values, expected {n}", lineno)
     try:
-        vals = [float(t) for t in tok]
+        vals = [float(_plain(t)) for t in tok]
     except ValueError:
         bad = next(t for t in tok if not _is_float(t))
         raise CaptureError(path, f"{what}: value {bad[:40]!r} is not a number", lineno) from None
     return vals
 
 
+def _plain(text: str) -> str:
+    """``text`` when it is a plain number text (no ``1_0``: :func:`plain_number`), else a
+    ``ValueError``."""
+    if not plain_number(text):
+        raise ValueError(text)
+    return text
+
+
 def _is_float(text: str) -> bool:
     try:
-        float(text)
+        float(_plain(text))
     except ValueError:
         return False
     return True
@@ -302,9 +311,7 @@ def read_skeleton(path: str | Path) -> SkeletonFile:
     """Parse one ``.skeleton`` file (format in the module docstring); one-line
     :class:`~srbp.errors.CaptureError` naming the file and line for anything malformed."""
     path = Path(path)
-    if not path.is_file():
-        raise CaptureError(path, "not a regular file")
-    data = path.read_bytes()
+    data = read_source(path)  # only a regular file: a FIFO or device is refused
     try:
         text = data.decode("ascii")
     except UnicodeDecodeError:
@@ -334,7 +341,7 @@ def _parse(path: Path, text: str, checksum: str) -> SkeletonFile:
                 raise CaptureError(path, f"body info line of frame {f + 1} has {len(tok)} "
                                          f"values, expected {BODY_VALUES}", lineno)
             try:
-                fid.append(int(tok[0]))
+                fid.append(int(_plain(tok[0])))
             except ValueError:
                 raise CaptureError(path, f"body id {tok[0][:40]!r} is not an integer",
                                    lineno) from None
@@ -513,7 +520,7 @@ def read_missing_list(path: str | Path) -> frozenset[str]:
     blank lines and lines starting with ``#`` ignored)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_regular(path).decode("utf-8")  # a FIFO or device is refused
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"missing_list {str(path)!r}: cannot be read ({exc})") from None
     names = set()

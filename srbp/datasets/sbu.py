@@ -39,7 +39,7 @@ N_JOINTS = 15
 N_PERSONS = 2
 N_VALUES = 1 + N_PERSONS * N_JOINTS * 3
 FILE_NAME = "skeleton_pos.txt"
-SET_PATTERN = re.compile(r"^s(\d\d)s(\d\d)$")
+SET_PATTERN = re.compile(r"^s([0-9][0-9])s([0-9][0-9])$")
 
 #: The release's joint order (HEAD, NECK, TORSO, LEFT_SHOULDER, ...) in kinect15 names.
 JOINTS = (

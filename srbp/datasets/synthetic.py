@@ -212,7 +212,7 @@ def _body(seed: int, participant: str) -> tuple[float, np.ndarray]:
     return height, lengths
 
 
-_GROUP_NAME = re.compile(r"^(p\d{2,})(p\d{2,})$")
+_GROUP_NAME = re.compile(r"^(p[0-9]{2,})(p[0-9]{2,})$")
 
 
 def _group_participants(group: str) -> tuple[str, str]:

@@ -21,7 +21,9 @@ scales them.
 Bad input raises :class:`srbp.errors.CaptureError` whose message starts with
 ``<file>:<line>:`` and says what is wrong (for a MOTION line also which frame and which
 channel). The frame count stated in ``Frames:`` is checked against the lines present, never
-used to allocate.
+used to allocate. Numbers are written in ASCII as C reads them: Python's extras (digit
+separators ``1_0``, other scripts' digits) are not numbers. Joints nest at most
+:data:`MAX_DEPTH` deep.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from srbp.errors import CaptureError
-from srbp.io.source import decode_text, read_source
+from srbp.io.source import decode_text, plain_number, read_source
 
 #: The six channel names of the format.
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -43,6 +45,14 @@ _AXIS = {"X": 0, "Y": 1, "Z": 2}
 _KEYWORDS = {"ROOT", "JOINT", "End", "OFFSET", "CHANNELS", "{", "}", "MOTION", "HIERARCHY"}
 _FRAMES = re.compile(r"^\s*Frames\s*:\s*(\S*)\s*$")
 _FRAME_TIME = re.compile(r"^\s*Frame\s+Time\s*:\s*(\S*)\s*$")
+#: The deepest a joint may nest below its ``ROOT`` (the root is depth 0; real skeletons stay
+#: below 30): deeper is an error naming the joint's line.
+MAX_DEPTH = 200
+
+
+def _whole(tok: str) -> bool:
+    """``tok`` is a whole number in ASCII digits (``str.isdigit`` also takes ``²``)."""
+    return tok.isascii() and tok.isdigit()
 
 
 @dataclass(frozen=True)
@@ -52,7 +62,8 @@ class BvhJoint:
     ``offset`` is in file units; ``channels`` lists the channel names in file order and
     ``first_channel`` is the column of the first of them in a MOTION line. An end site has no
     channels and is named ``<parent>_end`` (``<parent>_end2``, ... if a joint has several).
-    ``line`` is the 1-based line of its ``ROOT``/``JOINT``/``End Site`` keyword.
+    ``line`` is the 1-based line of its ``ROOT``/``JOINT``/``End Site`` keyword,
+    ``offset_line`` that of its ``OFFSET`` (0: not known).
     """
 
     name: str
@@ -62,6 +73,7 @@ class BvhJoint:
     first_channel: int
     end_site: bool
     line: int
+    offset_line: int = 0
 
 
 @dataclass(frozen=True)
@@ -165,6 +177,8 @@ class _Tokens:
     def number(self, what: str) -> float:
         tok, line = self.next(what)
         try:
+            if not plain_number(tok):
+                raise ValueError(tok)
             v = float(tok)
         except ValueError:
             raise CaptureError(self.path, f"{what}: {tok!r} is not a number", line=line) from None
@@ -175,26 +189,30 @@ class _Tokens:
 
 def _parse_node(
     tk: _Tokens, name: str, line: int, parent: int, joints: list[BvhJoint],
-    seen: dict[str, int], n_channels: list[int],
+    seen: dict[str, int], n_channels: list[int], depth: int = 0,
 ) -> None:
     """Parse ``{ OFFSET ... [CHANNELS ...] children }`` of the joint ``name`` (after its name).
 
     Appends the joint, then its children depth-first, to ``joints``; ``n_channels[0]`` counts
-    the channels so far (the column of this joint's first channel in a MOTION line).
+    the channels so far (the column of this joint's first channel in a MOTION line);
+    ``depth`` is the joint's below its ``ROOT`` (at most :data:`MAX_DEPTH`).
     """
     path = tk.path
+    if depth > MAX_DEPTH:
+        raise CaptureError(path, f"joint {name!r} is nested {depth} deep below its ROOT; at "
+                           f"most {MAX_DEPTH} levels are read", line=line)
     if name in seen:
         raise CaptureError(
             path, f"duplicate joint name {name!r} (first defined on line {seen[name]})", line=line)
     seen[name] = line
     tk.expect("{", f"opening joint {name!r}")
-    tk.expect("OFFSET", f"first entry of joint {name!r}")
+    oline = tk.expect("OFFSET", f"first entry of joint {name!r}")
     offset = tuple(tk.number(f"OFFSET of joint {name!r}") for _ in range(3))
     channels = _parse_channels(tk, name)
     me = len(joints)
-    joints.append(BvhJoint(name, parent, offset, channels, n_channels[0], False, line))
+    joints.append(BvhJoint(name, parent, offset, channels, n_channels[0], False, line, oline))
     n_channels[0] += len(channels)
-    _parse_children(tk, name, line, me, joints, seen, n_channels)
+    _parse_children(tk, name, line, me, joints, seen, n_channels, depth)
 
 
 def _parse_channels(tk: _Tokens, name: str) -> tuple[str, ...]:
@@ -205,7 +223,7 @@ def _parse_channels(tk: _Tokens, name: str) -> tuple[str, ...]:
         return ()
     tk.next("CHANNELS")
     count_tok, _ = tk.next(f"channel count of joint {name!r}")
-    if not count_tok.isdigit():
+    if not _whole(count_tok):
         raise CaptureError(
             path, f"CHANNELS of joint {name!r}: count {count_tok!r} is not a whole number",
             line=cline)
@@ -235,9 +253,10 @@ def _parse_channels(tk: _Tokens, name: str) -> tuple[str, ...]:
 
 def _parse_children(
     tk: _Tokens, name: str, line: int, me: int, joints: list[BvhJoint],
-    seen: dict[str, int], n_channels: list[int],
+    seen: dict[str, int], n_channels: list[int], depth: int,
 ) -> None:
-    """The ``JOINT`` and ``End Site`` entries of joint ``me`` up to its closing ``}``."""
+    """The ``JOINT`` and ``End Site`` entries of joint ``me`` (at ``depth``) up to its
+    closing ``}``."""
     path = tk.path
     n_end = 0
     while True:
@@ -253,7 +272,7 @@ def _parse_children(
             child, cl = tk.next("joint name")
             if child in _KEYWORDS:
                 raise CaptureError(path, f"JOINT without a name (found {child!r})", line=cl)
-            _parse_node(tk, child, tline, me, joints, seen, n_channels)
+            _parse_node(tk, child, tline, me, joints, seen, n_channels, depth + 1)
         elif tok == "End":
             n_end += 1
             _parse_end_site(tk, name, tline, me, n_end, joints, n_channels[0])
@@ -275,10 +294,10 @@ def _parse_end_site(tk: _Tokens, name: str, line: int, me: int, n_end: int,
         raise CaptureError(tk.path, f"'End Site' expected, found 'End {site}'", line=sl)
     ename = f"{name}_end" if n_end == 1 else f"{name}_end{n_end}"
     tk.expect("{", f"opening the end site of {name!r}")
-    tk.expect("OFFSET", f"the end site of {name!r}")
+    oline = tk.expect("OFFSET", f"the end site of {name!r}")
     eoff = tuple(tk.number(f"OFFSET of the end site of {name!r}") for _ in range(3))
     tk.expect("}", f"closing the end site of {name!r} (an end site has only an OFFSET)")
-    joints.append(BvhJoint(ename, me, eoff, (), first_channel, True, line))
+    joints.append(BvhJoint(ename, me, eoff, (), first_channel, True, line, oline))
 
 
 def _decode(path: Path, data: bytes) -> str:
@@ -355,11 +374,13 @@ def _parse_motion(
 ) -> tuple[np.ndarray, float, int]:
     k = motion_line  # 0-based index of the line after MOTION
     frames_tok = _header_line(path, lines, k, _FRAMES, "Frames: N", text)
-    if not frames_tok.isdigit():
+    if not _whole(frames_tok):
         raise CaptureError(path, f"Frames: {frames_tok!r} is not a whole number", line=k + 1)
     stated = int(frames_tok)
     time_tok = _header_line(path, lines, k + 1, _FRAME_TIME, "Frame Time: seconds", text)
     try:
+        if not plain_number(time_tok):
+            raise ValueError(time_tok)
         frame_time = float(time_tok)
     except ValueError:
         raise CaptureError(path, f"Frame Time: {time_tok!r} is not a number",
@@ -397,7 +418,9 @@ def _parse_motion(
         values = np.array(rows, dtype=np.float64)
     except ValueError:
         values = None
-    if values is None or not np.isfinite(values).all():
+    plain = all(plain_number(tok) for i, line in enumerate(data) if not plain_number(line)
+                for tok in rows[i])  # a line with a non-ASCII space may hold plain numbers
+    if values is None or not plain or not np.isfinite(values).all():
         _raise_bad_value(path, rows, first, joints, values)
     return values.reshape(len(rows), n_channels), frame_time, first
 
@@ -414,6 +437,8 @@ def _raise_bad_value(path: Path, rows: list[list[str]], first: int, joints: list
     for i, row in enumerate(rows):
         for c, tok in enumerate(row):
             try:
+                if not plain_number(tok):
+                    raise ValueError(tok)
                 v = float(tok)
             except ValueError:
                 raise CaptureError(

@@ -25,6 +25,7 @@ import numpy as np
 from srbp.datasets.table.readers import RawTable, read_raw, short_list
 from srbp.datasets.table.settings import AXES, UP_AXES, TableSettings, unit_ratio
 from srbp.errors import CaptureError, ConfigError
+from srbp.io.source import read_source
 
 
 @dataclass
@@ -379,7 +380,7 @@ def read_file(path: Path, cfg: TableSettings, topo_joints: Sequence[str],
         raise CaptureError(path, f"frame {numbers[t]}: {'xyz'[a]} of joint {topo_joints[j]!r} "
                            f"of person {persons[p]!r} ({pos[t, p, j, a]:g} source units) is "
                            "too large in magnitude in metres")
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256(read_source(path)).hexdigest()
     return FileFrames(path=path, numbers=numbers, positions=pos_m, persons=tuple(persons),
                       fps=fps, checksum=digest, repairs=repairs)
 

@@ -21,7 +21,7 @@ import pyarrow.parquet as pq
 
 from srbp.datasets.table.settings import TableSettings
 from srbp.errors import CaptureError
-from srbp.io.source import decode_text, read_source
+from srbp.io.source import check_regular, decode_text, plain_number, read_source
 
 
 @dataclass
@@ -68,11 +68,13 @@ class RawTable:
             out = col.astype(np.float64)
         else:
             try:
+                if not _plain_cells(col):
+                    raise ValueError("not a plain number")
                 out = np.array([float(c) for c in col], dtype=np.float64)
             except (TypeError, ValueError):
                 for r, c in enumerate(col):
                     try:
-                        float(c)
+                        _strict_float(c)
                     except (TypeError, ValueError):
                         text = "empty" if c is None or c == "" else repr(c)
                         raise self.error(r, f"{what} (column {self.names[k]!r}) is not a "
@@ -92,12 +94,29 @@ class RawTable:
                     np.float64)
             except ValueError:
                 block = None
-            if block is not None and np.isfinite(block).all():
+            if (block is not None and np.isfinite(block).all()
+                    and all(_plain_cells(self.cells[k]) for k in columns)):
                 return {k: block[i] for i, k in enumerate(columns)}
         return {k: self.floats(k, what) for k in columns}
 
     def strings(self, k: int) -> list[str]:
         return ["" if c is None else str(c).strip() for c in self.cells[k]]
+
+
+def _plain_cells(col: Sequence[Any]) -> bool:
+    """Every text cell of ``col`` is a plain number text (:func:`plain_number`: no ``1_0``);
+    one pass over the joined text when every cell is text."""
+    try:
+        return plain_number("".join(col))
+    except TypeError:  # numbers or None among the cells (Parquet)
+        return all(not isinstance(c, str) or plain_number(c) for c in col)
+
+
+def _strict_float(cell: Any) -> float:
+    """``float(cell)``, and a ``ValueError`` for a text that is not a plain number."""
+    if isinstance(cell, str) and not plain_number(cell):
+        raise ValueError(cell)
+    return float(cell)
 
 
 def short_list(names: Sequence[str], n: int = 8) -> str:
@@ -153,6 +172,7 @@ def _split(line: str, delimiter: str | None) -> list[str]:
 def read_parquet(path: Path) -> RawTable:
     """A Parquet file's columns (numeric columns as NumPy arrays, others as Python values)."""
     try:
+        check_regular(path)  # pyarrow would wait on a FIFO
         table = pq.read_table(path)
     except (OSError, pa.ArrowException) as exc:
         # pyarrow repeats the path ("Could not open Parquet input source '<path>': ..."): the
