@@ -106,6 +106,10 @@ SETTINGS: dict[str, Any] = {
                   "description": "the sequences (manifest columns as keys)"},
     "manifest": {"type": ["string", "null"],
                  "description": "CSV manifest of the sequences (instead of sequences)"},
+    "allow_outside_root": {
+        "type": "boolean", "default": False,
+        "description": "true = a sequence's file may lie outside root (or the manifest's "
+                       "folder), symlinks resolved; false = such a file is an error"},
 }
 
 
@@ -184,6 +188,8 @@ class BvhSettings:
     manifest: Path | None
     labelled: bool = True
     max_gap_s: float | None = None
+    #: a sequence's file may lie outside ``root`` (or the manifest's folder)
+    allow_outside_root: bool = False
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
@@ -255,6 +261,7 @@ class BvhSettings:
             sequences=None if seqs is None else tuple(seqs), manifest=man,
             labelled=bool(options.get("labelled", True)),
             max_gap_s=None if gap is None else float(gap),
+            allow_outside_root=bool(options.get("allow_outside_root", False)),
         )
 
     @staticmethod
@@ -274,6 +281,14 @@ class BvhSettings:
             return self.manifest.parent
         return Path(".")
 
+    @property
+    def files_inside(self) -> Path | None:
+        """The folder every sequence's file must lie in (``root``, else the manifest's), or
+        ``None``: anywhere (``allow_outside_root``, or inline sequences without a ``root``)."""
+        if self.allow_outside_root or (self.root is None and self.manifest is None):
+            return None
+        return self.base
+
     def unavailable(self) -> str | None:
         """Why the dataset cannot be used (its folder or manifest is absent), else ``None``."""
         if self.root is not None and not self.root.is_dir():
@@ -290,9 +305,9 @@ class BvhSettings:
         if self.sequences is not None:
             takes = [_take_from_entry(e, k, self.base, where, self.labelled)
                      for k, e in enumerate(self.sequences)]
-        else:
+        else:  # files outside the root: an error of their group (read_group), not of all
             takes = manifest_mod.load(self.manifest, base=self.base, labelled=self.labelled,
-                                      check_files=True).rows
+                                      check_files=True, allow_outside_root=True).rows
         seen: dict[tuple[str, str], str] = {}
         for t in takes:
             key = (t.group, t.name)
@@ -573,9 +588,15 @@ def _combined_checksum(digests: Sequence[str]) -> str:
 
 
 def read_group(settings: BvhSettings, group: str) -> list[Capture]:
-    """Every sequence of one group (configuration order)."""
+    """Every sequence of one group (configuration order); a file outside the dataset's root
+    (or the manifest's folder) is an error unless ``allow_outside_root``."""
     caps = []
+    inside = settings.files_inside
     for take in settings.takes_of(group):
+        for f in take.files if inside is not None else ():
+            why = manifest_mod.outside_root(f.path, inside)
+            if why is not None:
+                raise CaptureError(f.path, f"file of sequence {take.name!r} is {why}")
         cap = read_take(settings, take)
         for r in cap.repairs:
             log.warning("%s: repaired: %s", take.where, r)

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
@@ -185,13 +186,14 @@ class Manifest:
 
 def outside_root(path: Path, root: Path) -> str | None:
     """Why ``path`` is not inside the folder ``root`` (both with symlinks resolved), else
-    ``None``: the message an entry naming it gets unless ``allow_outside_root`` is set."""
+    ``None``: ``outside the dataset root <root>; set allow_outside_root: true to read it``
+    (or ``a link to <real>, outside the dataset root; ...``)."""
     real, base = path.resolve(), root.resolve()
     if real == base or base in real.parents:
         return None
-    shown = "" if real == path.absolute() else f", which resolves to {real}"
-    return (f"{path}{shown} is outside the dataset root {base} (set allow_outside_root: true "
-            "to read it)")
+    if str(real) == os.path.normpath(path.absolute()):
+        return f"outside the dataset root {base}; set allow_outside_root: true to read it"
+    return f"a link to {real}, outside the dataset root; set allow_outside_root: true to read it"
 
 
 def _int_cell(path: Path, line: int, column: str, text: str, minimum: int) -> int:
@@ -377,7 +379,8 @@ class _Cells:
         p = p if p.is_absolute() else base_dir / p
         why = None if allow_outside else outside_root(p, base_dir)
         if why is not None:
-            raise CaptureError(self.path, f"column {column!r}: file {why}", line=self.line)
+            raise CaptureError(self.path, f"column {column!r}: file {value!r} is {why}",
+                               line=self.line)
         if check_files and not p.is_file():
             raise CaptureError(self.path, f"file {value!r} ({p}) does not exist", line=self.line)
         return p

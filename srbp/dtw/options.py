@@ -7,6 +7,7 @@ from pathlib import Path
 
 from srbp.dtw.people import parse_people_option
 from srbp.errors import DTWInputError
+from srbp.parallel import scheduler_address
 
 
 def positive_int(text: str) -> int:
@@ -74,7 +75,7 @@ def add_common_arguments(p: argparse.ArgumentParser, what: str = "matrix dataset
                    "one tile up to 256 sequences on one thread, else about 4 tiles per worker "
                    "thread of the local or distributed scheduler, 32..256 a side; the layout "
                    "never changes a distance")
-    p.add_argument("--scheduler", default=None,
+    p.add_argument("--scheduler", default=None, type=scheduler_address,
                    help="distributed scheduler address (tcp://host:8786); waits at most "
                    "SRBP_SCHEDULER_TIMEOUT (60) s for it and a worker. Default: local threads")
     p.add_argument(

@@ -32,6 +32,7 @@ from srbp.errors import ConfigError
 from srbp.features.cache import FeatureCache, extract_cached
 from srbp.features.featuresets import FeatureSpec
 from srbp.io.atomic import write_json_atomic
+from srbp.parallel import scheduler_choice
 from srbp.topology import load as load_topology
 
 NAME = "features"
@@ -65,7 +66,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="any kind: the per-frame rate of change of its values instead")
     p.add_argument("--threads", type=int, default=1, help="Dask workers in this job (1)")
     p.add_argument(
-        "--scheduler",
+        "--scheduler", type=scheduler_choice,
         help="threads | processes | synchronous | a distributed address (tcp://host:8786); "
         "default: local threads",
     )

@@ -15,6 +15,7 @@ These were ``tests/datasets/test_bvh_errors.py`` (the parser's cases, then check
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -259,3 +260,95 @@ def _(root: Path) -> Where:
                 + "\r\n".join([lines[0], lines[1], *frames]) + "\r\n")
 
     return Where(_edit(root, two_roots))
+
+
+# ------------------------------------------------------------------ values the parser must not
+# take as numbers, values that overflow, files that are not regular files (reliability issue 20)
+INPUT_CASES: dict[str, tuple[Callable[[str], str], int | None, str]] = {
+    "huge-motion-value": (_set_value(200, 0, "1e308"), 200,
+                          r"frame 12: value 1 \(Hips\.Xposition = 1e\+308\) is too large in "
+                          r"magnitude: the positions overflow float32 metres"),
+    "huge-offset": (_edit_line(12, lambda b: b.replace("1.37959", "1e308")), 12,
+                    r"OFFSET of joint 'LeftUpLeg' \(1e\+308 file units\) is too large in "
+                    r"magnitude: the positions overflow float32 metres"),
+    "digit-separator-in-motion": (_set_value(200, 4, "1_0"), 200,
+                                  r"frame 12: value 5 \(Hips\.Yrotation\) is not a number: "
+                                  r"'1_0'"),
+    "digit-separator-in-offset": (_edit_line(12, lambda b: b.replace("1.37959", "1_0")), 12,
+                                  r"OFFSET of joint 'LeftUpLeg': '1_0' is not a number"),
+    "non-ascii-digits": (_set_value(200, 4, "\u0661\u0662"), 200,
+                         r"frame 12: value 5 \(Hips\.Yrotation\) is not a number"),
+    "digit-separator-in-frame-time": (_edit_line(187, lambda b: "Frame Time: 0.008_3"), 187,
+                                      r"Frame Time: '0\.008_3' is not a number"),
+    "frame-time-tiny": (_edit_line(187, lambda b: "Frame Time: 1e-300"), 187,
+                        r"Frame Time 1e-300 s is outside 1e-05\.\.10 s \(set fps"),
+    "frame-time-zero": (_edit_line(187, lambda b: "Frame Time: 0"), 187,
+                        r"Frame Time 0 s is outside 1e-05\.\.10 s"),
+    "frame-time-negative": (_edit_line(187, lambda b: "Frame Time: -0.0083333"), 187,
+                            r"Frame Time -0\.0083333 s is outside 1e-05\.\.10 s"),
+    "frame-time-huge": (_edit_line(187, lambda b: "Frame Time: 1e300"), 187,
+                        r"Frame Time 1e\+300 s is outside 1e-05\.\.10 s"),
+    "frame-time-nan": (_edit_line(187, lambda b: "Frame Time: nan"), 187,
+                       r"Frame Time: 'nan' is not finite"),
+    "frame-count-superscript": (_edit_line(186, lambda b: "Frames: \u00b2"), 186,
+                                r"Frames: '\u00b2' is not a whole number"),
+}
+
+for _name, (_damage, _line, _expect) in INPUT_CASES.items():
+
+    @case(BVH, _name, _expect)
+    def _(root: Path, damage=_damage, line=_line) -> Where:
+        return Where(_edit(root, damage), line)
+
+
+def _nested(depth: int) -> str:
+    """A take whose ROOT has a chain of ``depth`` nested joints, one keyword a line."""
+    lines = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
+             "CHANNELS 3 Xposition Yposition Zposition"]
+    for k in range(1, depth + 1):
+        lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 1 Zrotation"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * (depth + 1)
+    lines += ["MOTION", "Frames: 1", "Frame Time: 0.0083333", " ".join(["0"] * (3 + depth))]
+    return "\r\n".join(lines) + "\r\n"
+
+
+@case(BVH, "joints-nested-990-deep", r"joint 'j201' is nested 201 deep below its ROOT; at "
+      r"most 200 levels are read")
+def _(root: Path) -> Where:
+    (root / TAKE).write_text(_nested(990), newline="")
+    return Where(root / TAKE, 5 + 200 * 4 + 1)  # the JOINT line of j201
+
+
+@case(BVH, "fifo-take", r"cannot read file: not a regular file \(a FIFO \(named pipe\)\)")
+def _(root: Path) -> Where:
+    (root / TAKE).unlink()
+    os.mkfifo(root / TAKE)  # nobody writes it: reading it would wait for ever
+    return Where(root / TAKE)
+
+
+@case(BVH, "symlink-to-dev-zero", r"cannot read file: not a regular file \(a character "
+      r"device\)")
+def _(root: Path) -> Where:
+    (root / TAKE).unlink()
+    (root / TAKE).symlink_to("/dev/zero")  # reading it would never end
+    return Where(root / TAKE)
+
+
+@case(BVH, "file-outside-the-root", r"file of sequence 'take' is outside the dataset root "
+      r"\S*/takes; set allow_outside_root: true to read it$")
+def _(root: Path) -> Where:
+    outside = root.parent / "elsewhere" / TAKE
+    outside.parent.mkdir()
+    outside.write_bytes((root / TAKE).read_bytes())
+    _set_spec(root, seq={"file_A": f"../elsewhere/{TAKE}"})
+    return Where(root / ".." / "elsewhere" / TAKE)
+
+
+@case(BVH, "symlink-pointing-outside-the-root", r"file of sequence 'take' is a link to "
+      r"\S*/elsewhere/20_11\.bvh, outside the dataset root; set allow_outside_root: true")
+def _(root: Path) -> Where:
+    outside = root.parent / "elsewhere" / TAKE
+    outside.parent.mkdir()
+    (root / TAKE).rename(outside)
+    (root / TAKE).symlink_to(outside)
+    return Where(root / TAKE)

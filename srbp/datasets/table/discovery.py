@@ -64,7 +64,8 @@ def load_manifest(cfg: TableSettings) -> manifest_mod.Manifest:
     """The dataset's manifest, a row's problem kept for its group (not raised here)."""
     assert cfg.manifest is not None
     return manifest_mod.load(cfg.manifest, base=cfg.root, labelled=cfg.labelled,
-                             persons=cfg.persons, strict=False)
+                             persons=cfg.persons, strict=False,
+                             allow_outside_root=cfg.allow_outside_root)
 
 
 def _pattern_files(cfg: TableSettings, group: str | None) -> list[tuple[Path, dict[str, str]]]:

@@ -102,6 +102,8 @@ class TableSettings:
     fps: float | None = None
     labels: Mapping[str, str] = field(default_factory=dict)
     labelled: bool = True
+    #: a manifest row's file may lie outside ``root`` (or the manifest's folder)
+    allow_outside_root: bool = False
 
     @classmethod
     def from_options(cls, dataset: str, options: Mapping[str, Any],
@@ -135,6 +137,7 @@ class TableSettings:
             up=up, fps=float(fps) if fps is not None else None,
             labels={str(k): str(v) for k, v in _get(o, "labels", {}).items()},
             labelled=bool(_get(o, "labelled", True)),
+            allow_outside_root=bool(_get(o, "allow_outside_root", False)),
         )
 
     def format_of(self, path: Path) -> str:
@@ -282,6 +285,10 @@ SETTINGS: dict[str, Any] = {
     "files": {"type": "string",
               "description": "path pattern with fields {group} {label} {sequence} {person}"},
     "manifest": {"type": "string", "description": "manifest CSV (instead of `files`)"},
+    "allow_outside_root": {
+        "type": "boolean", "default": False,
+        "description": "true = a manifest row's file may lie outside root (or the manifest's "
+                       "folder), symlinks resolved; false = such a row is an error"},
     "format": {"enum": list(FORMATS), "description": "default: from the file extension"},
     "delimiter": {"type": "string", "minLength": 1, "maxLength": 1},
     "header": {"type": "boolean", "description": "text files: a header line (default true)"},
