@@ -58,7 +58,7 @@ from pathlib import Path
 from typing import Any
 
 from srbp.errors import CaptureError
-from srbp.io.source import plain_number, read_source
+from srbp.io.source import check_regular, plain_number, read_source
 
 #: Allowed characters of group and sequence names (they become file names and Snakemake
 #: wildcard values).
@@ -381,8 +381,15 @@ class _Cells:
         if why is not None:
             raise CaptureError(self.path, f"column {column!r}: file {value!r} is {why}",
                                line=self.line)
-        if check_files and not p.is_file():
-            raise CaptureError(self.path, f"file {value!r} ({p}) does not exist", line=self.line)
+        if check_files:
+            try:
+                check_regular(p)
+            except (FileNotFoundError, NotADirectoryError):
+                raise CaptureError(self.path, f"file {value!r} ({p}) does not exist",
+                                   line=self.line) from None
+            except OSError as exc:  # a FIFO, a device, a folder
+                raise CaptureError(self.path, f"file {value!r} ({p}): {exc.strerror or exc}",
+                                   line=self.line) from None
         return p
 
 

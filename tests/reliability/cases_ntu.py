@@ -10,6 +10,7 @@ ingest of its group still exits 0 and writes the group's other takes, and logs o
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -96,6 +97,11 @@ for _name, _line, _text, _expect in (
     ("joint-value-inf", 8, _joint("inf", *GOOD[1:]), r"joint 4 x is not finite"),
     ("joint-value-huge", 9, _joint(*GOOD[:2], "1e308", *GOOD[3:]),
      r"joint 5 z = 1e\+308 m is not a position"),
+    ("frame-count-digit-separator", 1, "1_2", r"the frame count is not an integer: '1_2'"),
+    ("body-id-digit-separator", 3, "1_1 0 1 1 1 1 0 0.01 -0.04 2",
+     r"body id '1_1' is not an integer"),
+    ("joint-value-digit-separator", 6, _joint(GOOD[0], "0.2_1", *GOOD[2:]),
+     r"joint 2 line: value '0\.2_1' is not a number"),
     ("second-body-id-repeats", 30, "72057594037931101 0 1 1 1 1 0 0.01 -0.04 2",
      r"frame 1 lists body id 72057594037931101 twice"),
 ):
@@ -178,6 +184,14 @@ def _(root: Path) -> Where:
     path = _path(root)
     path.unlink()
     path.mkdir()
+    return Where(path)
+
+
+@case(NTU, "fifo-named-like-a-take", expect=r"not a regular file \(a FIFO", quarantined=True)
+def _(root: Path) -> Where:
+    path = _path(root)
+    path.unlink()
+    os.mkfifo(path)  # nobody writes it: reading it would wait for ever
     return Where(path)
 
 

@@ -8,6 +8,7 @@ root that is a file). See :mod:`tests.reliability.corpus` for the pattern.
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -203,6 +204,20 @@ def _(root: Path) -> Where:
     (root / FILE).mkdir()  # a folder where the file should be: reading fails even for root
     return Where(root / FILE)
 
+
+
+@case(SBU, "fifo-named-skeleton-pos", r"cannot read file: not a regular file \(a FIFO")
+def _(root: Path) -> Where:
+    (root / FILE).unlink()
+    os.mkfifo(root / FILE)  # nobody writes it: opening it for reading would wait for ever
+    return Where(root / FILE)
+
+
+@case(SBU, "symlink-to-dev-zero", r"cannot read file: not a regular file \(a character device")
+def _(root: Path) -> Where:
+    (root / FILE).unlink()
+    (root / FILE).symlink_to("/dev/zero")  # reading it would never end (MemoryError)
+    return Where(root / FILE)
 
 # ------------------------------------------------------------------ folder layout
 @case(SBU, "sequence-folder-without-file", r"sequence folder has no skeleton_pos\.txt")

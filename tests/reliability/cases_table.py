@@ -11,6 +11,7 @@ test_table_errors.py``; see :mod:`tests.reliability.corpus` for the pattern.
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -353,4 +354,95 @@ def _(root: Path) -> Where:
 @case(PARQUET, "parquet-unreadable", r"cannot read as Parquet")
 def _(root: Path) -> Where:
     (root / Q1).write_bytes(b"PAR1 this is not a Parquet file")
+    return Where(root / Q1)
+
+
+# ------------------------------------------------------------------ reliability issue 20: digit
+# separators, files that are not regular files, manifest files outside the dataset root
+@case(LONG, "digit-separator-in-a-cell", r"x \(column 'x'\) is not a number: '1_0'$")
+def _(root: Path) -> Where:
+    def bad(ls):
+        parts = ls[9].split(",")
+        parts[3] = "1_0"  # Python's float() reads it as 10
+        return [*ls[:9], ",".join(parts), *ls[10:]]
+    _edit(root / S1, bad)
+    return Where(root / S1, 10)
+
+
+@case(WIDE, "digit-separator-in-a-wide-row", r"is not a number: '0\.5_1'$")
+def _(root: Path) -> Where:
+    path = root / "g1" / "wave" / "s1.txt"
+
+    def bad(ls):
+        parts = ls[2].split(",")
+        parts[7] = "0.5_1"
+        return [*ls[:2], ",".join(parts), *ls[3:]]
+    _edit(path, bad)
+    return Where(path, 3)
+
+
+@case(LONG, "non-ascii-digits-in-a-cell", r"x \(column 'x'\) is not a number: '\u0661'$")
+def _(root: Path) -> Where:
+    def bad(ls):
+        parts = ls[9].split(",")
+        parts[3] = "\u0661"  # ARABIC-INDIC DIGIT ONE: float() reads it as 1.0
+        return [*ls[:9], ",".join(parts), *ls[10:]]
+    _edit(root / S1, bad)
+    return Where(root / S1, 10)
+
+
+@case(LONG, "fifo-matching-the-pattern", r"cannot read file: not a regular file \(a FIFO")
+def _(root: Path) -> Where:
+    (root / S1).unlink()
+    os.mkfifo(root / S1)  # nobody writes it: reading it would wait for ever
+    return Where(root / S1)
+
+
+@case(LONG, "symlink-to-dev-zero", r"cannot read file: not a regular file \(a character device")
+def _(root: Path) -> Where:
+    (root / S1).unlink()
+    (root / S1).symlink_to("/dev/zero")
+    return Where(root / S1)
+
+
+@case(MANIFEST, "manifest-file-outside-the-root", r"column 'file': file '\.\./\.\./\.\./etc/"
+      r"passwd' is outside the dataset root \S+; set allow_outside_root: true to read it$")
+def _(root: Path) -> Where:
+    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,../../../etc/passwd,,", *ls[3:]])
+    return Where(root / "manifest.csv", 3)
+
+
+@case(MANIFEST, "manifest-absolute-path-outside-the-root", r"column 'file': file '/etc/passwd' "
+      r"is outside the dataset root")
+def _(root: Path) -> Where:
+    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,/etc/passwd,,", *ls[3:]])
+    return Where(root / "manifest.csv", 3)
+
+
+@case(MANIFEST, "manifest-symlink-pointing-outside-the-root", r"column 'file': file 'g1/wave/"
+      r"s9\.csv' is a link to /etc/passwd, outside the dataset root")
+def _(root: Path) -> Where:
+    (root / "data" / "g1" / "wave" / "s9.csv").symlink_to("/etc/passwd")
+    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s9.csv,,", *ls[3:]])
+    return Where(root / "manifest.csv", 3)
+
+
+@case(MANIFEST, "manifest-names-a-fifo", r"file 'g1/wave/s9\.csv' \(.*\): not a regular file "
+      r"\(a FIFO")
+def _(root: Path) -> Where:
+    os.mkfifo(root / "data" / "g1" / "wave" / "s9.csv")
+    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s9.csv,,", *ls[3:]])
+    return Where(root / "manifest.csv", 3)
+
+
+@case(MANIFEST, "manifest-digit-separator", r"column 'start': '0_1' is not an integer$")
+def _(root: Path) -> Where:
+    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s1.csv,0_1,6", *ls[3:]])
+    return Where(root / "manifest.csv", 3)
+
+
+@case(PARQUET, "parquet-fifo", r"cannot read as Parquet: not a regular file \(a FIFO")
+def _(root: Path) -> Where:
+    (root / Q1).unlink()
+    os.mkfifo(root / Q1)
     return Where(root / Q1)

@@ -86,7 +86,7 @@ def _pattern_files(cfg: TableSettings, group: str | None) -> list[tuple[Path, di
     for path in sorted(root.glob(glob)):
         rel = path.relative_to(root).as_posix()
         m = named.match(rel) or regex.match(rel)
-        if m and path.is_file():
+        if m and path.exists() and not path.is_dir():  # a FIFO too: refused when read
             fields = m.groupdict()
             if group is not None:
                 fields["group"] = group
