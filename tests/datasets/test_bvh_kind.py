@@ -402,3 +402,117 @@ def test_max_gap_s_with_dropped_frames(cmu_root: Path, tmp_path: Path) -> None:
     assert np.isfinite(got[None].positions).all()
     keep = [k for k in range(got[None].n_frames) if k not in nan]
     np.testing.assert_array_equal(got[0.05].positions[keep], got[None].positions[keep])
+
+
+# --------------------------------------------------------------------------- reliability (issue 20)
+def _set_token(line_no: int, col: int, value: str):
+    """An edit of 1-based line ``line_no``: its token ``col`` replaced by ``value``."""
+    def edit(text: str) -> str:
+        lines = text.splitlines(keepends=True)
+        body = lines[line_no - 1].rstrip("\r\n")
+        parts = body.split()
+        parts[col] = value
+        lines[line_no - 1] = " ".join(parts) + lines[line_no - 1][len(body):]
+        return "".join(lines)
+    return edit
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (_set_token(200, 0, "1e308"), r"21_11\.bvh:200: frame 12: value 1 \(Hips\.Xposition = "
+     r"1e\+308\) is too large in magnitude: the positions overflow float32 metres$"),
+    (_set_token(12, 1, "1e308"), r"21_11\.bvh:12: OFFSET of joint 'LeftUpLeg' \(1e\+308 file "
+     r"units\) is too large in magnitude"),
+    (_set_token(200, 0, "7e39"),  # finite in float64 and in metres, inf in float32
+     r"21_11\.bvh:200: frame 12: value 1 \(Hips\.Xposition = 7e\+39\) is too large"),
+])
+def test_error_value_overflowing_float32_metres(cmu_root: Path, tmp_path: Path, edit,
+                                                message: str) -> None:
+    """Not inf coordinates with numpy's RuntimeWarning: one line naming file, line, frame."""
+    import warnings
+
+    root = _copy(cmu_root, tmp_path, edit)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "overflow encountered in cast"
+        with pytest.raises(CaptureError, match=message):
+            bvh_kind.read_group(_pair_settings(root), "g")
+
+
+def test_a_large_value_that_fits_float32_metres_is_read(cmu_root: Path, tmp_path: Path) -> None:
+    root = _copy(cmu_root, tmp_path, _set_token(200, 0, "1e38"))  # 5.6e36 m: finite float32
+    cap = bvh_kind.read_group(_pair_settings(root), "g")[0]
+    assert np.isfinite(cap.positions).all()
+
+
+@pytest.mark.parametrize("frame_time", ["1e-300", "0", "-0.0083333", "1e300", "20"])
+def test_error_frame_time_outside_the_bound(cmu_root: Path, tmp_path: Path,
+                                            frame_time: str) -> None:
+    root = _copy(cmu_root, tmp_path, lambda t: t.replace("Frame Time: .0083333",
+                                                         f"Frame Time: {frame_time}"))
+    with pytest.raises(CaptureError, match=r"21_11\.bvh:187: Frame Time \S+ s is outside "
+                                           r"1e-05\.\.10 s \(set fps in the dataset config\)"):
+        bvh_kind.read_group(_pair_settings(root), "g")
+    lo, hi = bvh_kind.FRAME_TIME_RANGE
+    assert (lo, hi) == (1e-5, 10.0)
+
+
+def test_frame_time_ignored_when_fps_is_set(cmu_root: Path, tmp_path: Path) -> None:
+    """A configured fps overrides the stated Frame Time, which is then not checked."""
+    root = _copy(cmu_root, tmp_path, lambda t: t.replace("Frame Time: .0083333",
+                                                         "Frame Time: 0"))
+    s = bvh_kind.BvhSettings.from_options("d", {
+        "root": str(root), "topology": "cmu31_mb", "units": "cmu", "drop_frames": [0],
+        "map_to": "kinect15", "fps": 120,
+        "sequences": [{"sequence": "x", "group": "g", "label": "l", "file_A": "20_11.bvh",
+                       "file_B": "21_11.bvh"}]})
+    assert bvh_kind.read_group(s, "g")[0].fps == 120
+
+
+def _outside(cmu_root: Path, tmp_path: Path) -> tuple[Path, Path]:
+    root, elsewhere = tmp_path / "takes", tmp_path / "elsewhere"
+    root.mkdir()
+    elsewhere.mkdir()
+    (root / "20_11.bvh").write_bytes((cmu_root / "20_11.bvh").read_bytes())
+    (elsewhere / "21_11.bvh").write_bytes((cmu_root / "21_11.bvh").read_bytes())
+    return root, elsewhere
+
+
+def _outside_settings(root: Path, file_b: str, **more) -> bvh_kind.BvhSettings:
+    return bvh_kind.BvhSettings.from_options("d", {
+        "root": str(root), "topology": "cmu31_mb", "units": "cmu", "drop_frames": [0],
+        "map_to": "kinect15", **more,
+        "sequences": [{"sequence": "x", "group": "g", "label": "l", "file_A": "20_11.bvh",
+                       "file_B": file_b}]})
+
+
+def test_error_file_outside_the_root(cmu_root: Path, tmp_path: Path) -> None:
+    root, elsewhere = _outside(cmu_root, tmp_path)
+    for name in ("../elsewhere/21_11.bvh", str(elsewhere / "21_11.bvh")):
+        with pytest.raises(CaptureError, match=r"21_11\.bvh: file of sequence 'x' is outside "
+                           rf"the dataset root {root}; set allow_outside_root: true to read "
+                           "it$"):
+            bvh_kind.read_group(_outside_settings(root, name), "g")
+    (root / "21_11.bvh").symlink_to(elsewhere / "21_11.bvh")
+    with pytest.raises(CaptureError, match=rf"is a link to {elsewhere / '21_11.bvh'}, outside "
+                                           "the dataset root"):
+        bvh_kind.read_group(_outside_settings(root, "21_11.bvh"), "g")
+    # allowed: the same frames as from inside the root
+    allowed = bvh_kind.read_group(_outside_settings(root, "21_11.bvh",
+                                                    allow_outside_root=True), "g")[0]
+    (root / "21_11.bvh").unlink()
+    (root / "21_11.bvh").write_bytes((cmu_root / "21_11.bvh").read_bytes())
+    inside = bvh_kind.read_group(_outside_settings(root, "21_11.bvh"), "g")[0]
+    np.testing.assert_array_equal(allowed.positions, inside.positions)
+
+
+def test_error_file_outside_the_manifest_folder(cmu_root: Path, tmp_path: Path) -> None:
+    root, elsewhere = _outside(cmu_root, tmp_path)
+    (root / "m.csv").write_text("sequence,group,label,file_A,file_B\n"
+                                "x,g,l,20_11.bvh,../elsewhere/21_11.bvh\n")
+    opts = {"topology": "cmu31_mb", "units": "cmu", "drop_frames": [0], "map_to": "kinect15",
+            "manifest": str(root / "m.csv")}
+    s = bvh_kind.BvhSettings.from_options("d", opts)
+    assert s.groups() == ["g"]  # the group is listed; reading it is the error
+    with pytest.raises(CaptureError, match="is outside the dataset root"):
+        bvh_kind.read_group(s, "g")
+    s = bvh_kind.BvhSettings.from_options("d", {**opts, "allow_outside_root": True})
+    assert bvh_kind.read_group(s, "g")[0].n_frames > 0

@@ -136,3 +136,67 @@ def test_non_strict_keeps_a_rows_problem_for_its_group(tmp_path):
     bad_group = _write(tmp_path, "sequence,group,label,file\ns1,g 1,wave,a.csv\n")
     with pytest.raises(CaptureError, match=r"manifest.csv:2: column 'group'"):
         mf.load(bad_group, strict=False)
+
+
+# ------------------------------------------------------------------ reliability (issue 20)
+def test_files_outside_the_root_are_refused_unless_allowed(tmp_path):
+    root = tmp_path / "data"
+    (root / "g").mkdir(parents=True)
+    (root / "g" / "in.csv").write_text("x\n")
+    (tmp_path / "secret.csv").write_text("x\n")
+    (root / "g" / "link.csv").symlink_to(tmp_path / "secret.csv")
+    (root / "g" / "inner.csv").symlink_to(root / "g" / "in.csv")  # a link inside: fine
+    for name, what in [("../secret.csv", f"is outside the dataset root {root}"),
+                       ("../../../../../../etc/passwd", "is outside the dataset root"),
+                       (str(tmp_path / "secret.csv"), "is outside the dataset root"),
+                       ("g/link.csv", f"is a link to {tmp_path / 'secret.csv'}, outside the "
+                                      "dataset root")]:
+        path = tmp_path / "m.csv"
+        path.write_text(f"sequence,group,label,file\ns1,g,wave,g/in.csv\ns2,g,wave,{name}\n")
+        with pytest.raises(CaptureError, match=rf"^{path}:3: column 'file': file '{name}' "
+                           rf"{what}.*; set allow_outside_root: true to read it$"):
+            mf.load(path, base=root)
+        m = mf.load(path, base=root, allow_outside_root=True)
+        assert m.rows[1].files[0].path.resolve().name in ("secret.csv", "passwd")
+        kept = mf.load(path, base=root, strict=False)  # the row's group's problem
+        with pytest.raises(CaptureError, match=f"{path}:3: column 'file'"):
+            kept.check("g")
+    path.write_text("sequence,group,label,file\ns1,g,wave,g/in.csv\ns2,g,wave,g/inner.csv\n")
+    assert len(mf.load(path, base=root).rows) == 2
+
+
+def test_manifest_folder_is_the_root_without_base(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "a.csv").write_text("x\n")
+    path = tmp_path / "sub" / "m.csv"
+    path.write_text("sequence,group,label,file\ns1,g,wave,../a.csv\n")
+    with pytest.raises(CaptureError, match=rf"is outside the dataset root {tmp_path / 'sub'}"):
+        mf.load(path)
+
+
+def test_a_fifo_is_not_a_file(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "a.csv")
+    path = tmp_path / "m.csv"
+    path.write_text("sequence,group,label,file\ns1,g,wave,a.csv\n")
+    with pytest.raises(CaptureError, match=r"m\.csv:2: file 'a\.csv' \(.*\): not a regular file "
+                                           r"\(a FIFO"):
+        mf.load(path)
+    os.mkfifo(tmp_path / "fifo.csv")
+    with pytest.raises(CaptureError, match="cannot read manifest: not a regular file"):
+        mf.load(tmp_path / "fifo.csv")
+
+
+@pytest.mark.parametrize(("cells", "message"), [
+    ("1_0,,", r"column 'fold': '1_0' is not an integer"),
+    (",0_1,", r"column 'start': '0_1' is not an integer"),
+    (",,\u0661", r"column 'stop': '\u0661' is not an integer"),
+])
+def test_digit_separators_are_not_numbers(tmp_path, cells, message):
+    path = _write(tmp_path, f"sequence,group,label,file,fold,start,stop\ns1,g,w,a.csv,{cells}\n")
+    with pytest.raises(CaptureError, match=rf"manifest\.csv:2: {message}$"):
+        mf.load(path)
+    fps = _write(tmp_path, "sequence,group,label,file,fps\ns1,g,w,a.csv,3_0\n")
+    with pytest.raises(CaptureError, match=r"column 'fps': '3_0' is not a positive number"):
+        mf.load(fps)

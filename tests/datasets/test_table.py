@@ -295,3 +295,41 @@ def test_a_listed_persons_name_ends_the_sequence_field(tmp_path):
     with pytest.raises(CaptureError, match=r"high_five_C\.csv: unknown person 'five_C' in the "
                                            r"file name"):
         tb.read_group(cfg, "g1", JOINTS)
+
+
+# ------------------------------------------------------------------ reliability (issue 20)
+def test_manifest_file_outside_the_root_needs_the_setting(tmp_path):
+    pos = _positions(4, 2)
+    root, elsewhere = tmp_path / "data", tmp_path / "elsewhere"
+    _write_long(root / "in.csv", pos, ["A", "B"])
+    _write_long(elsewhere / "out.csv", pos, ["A", "B"])
+    (tmp_path / "m.csv").write_text("sequence,group,label,file\n"
+                                    "s1,g1,wave,in.csv\ns2,g2,wave,../elsewhere/out.csv\n")
+    opts = {"root": str(root), "manifest": str(tmp_path / "m.csv"), "layout": "long",
+            "fps": 30}
+    cfg = _cfg(**opts)
+    assert tb.groups(cfg) == ["g1", "g2"]
+    (cap,) = tb.read_group(cfg, "g1", JOINTS)  # the other group still reads
+    with pytest.raises(CaptureError, match=r"m\.csv:3: column 'file': file '\.\./elsewhere/"
+                                           r"out\.csv' is outside the dataset root"):
+        tb.read_group(cfg, "g2", JOINTS)
+    (out,) = tb.read_group(_cfg(**opts, allow_outside_root=True), "g2", JOINTS)
+    np.testing.assert_array_equal(out.positions, cap.positions)
+
+
+def test_digit_separator_in_a_cell_is_not_a_number(tmp_path):
+    pos = _positions(3, 2)
+    path = tmp_path / "g1" / "wave" / "t1.csv"
+    _write_long(path, pos, ["A", "B"])
+    cfg = _cfg(root=str(tmp_path), files="{group}/{label}/{sequence}.csv", layout="long",
+               fps=30)
+    ref = tb.read_group(cfg, "g1", JOINTS)[0].positions
+    lines = path.read_text().splitlines()
+    parts = lines[3].split(",")
+    parts[-1] = "1_0"  # float() reads it as 10
+    path.write_text("\n".join([*lines[:3], ",".join(parts), *lines[4:]]) + "\n")
+    with pytest.raises(CaptureError, match=r"t1\.csv:4: .* is not a number: '1_0'$"):
+        tb.read_group(cfg, "g1", JOINTS)
+    lines[3] = lines[3].replace(",", ",\u00a0")  # non-ASCII spaces around numbers: still read
+    path.write_text("\n".join(lines) + "\n")
+    np.testing.assert_array_equal(tb.read_group(cfg, "g1", JOINTS)[0].positions, ref)

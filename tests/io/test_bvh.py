@@ -260,3 +260,54 @@ Frame Time: 0.5
     assert b.joint_names(end_sites=True) == ("a", "a_end", "a_end2")
     np.testing.assert_allclose(b.positions(end_sites=True)[0], [[1, 2, 3], [1, 3, 3], [1, 2, 5]])
     assert b.frame_time == 0.5 and b.first_frame_line == 18
+
+
+# --------------------------------------------------------------------------- reliability (issue 20)
+def _chain(depth: int) -> str:
+    """A ROOT with a chain of ``depth`` nested joints (one keyword a line), one frame."""
+    lines = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
+             "CHANNELS 3 Xposition Yposition Zposition"]
+    for k in range(1, depth + 1):
+        lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 1 Zrotation"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * (depth + 1)
+    lines += ["MOTION", "Frames: 1", "Frame Time: 0.0083333", " ".join(["0"] * (3 + depth))]
+    return "\n".join(lines) + "\n"
+
+
+def test_deep_nesting_is_an_error_not_a_recursion_error() -> None:
+    b = bvh.parse_text(_chain(bvh.MAX_DEPTH))  # the deepest that is read
+    assert len(b.joints) == bvh.MAX_DEPTH + 2
+    assert b.positions(end_sites=True)[0, -1, 1] == bvh.MAX_DEPTH + 1
+    for depth in (bvh.MAX_DEPTH + 1, 990, 5000):
+        with pytest.raises(bvh.CaptureError, match=rf"^deep\.bvh:{5 + 4 * bvh.MAX_DEPTH + 1}: "
+                           rf"joint 'j{bvh.MAX_DEPTH + 1}' is nested {bvh.MAX_DEPTH + 1} deep "
+                           rf"below its ROOT; at most {bvh.MAX_DEPTH} levels are read$"):
+            bvh.parse_text(_chain(depth), "deep.bvh")
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("OFFSET 0 1 0", "OFFSET 0 1_0 0", r"x\.bvh:8: OFFSET of joint 'j1': '1_0' is not a number"),
+    ("Frame Time: 0.0083333", "Frame Time: 0.008_3",
+     r"x\.bvh:\d+: Frame Time: '0\.008_3' is not a number"),
+    ("Frame Time: 0.0083333", "Frame Time: \u0661", r"Frame Time: '\u0661' is not a number"),
+    ("Frames: 1", "Frames: \u00b2", r"Frames: '\u00b2' is not a whole number"),
+    ("CHANNELS 1 Zrotation", "CHANNELS \u00b9 Zrotation",
+     r"CHANNELS of joint 'j1': count '\u00b9' is not a whole number"),
+])
+def test_python_number_extras_are_not_numbers(old: str, new: str, message: str) -> None:
+    """``float('1_0')`` is 10 and ``'²'.isdigit()`` is true; the format has neither."""
+    with pytest.raises(bvh.CaptureError, match=message):
+        bvh.parse_text(_chain(2).replace(old, new, 1), "x.bvh")
+
+
+@pytest.mark.parametrize("token", ["1_0", "\u0661", "\uff11"])
+def test_motion_value_with_python_extras(token: str) -> None:
+    text = _chain(2).rsplit("\n", 2)[0] + f"\n0 0 {token} 0 0\n"
+    with pytest.raises(bvh.CaptureError, match=rf"x\.bvh:\d+: frame 0: value 3 "
+                       rf"\(Hips\.Zposition\) is not a number: '{token}'$"):
+        bvh.parse_text(text, "x.bvh")
+
+
+def test_motion_line_with_a_non_ascii_space_is_read() -> None:
+    text = _chain(2).rsplit("\n", 2)[0] + "\n0 0\u00a01.5 0 0\n"
+    assert bvh.parse_text(text).values[0, 2] == 1.5

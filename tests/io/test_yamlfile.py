@@ -1,0 +1,99 @@
+"""One YAML loader for every YAML text srbp reads, refusing alias bombs (:mod:`srbp.io.yamlfile`).
+
+A "billion laughs" bomb (1.5 kB of nested aliases) in each kind of file fails at once, with one
+line naming the file; anchors and aliases of ordinary size still work.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from srbp.cliutil import parse_spec
+from srbp.errors import ConfigError, TopologyError
+from srbp.io.yamlfile import MAX_ALIAS_NODES, check_yaml_files, load_yaml, parse_yaml
+from srbp.topology import load as load_topology
+from srbp.topology_map import load_map
+from tests.reliability.cases_yaml import billion_laughs
+
+BOMB = r"YAML aliases expand to more than 10000 nodes \(an alias bomb\?\)"
+
+
+def _fast(fn, *args):
+    """``fn(*args)`` must raise within a second or two (the bombs took minutes and GB)."""
+    t0 = time.perf_counter()
+    with pytest.raises((ConfigError, TopologyError)) as info:
+        fn(*args)
+    assert time.perf_counter() - t0 < 2.0
+    assert "\n" not in str(info.value)
+    return str(info.value)
+
+
+def test_the_bomb_is_small() -> None:
+    assert len(billion_laughs()) < 1600
+
+
+def test_bomb_in_a_configuration_file(tmp_path: Path) -> None:
+    path = tmp_path / "config.yaml"
+    path.write_text("results: results\n" + billion_laughs())
+    msg = _fast(load_yaml, path)
+    assert msg.startswith(f"{path}: ") and "alias bomb" in msg
+    msg = _fast(check_yaml_files, [path])  # what the root Snakefile runs on --configfile
+    assert msg.startswith(f"{path}: ")
+
+
+def test_bomb_in_a_topology_file(tmp_path: Path) -> None:
+    path = tmp_path / "my_skeleton.yaml"
+    path.write_text("name: my_skeleton\n" + billion_laughs())
+    msg = _fast(load_topology, path)
+    assert msg.startswith(f"{path}: YAML aliases expand")
+
+
+def test_bomb_in_a_topology_map_file(tmp_path: Path) -> None:
+    path = tmp_path / "my_map.yaml"
+    path.write_text("source: kinect25\ntarget: kinect15\n" + billion_laughs())
+    msg = _fast(load_map, "kinect25", path)
+    assert msg.startswith(f"{path}: YAML aliases expand")
+
+
+@pytest.mark.parametrize("option", ["--spec", "--capture-spec"])
+def test_bomb_in_a_spec_text(option: str) -> None:
+    msg = _fast(parse_spec, [billion_laughs()], option)
+    assert msg.startswith(f"{option} ") and "alias bomb" in msg
+
+
+def test_bomb_of_mappings_and_of_merge_keys() -> None:
+    maps = ["m0: &m0 {" + ", ".join(f"k{i}: x" for i in range(9)) + "}"]
+    maps += [f"m{k}: &m{k} {{" + ", ".join(f"k{i}: *m{k - 1}" for i in range(9)) + "}"
+             for k in range(1, 9)]
+    with pytest.raises(ConfigError, match=f"^f.yaml: {BOMB}$"):
+        parse_yaml("\n".join(maps), "f.yaml")
+    merges = ["b0: &b0 {" + ", ".join(f"k{i}: x" for i in range(9)) + "}"]
+    merges += [f"b{k}: &b{k} {{<<: [{', '.join([f'*b{k - 1}'] * 9)}]}}" for k in range(1, 9)]
+    with pytest.raises(ConfigError, match=BOMB):
+        parse_yaml("\n".join(merges), "f.yaml")
+
+
+def test_recursive_alias_is_refused() -> None:
+    with pytest.raises(ConfigError, match=r"^f\.yaml:2: a YAML alias refers to a node that "
+                       "contains it$"):
+        parse_yaml("a: 1\nb: &b [x, *b]\n", "f.yaml")
+
+
+def test_ordinary_anchors_still_work() -> None:
+    base = "base: &base {" + ", ".join(f"k{i}: {i}" for i in range(20)) + "}\n"
+    uses = "".join(f"d{k}: {{<<: *base, own: {k}}}\n" for k in range(100))  # 100 x 41 nodes
+    data = parse_yaml(base + uses, "f.yaml")
+    assert data["d99"]["k19"] == 19 and data["d99"]["own"] == 99
+    assert 100 * 41 < MAX_ALIAS_NODES
+    no_alias = "items:\n" + "".join(f"  - {{a: {k}, b: [{k}, {k}]}}\n" for k in range(5000))
+    assert len(parse_yaml(no_alias, "big.yaml")["items"]) == 5000  # no limit without aliases
+
+
+def test_duplicate_keys_and_syntax_errors_still_name_the_line() -> None:
+    with pytest.raises(ConfigError, match=r"^f\.yaml:3: duplicate key 'a' \(first at line 1\)$"):
+        parse_yaml("a: 1\nb: 2\na: 3\n", "f.yaml")
+    with pytest.raises(ConfigError, match=r"^f\.yaml:1:\d+: not valid YAML: "):
+        parse_yaml("a: b: c\n", "f.yaml")
