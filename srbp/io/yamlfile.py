@@ -150,8 +150,20 @@ def load_yaml(path: str | Path, what: str = "YAML file") -> Any:
 
 
 def check_yaml_files(paths: list[str | Path]) -> None:
-    """:func:`load_yaml` each existing file of ``paths`` (the workflow's config files), so that
-    a duplicate key or a syntax error is one line naming the file and line."""
+    """:func:`load_yaml` each existing path of ``paths`` (the workflow's config files, in the
+    root ``Snakefile``), so that a duplicate key, a syntax error, an alias bomb or a FIFO is one
+    line naming the file (and line): the run ends with that line on stderr, exit status 1
+    (``SystemExit``; Snakemake would print its Snakefile traceback after a ``ConfigError``).
+
+    What this cannot bound: Snakemake reads a ``--configfile`` itself before the ``Snakefile``
+    runs, and merges it into its config with a recursive walk of every mapping, so a bomb of
+    nested *mappings* there, or a FIFO given as ``--configfile``, hangs inside Snakemake before
+    this check (a bomb of lists reaches it and is refused at once). ``config/config.yaml`` is
+    checked before Snakemake reads it.
+    """
     for p in paths:
-        if Path(p).is_file():
-            load_yaml(p)
+        if Path(p).exists():
+            try:
+                load_yaml(p, "configuration file")
+            except ConfigError as exc:
+                raise SystemExit(str(exc)) from None

@@ -33,7 +33,7 @@ def _in_thread(fn, *args):
     def run() -> None:
         try:
             out.append(fn(*args))
-        except BaseException as exc:  # noqa: BLE001 (the test inspects it)
+        except BaseException as exc:
             out.append(exc)
 
     t = threading.Thread(target=run, daemon=True)

@@ -40,8 +40,11 @@ def test_bomb_in_a_configuration_file(tmp_path: Path) -> None:
     path.write_text("results: results\n" + billion_laughs())
     msg = _fast(load_yaml, path)
     assert msg.startswith(f"{path}: ") and "alias bomb" in msg
-    msg = _fast(check_yaml_files, [path])  # what the root Snakefile runs on --configfile
-    assert msg.startswith(f"{path}: ")
+    t0 = time.perf_counter()
+    with pytest.raises(SystemExit) as info:  # the root Snakefile's check: one line, exit 1
+        check_yaml_files([path])
+    assert time.perf_counter() - t0 < 2.0
+    assert str(info.value).startswith(f"{path}: YAML aliases expand")
 
 
 def test_bomb_in_a_topology_file(tmp_path: Path) -> None:
@@ -87,7 +90,7 @@ def test_ordinary_anchors_still_work() -> None:
     uses = "".join(f"d{k}: {{<<: *base, own: {k}}}\n" for k in range(100))  # 100 x 41 nodes
     data = parse_yaml(base + uses, "f.yaml")
     assert data["d99"]["k19"] == 19 and data["d99"]["own"] == 99
-    assert 100 * 41 < MAX_ALIAS_NODES
+    assert MAX_ALIAS_NODES > 100 * 41
     no_alias = "items:\n" + "".join(f"  - {{a: {k}, b: [{k}, {k}]}}\n" for k in range(5000))
     assert len(parse_yaml(no_alias, "big.yaml")["items"]) == 5000  # no limit without aliases
 
@@ -97,3 +100,29 @@ def test_duplicate_keys_and_syntax_errors_still_name_the_line() -> None:
         parse_yaml("a: 1\nb: 2\na: 3\n", "f.yaml")
     with pytest.raises(ConfigError, match=r"^f\.yaml:1:\d+: not valid YAML: "):
         parse_yaml("a: b: c\n", "f.yaml")
+
+
+def test_bomb_in_a_configfile_given_to_snakemake(tmp_path: Path) -> None:
+    """The root Snakefile's check refuses a bomb of lists in ``--configfile`` in one line,
+    before jsonschema (which spent minutes formatting the expanded value). A bomb of nested
+    mappings is expanded by Snakemake's own config merge before any srbp code runs: see
+    :func:`srbp.io.yamlfile.check_yaml_files`."""
+    import shutil
+    import subprocess
+    import sys
+
+    repo = Path(__file__).resolve().parents[2]
+    work = tmp_path / "work"
+    (work / "config").mkdir(parents=True)
+    shutil.copy(repo / "config" / "config.yaml", work / "config" / "config.yaml")
+    bomb = work / "bomb.yaml"
+    bomb.write_text("threads: 1\n" + billion_laughs())
+    snakemake = Path(sys.executable).parent / "snakemake"
+    res = subprocess.run([str(snakemake) if snakemake.exists() else "snakemake", "-s",
+                          str(repo / "Snakefile"), "--directory", str(work), "--cores", "1",
+                          "-n", "--configfile", str(work / "config" / "config.yaml"),
+                          str(bomb)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1
+    lines = [ln for ln in (res.stdout + res.stderr).splitlines() if "bomb.yaml" in ln]
+    assert lines == [f"{bomb}: YAML aliases expand to more than 10000 nodes (an alias bomb?)"]
+    assert "Traceback" not in res.stdout + res.stderr
