@@ -18,6 +18,7 @@ import pyarrow.parquet as pq
 
 from srbp import __version__
 from srbp.io.atomic import atomic_target
+from srbp.io.source import check_regular
 
 METADATA_KEY = b"srbp"
 
@@ -62,7 +63,9 @@ def write_atomic(table: pa.Table, path: str | Path, row_group_size: int | None =
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
-    """The ``srbp`` metadata dictionary of a Parquet file written by this package."""
+    """The ``srbp`` metadata dictionary of a Parquet file written by this package (a FIFO or
+    device is refused: :class:`~srbp.io.source.NotRegularFileError`, never waited on)."""
+    check_regular(path)
     schema = pq.read_schema(path)
     raw = (schema.metadata or {}).get(METADATA_KEY)
     return json.loads(raw) if raw else {}

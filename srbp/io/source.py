@@ -27,15 +27,24 @@ _KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
 
 
 class NotRegularFileError(OSError):
-    """The path (after symlinks) is not a regular file; ``strerror`` says what it is."""
+    """The path (after symlinks) is not a regular file; ``strerror`` (and ``str()``) says what
+    it is, ``filename`` names it."""
+
+    def __init__(self, message: str, filename: str | None = None) -> None:
+        super().__init__(message)
+        self.strerror, self.filename = message, filename
+
+    def __str__(self) -> str:
+        return str(self.strerror)
 
 
 def _kind(mode: int) -> str:
     return next((name for test, name in _KINDS if test(mode)), "not a regular file")
 
 
-def _refusal(mode: int) -> NotRegularFileError:
-    return NotRegularFileError(f"not a regular file ({_kind(mode)}); only regular files are read")
+def _refusal(path: str | Path, mode: int) -> NotRegularFileError:
+    return NotRegularFileError(f"not a regular file ({_kind(mode)}); only regular files are read",
+                               str(path))
 
 
 def check_regular(path: str | Path) -> None:
@@ -43,7 +52,7 @@ def check_regular(path: str | Path) -> None:
     (symlinks followed); ``FileNotFoundError`` and the like as ``os.stat`` raises them."""
     mode = os.stat(path).st_mode
     if not stat.S_ISREG(mode):
-        raise _refusal(mode)
+        raise _refusal(path, mode)
 
 
 def read_regular(path: str | Path) -> bytes:
@@ -57,7 +66,7 @@ def read_regular(path: str | Path) -> bytes:
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
-            raise _refusal(mode)
+            raise _refusal(path, mode)
         os.set_blocking(fd, True)
         with os.fdopen(fd, "rb", closefd=True) as fh:
             fd = -1
