@@ -58,7 +58,7 @@ from pathlib import Path
 from typing import Any
 
 from srbp.errors import CaptureError
-from srbp.io.source import check_regular, plain_number, read_source
+from srbp.io.source import check_regular, read_source, strict_number
 
 #: Allowed characters of group and sequence names (they become file names and Snakemake
 #: wildcard values).
@@ -198,9 +198,7 @@ def outside_root(path: Path, root: Path) -> str | None:
 
 def _int_cell(path: Path, line: int, column: str, text: str, minimum: int) -> int:
     try:
-        if not plain_number(text):
-            raise ValueError(text)
-        value = int(text)
+        value = strict_number(text, int)
     except ValueError:
         raise CaptureError(path, f"column {column!r}: {text!r} is not an integer",
                            line=line) from None
@@ -430,7 +428,7 @@ def _row_fps(cell: _Cells) -> float | None:
     if not cell("fps"):
         return None
     try:
-        fps = float(cell("fps")) if plain_number(cell("fps")) else math.nan
+        fps = strict_number(cell("fps"))
     except ValueError:
         fps = math.nan
     if not (math.isfinite(fps) and fps > 0):

@@ -90,7 +90,7 @@ from srbp.datasets.kind import DatasetEntry, DatasetKind
 from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
-from srbp.io.source import plain_number, read_regular, read_source
+from srbp.io.source import read_regular, read_source, strict_number
 from srbp.topology import Topology
 
 log = logging.getLogger(__name__)
@@ -271,7 +271,7 @@ class _Lines:
             raise CaptureError(self.path, f"expected {what} (one integer), found "
                                           f"{len(tok)} values", lineno)
         try:
-            v = int(_plain(tok[0]))
+            v = strict_number(tok[0], int)
         except ValueError:
             raise CaptureError(self.path, f"{what} is not an integer: {tok[0][:40]!r}",
                                lineno) from None
@@ -284,24 +284,16 @@ def _floats(path: Path, lineno: int, tok: list[str], n: int, what: str) -> list[
     if len(tok) != n:
         raise CaptureError(path, f"{what} has {len(tok)} values, expected {n}", lineno)
     try:
-        vals = [float(_plain(t)) for t in tok]
+        vals = [strict_number(t) for t in tok]
     except ValueError:
         bad = next(t for t in tok if not _is_float(t))
         raise CaptureError(path, f"{what}: value {bad[:40]!r} is not a number", lineno) from None
     return vals
 
 
-def _plain(text: str) -> str:
-    """``text`` when it is a plain number text (no ``1_0``: :func:`plain_number`), else a
-    ``ValueError``."""
-    if not plain_number(text):
-        raise ValueError(text)
-    return text
-
-
 def _is_float(text: str) -> bool:
     try:
-        float(_plain(text))
+        strict_number(text)
     except ValueError:
         return False
     return True
@@ -341,7 +333,7 @@ def _parse(path: Path, text: str, checksum: str) -> SkeletonFile:
                 raise CaptureError(path, f"body info line of frame {f + 1} has {len(tok)} "
                                          f"values, expected {BODY_VALUES}", lineno)
             try:
-                fid.append(int(_plain(tok[0])))
+                fid.append(strict_number(tok[0], int))
             except ValueError:
                 raise CaptureError(path, f"body id {tok[0][:40]!r} is not an integer",
                                    lineno) from None

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from srbp.errors import CaptureError
-from srbp.io.source import decode_text, plain_number, read_source
+from srbp.io.source import decode_text, plain_number, read_source, strict_number
 
 #: The six channel names of the format.
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -177,9 +177,7 @@ class _Tokens:
     def number(self, what: str) -> float:
         tok, line = self.next(what)
         try:
-            if not plain_number(tok):
-                raise ValueError(tok)
-            v = float(tok)
+            v = strict_number(tok)
         except ValueError:
             raise CaptureError(self.path, f"{what}: {tok!r} is not a number", line=line) from None
         if not math.isfinite(v):
@@ -379,9 +377,7 @@ def _parse_motion(
     stated = int(frames_tok)
     time_tok = _header_line(path, lines, k + 1, _FRAME_TIME, "Frame Time: seconds", text)
     try:
-        if not plain_number(time_tok):
-            raise ValueError(time_tok)
-        frame_time = float(time_tok)
+        frame_time = strict_number(time_tok)
     except ValueError:
         raise CaptureError(path, f"Frame Time: {time_tok!r} is not a number",
                            line=k + 2) from None
@@ -437,9 +433,7 @@ def _raise_bad_value(path: Path, rows: list[list[str]], first: int, joints: list
     for i, row in enumerate(rows):
         for c, tok in enumerate(row):
             try:
-                if not plain_number(tok):
-                    raise ValueError(tok)
-                v = float(tok)
+                v = strict_number(tok)
             except ValueError:
                 raise CaptureError(
                     path, f"frame {i}: value {c + 1} ({_channel_label(joints, c)}) is not a "

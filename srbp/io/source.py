@@ -112,6 +112,14 @@ def plain_number(token: str) -> bool:
                                  or all(c.isascii() or c.isspace() for c in token))
 
 
+def strict_number(token: str, kind: type = float) -> float | int:
+    """``kind(token)`` (``float`` or ``int``) of a :func:`plain_number` text; a ``ValueError``
+    for any other, ``1_0`` included."""
+    if not isinstance(token, str) or not plain_number(token):
+        raise ValueError(f"not a plain number: {token!r}")
+    return kind(token)
+
+
 def decode_text(path: Path, data: bytes, encoding: str = "utf-8") -> str:
     """``data`` (the bytes of ``path``) decoded; :class:`CaptureError` naming the first byte
     that is not ``encoding`` (one of ``ascii``, ``utf-8``, ``utf-8-sig``)."""

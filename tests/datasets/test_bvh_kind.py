@@ -505,7 +505,7 @@ def test_error_file_outside_the_root(cmu_root: Path, tmp_path: Path) -> None:
 
 
 def test_error_file_outside_the_manifest_folder(cmu_root: Path, tmp_path: Path) -> None:
-    root, elsewhere = _outside(cmu_root, tmp_path)
+    root, _ = _outside(cmu_root, tmp_path)
     (root / "m.csv").write_text("sequence,group,label,file_A,file_B\n"
                                 "x,g,l,20_11.bvh,../elsewhere/21_11.bvh\n")
     opts = {"topology": "cmu31_mb", "units": "cmu", "drop_frames": [0], "map_to": "kinect15",

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from srbp.io import bvh
 from tests.conftest import CMU_TAKES
+from tests.reliability.cases_bvh import nested_chain
 
 CMU_UNIT_M = 0.0254 / 0.45  # 1 CMU skeleton unit = 1/0.45 inch = 5.644 cm
 
@@ -264,14 +265,7 @@ Frame Time: 0.5
 
 # --------------------------------------------------------------------------- reliability (issue 20)
 def _chain(depth: int) -> str:
-    """A ROOT with a chain of ``depth`` nested joints (one keyword a line), one frame."""
-    lines = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
-             "CHANNELS 3 Xposition Yposition Zposition"]
-    for k in range(1, depth + 1):
-        lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 1 Zrotation"]
-    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * (depth + 1)
-    lines += ["MOTION", "Frames: 1", "Frame Time: 0.0083333", " ".join(["0"] * (3 + depth))]
-    return "\n".join(lines) + "\n"
+    return nested_chain(depth, "\n")
 
 
 def test_deep_nesting_is_an_error_not_a_recursion_error() -> None:

@@ -193,11 +193,13 @@ PARSER_CASES: dict[str, tuple[Callable[[str], str], int | None, str]] = {
     "empty-file": (lambda t: "\r\n", None, r"file is empty"),
 }
 
-for _name, (_damage, _line, _expect) in PARSER_CASES.items():
+def _register(cases: dict[str, tuple[Callable[[str], str], int | None, str]]) -> None:
+    """One corpus case per entry: ``name -> (damage of 20_11.bvh, line, expect)``."""
+    for name, (damage, line, expect) in cases.items():
+        case(BVH, name, expect)(lambda root, d=damage, n=line: Where(_edit(root, d), n))
 
-    @case(BVH, _name, _expect)
-    def _(root: Path, damage=_damage, line=_line) -> Where:
-        return Where(_edit(root, damage), line)
+
+_register(PARSER_CASES)
 
 
 @case(BVH, "binary-file", r"not a text file")
@@ -280,42 +282,38 @@ INPUT_CASES: dict[str, tuple[Callable[[str], str], int | None, str]] = {
                          r"frame 12: value 5 \(Hips\.Yrotation\) is not a number"),
     "digit-separator-in-frame-time": (_edit_line(187, lambda b: "Frame Time: 0.008_3"), 187,
                                       r"Frame Time: '0\.008_3' is not a number"),
-    "frame-time-tiny": (_edit_line(187, lambda b: "Frame Time: 1e-300"), 187,
-                        r"Frame Time 1e-300 s is outside 1e-05\.\.10 s \(set fps"),
-    "frame-time-zero": (_edit_line(187, lambda b: "Frame Time: 0"), 187,
-                        r"Frame Time 0 s is outside 1e-05\.\.10 s"),
-    "frame-time-negative": (_edit_line(187, lambda b: "Frame Time: -0.0083333"), 187,
-                            r"Frame Time -0\.0083333 s is outside 1e-05\.\.10 s"),
-    "frame-time-huge": (_edit_line(187, lambda b: "Frame Time: 1e300"), 187,
-                        r"Frame Time 1e\+300 s is outside 1e-05\.\.10 s"),
     "frame-time-nan": (_edit_line(187, lambda b: "Frame Time: nan"), 187,
                        r"Frame Time: 'nan' is not finite"),
     "frame-count-superscript": (_edit_line(186, lambda b: "Frames: \u00b2"), 186,
                                 r"Frames: '\u00b2' is not a whole number"),
 }
 
-for _name, (_damage, _line, _expect) in INPUT_CASES.items():
+for _name, (_time, _shown) in {"tiny": ("1e-300", "1e-300"), "zero": ("0", "0"),
+                               "negative": ("-0.0083333", r"-0\.0083333"),
+                               "huge": ("1e300", r"1e\+300")}.items():
+    INPUT_CASES[f"frame-time-{_name}"] = (
+        _edit_line(187, lambda b, t=_time: f"Frame Time: {t}"), 187,
+        rf"Frame Time {_shown} s is outside 1e-05\.\.10 s \(set fps in the dataset config\)")
 
-    @case(BVH, _name, _expect)
-    def _(root: Path, damage=_damage, line=_line) -> Where:
-        return Where(_edit(root, damage), line)
+_register(INPUT_CASES)
 
 
-def _nested(depth: int) -> str:
-    """A take whose ROOT has a chain of ``depth`` nested joints, one keyword a line."""
+def nested_chain(depth: int, newline: str = "\r\n") -> str:
+    """A take whose ROOT has a chain of ``depth`` nested joints, one keyword a line, one
+    frame (also used by ``tests/io/test_bvh.py``)."""
     lines = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
              "CHANNELS 3 Xposition Yposition Zposition"]
     for k in range(1, depth + 1):
         lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 1 Zrotation"]
     lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * (depth + 1)
     lines += ["MOTION", "Frames: 1", "Frame Time: 0.0083333", " ".join(["0"] * (3 + depth))]
-    return "\r\n".join(lines) + "\r\n"
+    return newline.join(lines) + newline
 
 
 @case(BVH, "joints-nested-990-deep", r"joint 'j201' is nested 201 deep below its ROOT; at "
       r"most 200 levels are read")
 def _(root: Path) -> Where:
-    (root / TAKE).write_text(_nested(990), newline="")
+    (root / TAKE).write_text(nested_chain(990), newline="")
     return Where(root / TAKE, 5 + 200 * 4 + 1)  # the JOINT line of j201
 
 

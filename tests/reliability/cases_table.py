@@ -304,31 +304,33 @@ def _(root: Path) -> Where:
 
 
 # ------------------------------------------------------------------ manifest
+def _row3(root: Path, row: str) -> Where:
+    """The manifest's row on line 3 replaced by ``row``; the error names that line."""
+    _edit(root / "manifest.csv", lambda ls: [*ls[:2], row, *ls[3:]])
+    return Where(root / "manifest.csv", 3)
+
+
 @case(MANIFEST, "segment-outside-its-recording",
       r"segment 3..9 of sequence 'b' is outside its recording \(6 frames: 0..6\)$")
 def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s1.csv,3,9", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+    return _row3(root, "b,g1,hug,g1/wave/s1.csv,3,9")
 
 
 @case(MANIFEST, "label-for-a-file-that-does-not-exist",
       r"file 'g1/wave/gone.csv' \(.*gone.csv\) does not exist$")
 def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/gone.csv,,", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+    return _row3(root, "b,g1,hug,g1/wave/gone.csv,,")
 
 
 @case(MANIFEST, "manifest-sequence-twice", r"sequence 'a' of group 'g1' already listed "
       r"on line 2$")
 def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "a,g1,hug,g1/wave/s1.csv,3,6", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+    return _row3(root, "a,g1,hug,g1/wave/s1.csv,3,6")
 
 
 @case(MANIFEST, "manifest-empty-label", r"column 'label' is empty")
 def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,,g1/wave/s1.csv,3,6", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+    return _row3(root, "b,g1,,g1/wave/s1.csv,3,6")
 
 
 # ------------------------------------------------------------------ Parquet
@@ -405,40 +407,33 @@ def _(root: Path) -> Where:
     return Where(root / S1)
 
 
-@case(MANIFEST, "manifest-file-outside-the-root", r"column 'file': file '\.\./\.\./\.\./etc/"
-      r"passwd' is outside the dataset root \S+; set allow_outside_root: true to read it$")
-def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,../../../etc/passwd,,", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
-
-
-@case(MANIFEST, "manifest-absolute-path-outside-the-root", r"column 'file': file '/etc/passwd' "
-      r"is outside the dataset root")
-def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,/etc/passwd,,", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+#: manifest row on line 3 -> the error it gives (after the path and line)
+MANIFEST_ROWS = {
+    "manifest-file-outside-the-root": (
+        "b,g1,hug,../../../etc/passwd,,", r"column 'file': file '\.\./\.\./\.\./etc/passwd' is "
+        r"outside the dataset root \S+; set allow_outside_root: true to read it$"),
+    "manifest-absolute-path-outside-the-root": (
+        "b,g1,hug,/etc/passwd,,", r"column 'file': file '/etc/passwd' is outside the dataset "
+        r"root"),
+    "manifest-digit-separator": ("b,g1,hug,g1/wave/s1.csv,0_1,6",
+                                 r"column 'start': '0_1' is not an integer$"),
+}
+for _name, (_row, _expect) in MANIFEST_ROWS.items():
+    case(MANIFEST, _name, _expect)(lambda root, row=_row: _row3(root, row))
 
 
 @case(MANIFEST, "manifest-symlink-pointing-outside-the-root", r"column 'file': file 'g1/wave/"
       r"s9\.csv' is a link to /etc/passwd, outside the dataset root")
 def _(root: Path) -> Where:
     (root / "data" / "g1" / "wave" / "s9.csv").symlink_to("/etc/passwd")
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s9.csv,,", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+    return _row3(root, "b,g1,hug,g1/wave/s9.csv,,")
 
 
 @case(MANIFEST, "manifest-names-a-fifo", r"file 'g1/wave/s9\.csv' \(.*\): not a regular file "
       r"\(a FIFO")
 def _(root: Path) -> Where:
     os.mkfifo(root / "data" / "g1" / "wave" / "s9.csv")
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s9.csv,,", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
-
-
-@case(MANIFEST, "manifest-digit-separator", r"column 'start': '0_1' is not an integer$")
-def _(root: Path) -> Where:
-    _edit(root / "manifest.csv", lambda ls: [*ls[:2], "b,g1,hug,g1/wave/s1.csv,0_1,6", *ls[3:]])
-    return Where(root / "manifest.csv", 3)
+    return _row3(root, "b,g1,hug,g1/wave/s9.csv,,")
 
 
 @case(PARQUET, "parquet-fifo", r"cannot read as Parquet: not a regular file \(a FIFO")

@@ -21,7 +21,7 @@ import pyarrow.parquet as pq
 
 from srbp.datasets.table.settings import TableSettings
 from srbp.errors import CaptureError
-from srbp.io.source import check_regular, decode_text, plain_number, read_source
+from srbp.io.source import check_regular, decode_text, plain_number, read_source, strict_number
 
 
 @dataclass
@@ -74,7 +74,7 @@ class RawTable:
             except (TypeError, ValueError):
                 for r, c in enumerate(col):
                     try:
-                        _strict_float(c)
+                        strict_number(c) if isinstance(c, str) else float(c)
                     except (TypeError, ValueError):
                         text = "empty" if c is None or c == "" else repr(c)
                         raise self.error(r, f"{what} (column {self.names[k]!r}) is not a "
@@ -110,13 +110,6 @@ def _plain_cells(col: Sequence[Any]) -> bool:
         return plain_number("".join(col))
     except TypeError:  # numbers or None among the cells (Parquet)
         return all(not isinstance(c, str) or plain_number(c) for c in col)
-
-
-def _strict_float(cell: Any) -> float:
-    """``float(cell)``, and a ``ValueError`` for a text that is not a plain number."""
-    if isinstance(cell, str) and not plain_number(cell):
-        raise ValueError(cell)
-    return float(cell)
 
 
 def short_list(names: Sequence[str], n: int = 8) -> str:
