@@ -68,15 +68,14 @@ A sample in ``missing_list`` (the dataset's list of samples with missing skeleto
 out; a file with no body in any frame is detected and left out too (one warning line).
 
 Malformed files (truncated, wrong counts, non-numeric or non-finite values, a value too large
-for metres) are one :class:`~srbp.errors.CaptureError` line naming the file and the line; in a
-group they are quarantined like the sequences above, and ``srbp query`` reports them.
+for metres) are one :class:`~srbp.errors.CaptureError` line naming the file and the line
+(the reader: :mod:`srbp.datasets.ntu_format`); in a group they are quarantined like the
+sequences above, and ``srbp query`` reports them.
 """
 
 from __future__ import annotations
 
-import hashlib
 import logging
-import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -87,25 +86,17 @@ from typing import Any, ClassVar
 import numpy as np
 
 from srbp.datasets.kind import DatasetEntry, DatasetKind
+from srbp.datasets.ntu_format import JOINTS, SkeletonFile, read_skeleton
 from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import CaptureError, ConfigError
 from srbp.frames import Capture
-from srbp.io.source import read_regular, read_source, strict_number
+from srbp.io.source import read_regular
 from srbp.topology import Topology
 
 log = logging.getLogger(__name__)
 
 #: frames per second of every NTU skeleton file (Kinect v2)
 FPS = 30.0
-#: values of a body line and of a joint line
-BODY_VALUES, JOINT_VALUES = 10, 12
-#: joints of a Kinect v2 body
-JOINTS = 25
-#: a coordinate beyond this many metres is not a position a Kinect v2 reports (its range is
-#: about 0.5-8 m); it is an error rather than a point
-MAX_METRES = 1.0e3
-#: most bodies a Kinect v2 tracks in one frame
-MAX_BODIES = 6
 #: a frame of a body is wide when its x spread exceeds this times its y spread, and a body is
 #: noise when more than NOISE_WIDE_SHARE of its frames are wide (the thresholds of the common
 #: NTU preprocessing, the dataset authors' "Y spread over X spread" filter)
@@ -227,138 +218,6 @@ def split_of(group: str, protocol: str, release: int) -> str:
     if protocol == "cross_setup":
         return "train" if setup % 2 == 0 else "test"
     raise ConfigError(f"unknown NTU protocol {protocol!r} (one of {', '.join(PROTOCOLS)})")
-
-
-# --------------------------------------------------------------------------- the format
-@dataclass
-class SkeletonFile:
-    """A parsed ``.skeleton`` file: per frame, the bodies it lists.
-
-    ``ids[f]`` are the body ids of frame ``f`` (file order), ``xyz[f]`` their joint positions
-    ``(bodies, 25, 3)`` float64 metres, camera space; ``lines[f]`` the 1-based line of each
-    body's info line.
-    """
-
-    path: Path
-    ids: list[list[int]]
-    xyz: list[np.ndarray]
-    lines: list[list[int]]
-    checksum: str
-
-    @property
-    def n_frames(self) -> int:
-        return len(self.ids)
-
-
-class _Lines:
-    """The lines of a file, read one at a time with their 1-based numbers."""
-
-    def __init__(self, path: Path, text: str) -> None:
-        self.path = path
-        self.lines = text.splitlines()
-        self.i = 0
-
-    def next(self, what: str) -> tuple[int, list[str]]:
-        if self.i >= len(self.lines):
-            raise CaptureError(self.path, f"file ends after line {len(self.lines)}, "
-                                          f"expected {what} (truncated file)")
-        self.i += 1
-        return self.i, self.lines[self.i - 1].split()
-
-    def integer(self, what: str, low: int, high: int) -> tuple[int, int]:
-        lineno, tok = self.next(what)
-        if len(tok) != 1:
-            raise CaptureError(self.path, f"expected {what} (one integer), found "
-                                          f"{len(tok)} values", lineno)
-        try:
-            v = strict_number(tok[0], int)
-        except ValueError:
-            raise CaptureError(self.path, f"{what} is not an integer: {tok[0][:40]!r}",
-                               lineno) from None
-        if not low <= v <= high:
-            raise CaptureError(self.path, f"{what} {v} is out of range ({low}..{high})", lineno)
-        return lineno, v
-
-
-def _floats(path: Path, lineno: int, tok: list[str], n: int, what: str) -> list[float]:
-    if len(tok) != n:
-        raise CaptureError(path, f"{what} has {len(tok)} values, expected {n}", lineno)
-    try:
-        vals = [strict_number(t) for t in tok]
-    except ValueError:
-        bad = next(t for t in tok if not _is_float(t))
-        raise CaptureError(path, f"{what}: value {bad[:40]!r} is not a number", lineno) from None
-    return vals
-
-
-def _is_float(text: str) -> bool:
-    try:
-        strict_number(text)
-    except ValueError:
-        return False
-    return True
-
-
-def read_skeleton(path: str | Path) -> SkeletonFile:
-    """Parse one ``.skeleton`` file (format in the module docstring); one-line
-    :class:`~srbp.errors.CaptureError` naming the file and line for anything malformed."""
-    path = Path(path)
-    data = read_source(path)  # only a regular file: a FIFO or device is refused
-    try:
-        text = data.decode("ascii")
-    except UnicodeDecodeError:
-        raise CaptureError(path, "not a text file (non-ASCII bytes)") from None
-    try:
-        return _parse(path, text, hashlib.sha256(data).hexdigest())
-    except CaptureError as exc:
-        last = len(text.splitlines())
-        if exc.line == last and text and not text.endswith(("\n", "\r")):
-            raise CaptureError(path, f"{exc.reason} (the file ends inside this line: "
-                                     "truncated file)", exc.line) from None
-        raise
-
-
-def _parse(path: Path, text: str, checksum: str) -> SkeletonFile:
-    src = _Lines(path, text)
-    _, n_frames = src.integer("the frame count", 0, 10**6)
-    ids: list[list[int]] = []
-    xyz: list[np.ndarray] = []
-    lines: list[list[int]] = []
-    for f in range(n_frames):
-        _, n_bodies = src.integer(f"the body count of frame {f + 1}", 0, MAX_BODIES)
-        fid, fl, fpos = [], [], np.empty((n_bodies, JOINTS, 3))
-        for b in range(n_bodies):
-            lineno, tok = src.next(f"the info line of body {b + 1} of frame {f + 1}")
-            if len(tok) != BODY_VALUES:
-                raise CaptureError(path, f"body info line of frame {f + 1} has {len(tok)} "
-                                         f"values, expected {BODY_VALUES}", lineno)
-            try:
-                fid.append(strict_number(tok[0], int))
-            except ValueError:
-                raise CaptureError(path, f"body id {tok[0][:40]!r} is not an integer",
-                                   lineno) from None
-            fl.append(lineno)
-            src.integer(f"the joint count of body {b + 1} of frame {f + 1}", JOINTS, JOINTS)
-            for j in range(JOINTS):
-                jl, jt = src.next(f"joint {j + 1} of body {b + 1} of frame {f + 1}")
-                vals = _floats(path, jl, jt, JOINT_VALUES, f"joint {j + 1} line")
-                x, y, z = vals[0], vals[1], vals[2]
-                for axis, v in zip("xyz", (x, y, z), strict=True):
-                    if not math.isfinite(v):
-                        raise CaptureError(path, f"joint {j + 1} {axis} is not finite ({v})",
-                                           jl)
-                    if abs(v) > MAX_METRES:
-                        raise CaptureError(path, f"joint {j + 1} {axis} = {v:g} m is not a "
-                                                 f"position (|value| > {MAX_METRES:g} m)", jl)
-                fpos[b, j] = (x, y, z)
-        ids.append(fid)
-        xyz.append(fpos)
-        lines.append(fl)
-    rest = [k + src.i + 1 for k, ln in enumerate(src.lines[src.i:]) if ln.strip()]
-    if rest:
-        raise CaptureError(path, f"data after the last of the {n_frames} frames the file "
-                                 "declares", rest[0])
-    return SkeletonFile(path, ids, xyz, lines, checksum)
 
 
 # --------------------------------------------------------------------------- two people
@@ -682,7 +541,8 @@ class NTUKind(DatasetKind):
                    "performer (or camera); folds = the published train/test split")
     settings: ClassVar[dict[str, Any]] = SETTINGS
     layout_settings = ("protocol",)
-    sources = ("datasets/ntu.py", "datasets/skeleton.py", "topology_map.py", "resample.py",
+    sources = ("datasets/ntu.py", "datasets/ntu_format.py", "datasets/skeleton.py",
+               "topology_map.py", "resample.py",
                "topologies/maps/*.yaml")
     people = "unordered"
     protocols = ("unordered",)

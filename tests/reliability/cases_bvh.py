@@ -329,6 +329,7 @@ def _(root: Path) -> Where:
 def _(root: Path) -> Where:
     (root / TAKE).unlink()
     (root / TAKE).symlink_to("/dev/zero")  # reading it would never end
+    _set_spec(root, allow_outside_root=True)  # (else: a link outside the root, refused first)
     return Where(root / TAKE)
 
 
