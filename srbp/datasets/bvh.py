@@ -32,8 +32,12 @@ to ``map_to``. Then the people of a sequence are aligned by frame index (with th
 the sequence holds the frames every person has (a person with fewer frames than their offset
 needs is an error; frames beyond the shortest person are cut and the cut is recorded as a
 repair). Then the segment, then ``fps_out``. Frame rate: per file ``files.<f>.fps``, else the
-row's ``fps``, else the dataset's ``fps``, else the file's ``Frame Time``; every person of a
-sequence must have the same (a stated frame time is read to 1e-4: ``.0083333`` is 120 fps).
+row's ``fps``, else the dataset's ``fps``, else the file's ``Frame Time``, which must then lie
+in :data:`FRAME_TIME_RANGE` (1e-5..10 s); every person of a sequence must have the same (a
+stated frame time is read to 1e-4: ``.0083333`` is 120 fps). Positions must fit float32 metres:
+a value whose positions overflow is an error naming its line (and frame). A sequence's file
+must lie inside ``root`` (or the manifest's folder), symlinks resolved, unless
+``allow_outside_root: true``.
 
 Every problem with a file is a one-line :class:`~srbp.errors.CaptureError` naming the file
 and line (or frame); a setting that cannot work is a :class:`~srbp.errors.ConfigError` naming
