@@ -35,7 +35,10 @@ split is a split of groups: ``SsssPppp`` (one setup and performer, every camera)
 The splits (:func:`split_of`): cross-subject trains on the performers of
 :data:`CROSS_SUBJECT_TRAIN_60` (NTU RGB+D) or :data:`CROSS_SUBJECT_TRAIN_120`; cross-view
 trains on cameras 2 and 3; cross-setup (NTU RGB+D 120) trains on even setup ids. The kind
-gives the split as folds (train = 1, test = 2).
+gives the split as folds (:mod:`srbp.folds`): the test part is the test fold (0), tested once
+by models fitted on the training part, whose groups are dealt into five folds by performer
+(cross-subject) or setup (cross-view, cross-setup) for the inner cross-validation that
+chooses C, the kernel widths and the selection: no statistic sees the test part.
 
 **The two people** (:func:`two_people`). A file holds 0-4 bodies per frame, and a person's
 body id may change inside a take. The rule follows the dataset authors' published heuristic
@@ -89,6 +92,7 @@ from srbp.datasets.kind import DatasetEntry, DatasetKind
 from srbp.datasets.ntu_format import JOINTS, SkeletonFile, read_skeleton
 from srbp.datasets.skeleton import SkeletonSettings
 from srbp.errors import CaptureError, ConfigError
+from srbp.folds import TEST_FOLD
 from srbp.frames import Capture
 from srbp.io.source import read_regular
 from srbp.topology import Topology
@@ -166,6 +170,8 @@ CROSS_SUBJECT_TRAIN_120: tuple[int, ...] = (
 #: cross-view training cameras, NTU RGB+D
 CROSS_VIEW_TRAIN_CAMERAS: tuple[int, ...] = (2, 3)
 PROTOCOLS = ("cross_subject", "cross_view", "cross_setup")
+#: folds of the training part, for the inner cross-validation (C, kernel widths, selection)
+INNER_FOLDS = 5
 
 _NAME = re.compile(r"^S([0-9]{3})C([0-9]{3})P([0-9]{3})R([0-9]{3})A([0-9]{3})$")
 
@@ -218,6 +224,21 @@ def split_of(group: str, protocol: str, release: int) -> str:
     if protocol == "cross_setup":
         return "train" if setup % 2 == 0 else "test"
     raise ConfigError(f"unknown NTU protocol {protocol!r} (one of {', '.join(PROTOCOLS)})")
+
+
+def fold_map(groups: Sequence[str], protocol: str, release: int,
+             inner_folds: int = INNER_FOLDS) -> dict[str, int]:
+    """Group -> fold (:mod:`srbp.folds`): the test part's groups get
+    :data:`~srbp.folds.TEST_FOLD`; the training part's are dealt into ``inner_folds`` folds
+    ``1 .. inner_folds`` for the inner cross-validation, by performer (``cross_subject``) or
+    by setup (``cross_view``, ``cross_setup``): the distinct values in ascending order, one
+    fold after the other, so that no performer (or setup) is in two inner folds."""
+    train = [g for g in groups if split_of(g, protocol, release) == "train"]
+    key = (lambda g: g[5:8]) if protocol == "cross_subject" else (lambda g: g[1:4])
+    rank = {k: i for i, k in enumerate(sorted({key(g) for g in train}))}
+    out = {g: TEST_FOLD for g in groups}
+    out.update({g: 1 + rank[key(g)] % inner_folds for g in train})
+    return out
 
 
 # --------------------------------------------------------------------------- two people
@@ -570,11 +591,9 @@ class NTUKind(DatasetKind):
         return read_group(self._settings(spec), group)
 
     def fold_map(self, spec: DatasetEntry) -> dict[str, int]:
-        """Group -> 1 (the protocol's training part) or 2 (its test part)."""
+        """Group -> fold of the protocol's train/test split (:func:`fold_map`)."""
         s = self._settings(spec)
-        release = s.release()
-        return {g: 1 if split_of(g, s.protocol, release) == "train" else 2
-                for g in self.groups(spec)}
+        return fold_map(self.groups(spec), s.protocol, s.release())
 
     def group_labels(self, spec: DatasetEntry) -> dict[str, frozenset[str]]:
         s = self._settings(spec)

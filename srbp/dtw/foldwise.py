@@ -38,6 +38,7 @@ from srbp.dtw.blocks import join_sequences, load_block_arrays, people_arguments
 from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset
 from srbp.dtw.transforms import apply_transforms, check_transforms, is_identity
 from srbp.errors import DTWInputError
+from srbp.folds import TEST_FOLD, outer_folds
 from srbp.io.atomic import write_text_atomic
 from srbp.io.paths import recorded_one
 
@@ -152,8 +153,8 @@ def compute_fold_matrices(
     perms, people_key = people_arguments(paths, people)
     per_block = apply_transforms(per_block, transforms, [m["feature_set"] for m in metas], ids)
     folds = read_fold_map(index_path)
-    test_folds = sorted({f for f in folds.values() if f is not None})
-    if len(test_folds) < 2:
+    test_folds = outer_folds(folds.values())
+    if len(test_folds) < 2 and test_folds != [TEST_FOLD]:
         raise DTWInputError(f"the index {index_path} has fewer than 2 folds: {test_folds}")
     feature_set = name or "+".join(m["feature_set"] for m in metas)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -33,6 +33,7 @@ from srbp.evaluate.metrics import METRICS_KIND
 from srbp.evaluate.outputs import classifier_metrics, fold_weights, write_outputs
 from srbp.evaluate.protocol import NO_FOLD, Problem, make_problem
 from srbp.evaluate.retrieval import DEFAULT_KS, RetrievalResult, evaluate_retrieval
+from srbp.folds import TEST_FOLD, is_train_test
 from srbp.io.paths import recorded, recorded_one
 
 log = logging.getLogger(__name__)
@@ -98,7 +99,8 @@ def evaluate(problem: Problem, representation: str, classifiers: Sequence[str],
         "dataset": problem.dataset,
         "classes": list(problem.classes),
         "n_sequences": problem.n,
-        "n_tested": int(np.sum(problem.folds != NO_FOLD)),
+        "n_tested": int(np.sum(problem.folds == TEST_FOLD) if is_train_test(problem.folds)
+                        else np.sum(problem.folds != NO_FOLD)),
         "sequences_without_fold": no_fold,
         "parameters": _parameters(classifiers, C, C_grid, C_select, sigma_grid, ks,
                                   fold_problems is not None, len(problem.matrices)),

@@ -21,11 +21,10 @@ import numpy as np
 import pandas as pd
 
 from srbp.errors import ConfigError
+from srbp.folds import NO_FOLD, TEST_FOLD, outer_folds
 
 log = logging.getLogger(__name__)
 
-#: Fold code of a sequence without a fold (never tested, never used for training).
-NO_FOLD = -1
 
 
 @dataclass(frozen=True)
@@ -33,7 +32,8 @@ class Problem:
     """Index and distance matrices aligned on one order of sequences (sorted by id).
 
     ``ids`` (N,) sequence ids; ``labels`` (N,) class names (str); ``groups`` (N,) capture
-    groups (str, ``""`` when unknown); ``folds`` (N,) int64 fold 1..k or :data:`NO_FOLD`;
+    groups (str, ``""`` when unknown); ``folds`` (N,) int64 fold 1..k, :data:`TEST_FOLD` (the
+    test part of a train/test protocol) or :data:`NO_FOLD` (see :mod:`srbp.folds`);
     ``matrices`` M arrays (N, N) float64 DTW distances (same units as the features' DTW);
     ``classes`` sorted class names (the column order of every decision matrix);
     ``dataset`` the index's dataset name.
@@ -130,7 +130,9 @@ def make_problem(
 
 
 def fold_splits(folds: np.ndarray, ids: Sequence[str] | None = None) -> list[Split]:
-    """Outer splits: for each fold ``f`` (ascending), test = fold ``f``, train = other folds.
+    """Outer splits (:mod:`srbp.folds`): for each fold ``f`` (ascending), test = fold ``f``,
+    train = the other folds; with a test part (:data:`~srbp.folds.TEST_FOLD`), one split,
+    test = the test part, train = every numbered fold.
 
     Sequences with :data:`NO_FOLD` are in neither set (logged when there are any).
     """
@@ -142,8 +144,11 @@ def fold_splits(folds: np.ndarray, ids: Sequence[str] | None = None) -> list[Spl
             "%d sequences have no fold: never tested, not used for training (e.g. %s)",
             len(unfolded), named,
         )
-    values = sorted(int(f) for f in set(folds.tolist()) if f != NO_FOLD)
-    if len(values) < 2:
+    values = outer_folds(folds.tolist())
+    if values == [TEST_FOLD]:
+        if not np.any(folds > TEST_FOLD):
+            raise ConfigError("a train/test protocol needs a training part (folds >= 1)")
+    elif len(values) < 2:
         raise ConfigError(f"cross-validation needs at least 2 folds, found {values}")
     return [
         Split(

@@ -1,11 +1,12 @@
 """Retrieval on DTW distances: mean average precision and precision at k.
 
 Each sequence queries every sequence of the *other* capture groups (never its own group, so
-never itself); candidates are ranked by distance ascending, equal distances by sequence id
-ascending; a candidate is relevant when it has the query's label. No labels or folds are used
-to build the ranking. With several matrices the distance is ``sum_m D_m / median_m`` where
-``median_m`` is the median off-diagonal distance of matrix m over all sequences (a label-free
-rescaling, so no matrix dominates by its units).
+never itself) — under a train/test protocol (:mod:`srbp.folds`), each sequence of the test
+part queries the training part; candidates are ranked by distance ascending, equal distances
+by sequence id ascending; a candidate is relevant when it has the query's label. No labels or
+folds are used to build the ranking. With several matrices the distance is
+``sum_m D_m / median_m`` where ``median_m`` is the median off-diagonal distance of matrix m
+over all sequences (a label-free rescaling, so no matrix dominates by its units).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import pandas as pd
 
 from srbp.errors import InputError
 from srbp.evaluate.protocol import Problem, median_offdiagonal
+from srbp.folds import TEST_FOLD, is_train_test
 
 #: Default cut-offs of precision at k.
 DEFAULT_KS: tuple[int, ...] = (1, 5, 10)
@@ -99,16 +101,25 @@ def retrieval_distance(matrices: Sequence[np.ndarray]) -> np.ndarray:
 
 
 def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> RetrievalResult:
-    """Retrieval over every sequence of ``problem`` (all folds, also those without a fold)."""
+    """Retrieval over every sequence of ``problem`` (all folds, also those without a fold);
+    under a train/test protocol (:mod:`srbp.folds`), each sequence of the test part queries
+    the training part."""
     D = retrieval_distance(problem.matrices)
     ids = np.array(problem.ids, dtype=object)
     groups = problem.groups
+    queries = range(problem.n)
+    if is_train_test(problem.folds):  # the test part queries the training part
+        queries = np.flatnonzero(problem.folds == TEST_FOLD)
+        training = np.flatnonzero(problem.folds > TEST_FOLD)
     rows = []
-    for q in range(problem.n):
-        # a sequence without a group ("") only excludes itself
-        same = (groups == groups[q]) if groups[q] != "" else (np.arange(problem.n) == q)
-        same[q] = True
-        cand = np.flatnonzero(~same)
+    for q in queries:
+        if is_train_test(problem.folds):
+            cand = training
+        else:
+            # a sequence without a group ("") only excludes itself
+            same = (groups == groups[q]) if groups[q] != "" else (np.arange(problem.n) == q)
+            same[q] = True
+            cand = np.flatnonzero(~same)
         order = cand[rank_candidates(D[q, cand], ids[cand])]
         rel = problem.labels[order] == problem.labels[q]
         row = {"sequence_id": ids[q], "label": problem.labels[q], "group": groups[q],

@@ -92,6 +92,22 @@ def test_published_lists() -> None:
         91, 92, 93, 94, 95, 97, 98, 100, 103]
 
 
+def test_inner_folds_keep_performers_and_setups_apart() -> None:
+    groups = [f"S{s:03d}P{p:03d}" for s in (1, 2, 3) for p in (1, 2, 3, 4, 5, 8, 9)]
+    folds = ntu.fold_map(groups, "cross_subject", 60)
+    assert {g: f for g, f in folds.items() if g.endswith("P003")} == {
+        "S001P003": 0, "S002P003": 0, "S003P003": 0}  # P003 is not a training performer
+    train = {g: f for g, f in folds.items() if f != 0}
+    by_performer = {}
+    for g, f in train.items():
+        by_performer.setdefault(g[5:8], set()).add(f)
+    assert by_performer == {"001": {1}, "002": {2}, "004": {3}, "005": {4}, "008": {5},
+                            "009": {1}}
+    setups = ntu.fold_map([f"S{s:03d}P001" for s in range(1, 13)], "cross_setup", 120)
+    assert [setups[f"S{s:03d}P001"] for s in range(1, 13)] == [0, 1, 0, 2, 0, 3, 0, 4, 0, 5,
+                                                               0, 1]
+
+
 def test_splits() -> None:
     assert ntu.split_of("S001P001", "cross_subject", 60) == "train"
     assert ntu.split_of("S001P003", "cross_subject", 60) == "test"
@@ -232,11 +248,12 @@ def test_default_classes_follow_the_release(tmp_path: Path, sbu_set) -> None:
     spec = _spec(tmp_path)
     assert {s.action for s, _ in spec.kind_impl._settings(spec).samples()} == {50, 60, 106}
     assert spec.groups() == ["S001P001", "S018P045"]
-    assert spec.fold_map() == {"S001P001": 1, "S018P045": 1}  # both train (NTU 120 list)
+    # both train (NTU 120's list); inner folds by performer
+    assert spec.fold_map() == {"S001P001": 1, "S018P045": 2}
     spec = _spec(tmp_path, protocol="cross_setup")
-    assert spec.fold_map() == {"S001P001": 2, "S018P045": 1}
+    assert spec.fold_map() == {"S001P001": 0, "S018P045": 1}  # odd setup: the test part
     spec = _spec(tmp_path, protocol="cross_view", classes=["A001"])
-    assert spec.groups() == ["S001C001"] and spec.fold_map() == {"S001C001": 2}
+    assert spec.groups() == ["S001C001"] and spec.fold_map() == {"S001C001": 0}
     assert spec.group_labels() == {"S001C001": frozenset({"drink_water"})}
 
 

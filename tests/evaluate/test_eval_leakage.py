@@ -9,6 +9,7 @@ import pytest
 
 from srbp.evaluate.classifiers import CLASSIFIERS, run_fold
 from srbp.evaluate.protocol import NO_FOLD, Problem, fold_splits
+from srbp.folds import TEST_FOLD
 
 GRID = [0.01, 0.1, 1.0, 10.0]
 
@@ -227,3 +228,41 @@ def test_fold_problems_must_cover_every_fold(toy):
     folds = {sp.fold: toy for sp in fold_splits(toy.folds)[1:]}
     with pytest.raises(ConfigError, match="no per-fold"):
         cross_validate(toy, "nn1", fold_problems=folds)
+
+
+def _train_test(index):
+    """The clustered index under a train/test protocol: groups 0-2 the test part (fold 0),
+    the others the training part in its five inner folds."""
+    index = index.copy()
+    test = index["group"].isin(["g00", "g01", "g02"])
+    index.loc[test, "fold"] = TEST_FOLD
+    return index
+
+
+def test_train_test_protocol_has_one_outer_split(make_problem_from, make_clustered):
+    index, D = make_clustered(n_groups=12, seed=4)
+    problem = make_problem_from(_train_test(index), D)
+    (split,) = fold_splits(problem.folds)
+    assert split.fold == TEST_FOLD
+    assert set(problem.groups[split.test]) == {"g00", "g01", "g02"}
+    assert set(problem.folds[split.train]) == {1, 2, 3, 4, 5}
+    assert len(split.train) + len(split.test) == problem.n
+
+
+@pytest.mark.parametrize("name", CLASSIFIERS)
+def test_poisoned_test_part_changes_nothing(make_problem_from, make_clustered, name):
+    """Train/test protocol: C, widths, the scaler and the SVMs come from the training part."""
+    index, D1 = make_clustered(n_groups=12, spread=1.0, seed=0)
+    _, D2 = make_clustered(n_groups=12, spread=1.0, seed=7)
+    problem = make_problem_from(_train_test(index), D1, D2)
+    (split,) = fold_splits(problem.folds)
+    clean = run_fold(name, problem, split, C=1.0, C_grid=GRID, C_select="inner_cv",
+                     sigma_grid=SIGMAS)
+    dirty = run_fold(name, poison(problem, split.test), split, C=1.0, C_grid=GRID,
+                     C_select="inner_cv", sigma_grid=SIGMAS)
+    np.testing.assert_array_equal(clean.predicted, dirty.predicted)
+    np.testing.assert_allclose(clean.decision, dirty.decision, rtol=0, atol=1e-12)
+    assert clean.C == dirty.C and _fitted(clean.record) == _fitted(dirty.record)
+    for inner in clean.record.get("inner_cv", {}).get("inner", []):
+        assert not (set(inner["train"].tolist()) | set(inner["test"].tolist())) & set(
+            split.test.tolist())

@@ -80,6 +80,17 @@ def test_retrieval_excludes_own_group_and_matches_hand_values():
     assert res.n_queries == 5 and res.n_without_relevant == 0
 
 
+def test_train_test_protocol_queries_the_training_part_only():
+    """Fold 0 = the test part (srbp.folds): q1 and q2 query r1, r2, r3; no one else queries."""
+    problem = _problem()
+    problem = type(problem)(**{**problem.__dict__, "folds": np.array([0, 0, 1, 2, 3])})
+    t = evaluate_retrieval(problem, ks=(1,)).per_query.set_index("sequence_id")
+    assert list(t.index) == ["q1", "q2"]
+    assert t.loc["q1", "n_candidates"] == 3 and t.loc["q2", "n_candidates"] == 3
+    assert t.loc["q1", "top1"] == "r2" and t.loc["q2", "top1"] == "r1"
+    assert t.loc["q1", "ap"] == pytest.approx(1 / 3) and t.loc["q2", "ap"] == 1.0
+
+
 def test_query_without_relevant_candidate_is_left_out_of_means():
     ids = ["a", "b", "c"]
     index = pd.DataFrame({"sequence_id": ids, "label": ["x", "x", "z"],
