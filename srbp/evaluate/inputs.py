@@ -16,6 +16,7 @@ import pandas as pd
 
 from srbp.dtw import store
 from srbp.errors import ConfigError
+from srbp.folds import outer_folds
 
 log = logging.getLogger(__name__)
 
@@ -28,8 +29,9 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
 
 
 def fold_matrix_dirs(directory: str | Path, index: pd.DataFrame) -> dict[int, Path]:
-    """Outer fold -> ``directory/fold<f>`` for every non-null fold of ``index`` (all must exist)."""
-    folds = sorted({int(f) for f in index["fold"].dropna()})
+    """Outer fold -> ``directory/fold<f>`` for the test fold of every outer split of ``index``
+    (:func:`srbp.folds.outer_folds`; all must exist)."""
+    folds = outer_folds(int(f) for f in index["fold"].dropna())
     out = {f: Path(directory) / f"fold{f}" for f in folds}
     missing = [str(p) for p in out.values() if not p.exists()]
     if missing:
