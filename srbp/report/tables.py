@@ -18,6 +18,7 @@ import pandas as pd
 
 from srbp.datasets.sbu import fold_map
 from srbp.errors import ConfigError, InputError
+from srbp.folds import TEST_FOLD
 from srbp.io.parquet import read_metadata
 
 log = logging.getLogger(__name__)
@@ -204,6 +205,9 @@ def table1_markdown(df: pd.DataFrame, classifier: str = "svm_linear",
     """
     lines = [f"# Table 1 — recognition accuracy (%), classifier `{classifier}`", "",
              "Ours = mean of the per-fold accuracies; gap = ours − paper.", ""]
+    if f"fold_{TEST_FOLD}_pct" in df.columns and df[f"fold_{TEST_FOLD}_pct"].notna().any():
+        lines[-1:-1] = ["Under a train/test protocol (one outer split, `srbp.folds`), ours is "
+                        "the accuracy on the test part.", ""]
     skipped = not_evaluated_markdown(not_evaluated)
     if skipped:
         lines += [*skipped, ""]
@@ -273,6 +277,12 @@ def _table1_main(main: pd.DataFrame, sets: Mapping[str, str | None],
     return _md_table(header, body)
 
 
+def _fold_header(column: str) -> str:
+    """``fold_3_pct`` -> ``fold 3``; the test fold of a train/test protocol -> ``test part``."""
+    fold = int(column.split("_")[1])
+    return "test part" if fold == TEST_FOLD else f"fold {fold}"
+
+
 def _table1_per_fold(df: pd.DataFrame, main: pd.DataFrame, sets: Mapping[str, str | None],
                      classifier: str) -> list[str]:
     """Per dataset, the per-fold accuracies of ``classifier`` and the retrieval figures."""
@@ -282,7 +292,7 @@ def _table1_per_fold(df: pd.DataFrame, main: pd.DataFrame, sets: Mapping[str, st
     for d in sets:
         lines += ["", f"## Per fold — {_dataset_title(d, sets[d])}, `{classifier}`", ""]
         sub = main[main["dataset"] == d]
-        hdr = ["representation", *[c.removesuffix("_pct").replace("_", " ") for c in fold_cols],
+        hdr = ["representation", *[_fold_header(c) for c in fold_cols],
                "mean", "std", "pooled", "n", *RETRIEVAL_KEYS]
         lines += _md_table(hdr, [[r["representation"], *[r[c] for c in fold_cols],
                                   r["accuracy_pct"], r["accuracy_std_pct"],
