@@ -27,7 +27,7 @@ import numpy as np
 from srbp.io import bvh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_workflow import calibration_loop
+from benchlib import bvhio_positions, calibration_loop
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "benchmarks" / "results" / "bvh.json"
@@ -40,17 +40,7 @@ def ours(path: Path) -> np.ndarray:
 
 
 def with_bvhio(path: Path) -> np.ndarray:
-    import bvhio
-
-    root = bvhio.readAsHierarchy(str(path))
-    layout = root.layout()
-    n = root.getKeyframeRange()[1] + 1
-    out = np.empty((n, len(layout), 3))
-    for f in range(n):
-        root.loadPose(f)
-        for k, (joint, _, _) in enumerate(layout):
-            out[f, k] = tuple(joint.PositionWorld)
-    return out
+    return bvhio_positions(path)[1]
 
 
 def best_pass(fn, paths: list[Path], repeat: int) -> tuple[float, list[np.ndarray]]:

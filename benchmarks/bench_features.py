@@ -218,9 +218,15 @@ def main() -> int:
     )
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=2) + "\n")
+    print_summary(res)
+    return 0
+
+
+def print_summary(res: dict) -> None:
+    """One line of the main figures on stderr."""
     ms = res["ms_per_frame_1core"]
     print(
-        f"{n_frames} frames | 1 core ms/frame: "
+        f"{res['frames']} frames | 1 core ms/frame: "
         + ", ".join(f"{k} {v:.3f}" for k, v in ms.items())
         + f" | Delaunay floor {res['delaunay_floor_ms_per_frame']:.3f}"
         + f" | limb/floor {res['srbp_limb_over_floor']:.2f}"
@@ -231,7 +237,6 @@ def main() -> int:
         + f" | peak {res['peak_rss_mb']:.0f} MB",
         file=sys.stderr,
     )
-    return 0
 
 
 if __name__ == "__main__":

@@ -34,7 +34,6 @@ import json
 import os
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -43,9 +42,8 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-RESULTS = REPO / "benchmarks" / "results"
 sys.path.insert(0, str(REPO / "benchmarks"))
-from bench_workflow import _count_jobs, calibration_loop  # noqa: E402
+import benchlib  # noqa: E402
 
 TARGET_NOTHING_NEW_S = 5.0
 #: the inbox as a table dataset: SBU's comma-separated text files, one capture per folder
@@ -58,23 +56,6 @@ INBOX = {
     "scale": [-2560, -1920, "10000/7.8125"], "offset": [1280, 960, 0], "units": "mm",
     "fps": 15,
 }
-
-
-def _job_seconds(results: Path, since: float) -> dict[str, dict[str, float]]:
-    """Rule -> {jobs, job_seconds} of the ``benchmark:`` files written after ``since``."""
-    import csv
-
-    out: dict[str, dict[str, float]] = {}
-    for f in sorted((results / "benchmarks").rglob("*.tsv")):
-        if f.stat().st_mtime < since:
-            continue
-        rule = f.relative_to(results / "benchmarks").parts[0]
-        with f.open() as fh:
-            row = next(csv.DictReader(fh, delimiter="\t"))
-        r = out.setdefault(rule, {"jobs": 0, "job_seconds": 0.0})
-        r["jobs"] += 1
-        r["job_seconds"] = round(r["job_seconds"] + float(row["s"]), 2)
-    return out
 
 
 def held_out(sbu: Path, n: int = 10) -> list[str]:
@@ -93,18 +74,111 @@ def held_out(sbu: Path, n: int = 10) -> list[str]:
     return out
 
 
-def snakemake(work: Path, cores: int) -> tuple[float, subprocess.CompletedProcess]:
-    beside = Path(sys.executable).parent / "snakemake"  # the venv's, activated or not
-    cmd = [str(beside) if beside.exists() else shutil.which("snakemake") or "snakemake",
-           "-s", str(REPO / "Snakefile"),
-           "--directory", str(work), "--cores", str(cores)]
-    t0 = time.perf_counter()
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    if res.returncode != 0:
-        print(res.stderr[-4000:], file=sys.stderr)
-        raise SystemExit(f"bench_inbox: snakemake failed ({res.returncode})")
-    return wall, res
+def snakemake(work: Path, cores: int):
+    """Wall seconds and the finished process of a plain ``snakemake --cores N`` in ``work``."""
+    return benchlib.run_snakemake(benchlib.snakemake_cmd(work, cores), "bench_inbox")
+
+
+def set_up(work: Path, sbu: Path, new: list[str], cores: int) -> float:
+    """The library (SBU without ``new``), the empty inbox, the config, and the first run
+    (not timed as a figure); returns its wall seconds."""
+    library, inbox = work / "sbu", work / "inbox"
+    shutil.copytree(sbu, library, ignore=lambda d, names: [
+        n for n in names if f"{Path(d).relative_to(sbu).as_posix()}/{n}" in new])
+    inbox.mkdir()
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    cfg["datasets"]["synthetic"]["enabled"] = False
+    cfg["datasets"]["sbu"]["root"] = str(library)
+    cfg["datasets"]["inbox"] = {**INBOX, "root": str(inbox)}
+    (work / "config").mkdir()
+    (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    print(f"bench_inbox: set-up run in {work} (library without {len(new)} sequences)",
+          file=sys.stderr, flush=True)
+    return snakemake(work, cores)[0]
+
+
+def predictions(work: Path, new: list[str]) -> list[dict]:
+    """The nearest library sequence and predicted class of each held-out capture."""
+    import pandas as pd
+
+    from srbp.datasets.sbu import CLASS_FOLDERS
+
+    answers = pd.read_parquet(work / "results" / "queries" / "inbox" / "sbu.parquet")
+    first = answers[answers["rank"] == 1].sort_values("capture")
+    truth = {f"inbox/batch001/{s.replace('/', '_')}": CLASS_FOLDERS[s.split("/")[1]]
+             for s in new}
+    return [{"capture": r.capture, "true_label": truth[r.capture],
+             "predicted": r.predicted_label, "nearest": r.sequence_id,
+             "distance": round(float(r.distance), 4)} for r in first.itertuples()]
+
+
+def timed_runs(work: Path, sbu: Path, new: list[str], args: argparse.Namespace) -> dict:
+    """The run that finds the 10 new captures, then ``--repeats`` runs that find nothing new,
+    with the load average and the calibration loop before and after."""
+    for s in new:  # the nightly drop: one new batch folder of 10 captures
+        shutil.copytree(sbu / s, work / "inbox" / "batch001" / s.replace("/", "_"))
+    calib = [benchlib.calibration_loop()]
+    load = [os.getloadavg()]
+    stamp = time.time()
+    wall_new, res = snakemake(work, args.cores)
+    jobs = benchlib.count_jobs(res.stderr)
+    per_rule = benchlib.job_seconds(work / "results", since=stamp)
+    log = (work / "results" / "logs" / "query_inbox" / "inbox" / "sbu.log").read_text()
+    query = json.loads(log.strip().splitlines()[-1])
+    preds = predictions(work, new)
+    nothing = []
+    for _ in range(args.repeats):
+        w, res = snakemake(work, args.cores)
+        assert "Nothing to be done" in res.stdout + res.stderr, res.stderr[-2000:]
+        nothing.append(w)
+    load.append(os.getloadavg())
+    calib.append(benchlib.calibration_loop())
+    return {"wall_new": wall_new, "jobs": jobs, "per_rule": per_rule, "query": query,
+            "predictions": preds, "nothing": nothing, "load": load, "calib": calib}
+
+
+def report_of(run: dict, new: list[str], setup_s: float, cores: int) -> dict:
+    """The JSON record of the timed runs."""
+    median = statistics.median(run["nothing"])
+    preds, load, calib = run["predictions"], run["load"], run["calib"]
+    return {
+        "command": f"snakemake --cores {cores} (the repository's config, SBU without the "
+                   "10 held-out sequences as the library, the inbox dataset of "
+                   "benchmarks/bench_inbox.py)",
+        "library_sequences": 282 - len(new),
+        "held_out": new,
+        "setup_run_seconds": round(setup_s, 1),
+        "ten_new": {"wall_seconds": round(run["wall_new"], 2), "jobs": run["jobs"],
+                    "jobs_total": sum(run["jobs"].values()),
+                    "per_rule_job_seconds": run["per_rule"], "query": run["query"],
+                    "predictions": preds,
+                    "correct": sum(p["true_label"] == p["predicted"] for p in preds)},
+        "nothing_new": {"wall_seconds": [round(w, 2) for w in run["nothing"]],
+                        "median_seconds": round(median, 2),
+                        "target_seconds": TARGET_NOTHING_NEW_S,
+                        "target_met": median <= TARGET_NOTHING_NEW_S},
+        "load_average_1_5_15": {"before": [round(v, 2) for v in load[0]],
+                                "after": [round(v, 2) for v in load[1]]},
+        "calibration_loop_s": {"before": calib[0], "after": calib[1],
+                               "what": "best of 3 runs of a fixed pure-Python loop (about "
+                                       "0.21 s on this machine when idle)"},
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+
+def print_report(report: dict, run: dict) -> None:
+    """The figures on the terminal."""
+    query, nothing, load, calib = run["query"], run["nothing"], run["load"], run["calib"]
+    median = report["nothing_new"]["median_seconds"]
+    print(f"10 new captures: {run['wall_new']:.2f} s wall, {report['ten_new']['jobs_total']} "
+          f"jobs (answered {query['answered']}, reused {query['reused']}); "
+          f"{report['ten_new']['correct']}/10 predicted as their true class")
+    print(f"nothing new: {', '.join(f'{w:.2f}' for w in nothing)} s (median {median:.2f} s; "
+          f"target <= {TARGET_NOTHING_NEW_S:.0f} s: "
+          f"{'met' if report['nothing_new']['target_met'] else 'NOT met'})")
+    print(f"load average before {load[0][0]:.2f}, after {load[1][0]:.2f}; calibration loop "
+          f"{calib[0]:.3f} / {calib[1]:.3f} s")
+    benchlib.print_per_rule(run["per_rule"])
 
 
 def main() -> int:
@@ -120,89 +194,16 @@ def main() -> int:
     new = held_out(sbu)
     work = Path(tempfile.mkdtemp(prefix="srbp-bench-inbox-"))
     try:
-        library, inbox = work / "sbu", work / "inbox"
-        shutil.copytree(sbu, library, ignore=lambda d, names: [
-            n for n in names if f"{Path(d).relative_to(sbu).as_posix()}/{n}" in new])
-        inbox.mkdir()
-        cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
-        cfg["datasets"]["synthetic"]["enabled"] = False
-        cfg["datasets"]["sbu"]["root"] = str(library)
-        cfg["datasets"]["inbox"] = {**INBOX, "root": str(inbox)}
-        (work / "config").mkdir()
-        (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
-        print(f"bench_inbox: set-up run in {work} (library without {len(new)} sequences)",
-              file=sys.stderr, flush=True)
-        setup_s, _ = snakemake(work, args.cores)
-
-        for s in new:  # the nightly drop: one new batch folder of 10 captures
-            shutil.copytree(sbu / s, inbox / "batch001" / s.replace("/", "_"))
-        calib = [calibration_loop()]
-        load = [os.getloadavg()]
-        stamp = time.time()
-        wall_new, res = snakemake(work, args.cores)
-        jobs = _count_jobs(res.stderr)
-        per_rule = _job_seconds(work / "results", since=stamp)
-        log = (work / "results" / "logs" / "query_inbox" / "inbox" / "sbu.log").read_text()
-        query = json.loads(log.strip().splitlines()[-1])
-        import pandas as pd
-
-        answers = pd.read_parquet(work / "results" / "queries" / "inbox" / "sbu.parquet")
-        first = answers[answers["rank"] == 1].sort_values("capture")
-        from srbp.datasets.sbu import CLASS_FOLDERS
-
-        truth = {f"inbox/batch001/{s.replace('/', '_')}": CLASS_FOLDERS[s.split("/")[1]]
-                 for s in new}
-        predictions = [{"capture": r.capture, "true_label": truth[r.capture],
-                        "predicted": r.predicted_label, "nearest": r.sequence_id,
-                        "distance": round(float(r.distance), 4)} for r in first.itertuples()]
-
-        nothing = []
-        for _ in range(args.repeats):
-            w, res = snakemake(work, args.cores)
-            assert "Nothing to be done" in res.stdout + res.stderr, res.stderr[-2000:]
-            nothing.append(w)
-        load.append(os.getloadavg())
-        calib.append(calibration_loop())
+        setup_s = set_up(work, sbu, new, args.cores)
+        run = timed_runs(work, sbu, new, args)
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
-
-    median = statistics.median(nothing)
-    report = {
-        "command": f"snakemake --cores {args.cores} (the repository's config, SBU without the "
-                   "10 held-out sequences as the library, the inbox dataset of "
-                   "benchmarks/bench_inbox.py)",
-        "library_sequences": 282 - len(new),
-        "held_out": new,
-        "setup_run_seconds": round(setup_s, 1),
-        "ten_new": {"wall_seconds": round(wall_new, 2), "jobs": jobs,
-                    "jobs_total": sum(jobs.values()), "per_rule_job_seconds": per_rule,
-                    "query": query, "predictions": predictions,
-                    "correct": sum(p["true_label"] == p["predicted"] for p in predictions)},
-        "nothing_new": {"wall_seconds": [round(w, 2) for w in nothing],
-                        "median_seconds": round(median, 2),
-                        "target_seconds": TARGET_NOTHING_NEW_S,
-                        "target_met": median <= TARGET_NOTHING_NEW_S},
-        "load_average_1_5_15": {"before": [round(v, 2) for v in load[0]],
-                                "after": [round(v, 2) for v in load[1]]},
-        "calibration_loop_s": {"before": calib[0], "after": calib[1],
-                               "what": "best of 3 runs of a fixed pure-Python loop (about "
-                                       "0.21 s on this machine when idle)"},
-        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
-    }
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    out = RESULTS / "inbox.json"
+    report = report_of(run, new, setup_s, args.cores)
+    benchlib.RESULTS.mkdir(parents=True, exist_ok=True)
+    out = benchlib.RESULTS / "inbox.json"
     out.write_text(json.dumps(report, indent=1) + "\n")
-    print(f"10 new captures: {wall_new:.2f} s wall, {report['ten_new']['jobs_total']} jobs "
-          f"(answered {query['answered']}, reused {query['reused']}); "
-          f"{report['ten_new']['correct']}/10 predicted as their true class")
-    print(f"nothing new: {', '.join(f'{w:.2f}' for w in nothing)} s (median {median:.2f} s; "
-          f"target <= {TARGET_NOTHING_NEW_S:.0f} s: "
-          f"{'met' if report['nothing_new']['target_met'] else 'NOT met'})")
-    print(f"load average before {load[0][0]:.2f}, after {load[1][0]:.2f}; calibration loop "
-          f"{calib[0]:.3f} / {calib[1]:.3f} s")
-    for rule, r in per_rule.items():
-        print(f"  {rule:24s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
+    print_report(report, run)
     print(f"-> {out}")
     return 0
 

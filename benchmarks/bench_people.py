@@ -28,8 +28,11 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-RESULTS = REPO / "benchmarks" / "results"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import benchlib
+
+REPO = benchlib.REPO
+RESULTS = benchlib.RESULTS
 FEATURES = REPO / "results" / "features" / "sbu"
 TARGET = 2.2
 #: representation -> feature sets joined (as in config/config.yaml)
@@ -44,15 +47,10 @@ REPRESENTATIONS = {
 
 
 def calibration_loop() -> float:
-    """Seconds of a fixed pure-Python loop (best of 3): the machine's speed at the moment."""
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
-        s = 0
-        for i in range(2_000_000):
-            s += i % 7
-        best = min(best, time.perf_counter() - t0)
-    return best
+    """Seconds of this benchmark's fixed pure-Python loop (2 M modulo-adds, best of 3,
+    unrounded): the machine's speed at the moment. The ``calibration_loop_s`` of
+    ``people.json`` are of this loop, not of bench_workflow's 5 M multiply-adds."""
+    return benchlib.calibration_loop(benchlib.modulo_loop, 2_000_000, digits=None)
 
 
 def main() -> int:

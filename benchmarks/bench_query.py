@@ -35,7 +35,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_workflow import calibration_loop  # noqa: E402
+from benchlib import calibration_loop  # noqa: E402
 
 OUT = REPO / "benchmarks" / "results" / "query.json"
 

@@ -32,63 +32,38 @@ Run: ``python benchmarks/bench_workflow.py``,
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
-from collections import defaultdict
 from pathlib import Path
 
 import yaml
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+# calibration_loop is also imported from here (bench_search.py)
+from benchlib import (
+    RESULTS,
+    calibration_loop,
+    count_jobs,
+    job_seconds,
+    print_per_rule,
+    run_snakemake,
+    snakemake_cmd,
+)
+
 REPO = Path(__file__).resolve().parents[1]
-RESULTS = REPO / "benchmarks" / "results"
 TARGET_S = {"synthetic": 60.0, "sbu": 300.0}
+__all__ = ["calibration_loop", "main"]
 
 
 def _value(text: str):
     return yaml.safe_load(text)
 
 
-def _job_seconds(results: Path) -> dict[str, dict[str, float]]:
-    """Rule -> {jobs, job_seconds} from the ``benchmark:`` TSV files under ``results``."""
-    out: dict[str, dict[str, float]] = defaultdict(lambda: {"jobs": 0, "job_seconds": 0.0})
-    for f in sorted((results / "benchmarks").rglob("*.tsv")):
-        rule = f.relative_to(results / "benchmarks").parts[0]
-        with f.open() as fh:
-            row = next(csv.DictReader(fh, delimiter="\t"))
-        out[rule]["jobs"] += 1
-        out[rule]["job_seconds"] += float(row["s"])
-    return {k: {"jobs": int(v["jobs"]), "job_seconds": round(v["job_seconds"], 2)}
-            for k, v in sorted(out.items())}
-
-
-def calibration_loop() -> float:
-    """Seconds of a fixed CPU-bound pure-Python loop (5 M multiply-adds), best of 3."""
-    best = float("inf")
-    for _ in range(3):
-        t = time.perf_counter()
-        s = 0
-        for i in range(5_000_000):
-            s += i * i
-        best = min(best, time.perf_counter() - t)
-    return round(best, 3)
-
-
-def _count_jobs(log: str) -> dict[str, int]:
-    counts: dict[str, int] = defaultdict(int)
-    for line in log.splitlines():
-        parts = line.split()
-        if len(parts) == 2 and parts[0] in ("rule", "localrule") and parts[1].endswith(":"):
-            counts[parts[1][:-1]] += 1
-    return dict(sorted(counts.items()))
-
-
-def main() -> int:
+def _arguments() -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sbu", type=Path, help="SBU release folder (then synthetic is off)")
     ap.add_argument("--configfile", type=Path,
@@ -100,8 +75,11 @@ def main() -> int:
     ap.add_argument("--snakemake-args", default="", help="extra Snakemake arguments, one string")
     ap.add_argument("--cold-numba", action="store_true",
                     help="empty numba cache (first run after an install)")
-    args = ap.parse_args()
+    return ap.parse_args()
 
+
+def study_config(args: argparse.Namespace) -> tuple[dict, str]:
+    """The repository's config with the command line's changes, and the dataset's name."""
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
     for item in args.set:
         key, _, val = item.partition("=")
@@ -124,34 +102,37 @@ def main() -> int:
             cfg["datasets"][name] = {**cfg["datasets"].get(name, {}), **entry}
         used = [n for n, e in extra.get("datasets", {}).items() if e.get("enabled", True)]
         dataset = "_".join(used) or dataset
+    return cfg, dataset
 
+
+def timed_run(cfg: dict, dataset: str, args: argparse.Namespace) -> dict:
+    """One ``snakemake`` run of ``cfg`` in a fresh scratch folder: wall seconds, the
+    calibration loop before and after, jobs per rule and job-seconds per rule."""
     work = Path(tempfile.mkdtemp(prefix="srbp-bench-workflow-"))
     try:
         (work / "config").mkdir()
         (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
-        cmd = [shutil.which("snakemake") or "snakemake", "-s", str(REPO / "Snakefile"),
-               "--directory", str(work), "--cores", str(args.cores),
-               *args.snakemake_args.split()]
+        cmd = snakemake_cmd(work, args.cores, *args.snakemake_args.split(),
+                            exe=shutil.which("snakemake") or "snakemake")  # the PATH's
         print(f"bench_workflow: {dataset}: {' '.join(cmd)}", file=sys.stderr, flush=True)
         env = dict(os.environ)
         if args.cold_numba:
             env["NUMBA_CACHE_DIR"] = str(work / "numba-cache")
         calib = [calibration_loop()]
-        t0 = time.perf_counter()
-        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
-        wall = time.perf_counter() - t0
+        wall, res = run_snakemake(cmd, "bench_workflow", env=env)
         calib.append(calibration_loop())
-        if res.returncode != 0:
-            print(res.stderr[-4000:], file=sys.stderr)
-            raise SystemExit(f"bench_workflow: snakemake failed ({res.returncode})")
-        per_rule = _job_seconds(work / "results")
-        jobs = _count_jobs(res.stderr)
+        return {"wall": wall, "calib": calib, "per_rule": job_seconds(work / "results"),
+                "jobs": count_jobs(res.stderr)}
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
 
+
+def report_of(run: dict, cfg: dict, dataset: str, args: argparse.Namespace) -> dict:
+    """The JSON record of one timed run."""
+    wall, calib, per_rule, jobs = run["wall"], run["calib"], run["per_rule"], run["jobs"]
     target = TARGET_S.get(dataset)
-    report = {
+    return {
         "dataset": dataset,
         "command": f"snakemake --cores {args.cores} (fresh results/)",
         "overrides": {"set": args.set, "synthetic": args.synthetic,
@@ -171,16 +152,23 @@ def main() -> int:
                                        "= the machine was slower"},
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
+
+
+def main() -> int:
+    args = _arguments()
+    cfg, dataset = study_config(args)
+    run = timed_run(cfg, dataset, args)
+    report = report_of(run, cfg, dataset, args)
     RESULTS.mkdir(parents=True, exist_ok=True)
     out = RESULTS / f"workflow_{dataset}{'_cold' if args.cold_numba else ''}.json"
     out.write_text(json.dumps(report, indent=1) + "\n")
+    target, calib = report["target_seconds"], run["calib"]
     verdict = "no target" if target is None else (
         f"target < {target:.0f} s: {'met' if report['target_met'] else 'NOT met'}")
-    print(f"{dataset}: {wall:.1f} s wall for {report['jobs_total']} jobs ({verdict}); "
+    print(f"{dataset}: {run['wall']:.1f} s wall for {report['jobs_total']} jobs ({verdict}); "
           f"job-seconds {report['job_seconds_total']}; calibration loop {calib[0]:.3f} s "
           f"before, {calib[1]:.3f} s after")
-    for rule, r in per_rule.items():
-        print(f"  {rule:24s} {r['jobs']:3d} jobs {r['job_seconds']:7.1f} s")
+    print_per_rule(run["per_rule"])
     print(f"-> {out}")
     return 0
 

@@ -70,22 +70,10 @@ def per_class_accuracy(pred: pd.DataFrame, classifier: str) -> pd.Series:
     return (sub["true_label"] == sub["predicted_label"]).groupby(sub["true_label"]).mean() * 100
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--results", type=Path, required=True)
-    ap.add_argument("--dataset", default="sbu")
-    ap.add_argument("--evaluations", nargs="+",
-                    default=["jd", "srbp_paper", "jd+srbp_paper", "jd+jd_vel"])
-    ap.add_argument("--classifier", default="svm_linear")
-    ap.add_argument("--matrix", default="jd", help="representation whose permutations are read")
-    args = ap.parse_args()
-    res = args.results
-
-    frames = pd.read_parquet(res / "frames" / args.dataset,
-                             columns=["sequence_id", "label", "group", "frame", "person",
-                                      "joint", "x", "y", "z"])
-    act = actors(travel(frames[frames["joint"].isin(["torso", "l_foot", "r_foot", *HANDS])]))
-    lines = [f"# Who acts and who gains ({args.dataset})", "",
+def actor_section(act: pd.DataFrame, dataset: str) -> tuple[list[str], dict, int, int]:
+    """Markdown lines of who acts per class, the per-class counts, the number of capture sets
+    in which both participants act and the number of sets."""
+    lines = [f"# Who acts and who gains ({dataset})", "",
              "## Actor = the person whose torso (approaching, departing), feet (kicking) or "
              "hands (other classes) travel farther (in the mutual classes, shaking hands, "
              "hugging and exchanging an object, the one who moves more)", "",
@@ -103,11 +91,15 @@ def main() -> int:
     lines += ["", f"Capture sets in which both participants act in some sequence: {mixed} of "
               f"{len(sets)} (share of sequences with actor A per set: min "
               f"{sets.min():.2f}, median {sets.median():.2f}, max {sets.max():.2f})."]
+    return lines, by_class, mixed, len(sets)
 
-    gains = {}
+
+def gains_section(res: Path, args: argparse.Namespace, by_class: dict) -> tuple[list[str], dict]:
+    """Markdown lines and figures of the per-class accuracy under both protocols."""
+    gains: dict = {}
     header = "| class | " + " | ".join(f"{e}: file order → unordered" for e in args.evaluations)
-    lines += ["", f"## Per-class accuracy (%, pooled over folds, `{args.classifier}`)", "",
-              header + " |", "|---|" + "---|" * len(args.evaluations)]
+    lines = ["", f"## Per-class accuracy (%, pooled over folds, `{args.classifier}`)", "",
+             header + " |", "|---|" + "---|" * len(args.evaluations)]
     accs = {}
     for e in args.evaluations:
         po = res / "eval" / args.dataset / e / "predictions.parquet"
@@ -124,46 +116,75 @@ def main() -> int:
             gains.setdefault(e, {})[label] = {"ordered": float(o.get(label, np.nan)),
                                               "unordered": float(u.get(label, np.nan))}
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines, gains
 
-    swap = {}
+
+def _percent(share: float | None) -> str:
+    return "—" if share is None else f"{100 * share:.0f} %"
+
+
+def swap_section(mpath: Path, matrix: str, act: pd.DataFrame,
+                 by_class: dict) -> tuple[list[str], dict]:
+    """Markdown lines and figures of how often the exchanged order wins, per class, from the
+    unordered matrix ``mpath`` (nothing when it is absent)."""
+    swap: dict = {}
+    if not mpath.exists():
+        return [], swap
+    from srbp.dtw.store import read_permutations
+
+    ids, W, _ = read_permutations(mpath)
+    lab = act.set_index("sequence_id")["label"]
+    actor = act.set_index("sequence_id")["actor"]
+    labels = np.array([lab.get(i, "") for i in ids], dtype=object)
+    who = np.array([actor.get(i, "") for i in ids], dtype=object)
+    lines = ["", f"## Pairs of one class whose `{matrix}` distance came from the "
+             "exchanged person order", "",
+             "| class | pairs | exchanged order wins | actors differ: exchanged wins | "
+             "actors agree: exchanged wins |", "|---|---|---|---|---|"]
+    for label in by_class:
+        idx = np.flatnonzero(labels == label)
+        iu = np.triu_indices(len(idx), 1)
+        i, j = idx[iu[0]], idx[iu[1]]
+        won = W[i, j] != 0
+        differ = who[i] != who[j]
+        swap[label] = {"pairs": len(i), "exchanged_wins": float(won.mean()),
+                       "actors_differ_exchanged_wins": float(won[differ].mean())
+                       if differ.any() else None,
+                       "actors_agree_exchanged_wins": float(won[~differ].mean())
+                       if (~differ).any() else None}
+        s = swap[label]
+        lines.append(f"| {label} | {len(i)} | {100 * s['exchanged_wins']:.0f} % | "
+                     f"{_percent(s['actors_differ_exchanged_wins'])} | "
+                     f"{_percent(s['actors_agree_exchanged_wins'])} |")
+    return lines, swap
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--results", type=Path, required=True)
+    ap.add_argument("--dataset", default="sbu")
+    ap.add_argument("--evaluations", nargs="+",
+                    default=["jd", "srbp_paper", "jd+srbp_paper", "jd+jd_vel"])
+    ap.add_argument("--classifier", default="svm_linear")
+    ap.add_argument("--matrix", default="jd", help="representation whose permutations are read")
+    args = ap.parse_args()
+    res = args.results
+
+    frames = pd.read_parquet(res / "frames" / args.dataset,
+                             columns=["sequence_id", "label", "group", "frame", "person",
+                                      "joint", "x", "y", "z"])
+    act = actors(travel(frames[frames["joint"].isin(["torso", "l_foot", "r_foot", *HANDS])]))
+    lines, by_class, mixed, n_sets = actor_section(act, args.dataset)
+    gain_lines, gains = gains_section(res, args, by_class)
     mpath = res / "dtw" / args.dataset / f"{args.matrix}.unordered"
-    if mpath.exists():
-        from srbp.dtw.store import read_permutations
-
-        ids, W, _ = read_permutations(mpath)
-        lab = act.set_index("sequence_id")["label"]
-        actor = act.set_index("sequence_id")["actor"]
-        labels = np.array([lab.get(i, "") for i in ids], dtype=object)
-        who = np.array([actor.get(i, "") for i in ids], dtype=object)
-        lines += ["", f"## Pairs of one class whose `{args.matrix}` distance came from the "
-                  "exchanged person order", "",
-                  "| class | pairs | exchanged order wins | actors differ: exchanged wins | "
-                  "actors agree: exchanged wins |", "|---|---|---|---|---|"]
-        for label in by_class:
-            idx = np.flatnonzero(labels == label)
-            iu = np.triu_indices(len(idx), 1)
-            i, j = idx[iu[0]], idx[iu[1]]
-            won = W[i, j] != 0
-            differ = who[i] != who[j]
-            swap[label] = {"pairs": len(i), "exchanged_wins": float(won.mean()),
-                           "actors_differ_exchanged_wins": float(won[differ].mean())
-                           if differ.any() else None,
-                           "actors_agree_exchanged_wins": float(won[~differ].mean())
-                           if (~differ).any() else None}
-            s = swap[label]
-            lines.append(f"| {label} | {len(i)} | {100 * s['exchanged_wins']:.0f} % | "
-                         + (f"{100 * s['actors_differ_exchanged_wins']:.0f} %"
-                            if s["actors_differ_exchanged_wins"] is not None else "—")
-                         + " | "
-                         + (f"{100 * s['actors_agree_exchanged_wins']:.0f} %"
-                            if s["actors_agree_exchanged_wins"] is not None else "—") + " |")
-    text = "\n".join(lines) + "\n"
+    swap_lines, swap = swap_section(mpath, args.matrix, act, by_class)
+    text = "\n".join(lines + gain_lines + swap_lines) + "\n"
     print(text)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps({
         "command": f"python benchmarks/people_roles.py --results {res}",
         "dataset": args.dataset, "classifier": args.classifier, "actors": by_class,
-        "sets_with_both_acting": mixed, "n_sets": len(sets), "accuracy_per_class": gains,
+        "sets_with_both_acting": mixed, "n_sets": n_sets, "accuracy_per_class": gains,
         "exchanged_order_wins": swap, "markdown": text}, indent=2) + "\n")
     return 0
 

@@ -324,26 +324,11 @@ def summarise(metrics_file: Path) -> dict:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--sbu", default=str(REPO.parent / "shared" / "data" / "sbu_clean"))
-    ap.add_argument("--work", default="/tmp/srbp_variants")
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--out", default=str(HERE / "results" / "srbp_variants.json"))
-    args = ap.parse_args(argv)
-    sbu = Path(args.sbu).resolve()
-    if not sbu.is_dir():
-        raise SystemExit(f"no SBU release at {sbu} (give --sbu)")
-    work = Path(args.work)
-    for d in ("frames", "frames_raw", "features", "dtw", "eval", "logs"):
-        (work / d).mkdir(parents=True, exist_ok=True)
-    log = work / "logs" / "run.log"
-    t0 = time.time()
+def ingest(work: Path, sbu: Path, groups: list[str], log: Path) -> Path:
+    """Frames (metres) of every group and their raw-unit copies, and the index; returns the
+    index's path (steps whose output exists are skipped)."""
     srbp = srbp_cmd()
     spec = json.dumps({"kind": "sbu", "root": str(sbu)})
-    groups = sorted(p.name for p in sbu.iterdir() if p.is_dir() and p.name.startswith("s"))
-
-    # ingest + index (metres), then the raw-unit copy of the frames
     frames = {}
     for g in groups:
         f = work / "frames" / f"{g}.parquet"
@@ -358,9 +343,12 @@ def main(argv: list[str] | None = None) -> int:
     if not index.exists():
         run([*srbp, "index", "--dataset", "sbu", "--spec", spec, "--frames",
              *map(str, frames.values()), "--out", str(index)], log)
-    print(f"ingest: {len(groups)} groups ({time.time() - t0:.0f} s)", flush=True)
+    return index
 
-    # features
+
+def features(work: Path, groups: list[str], threads: int, log: Path) -> dict[str, list[Path]]:
+    """Every feature set of :data:`FEATURES` and :data:`DERIVED`: name -> its files, one a
+    group (sets whose files exist are skipped)."""
     feat_files: dict[str, list[Path]] = {}
     for name, (fspec, units, floor) in FEATURES.items():
         outs = [work / "features" / name / f"{g}.parquet" for g in groups]
@@ -369,46 +357,44 @@ def main(argv: list[str] | None = None) -> int:
                    for g in groups]
             run([*srbp_cmd(floor), "features", "--frames", *map(str, src), "--out",
                  *map(str, outs), "--name", name, "--spec", json.dumps(fspec),
-                 "--threads", str(args.threads), "--scheduler", "threads"], log)
+                 "--threads", str(threads), "--scheduler", "threads"], log)
         feat_files[name] = outs
     for name, (src_name, how) in DERIVED.items():
         outs = [work / "features" / name / f"{g}.parquet" for g in groups]
         if not all(o.exists() for o in outs):
             derive(feat_files[src_name], outs, how)
         feat_files[name] = outs
-    print(f"features: {len(FEATURES)} sets ({time.time() - t0:.0f} s)", flush=True)
+    return feat_files
 
-    idx = pd.read_parquet(index)
-    norms = {n: block_norms(feat_files[n]) for n in (
-        "rp", "srbp_limb", "srbp_limb_floor2cm", "jd", "srbp_limb_raw",
-        *[f"srbp_limb_{round(100 * st)}cm" for st in STEPS])}
-    tails = {n: tail_stats(feat_files[n], idx) for n in ("srbp_limb", "srbp_limb_floor2cm")}
 
-    # DTW
-    reps = representations(norms)
+def matrices(work: Path, reps: dict[str, dict], feat_files: dict[str, list[Path]],
+             threads: int, log: Path) -> None:
+    """The DTW matrix of every representation (those with a manifest are skipped)."""
     for name, r in reps.items():
         out = work / "dtw" / name
         if (out / "_manifest.json").exists():
             continue
-        cmd = [*srbp, "dtw"]
+        cmd = [*srbp_cmd(), "dtw"]
         for b in r["blocks"]:
             cmd += ["--features", *map(str, feat_files[b])]
         if "scales" in r:
             cmd += ["--scales", *[repr(float(s)) for s in r["scales"]]]
         if r.get("window"):
             cmd += ["--window", str(r["window"])]
-        run([*cmd, "--name", name, "--out", str(out), "--threads", str(args.threads),
+        run([*cmd, "--name", name, "--out", str(out), "--threads", str(threads),
              "--quiet"], log)
-    print(f"dtw: {len(reps)} matrices ({time.time() - t0:.0f} s)", flush=True)
 
-    # evaluations
+
+def evaluations(work: Path, index: Path, reps: dict[str, dict], log: Path) -> dict[str, dict]:
+    """Every evaluation of :data:`EVALUATIONS` (run unless its metrics exist), summarised and
+    printed one line each."""
     results = {}
     for name, ev in EVALUATIONS.items():
         d = work / "eval" / name
         d.mkdir(exist_ok=True)
         mfile = d / "metrics.json"
         if not mfile.exists():
-            cmd = [*srbp, "evaluate", "--index", str(index), "--matrix",
+            cmd = [*srbp_cmd(), "evaluate", "--index", str(index), "--matrix",
                    *[str(work / "dtw" / m) for m in ev["matrices"]], "--name", name,
                    "--classifiers", *CLASSIFIERS]
             cmd += ["--C", ev["C"], "--C-select", "fixed"] if "C" in ev else ["--C-grid", *C_GRID]
@@ -424,19 +410,22 @@ def main(argv: list[str] | None = None) -> int:
               f"  svm_rbf_dtw {100 * rbf['accuracy_mean_of_folds']:6.2f}"
               f" (inner {100 * rbf.get('inner_cv_best_mean', float('nan')):6.2f})"
               f"  nn1 {100 * s['nn1']['accuracy_mean_of_folds']:6.2f}", flush=True)
+    return results
 
-    # nested selection over fixed candidate sets
-    selections = {}
+
+def selections(work: Path, log: Path) -> dict[str, dict]:
+    """The nested selection (``srbp select``) over each fixed candidate set, printed."""
+    out_sets = {}
     inner = [n for n, ev in EVALUATIONS.items() if "C" not in ev]
     sets = (("workflow", WORKFLOW_SET), ("workflow+B", WORKFLOW_SET + list(TASK_B)),
             ("main+B", MAIN_SET + list(TASK_B)),
             ("workflow+B+B2", WORKFLOW_SET + list(TASK_B) + list(TASK_B2)), ("all", inner))
     for set_name, members in sets:
         out = work / "eval" / f"selected_{set_name}.json"
-        run([*srbp, "select", "--metrics",
+        run([*srbp_cmd(), "select", "--metrics",
              *[str(work / "eval" / n / "metrics.json") for n in members], "--out", str(out)], log)
         b = json.loads(out.read_text())["classifiers"]["selected_by_inner_cv"]
-        selections[set_name] = {
+        out_sets[set_name] = {
             "candidates": members,
             "accuracy_mean_of_folds": b["accuracy_mean_of_folds"],
             "accuracy_per_fold": b["accuracy_per_fold"],
@@ -445,6 +434,40 @@ def main(argv: list[str] | None = None) -> int:
         }
         print(f"nested selection [{set_name}, {len(members)} evaluations x 2 SVMs]: "
               f"{100 * b['accuracy_mean_of_folds']:.2f}", flush=True)
+    return out_sets
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sbu", default=str(REPO.parent / "shared" / "data" / "sbu_clean"))
+    ap.add_argument("--work", default="/tmp/srbp_variants")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", default=str(HERE / "results" / "srbp_variants.json"))
+    args = ap.parse_args(argv)
+    sbu = Path(args.sbu).resolve()
+    if not sbu.is_dir():
+        raise SystemExit(f"no SBU release at {sbu} (give --sbu)")
+    work = Path(args.work)
+    for d in ("frames", "frames_raw", "features", "dtw", "eval", "logs"):
+        (work / d).mkdir(parents=True, exist_ok=True)
+    log = work / "logs" / "run.log"
+    t0 = time.time()
+    groups = sorted(p.name for p in sbu.iterdir() if p.is_dir() and p.name.startswith("s"))
+    index = ingest(work, sbu, groups, log)
+    print(f"ingest: {len(groups)} groups ({time.time() - t0:.0f} s)", flush=True)
+    feat_files = features(work, groups, args.threads, log)
+    print(f"features: {len(FEATURES)} sets ({time.time() - t0:.0f} s)", flush=True)
+
+    idx = pd.read_parquet(index)
+    norms = {n: block_norms(feat_files[n]) for n in (
+        "rp", "srbp_limb", "srbp_limb_floor2cm", "jd", "srbp_limb_raw",
+        *[f"srbp_limb_{round(100 * st)}cm" for st in STEPS])}
+    tails = {n: tail_stats(feat_files[n], idx) for n in ("srbp_limb", "srbp_limb_floor2cm")}
+    reps = representations(norms)
+    matrices(work, reps, feat_files, args.threads, log)
+    print(f"dtw: {len(reps)} matrices ({time.time() - t0:.0f} s)", flush=True)
+    results = evaluations(work, index, reps, log)
+    selected = selections(work, log)
 
     doc = {
         "what": "SRBP variants on SBU clean, svm_linear/svm_rbf_dtw/nn1, official 5 folds; "
@@ -457,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
         "block_norms": norms,
         "srbp_limb_tails": tails,
         "evaluations": results,
-        "nested_selection": selections,
+        "nested_selection": selected,
         "seconds": round(time.time() - t0, 1),
         "host_cpus": os.cpu_count(),
     }

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from benchmarks.benchlib import bvhio_positions
 from srbp.io import bvh
 from tests.conftest import CMU_TAKES
 from tests.reliability.cases_bvh import nested_chain
@@ -24,16 +25,8 @@ def parsed(cmu_root: Path) -> dict[str, bvh.BvhFile]:
 
 def _bvhio_positions(path: Path) -> tuple[list[str], np.ndarray]:
     """World positions of every joint on every frame, computed by bvhio (float32 inside)."""
-    bvhio = pytest.importorskip("bvhio")
-    root = bvhio.readAsHierarchy(str(path))
-    layout = root.layout()
-    n = root.getKeyframeRange()[1] + 1
-    out = np.empty((n, len(layout), 3))
-    for f in range(n):
-        root.loadPose(f)
-        for k, (joint, _, _) in enumerate(layout):
-            out[f, k] = tuple(joint.PositionWorld)
-    return [j.Name for j, _, _ in layout], out
+    pytest.importorskip("bvhio")
+    return bvhio_positions(path)
 
 
 def test_real_files_load(parsed: dict[str, bvh.BvhFile]) -> None:
