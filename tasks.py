@@ -3,7 +3,14 @@
 
     python3 tasks.py reproduce [snakemake args...]   # venv + install + `snakemake --cores 2`
                                                      # (--quiet rules: no job headers)
-    python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest
+    python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest:
+                                                     # the full suite (what CI runs)
+    python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow": no
+                                                     # Snakemake run (the edit loop, ~1 min)
+
+pytest runs on ``pytest-xdist`` workers (one per core, at most 4; ``-n 0`` in the arguments
+runs it in one process) with ``--dist loadgroup``: the tests that read one of the session's
+shared studies (``tests/conftest.py``) run on one worker, which builds the study once.
 
 The virtual environment is ``.venv`` beside this file (``SRBP_VENV`` overrides it); it is
 created when missing and re-installed when ``pyproject.toml`` changes.
@@ -100,16 +107,31 @@ def reproduce(args: list[str]) -> int:
                 env=_env())
 
 
+#: the tests ``test --quick`` leaves out: the real Snakemake runs (pytest marker ``slow``)
+QUICK = ["-m", "not slow"]
+
+
+def _workers(args: list[str]) -> list[str]:
+    """pytest-xdist options: one worker per core (at most 4), tests grouped by shared study;
+    none when the caller chose (``-n``, ``--numprocesses``, ``--dist``) or on one core."""
+    if any(a.startswith(("-n", "--numprocesses", "--dist")) for a in args):
+        return []
+    n = min(os.cpu_count() or 1, 4)
+    return ["-n", str(n), "--dist", "loadgroup"] if n > 1 else []
+
+
 def test(args: list[str]) -> int:
     ensure_venv()
-    for cmd in (
-        [str(BIN / "ruff"), "check", "."],
-        [str(BIN / "snakefmt"), "--check", "."],
-        [str(BIN / "snakemake"), "--lint"],
-    ):
+    quick = "--quick" in args
+    args = [a for a in args if a != "--quick"]
+    checks = [[str(BIN / "ruff"), "check", "."]]
+    if not quick:
+        checks += [[str(BIN / "snakefmt"), "--check", "."], [str(BIN / "snakemake"), "--lint"]]
+    for cmd in checks:
         if _run(cmd, env=_env()) != 0:
             return 1
-    return _run([str(BIN / "python"), "-m", "pytest", *args], env=_env())
+    return _run([str(BIN / "python"), "-m", "pytest", *_workers(args), *(QUICK if quick else []),
+                 *args], env=_env())
 
 
 def main() -> int:

@@ -1,4 +1,6 @@
-"""Shared fixtures: the real SBU release and CMU BVH takes (from ../shared), small copies."""
+"""Shared fixtures: the real SBU release and CMU BVH takes (from ../shared), small copies, and
+the studies (real Snakemake runs) that the session builds once for many tests
+(:mod:`tests.studies`)."""
 
 from __future__ import annotations
 
@@ -7,6 +9,8 @@ import shutil
 from pathlib import Path
 
 import pytest
+
+from tests.studies import SMALL, Study, Workflow, shared_study
 
 REPO = Path(__file__).resolve().parents[1]
 SBU_ROOT = Path(os.environ.get("SRBP_SBU_ROOT", REPO.parent / "shared" / "data" / "sbu_clean"))
@@ -43,3 +47,27 @@ def mini_release(tmp_path: Path, sbu_root: Path) -> Path:
     for s in ("s01s02", "s01s03", "s02s01"):
         shutil.copytree(sbu_root / s, root / s)
     return root
+
+
+@pytest.fixture(scope="session")
+def small_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
+    """The whole workflow on the repository's config with :data:`tests.studies.SMALL` (40
+    synthetic sequences), run once per session; read-only (``copy()`` to change it)."""
+
+    def build(wf: Workflow):
+        wf.configure(**SMALL)
+        return wf.run()
+
+    return shared_study(tmp_path_factory, "small", build)
+
+
+@pytest.fixture(scope="session")
+def synthetic_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
+    """The whole workflow on the repository's default config (the synthetic dataset), run once
+    per session; read-only (``copy()`` to change it)."""
+
+    def build(wf: Workflow):
+        wf.configure()
+        return wf.run()
+
+    return shared_study(tmp_path_factory, "synthetic_default", build)

@@ -40,3 +40,23 @@ def test_reproduce_hides_job_headers_unless_asked(tasks, monkeypatch) -> None:
     assert ran[-1][1:] == ["--cores", "2", "--quiet", "rules", "-n"]
     tasks.reproduce(["--verbose"])
     assert "--quiet" not in ran[-1]
+
+
+def test_quick_leaves_out_the_snakemake_runs_and_the_full_suite_keeps_them(
+        tasks, monkeypatch) -> None:
+    ran = []
+    monkeypatch.setattr(tasks, "ensure_venv", lambda: None)
+    monkeypatch.setattr(tasks, "_run", lambda cmd, **kw: ran.append(cmd) or 0)
+    monkeypatch.setattr(tasks.os, "cpu_count", lambda: 2)
+    assert tasks.test(["--quick", "-x"]) == 0
+    pytest_cmd = ran[-1]
+    assert pytest_cmd[1:3] == ["-m", "pytest"] and "--quick" not in pytest_cmd
+    assert pytest_cmd[3:] == ["-n", "2", "--dist", "loadgroup", "-m", "not slow", "-x"]
+    assert [c[1] for c in ran[:-1]] == ["check"]  # ruff only
+    ran.clear()
+    assert tasks.test([]) == 0
+    assert ran[-1][3:] == ["-n", "2", "--dist", "loadgroup"]  # every test, slow ones too
+    assert [c[1:] for c in ran[:-1]] == [["check", "."], ["--check", "."], ["--lint"]]
+    ran.clear()
+    assert tasks.test(["-n", "0"]) == 0  # the caller's choice of workers
+    assert ran[-1][3:] == ["-n", "0"]

@@ -22,16 +22,12 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import CMU_ROOT, IN_CI
-from tests.reliability.corpus import Format, Where, case
+from tests.reliability.corpus import Format, Where, case, ingest_group, spec_path, whole_file_cases
 
 TAKE = "20_11.bvh"  # file_A of g1: parsed first
 PARTNER = "21_11.bvh"
 MOTION_LINE = 185  # 'MOTION' in 20_11.bvh; 'Frames: 233' is line 186, frame 0 is on line 188
 GROUPS = {"g1": ("20_11", "21_11"), "g2": ("22_07", "23_07")}
-
-
-def _spec_path(root: Path) -> Path:
-    return root.parent / "spec.json"
 
 
 def build(scratch: Path) -> Path:
@@ -49,19 +45,12 @@ def build(scratch: Path) -> Path:
             "units": "cmu", "drop_frames": [0], "fps_out": 15,
             "sequences": [{"sequence": "take", "group": g, "label": "l", "file_A": f"{a}.bvh",
                            "file_B": f"{b}.bvh"} for g, (a, b) in GROUPS.items()]}
-    _spec_path(root).write_text(json.dumps(spec))
+    spec_path(root).write_text(json.dumps(spec))
     return root
 
 
-def _ingest(group: str) -> Callable[[Path, Path], list[str]]:
-    def argv(root: Path, out: Path) -> list[str]:
-        return ["ingest", "--dataset", "mocap", "--spec", _spec_path(root).read_text(),
-                "--group", group, "--out", str(out)]
-
-    return argv
-
-
-BVH = Format("bvh", build, _ingest("g1"), output="g1.parquet", other=_ingest("g2"),
+BVH = Format("bvh", build, ingest_group("mocap", "g1"), output="g1.parquet",
+             other=ingest_group("mocap", "g2"),
              other_output="g2.parquet")
 
 
@@ -128,10 +117,10 @@ def _zero_frames(text: str) -> str:
 
 def _set_spec(root: Path, **changes) -> None:
     """Change the dataset's settings; ``seq=...`` changes g1's sequence entry."""
-    spec = json.loads(_spec_path(root).read_text())
+    spec = json.loads(spec_path(root).read_text())
     spec["sequences"][0].update(changes.pop("seq", {}))
     spec.update(changes)
-    _spec_path(root).write_text(json.dumps(spec))
+    spec_path(root).write_text(json.dumps(spec))
 
 
 # ------------------------------------------------------------------ the parser's cases
@@ -202,16 +191,10 @@ def _register(cases: dict[str, tuple[Callable[[str], str], int | None, str]]) ->
 _register(PARSER_CASES)
 
 
-@case(BVH, "binary-file", r"not a text file")
-def _(root: Path) -> Where:
-    (root / TAKE).write_bytes(b"HIERARCHY\x00\x01\x02")
-    return Where(root / TAKE)
-
-
-@case(BVH, "missing-file", r"cannot read file")
-def _(root: Path) -> Where:
-    (root / TAKE).unlink()
-    return Where(root / TAKE)
+whole_file_cases(BVH, Path(TAKE), {
+    "binary-file": (b"HIERARCHY\x00\x01\x02", r"not a text file"),
+    "missing-file": (None, r"cannot read file"),
+})
 
 
 # ------------------------------------------------------------------ the kind's cases

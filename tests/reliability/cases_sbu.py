@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.reliability.corpus import Format, Where, case
+from tests.reliability.corpus import Format, Where, case, whole_file_cases
 
 SET = "s01s02"
 SEQUENCES = ("01/001", "01/002", "02/001")
@@ -93,58 +93,34 @@ def _(root: Path) -> Where:
     return Where(_save(root, lines), 3)
 
 
-@case(SBU, "non-numeric", r"value 8 is not a number: 'abc'$")
-def _(root: Path) -> Where:
-    return _set_value(root, 3, 8, "abc")
+#: case -> (line, value (1 = the frame number), its new text, pattern the message must match)
+SET_VALUE_CASES: dict[str, tuple[int, int, str, str]] = {
+    "non-numeric": (3, 8, "abc", r"value 8 is not a number: 'abc'$"),
+    "digit-separator": (4, 9, "0.2_1", r"value 9 is not a number: '0.2_1'$"),
+    "huge-bad-value-is-cut": (2, 10, "x" * 200_000,
+                              r"value 10 is not a number: 'xxxx+'\.\.\. \(200,000 characters\)$"),
+    **{f"not-finite-{bad}": (7, 21, bad, r"value 21 is not finite")
+       for bad in ("nan", "NaN", "inf", "-inf")},
+    **{f"overflow-{big}": (6, 30, big, rf"value 30 \({re.escape(f'{float(big):g}')}\) is too "
+                                       r"large in magnitude")
+       for big in ("1e39", "-1e39", "1e308")},
+    # frame numbers
+    "frame-not-integer": (4, 1, "4.5", r"frame number 4\.5 is not an integer"),
+    "frame-beyond-int32": (N_FRAMES, 1, str(2**31),
+                           r"frame number 2147483648 is out of range 0\.\.2147483647"),
+    "frame-negative": (1, 1, "-3", r"frame number -3 is out of range"),
+    "frame-repeats-with-other-values": (6, 1, "5",
+                                        r"frame number 5 repeats with different values"),
+}
 
+for _name, (_lineno, _col, _text, _expect) in SET_VALUE_CASES.items():
 
-@case(SBU, "digit-separator", r"value 9 is not a number: '0.2_1'$")
-def _(root: Path) -> Where:
-    return _set_value(root, 4, 9, "0.2_1")
-
-
-@case(SBU, "huge-bad-value-is-cut",
-      r"value 10 is not a number: 'xxxx+'\.\.\. \(200,000 characters\)$")
-def _(root: Path) -> Where:
-    return _set_value(root, 2, 10, "x" * 200_000)
-
-
-for _bad in ("nan", "NaN", "inf", "-inf"):
-
-    @case(SBU, f"not-finite-{_bad}", r"value 21 is not finite")
-    def _(root: Path, bad: str = _bad) -> Where:
-        return _set_value(root, 7, 21, bad)
-
-
-for _big in ("1e39", "-1e39", "1e308"):
-
-    @case(SBU, f"overflow-{_big}",
-          rf"value 30 \({re.escape(f'{float(_big):g}')}\) is too large in magnitude")
-    def _(root: Path, big: str = _big) -> Where:
-        return _set_value(root, 6, 30, big)
+    @case(SBU, _name, _expect)
+    def _(root: Path, line: int = _lineno, col: int = _col, text: str = _text) -> Where:
+        return _set_value(root, line, col, text)
 
 
 # ------------------------------------------------------------------ frame numbers
-@case(SBU, "frame-not-integer", r"frame number 4\.5 is not an integer")
-def _(root: Path) -> Where:
-    return _set_value(root, 4, 1, "4.5")
-
-
-@case(SBU, "frame-beyond-int32", r"frame number 2147483648 is out of range 0\.\.2147483647")
-def _(root: Path) -> Where:
-    return _set_value(root, N_FRAMES, 1, str(2**31))
-
-
-@case(SBU, "frame-negative", r"frame number -3 is out of range")
-def _(root: Path) -> Where:
-    return _set_value(root, 1, 1, "-3")
-
-
-@case(SBU, "frame-repeats-with-other-values", r"frame number 5 repeats with different values")
-def _(root: Path) -> Where:
-    return _set_value(root, 6, 1, "5")
-
-
 @case(SBU, "frame-goes-back", r"frame number 4 goes back \(previous 5\)")
 def _(root: Path) -> Where:
     lines = _lines(root)
@@ -153,16 +129,11 @@ def _(root: Path) -> Where:
 
 
 # ------------------------------------------------------------------ file structure
-@case(SBU, "empty-file", r"file is empty")
-def _(root: Path) -> Where:
-    (root / FILE).write_text("")
-    return Where(root / FILE)
-
-
-@case(SBU, "blank-lines-only", r"file is empty")
-def _(root: Path) -> Where:
-    (root / FILE).write_text("\n \n\n")
-    return Where(root / FILE)
+whole_file_cases(SBU, FILE, {
+    "empty-file": (b"", r"file is empty"),
+    "blank-lines-only": (b"\n \n\n", r"file is empty"),
+    "binary-file": (b"\x00\xff\xfe garbage", r"not a text file \(byte 1 is not ASCII\)"),
+})
 
 
 @case(SBU, "blank-line-inside", r"blank line inside the data")
@@ -177,12 +148,6 @@ def _(root: Path) -> Where:
     lines = _lines(root)
     lines[-1] = lines[-1][: len(lines[-1]) // 2]
     return Where(_save(root, lines, end=""), len(lines))
-
-
-@case(SBU, "binary-file", r"not a text file \(byte 1 is not ASCII\)")
-def _(root: Path) -> Where:
-    (root / FILE).write_bytes(b"\x00\xff\xfe garbage")
-    return Where(root / FILE)
 
 
 @case(SBU, "non-ascii-byte", r"not a text file \(byte \d+ is not ASCII\)")

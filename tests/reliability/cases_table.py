@@ -21,7 +21,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from srbp.topology import load as load_topology
-from tests.reliability.corpus import Format, Where, case
+from tests.reliability.corpus import Format, Where, case, ingest_group, spec_path, whole_file_cases
 
 JOINTS = load_topology("kinect15").joints
 T = 6
@@ -105,27 +105,17 @@ def build_parquet(root: Path) -> dict:
             "layout": "long", "fps": 30}
 
 
-def _spec_path(root: Path) -> Path:
-    return root.parent / "spec.json"
-
-
 def _format(name: str, build_spec: Callable[[Path], dict]) -> Format:
     """A table layout as a corpus format: the data under ``<scratch>/data``, the dataset's
     settings in ``<scratch>/spec.json``; ``srbp ingest`` of g1 (damaged) and of g2."""
 
     def build(scratch: Path) -> Path:
         root = scratch / "data"
-        _spec_path(root).write_text(json.dumps(build_spec(root)))
+        spec_path(root).write_text(json.dumps(build_spec(root)))
         return root
 
-    def ingest(group: str) -> Callable[[Path, Path], list[str]]:
-        def argv(root: Path, out: Path) -> list[str]:
-            return ["ingest", "--dataset", "mine", "--spec", _spec_path(root).read_text(),
-                    "--group", group, "--out", str(out)]
-        return argv
-
-    return Format(name, build, ingest("g1"), output="g1.parquet", other=ingest("g2"),
-                  other_output="g2.parquet")
+    return Format(name, build, ingest_group("mine", "g1"), output="g1.parquet",
+                  other=ingest_group("mine", "g2"), other_output="g2.parquet")
 
 
 LONG = _format("table-long", build_long)
@@ -212,16 +202,10 @@ def _(root: Path) -> Where:
     return Where(root / S1)
 
 
-@case(LONG, "empty-file", r"file is empty \(no header line\)$")
-def _(root: Path) -> Where:
-    (root / S1).write_text("")
-    return Where(root / S1)
-
-
-@case(LONG, "binary-file", r"not a text file \(byte 1 is not UTF-8\)$")
-def _(root: Path) -> Where:
-    (root / S1).write_bytes(b"\x00\xff\xfe\x00garbage")
-    return Where(root / S1)
+whole_file_cases(LONG, S1, {
+    "empty-file": (b"", r"file is empty \(no header line\)$"),
+    "binary-file": (b"\x00\xff\xfe\x00garbage", r"not a text file \(byte 1 is not UTF-8\)$"),
+})
 
 
 # ------------------------------------------------------------------ wide layout
@@ -269,8 +253,8 @@ def _(root: Path) -> Where:
 
 @case(WIDE, "unknown-label", r"label 'wave' is not in the dataset's labels \(hug\)$")
 def _(root: Path) -> Where:
-    spec = json.loads(_spec_path(root).read_text())  # the label map is part of the config
-    _spec_path(root).write_text(json.dumps({**spec, "labels": {"hug": "hugging"}}))
+    spec = json.loads(spec_path(root).read_text())  # the label map is part of the config
+    spec_path(root).write_text(json.dumps({**spec, "labels": {"hug": "hugging"}}))
     return Where(root / W1)
 
 

@@ -115,3 +115,36 @@ def all_cases() -> list[Case]:
         if mod.name.startswith("cases_"):
             importlib.import_module(f"{__package__}.{mod.name}")
     return sorted(CASES, key=lambda c: c.id)
+
+
+def spec_path(root: Path) -> Path:
+    """Where a format keeps its dataset's settings: ``spec.json`` beside its input ``root``."""
+    return root.parent / "spec.json"
+
+
+def ingest_group(dataset: str, group: str) -> Callable[[Path, Path], list[str]]:
+    """A format's command: ``srbp ingest`` of ``group`` of ``dataset``, whose settings are the
+    JSON file :func:`spec_path` of the input."""
+
+    def argv(root: Path, out: Path) -> list[str]:
+        return ["ingest", "--dataset", dataset, "--spec", spec_path(root).read_text(),
+                "--group", group, "--out", str(out)]
+
+    return argv
+
+
+def whole_file_cases(fmt: Format, file: Path, cases: dict[str, tuple[bytes | None, str]]
+                     ) -> None:
+    """Register one case of ``fmt`` per entry ``name: (data, expect)`` of ``cases``: the file
+    ``<root>/<file>`` replaced by ``data`` (None: deleted); the error names that file."""
+    for name, (data, expect) in cases.items():
+
+        @case(fmt, name, expect)
+        def _(root: Path, data: bytes | None = data) -> Where:
+            path = root / file
+            if data is None:
+                path.unlink()
+            else:
+                path.write_bytes(data)
+            return Where(path)
+

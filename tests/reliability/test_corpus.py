@@ -1,22 +1,32 @@
-"""Every case of the reliability corpus through the real ``srbp`` command, in its own process."""
+"""Every case of the reliability corpus through the real ``srbp`` command, in its own process
+(forked: :mod:`tests.reliability.forked`)."""
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 
 from tests.reliability.corpus import Case, all_cases
+from tests.reliability.forked import ForkedCli
 
 CASES = all_cases()
 
 
-def _run(argv: list[str]) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "srbp.cli", *argv], capture_output=True,
-                          text=True, timeout=120)
+@pytest.fixture(scope="module")
+def srbp() -> Iterator[Callable[[list[str]], subprocess.CompletedProcess]]:
+    """``srbp ARGV`` in a process of its own (forked from one that imported srbp, pyarrow and
+    pandas once: :mod:`tests.reliability.forked`)."""
+    cli = ForkedCli(("srbp.ingest", "srbp.io.bvh", "srbp.io.parquet", "pyarrow.parquet", "pandas"))
+    try:
+        yield cli.run
+    finally:
+        cli.close()
 
 
 def test_corpus_covers_every_bad_input_kind_of_the_readme() -> None:
@@ -49,21 +59,21 @@ FORMATS = {c.format.name: c.format for c in CASES}
 
 
 @pytest.mark.parametrize("fmt", list(FORMATS.values()), ids=list(FORMATS))
-def test_the_undamaged_input_is_read(fmt, tmp_path: Path) -> None:
+def test_the_undamaged_input_is_read(fmt, tmp_path: Path, srbp) -> None:
     """Each case is one defect of an input the command reads without complaint."""
     root = fmt.build(tmp_path)
-    res = _run(fmt.command(root, tmp_path / "out" / fmt.output))
+    res = srbp(fmt.command(root, tmp_path / "out" / fmt.output))
     assert res.returncode == 0, res.stderr[-2000:]
     assert ": error: " not in res.stderr
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_case(case: Case, tmp_path: Path) -> None:
+def test_case(case: Case, tmp_path: Path, srbp) -> None:
     root = case.format.build(tmp_path)
     where = case.damage(root)
     out_dir = tmp_path / "out"
     out = out_dir / case.format.output
-    res = _run(case.format.command(root, out))
+    res = srbp(case.format.command(root, out))
     if case.repaired:
         assert res.returncode == 0, res.stderr[-2000:]
         assert out.is_file()
@@ -71,7 +81,7 @@ def test_case(case: Case, tmp_path: Path) -> None:
         return
     if case.quarantined:
         _check_quarantined(case, where, res, out)
-        _check_other(case, root, out_dir)
+        _check_other(case, root, out_dir, srbp)
         return
     assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
     assert "Traceback" not in res.stderr
@@ -85,14 +95,15 @@ def test_case(case: Case, tmp_path: Path) -> None:
     assert re.search(case.expect, line[m.end():]), line
     assert not out.exists()
     assert not out_dir.exists() or not any(out_dir.iterdir())  # no temporary left over
-    _check_other(case, root, out_dir)
+    _check_other(case, root, out_dir, srbp)
 
 
-def _check_other(case: Case, root: Path, out_dir: Path) -> None:
+def _check_other(case: Case, root: Path, out_dir: Path,
+                 srbp: Callable[[list[str]], subprocess.CompletedProcess]) -> None:
     """One bad capture does not lose the others: the format's other group still ingests."""
     if case.format.other is not None:
         other = out_dir / case.format.other_output
-        res = _run(case.format.other(root, other))
+        res = srbp(case.format.other(root, other))
         assert res.returncode == 0, res.stderr[-2000:]
         assert other.is_file()
 
@@ -112,3 +123,16 @@ def _check_quarantined(case: Case, where, res: subprocess.CompletedProcess, out:
     assert len(lines[0]) <= 400, lines[0]
     ids = set(pq.read_table(out, columns=["sequence_id"]).column(0).to_pylist())
     assert ids and not any(s.endswith("/" + where.path.stem) for s in ids), ids
+
+
+def test_a_forked_command_is_what_python_m_srbp_cli_gives(srbp, tmp_path: Path) -> None:
+    """The fork server's children: the exit status, stdout and stderr of a real process."""
+    missing = json.dumps({"root": str(tmp_path / "nowhere")})
+    for argv in (["--help"], ["ingest", "--no-such-option"],
+                 ["groups", "--dataset", "sbu", "--spec", missing]):
+        forked = srbp(argv)
+        real = subprocess.run([sys.executable, "-m", "srbp.cli", *argv], capture_output=True,
+                              text=True, timeout=120)
+        assert (forked.returncode, forked.stdout, forked.stderr) == (
+            real.returncode, real.stdout, real.stderr), argv
+    assert srbp(["ingest", "--no-such-option"]).returncode == 2

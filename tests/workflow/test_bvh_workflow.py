@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from srbp.frames import read_captures
-from tests.workflow.conftest import REPO, Workflow
+from tests.studies import REPO, Workflow
 
 
 def test_cmu_takes_keep_going_then_frames_index_features(

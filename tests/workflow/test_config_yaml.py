@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tests.workflow.conftest import Workflow
+from tests.studies import Workflow
 
 
 def test_duplicate_and_invalid_config_yaml_name_file_and_line(workflow: Workflow) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.workflow.conftest import Workflow
+from tests.studies import Workflow
 
 pytestmark = [pytest.mark.slow, pytest.mark.sbu]
 

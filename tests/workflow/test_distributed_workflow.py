@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from srbp.dtw.store import read_matrix
-from tests.workflow.conftest import Workflow
+from tests.studies import Workflow
 
 pytestmark = pytest.mark.slow
 

@@ -1,4 +1,6 @@
-"""The whole workflow, end to end, as a real Snakemake run on a small synthetic configuration."""
+"""The whole workflow, end to end, as a real Snakemake run on a small synthetic configuration
+(the session's shared study :func:`tests.conftest.small_study`, read by every test here;
+those that write or rerun work on a copy of it)."""
 
 from __future__ import annotations
 
@@ -11,35 +13,27 @@ import polars as pl
 import pytest
 import yaml
 
+from tests.studies import REPO, SMALL, Study
 from tests.test_readme import run_readme_examples
-from tests.workflow.conftest import REPO, Workflow
 
-pytestmark = pytest.mark.slow
-
-SMALL = {
-    "datasets": {"synthetic": {"seed": 3, "n_sets": 5, "sequences_per_class": 1}},
-    "sweeps": {"step": [0.09, 0.15], "C": [1.0], "window": [4]},
-}
-
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("small_study")]
 
 def _log_json(path: Path) -> dict:
     """The JSON summary a stage prints as the last line of its log."""
     return json.loads(path.read_text().strip().splitlines()[-1])
 
 
-def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> None:
-    workflow.configure(**SMALL)
-    done = workflow.run()
+def test_the_run_ends_with_where_the_results_are_and_writes_the_report(
+        small_study: Study) -> None:
     # the end of the run on the terminal: where the results are, Table 1, the warnings
-    terminal = done.stdout + done.stderr
+    terminal = small_study.stdout + small_study.stderr
     assert "srbp: the study's results are in results/" in terminal
     assert "results/report/summary.md" in terminal and "Table 1, classifier svm_linear" in terminal
     assert "Warnings in the job logs" in terminal or "No warnings in the job logs" in terminal
-    run_log = "".join(p.read_text() for p in workflow.path(".snakemake/log").glob("*.log"))
+    run_log = "".join(p.read_text() for p in small_study.path(".snakemake/log").glob("*.log"))
     assert "this run uses the embedded synthetic dataset only" in run_log
     assert "to add SBU, download its release and set datasets.sbu.root" in run_log
-    res = workflow.path("results")
-    report = res / "report"
+    report = small_study.path("results/report")
     for name in ("summary.md", "table1.md", "table1.csv", "predictions.parquet",
                  "figure2_accuracy_vs_step.png", "figure3_ratios.csv",
                  "confusion_synthetic_jd.png", "figure3_sequence_srbp_limb.png"):
@@ -48,7 +42,10 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert {"jd", "srbp_paper", "jd+srbp_paper"} <= set(table["representation"])
     assert "synthetic" in (report / "summary.md").read_text()
 
-    # analysts' readers on the real outputs
+
+def test_analysts_readers_on_the_real_outputs(small_study: Study) -> None:
+    res = small_study.path("results")
+    report = res / "report"
     pred = pl.read_parquet(report / "predictions.parquet")
     assert set(pred["classifier"].unique()) == {"svm_linear", "nn1", "svm_rbf_dtw"}
     assert pred.filter(pl.col("representation") == "jd").height == 3 * 40
@@ -62,6 +59,10 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert paper["step"] == 0.09 and paper["tags"] == {"series": "srbp_paper"}
     fig2 = pd.read_csv(report / "figure2.csv")
     assert sorted(fig2["step"].unique()) == [0.09, 0.15]
+
+
+def test_sweep_points_and_a_transformed_representation(small_study: Study) -> None:
+    res = small_study.path("results")
     # the C sweep point's job evaluated every main representation, each in its own files
     ev = res / "eval" / "synthetic"
     for name in ("jd", "srbp_paper", "jd+srbp_paper"):
@@ -85,7 +86,11 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     assert {"jd+srbp_paper_log/svm_rbf_dtw", "srbp_paper_log/svm_linear"} <= set(
         selected["candidates"])
 
-    # the README's examples, run on this run's outputs (tests/test_readme.py)
+
+def test_the_readme_examples_on_the_run(small_study: Study, tmp_path: Path) -> None:
+    """The README's examples (tests/test_readme.py), run in a copy of the run's folder."""
+    workflow = small_study.copy(tmp_path / "work")
+    res = workflow.path("results")
     ns = run_readme_examples(workflow.workdir)
     assert ns["pos"].ndim == 4 and ns["pos"].shape[1:] == (2, 15, 3)
     assert ns["D"].shape == (4, 4) and not ns["nearest"].empty
@@ -104,7 +109,10 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
     # complete: nothing to do (the examples wrote under by_hand/ only)
     assert workflow.dry_run_jobs() == {}
 
-    # the HTML report of the run, with the figures and their captions
+
+def test_the_html_report_has_the_figures_and_their_captions(
+        small_study: Study, tmp_path: Path) -> None:
+    workflow = small_study.copy(tmp_path / "work")
     workflow.run("--report", "report.html")
     html = workflow.path("report.html").read_text()
     for text in ("figure3_sequence_srbp_limb.png", "figure2_accuracy_vs_step.png",
@@ -112,15 +120,26 @@ def test_full_run_report_readers_and_incremental_reruns(workflow: Workflow) -> N
                  "against the Sakoe-Chiba DTW window"):
         assert text in html, text
 
-    # the models: the main evaluations and the selection's winner, loadable (digests checked)
+
+def test_the_models_load_with_their_digests_checked(small_study: Study) -> None:
+    """The main evaluations' models and the selection's winner."""
     from srbp.query import model as qm
 
+    res = small_study.path("results")
+    selected = json.loads((res / "eval" / "synthetic" / "selected.json").read_text())
     for name in ("jd", "srbp_paper", "jd+srbp_paper", "selected"):
         m = qm.load(res / "models" / "synthetic" / name)
         assert m.meta["people"] == "ordered" and len(m.training_ids) == 40, name
     winner = qm.load(res / "models" / "synthetic" / "selected").meta["selection"]
     assert winner["evaluation"] in {c.rsplit("/", 1)[0] for c in selected["candidates"]}
 
+
+def test_what_a_change_of_the_config_reruns(small_study: Study, tmp_path: Path) -> None:
+    """Each change runs only its own jobs (dry runs), then a new capture group reuses old work
+    (a real run), in a copy of the run's folder."""
+    workflow = small_study.copy(tmp_path / "work")
+    res = workflow.path("results")
+    assert workflow.dry_run_jobs() == {}  # the copy is up to date
     # one more sweep value runs only its own chain
     workflow.configure(**{**SMALL, "sweeps": {**SMALL["sweeps"], "step": [0.09, 0.15, 0.12]}})
     assert workflow.dry_run_jobs() == {

@@ -19,8 +19,8 @@ import pytest
 import yaml
 
 from srbp.io.parquet import read_metadata
+from tests.studies import REPO, Workflow
 from tests.study.test_not_evaluated import SBU_TABLE
-from tests.workflow.conftest import REPO, Workflow
 
 pytestmark = [pytest.mark.slow, pytest.mark.sbu]
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from tests.workflow.conftest import REPO, Workflow
+from tests.studies import REPO, Workflow
 
 
 def test_bad_group_keeps_others_then_new_group_adds_only_its_jobs(

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.workflow.conftest import TEST_CONFIG, Workflow
+from tests.studies import TEST_CONFIG, Workflow
 
 pytestmark = pytest.mark.slow
 

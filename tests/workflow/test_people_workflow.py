@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from srbp.dtw.store import read_manifest, read_matrix, read_permutations
-from tests.workflow.conftest import Workflow
+from tests.studies import Workflow
 
 pytestmark = pytest.mark.slow
 

@@ -1,4 +1,5 @@
-"""Two runs of the synthetic default in fresh folders give the same bytes (real Snakemake runs).
+"""Two runs of the synthetic default in fresh folders give the same bytes (real Snakemake runs:
+the session's shared :func:`tests.conftest.synthetic_study` and one more).
 
 Compared byte for byte: every ``results/eval/**/metrics.json``, ``results/report/table1.csv``,
 every model (``results/models/*/*/``: its JSON and arrays) and every Parquet file under
@@ -13,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from tests.workflow.conftest import Workflow
+from tests.studies import Study, Workflow
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("synthetic_study")]
 
 
 def _files(results: Path) -> dict[str, bytes]:
@@ -25,14 +26,12 @@ def _files(results: Path) -> dict[str, bytes]:
     return {p.relative_to(results).as_posix(): p.read_bytes() for p in found}
 
 
-def test_two_runs_of_the_synthetic_default_are_byte_identical(tmp_path: Path) -> None:
-    runs = []
-    for name in ("first", "second"):
-        wf = Workflow(tmp_path / name)
-        wf.configure()  # the repository's default config: the synthetic dataset
-        wf.run()
-        runs.append(_files(wf.path("results")))
-    first, second = runs
+def test_two_runs_of_the_synthetic_default_are_byte_identical(
+        synthetic_study: Study, tmp_path: Path) -> None:
+    wf = Workflow(tmp_path / "second")
+    wf.configure()  # the repository's default config: the synthetic dataset
+    wf.run()
+    first, second = _files(synthetic_study.path("results")), _files(wf.path("results"))
     assert len(first) > 100 and set(first) == set(second)
     assert any(k.startswith("eval/") for k in first) and "report/table1.csv" in first
     differ = sorted(k for k in first if first[k] != second[k])
@@ -41,3 +40,4 @@ def test_two_runs_of_the_synthetic_default_are_byte_identical(tmp_path: Path) ->
         if name.endswith("metrics.json"):
             text = data.decode()
             assert '"seconds"' not in text and str(tmp_path) not in text, name
+            assert str(synthetic_study.workflow.workdir) not in text, name

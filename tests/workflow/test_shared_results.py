@@ -18,7 +18,7 @@ import pytest
 
 from srbp.dtw.store import verify_matrix
 from srbp.io.lock import LockHeldError, exclusive, results_lock_target
-from tests.workflow.conftest import REPO, Workflow
+from tests.studies import REPO, Workflow
 
 pytestmark = pytest.mark.slow
 

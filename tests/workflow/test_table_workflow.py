@@ -14,7 +14,7 @@ from tests.datasets.test_table_three_persons import (
     three_person_sequences,
     write_trio_table,
 )
-from tests.workflow.conftest import REPO, Workflow
+from tests.studies import REPO, Workflow
 
 
 def test_three_person_table_dataset_keep_going_then_features(
