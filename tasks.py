@@ -9,8 +9,9 @@
                                                      # Snakemake run (the edit loop, ~1 min)
 
 pytest runs on ``pytest-xdist`` workers (one per core, at most 4; ``-n 0`` in the arguments
-runs it in one process) with ``--dist loadgroup``: the tests that read one of the session's
-shared studies (``tests/conftest.py``) run on one worker, which builds the study once.
+runs it in one process) with ``--dist loadgroup``: a test file, or the tests that read one of
+the session's shared studies (``tests/conftest.py``), run on one worker, which builds their
+fixtures once; the slow tests are sent first.
 
 The virtual environment is ``.venv`` beside this file (``SRBP_VENV`` overrides it); it is
 created when missing and re-installed when ``pyproject.toml`` changes.
@@ -117,7 +118,7 @@ def _workers(args: list[str]) -> list[str]:
     if any(a.startswith(("-n", "--numprocesses", "--dist")) for a in args):
         return []
     n = min(os.cpu_count() or 1, 4)
-    return ["-n", str(n), "--dist", "loadgroup"] if n > 1 else []
+    return ["-n", str(n), "--dist", "loadgroup", "--no-loadscope-reorder"] if n > 1 else []
 
 
 def test(args: list[str]) -> int:

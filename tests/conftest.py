@@ -71,3 +71,39 @@ def synthetic_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
         return wf.run()
 
     return shared_study(tmp_path_factory, "synthetic_default", build)
+
+
+#: fixtures whose tests run Snakemake (a whole run or a dry run)
+SNAKEMAKE_FIXTURES = frozenset({"workflow", "small_study", "synthetic_study"})
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Every test that runs Snakemake must carry the ``slow`` mark; under pytest-xdist, group
+    and order the tests (:func:`_schedule_for_xdist`)."""
+    _require_slow_marks(items)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        _schedule_for_xdist(items)
+
+
+def _require_slow_marks(items: list[pytest.Item]) -> None:
+    """Those of ``tests/workflow/`` and those that use :data:`SNAKEMAKE_FIXTURES` run Snakemake:
+    without the ``slow`` mark, which ``tasks.py test --quick`` (``-m "not slow"``) leaves out,
+    collection stops with their names."""
+    unmarked = [item.nodeid for item in items
+                if ("tests/workflow/" in item.nodeid
+                    or SNAKEMAKE_FIXTURES & set(getattr(item, "fixturenames", ())))
+                and item.get_closest_marker("slow") is None]
+    if unmarked:
+        raise pytest.UsageError("tests that run Snakemake without the slow mark "
+                                "(pytestmark = pytest.mark.slow): " + ", ".join(unmarked))
+
+
+def _schedule_for_xdist(items: list[pytest.Item]) -> None:
+    """With ``--dist loadgroup --no-loadscope-reorder`` (``tasks.py test``): a test file is one
+    unit of work (its module fixtures are built once), unless its tests carry an
+    ``xdist_group`` of their own (the readers of a shared study); the ``slow`` tests come first,
+    so that the long units start early and the short ones fill the end."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

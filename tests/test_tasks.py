@@ -51,11 +51,12 @@ def test_quick_leaves_out_the_snakemake_runs_and_the_full_suite_keeps_them(
     assert tasks.test(["--quick", "-x"]) == 0
     pytest_cmd = ran[-1]
     assert pytest_cmd[1:3] == ["-m", "pytest"] and "--quick" not in pytest_cmd
-    assert pytest_cmd[3:] == ["-n", "2", "--dist", "loadgroup", "-m", "not slow", "-x"]
+    assert pytest_cmd[3:] == ["-n", "2", "--dist", "loadgroup", "--no-loadscope-reorder", "-m",
+                              "not slow", "-x"]
     assert [c[1] for c in ran[:-1]] == ["check"]  # ruff only
     ran.clear()
     assert tasks.test([]) == 0
-    assert ran[-1][3:] == ["-n", "2", "--dist", "loadgroup"]  # every test, slow ones too
+    assert ran[-1][3:7] == ["-n", "2", "--dist", "loadgroup"] and "not slow" not in ran[-1]
     assert [c[1:] for c in ran[:-1]] == [["check", "."], ["--check", "."], ["--lint"]]
     ran.clear()
     assert tasks.test(["-n", "0"]) == 0  # the caller's choice of workers

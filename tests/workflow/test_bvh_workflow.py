@@ -7,10 +7,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import pytest
 import yaml
 
 from srbp.frames import read_captures
 from tests.studies import REPO, Workflow
+
+pytestmark = pytest.mark.slow
 
 
 def test_cmu_takes_keep_going_then_frames_index_features(

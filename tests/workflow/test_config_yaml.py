@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import pytest
+
 from tests.studies import Workflow
+
+pytestmark = pytest.mark.slow
 
 
 def test_duplicate_and_invalid_config_yaml_name_file_and_line(workflow: Workflow) -> None:

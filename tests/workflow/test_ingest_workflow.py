@@ -10,6 +10,8 @@ import pytest
 
 from tests.studies import REPO, Workflow
 
+pytestmark = pytest.mark.slow
+
 
 def test_bad_group_keeps_others_then_new_group_adds_only_its_jobs(
     workflow: Workflow, mini_release: Path, sbu_root: Path

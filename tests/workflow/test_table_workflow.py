@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import pytest
 import yaml
 
 from tests.datasets.test_table_three_persons import (
@@ -15,6 +16,8 @@ from tests.datasets.test_table_three_persons import (
     write_trio_table,
 )
 from tests.studies import REPO, Workflow
+
+pytestmark = [pytest.mark.slow, pytest.mark.sbu]
 
 
 def test_three_person_table_dataset_keep_going_then_features(
