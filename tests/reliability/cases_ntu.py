@@ -19,7 +19,7 @@ import pytest
 from srbp.datasets import sbu as sbu_reader
 from tests.conftest import IN_CI, SBU_ROOT
 from tests.datasets import ntu_files as gen
-from tests.reliability.corpus import Format, Where, case
+from tests.reliability.corpus import Format, Where, case, ingest_group, spec_path
 
 TAKES = {"S001P001": ("S001C001P001R001A050", "S001C001P001R001A051", "S001C001P001R001A052"),
          "S002P002": ("S002C001P002R001A050", "S002C001P002R001A051")}
@@ -41,20 +41,12 @@ def build(scratch: Path) -> Path:
         pos = gen.to_kinect25(cap.positions[:12])
         gen.write(root / f"{name}.skeleton", gen.two_person_frames(pos))
     spec = {"kind": "ntu", "root": str(root), "min_track_frames": 1, "max_missing_frames": 3}
-    (scratch / "spec.json").write_text(json.dumps(spec))
+    spec_path(root).write_text(json.dumps(spec))
     return root
 
 
-def _ingest(group: str) -> Callable[[Path, Path], list[str]]:
-    def argv(root: Path, out: Path) -> list[str]:
-        return ["ingest", "--dataset", "ntu", "--spec", (root.parent / "spec.json").read_text(),
-                "--group", group, "--out", str(out)]
-
-    return argv
-
-
-NTU = Format("ntu", build, _ingest("S001P001"), output="S001P001.parquet",
-             other=_ingest("S002P002"), other_output="S002P002.parquet")
+NTU = Format("ntu", build, ingest_group("ntu", "S001P001"), output="S001P001.parquet",
+             other=ingest_group("ntu", "S002P002"), other_output="S002P002.parquet")
 
 
 def _path(root: Path) -> Path:
