@@ -6,7 +6,7 @@
     python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest:
                                                      # the full suite (what CI runs)
     python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow": no
-                                                     # Snakemake run (the edit loop, ~1 min)
+                                                     # Snakemake run (the edit loop)
 
 pytest runs on ``pytest-xdist`` workers (one per core, at most 4; ``-n 0`` in the arguments
 runs it in one process) with ``--dist loadgroup``: a test file, or the tests that read one of
@@ -113,7 +113,7 @@ QUICK = ["-m", "not slow"]
 
 
 def _workers(args: list[str]) -> list[str]:
-    """pytest-xdist options: one worker per core (at most 4), tests grouped by shared study;
+    """pytest-xdist options: one worker per core (at most 4), tests grouped by file or study;
     none when the caller chose (``-n``, ``--numprocesses``, ``--dist``) or on one core."""
     if any(a.startswith(("-n", "--numprocesses", "--dist")) for a in args):
         return []
