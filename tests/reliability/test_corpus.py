@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -88,7 +89,7 @@ def test_case(case: Case, tmp_path: Path, srbp) -> None:
     errors = [ln for ln in res.stderr.splitlines() if ": error: " in ln]
     assert len(errors) == 1 and res.stderr.rstrip("\n").endswith(errors[0]), res.stderr[-2000:]
     line = errors[0]
-    assert len(line) <= 300, line[:400]
+    assert len(_unworkered(line)) <= 300, line[:400]
     place = re.escape(str(where.path)) + (f":{where.line}(:[0-9]+)?" if where.line else "")
     m = re.match(rf"srbp \S+: error: {place}: ", line)  # (a YAML error adds the column)
     assert m, line
@@ -96,6 +97,14 @@ def test_case(case: Case, tmp_path: Path, srbp) -> None:
     assert not out.exists()
     assert not out_dir.exists() or not any(out_dir.iterdir())  # no temporary left over
     _check_other(case, root, out_dir, srbp)
+
+
+def _unworkered(line: str) -> str:
+    """``line`` with the scratch paths as a run without pytest-xdist names them (a worker's
+    temporary folders are one level deeper: ``.../popen-gw0/...``), so that the length limits
+    do not depend on how the suite is run."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    return line.replace(f"/popen-{worker}/", "/") if worker else line
 
 
 def _check_other(case: Case, root: Path, out_dir: Path,
@@ -120,7 +129,7 @@ def _check_quarantined(case: Case, where, res: subprocess.CompletedProcess, out:
     m = re.search(rf"quarantined: {place}: ", lines[0])
     assert m, lines[0]
     assert re.search(case.expect, lines[0][m.end():]), lines[0]
-    assert len(lines[0]) <= 400, lines[0]
+    assert len(_unworkered(lines[0])) <= 400, lines[0]
     ids = set(pq.read_table(out, columns=["sequence_id"]).column(0).to_pylist())
     assert ids and not any(s.endswith("/" + where.path.stem) for s in ids), ids
 
