@@ -11,14 +11,16 @@ LOCAL_SCHEDULERS = ("threads", "processes", "synchronous")
 
 #: A ``distributed`` scheduler address: an optional protocol (``tcp``, ``tls``, ``ucx``, ``ws``,
 #: ``wss``), a host name, IPv4 address or bracketed IPv6 address, an optional port 1..65535
-#: (``tcp://10.0.0.5:8786``, ``sched.lan``, ``tls://[::1]:8786``). Nothing else: no spaces,
+#: (``tcp://10.0.0.5:8786``, ``sched.lan``, ``tls://[::1]:8786``), or the ``inproc://`` address
+#: of a scheduler in this process (a ``LocalCluster(processes=False)``). Nothing else: no spaces,
 #: ``;`` or quotes. ``workflow/schemas/config.schema.yaml`` checks ``dask_scheduler`` with the
 #: same pattern.
 ADDRESS_PATTERN = re.compile(
-    r"^(?:(?:tcp|tls|ucx|ws|wss)://)?"
+    r"^(?:(?:(?:tcp|tls|ucx|ws|wss)://)?"
     r"(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\])"
     r"(?::(?:[1-9][0-9]{0,3}|[1-5][0-9]{4}|6[0-4][0-9]{3}|65[0-4][0-9]{2}|655[0-2][0-9]"
-    r"|6553[0-5]))?$"
+    r"|6553[0-5]))?"
+    r"|inproc://[0-9A-Za-z.:]+/[0-9]+/[0-9]+)$"  # a scheduler in this process (LocalCluster)
 )
 
 

@@ -17,7 +17,7 @@ properties:
     description: >-
       address of a distributed scheduler, [tcp://]host[:port] (the pattern is
       srbp.parallel.ADDRESS_PATTERN); null = local scheduler per job
-    pattern: '^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\])(?::(?:[1-9][0-9]{0,3}|[1-5][0-9]{4}|6[0-4][0-9]{3}|65[0-4][0-9]{2}|655[0-2][0-9]|6553[0-5]))?$'
+    pattern: '^(?:(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\])(?::(?:[1-9][0-9]{0,3}|[1-5][0-9]{4}|6[0-4][0-9]{3}|65[0-4][0-9]{2}|655[0-2][0-9]|6553[0-5]))?|inproc://[0-9A-Za-z.:]+/[0-9]+/[0-9]+)$'
   datasets:
     type: object
     description: >-
