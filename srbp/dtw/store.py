@@ -21,10 +21,14 @@ atomically.  Every file's Arrow schema carries, under the key ``b"srbp"``, JSON 
 tile shape.  ``_manifest.json``
 (ignored by Parquet readers because of the leading underscore) is written last and lists the
 sequence ids in matrix order, the metadata, the part files with their row counts
-(``part_rows``; ``n_rows`` = N^2 in all) and the sequences left out with the reason
-(``excluded``, see :func:`srbp.dtw.store.load_feature_sequences`); it marks the matrix
-complete. :func:`verify_matrix` checks that a manifest's promise holds (every listed part
-present with its recorded row count) before a stored matrix is reused.
+(``part_rows``; ``n_rows`` = N^2 in all), the SHA-256 of each part file's bytes
+(``part_sha256``) and the sequences left out with the reason (``excluded``, see
+:func:`srbp.dtw.store.load_feature_sequences`); it marks the matrix complete.
+:func:`verify_matrix` checks that a manifest's promise holds (every listed part present with
+its recorded row count and digest) before a stored matrix is reused; a manifest without
+digests is not trusted (the matrix is recomputed). A part file staged for a later manifest
+(a tile of an interrupted run) is sealed with its digest in ``<part>.sha256``
+(:func:`seal_part`) and resumed only if it still matches (:func:`sealed_part_ok`).
 
 Reading without loading everything: ``duckdb.sql("select * from read_parquet('DIR/*.parquet')
 where query_id = 'x'")``, ``polars.scan_parquet('DIR/*.parquet')``,
@@ -46,6 +50,7 @@ import pyarrow.parquet as pq
 
 from srbp.errors import DTWInputError
 from srbp.io.atomic import atomic_target, write_text_atomic
+from srbp.io.digest import file_sha256
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
 
 if TYPE_CHECKING:
@@ -172,6 +177,44 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
     return json.loads(p.read_text())
 
 
+def part_digests(directory: Path, names: Iterable[str]) -> dict[str, str]:
+    """SHA-256 of each part file ``names`` of ``directory`` (the manifest's ``part_sha256``)."""
+    return {n: file_sha256(directory / n) for n in sorted(names)}
+
+
+def _seal(part: Path) -> Path:
+    return part.with_name(part.name + ".sha256")
+
+
+def seal_part(part: str | Path) -> None:
+    """Record the SHA-256 of a staged part file beside it (``<part>.sha256``)."""
+    part = Path(part)
+    write_text_atomic(file_sha256(part) + "\n", _seal(part))
+
+
+def sealed_part_ok(part: Path) -> bool:
+    """Whether a staged part file exists with the digest :func:`seal_part` recorded; one that
+    does not is logged in one line and deleted (with its seal), so that it is recomputed."""
+    if not part.exists():
+        return False
+    try:
+        ok = _seal(part).read_text().strip() == file_sha256(part)
+    except OSError:
+        ok = False
+    if not ok:
+        log.warning("%s: repaired: staged part does not match its recorded digest, "
+                    "recomputed", part)
+        part.unlink(missing_ok=True)
+        _seal(part).unlink(missing_ok=True)
+    return ok
+
+
+def drop_seals(directory: Path) -> None:
+    """Delete the seals of staged parts once a manifest records their digests."""
+    for f in directory.glob("*.parquet.sha256"):
+        f.unlink(missing_ok=True)
+
+
 def part_rows(directory: Path, names: Iterable[str]) -> dict[str, int]:
     """Row count of each part file ``names`` of ``directory`` (from the Parquet footers)."""
     return {n: pq.read_metadata(directory / n).num_rows for n in sorted(names)}
@@ -181,9 +224,9 @@ def verify_matrix(path: str | Path) -> str | None:
     """Why a stored matrix cannot be trusted, or ``None`` when it can.
 
     Checks the manifest's promise without reading the distances: it exists, every part it
-    lists is present with the row count it records, and the rows add up to N^2 (both halves
-    and the diagonal). A manifest without row counts is checked for the presence of its parts
-    and the N^2 total.
+    lists is present with the row count and the SHA-256 it records, and the rows add up to
+    N^2 (both halves and the diagonal). A manifest without digests (``part_sha256``) is not
+    trusted.
     """
     path = Path(path)
     try:
@@ -194,6 +237,9 @@ def verify_matrix(path: str | Path) -> str | None:
         return f"{MANIFEST} is not valid JSON ({exc})"
     names = list(man.get("parts") or [])
     recorded = man.get("part_rows") or {}
+    digests = man.get("part_sha256")
+    if not isinstance(digests, dict) or set(digests) != set(names):
+        return f"{MANIFEST} records no digest of its parts (recompute)"
     total = 0
     for name in names:
         f = path / name
@@ -205,6 +251,8 @@ def verify_matrix(path: str | Path) -> str | None:
             return f"part {name} is unreadable ({exc})"
         if name in recorded and rows != recorded[name]:
             return f"part {name} has {rows} rows, {MANIFEST} records {recorded[name]}"
+        if file_sha256(f) != digests[name]:
+            return f"part {name} does not match the digest {MANIFEST} records"
         total += rows
     n = len(man.get("ids") or [])
     if total != n * n:

@@ -3,8 +3,9 @@
 The N sequences (sorted by id) are cut into blocks of ``tile_size``; each tile (block I x
 block J, I <= J) is one Dask task that computes its distances with the single-thread kernel and
 writes its part file atomically, so memory is bounded by the tile size, not by N.  Tiles are
-built in ``<out>.partial/`` (an interrupted run resumes there: a tile whose file exists is not
-recomputed) and the directory is moved to ``<out>`` when the manifest is written.
+built in ``<out>.partial/`` (an interrupted run resumes there: a tile whose file exists with
+the digest sealed beside it when it was written is not recomputed; another is, with one log
+line) and the directory is moved to ``<out>`` when the manifest is written.
 
 Concurrent writers: a process holds the lock of ``<out>`` (:func:`srbp.io.lock.exclusive`,
 the file ``.<name>.lock`` beside it) from before it touches ``<out>.partial/`` until ``<out>``
@@ -58,10 +59,14 @@ from srbp.dtw.people import inverse_indices
 from srbp.dtw.store import (
     FORMAT,
     compact_parts,
+    drop_seals,
     filter_part,
+    part_digests,
     part_files,
     part_rows,
     read_manifest,
+    seal_part,
+    sealed_part_ok,
     tile_table,
     verify_matrix,
     write_manifest,
@@ -225,6 +230,7 @@ def compute_tile(
     shape = {"rows": len(q_data[2]), "cols": len(r_ids), "diagonal": symmetric}
     tile_meta = {**meta, "tile": shape}
     write_part(table, Path(path), tile_meta)
+    seal_part(path)
     return {
         "path": path,
         "evaluations": stats.evaluations,
@@ -257,8 +263,8 @@ def _reusable(previous: Path | None, key: MatrixKey, ids: Sequence[str]) -> tupl
         return [], f"previous matrix unusable: {e}"
     damage = verify_matrix(previous)
     if damage is not None:
-        log.warning("stored matrix %s is damaged (%s): not reused, its pairs are recomputed",
-                    previous, damage)
+        log.warning("%s: repaired: stored matrix is damaged (%s): not reused, its pairs "
+                    "are recomputed", previous, damage)
         return [], f"stored matrix damaged ({damage}), recomputed"
     if man.get("key") != key.as_dict():
         return [], f"previous matrix has a different key {man.get('key')} (now {key.as_dict()})"
@@ -412,7 +418,7 @@ def _compute_matrix_dataset(
     for t in tiles:
         name = _tile_name(key, [order[i] for i in t.rows], [order[i] for i in t.cols])
         parts.append(name)
-        if (staging / name).exists():
+        if sealed_part_ok(staging / name):
             result.tiles_resumed += 1
             continue
         todo.append((t, name))
@@ -446,7 +452,7 @@ def _reuse_parts(prev_path: Path, reuse_set: set[str], staging: Path,
             + ".parquet"
         )
         target = staging / name
-        if not target.exists():
+        if not sealed_part_ok(target):
             if dropped:
                 t = filter_part(f, reuse_set)
                 write_part(t, target, {**meta, "reused_from": f.name})
@@ -454,6 +460,7 @@ def _reuse_parts(prev_path: Path, reuse_set: set[str], staging: Path,
                 tmp = staging / f".{name}.tmp"
                 shutil.copyfile(f, tmp)
                 os.replace(tmp, target)
+            seal_part(target)
         parts.append(name)
     return parts
 
@@ -541,11 +548,13 @@ def _finish(staging: Path, parts: list[str], out: Path, key: MatrixKey, ids: Seq
             "ids": sorted(ids),
             "parts": sorted(parts),
             "part_rows": rows,
+            "part_sha256": part_digests(staging, parts),
             "n_rows": n * n,
             "excluded": dict(sorted(excluded.items())),
             "layout": "long, both halves, zero diagonal",
         },
     )
+    drop_seals(staging)
     _swap_into_place(staging, out)
 
 

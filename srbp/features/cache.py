@@ -3,9 +3,11 @@
 A capture group's features are keyed by the bytes of its frames file, the feature set's name
 and parameter digest, an extra key (e.g. a digest of the code) and the topology option
 (:meth:`FeatureCache.entry`); a cached file is reused (hard-linked as the output) after a
-check that it is a readable Parquet file holding the rows it records (:func:`usable`), and
-every computed group is stored (:meth:`FeatureCache.store`, replacing that group's older
-entries).
+check that its bytes are those recorded when it was stored (the SHA-256 in the sidecar file
+``<entry>.sha256``) and that it is a readable Parquet file holding the rows it records
+(:func:`usable`), and every computed group is stored (:meth:`FeatureCache.store`, replacing
+that group's older entries). An entry edited in place, or without its digest, is logged in one
+line and recomputed.
 """
 
 from __future__ import annotations
@@ -20,15 +22,22 @@ from typing import Any
 
 from srbp.features.extract import extract_groups
 from srbp.features.featuresets import FeatureSpec, params_digest
-from srbp.io.atomic import link_file
+from srbp.io.atomic import link_file, write_text_atomic
+from srbp.io.digest import file_sha256
 from srbp.topology import Topology
 
 log = logging.getLogger(__name__)
 
 
+def digest_file(cached: Path) -> Path:
+    """The sidecar file holding the SHA-256 of cache entry ``cached``."""
+    return cached.with_name(cached.name + ".sha256")
+
+
 def usable(cached: Path) -> bool:
     """Whether a cache file can be reused: a readable Parquet file holding the number of rows
-    its metadata records (``n_frames``); a damaged one is logged (and is then recomputed)."""
+    its metadata records (``n_frames``) whose bytes have the SHA-256 recorded beside it
+    (:func:`digest_file`); a damaged one is logged in one line (and is then recomputed)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -37,13 +46,19 @@ def usable(cached: Path) -> bool:
     try:
         rows = pq.read_metadata(cached).num_rows
         recorded = read_metadata(cached).get("n_frames")
+        ok_digest = digest_file(cached).is_file() and (
+            digest_file(cached).read_text().strip() == file_sha256(cached))
     except (OSError, ValueError, pa.ArrowException) as exc:
         why = f"unreadable ({exc})"
     else:
-        if recorded is None or rows == recorded:
+        if recorded is not None and rows != recorded:
+            why = f"{rows} rows, its metadata records {recorded}"
+        elif not ok_digest:
+            why = "it does not match its recorded digest"
+        else:
             return True
-        why = f"{rows} rows, its metadata records {recorded}"
-    log.warning("cache entry %s is damaged (%s): not reused, recomputed", cached, why)
+    log.warning("%s: repaired: cache entry is damaged (%s): not reused, recomputed",
+                cached, why)
     return False
 
 
@@ -72,9 +87,12 @@ class FeatureCache:
 
     def store(self, out: str | Path, cached: Path) -> None:
         """Keep the computed ``out`` as ``cached``, replacing the group's older entries."""
-        for old in cached.parent.glob(f"{Path(out).stem}.*.parquet"):
+        stem = Path(out).stem
+        for old in [*cached.parent.glob(f"{stem}.*.parquet"),
+                    *cached.parent.glob(f"{stem}.*.parquet.sha256")]:
             old.unlink(missing_ok=True)  # another job may have removed it first
         link_file(out, cached)
+        write_text_atomic(file_sha256(cached) + "\n", digest_file(cached))
 
 
 def extract_cached(frames: Sequence[str], outs: Sequence[str], name: str, spec: FeatureSpec,

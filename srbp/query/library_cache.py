@@ -5,9 +5,11 @@ files for three feature sets); the joined sequences of one representation, packe
 frames array and offsets, load in milliseconds. The copy lives in
 ``<results>/cache/query/<dataset>/<representation>.<key>.npz`` (arrays, read with
 ``allow_pickle=False``) and ``.json`` (ids, columns, the feature files' metadata digests),
-where ``key`` hashes the representation's definition and every feature file's path, size and
+where ``key`` hashes the representation's definition and every feature file's name, size and
 modification time: a changed, added or removed feature file is a new key, so a stale copy is
-never used. Written atomically; a copy that cannot be read is ignored (rebuilt).
+never used. The ``.json`` records the SHA-256 of the ``.npz`` bytes (``npz_sha256``), checked
+when the copy is read: a copy edited in place (or without the digest) is logged in one line
+and rebuilt. Written atomically; a copy that cannot be read is ignored (rebuilt).
 """
 
 from __future__ import annotations
@@ -22,13 +24,16 @@ from typing import Any
 import numpy as np
 
 from srbp.io.atomic import atomic_target, write_text_atomic
+from srbp.io.digest import bytes_sha256
 
 log = logging.getLogger(__name__)
 
 
 def cache_key(rep_dict: dict[str, Any], files: list[list[Path]]) -> str:
-    """16 hex digits over the representation and its feature files' paths, sizes, mtimes."""
-    stamp = [[(str(f.resolve()), f.stat().st_size, f.stat().st_mtime_ns) for f in block]
+    """16 hex digits over the representation and its feature files' names (feature-set folder
+    and file), sizes and modification times: not their absolute paths, so a library reached
+    through a second path (a bind mount, a symlink) has the same key and keeps its copy."""
+    stamp = [[(f.parent.name, f.name, f.stat().st_size, f.stat().st_mtime_ns) for f in block]
              for block in files]
     blob = json.dumps([rep_dict, stamp], sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -37,10 +42,16 @@ def cache_key(rep_dict: dict[str, Any], files: list[list[Path]]) -> str:
 def load(folder: Path, name: str, key: str) -> tuple[dict[str, Any], dict[str, np.ndarray]
                                                       ] | None:
     """``(info, arrays)`` of a stored copy (arrays: ``frames``, ``offsets``, ``seq_min``,
-    ``seq_max``), or None when absent or unreadable."""
+    ``seq_max``), or None when absent, unreadable or not the bytes its ``.json`` records."""
+    npz = folder / f"{name}.{key}.npz"
     try:
         info = json.loads((folder / f"{name}.{key}.json").read_text())
-        with np.load(folder / f"{name}.{key}.npz", allow_pickle=False) as z:
+        data = npz.read_bytes()
+        if not isinstance(info, dict) or info.get("npz_sha256") != bytes_sha256(data):
+            log.warning("%s: repaired: query library copy does not match its recorded "
+                        "digest, rebuilt", npz)
+            return None
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
             arrays = {k: z[k] for k in ("frames", "offsets", "seq_min", "seq_max")}
     except (OSError, ValueError, KeyError):
         return None
@@ -63,6 +74,7 @@ def store(folder: Path, name: str, key: str, info: dict[str, Any],
         np.savez(buf, **arrays)
         with atomic_target(folder / f"{name}.{key}.npz") as tmp:
             tmp.write_bytes(buf.getvalue())
-        write_text_atomic(json.dumps(info), folder / f"{name}.{key}.json")
+        write_text_atomic(json.dumps({**info, "npz_sha256": bytes_sha256(buf.getvalue())}),
+                          folder / f"{name}.{key}.json")
     except OSError as exc:  # a read-only library: answer without the copy
         log.info("query library copy not written (%s)", exc)

@@ -7,12 +7,13 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
 from srbp.dtw import distance_matrix
 from srbp.dtw.command import register, run
-from srbp.dtw.store import read_matrix
+from srbp.dtw.store import read_manifest, read_matrix, verify_matrix
 from srbp.dtw.tiles import MatrixKey, compute_matrix_dataset, plan_tiles
 from tests.dtw.conftest import walks, write_features
 
@@ -122,13 +123,69 @@ def test_resume_skips_finished_tiles(tmp_path: Path, data) -> None:
     staging = tmp_path / "m.partial"
     staging.mkdir()
     finished = sorted(out.glob("tile-*.parquet"))[:2]
-    for f in finished:
+    digests = read_manifest(out)["part_sha256"]
+    for f in finished:  # a finished tile is sealed with its digest when written
         (staging / f.name).write_bytes(f.read_bytes())
+        (staging / f"{f.name}.sha256").write_text(digests[f.name] + "\n")
     res = compute_matrix_dataset(ids, seqs, out, KEY, tile_size=10)
     assert res.tiles_resumed == 2 and res.tiles_total == 6
     _, D = read_matrix(out)
     assert np.allclose(D, distance_matrix(seqs), rtol=1e-12, atol=0)
     assert res.evaluations < pairs(30)
+    assert not list(out.glob("*.sha256"))  # the manifest holds the digests
+
+
+@pytest.mark.parametrize("damage", ["modified", "truncated", "unsealed"])
+def test_resume_recomputes_a_damaged_tile(tmp_path: Path, data, damage: str, caplog) -> None:
+    """A staged tile edited in place (distances halved), truncated, or without its seal is
+    recomputed with one log line, never resumed as is nor an ArrowInvalid traceback."""
+    ids, seqs = data
+    out = tmp_path / "m"
+    compute_matrix_dataset(ids, seqs, out, KEY, tile_size=10)
+    _, fresh = read_matrix(out)
+    digests = read_manifest(out)["part_sha256"]
+    staging = tmp_path / "m.partial"
+    staging.mkdir()
+    f = sorted(out.glob("tile-*.parquet"))[0]
+    target = staging / f.name
+    target.write_bytes(f.read_bytes())
+    (staging / f"{f.name}.sha256").write_text(digests[f.name] + "\n")
+    if damage == "modified":
+        t = pq.read_table(target)
+        i = t.schema.get_field_index("distance")
+        t = t.set_column(i, "distance", pa.array(t["distance"].to_numpy() / 2))
+        pq.write_table(t, target)
+    elif damage == "truncated":
+        target.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
+    else:
+        (staging / f"{f.name}.sha256").unlink()
+    res = compute_matrix_dataset(ids, seqs, out, KEY, tile_size=10)
+    assert res.tiles_resumed == 0
+    _, D = read_matrix(out)
+    assert np.array_equal(D, fresh)
+    assert any("does not match its recorded digest" in r.getMessage() for r in caplog.records)
+
+
+def test_edited_stored_matrix_is_not_reused(tmp_path: Path, data, caplog) -> None:
+    """Halving the distances of a stored (compacted) matrix part in place: verify_matrix
+    refuses it (digest), and a matrix built on it as previous is recomputed bit-identically; a
+    manifest without digests is a one-line reason, not a traceback."""
+    ids, seqs = data
+    prev = tmp_path / "prev"
+    compute_matrix_dataset(ids, seqs, prev, KEY, tile_size=10, max_parts=1)
+    _, fresh = read_matrix(prev)
+    (part,) = prev.glob("compacted-*.parquet")
+    t = pq.read_table(part)
+    i = t.schema.get_field_index("distance")
+    pq.write_table(t.set_column(i, "distance", pa.array(t["distance"].to_numpy() / 2)), part)
+    assert "does not match the digest" in verify_matrix(prev)
+    res = compute_matrix_dataset(ids, seqs, tmp_path / "new", KEY, tile_size=10, previous=prev)
+    assert res.pairs_reused == 0 and "damaged" in res.reuse_note
+    assert np.array_equal(read_matrix(tmp_path / "new")[1], fresh)
+    man = json.loads((prev / "_manifest.json").read_text())
+    del man["part_sha256"]
+    (prev / "_manifest.json").write_text(json.dumps(man))
+    assert verify_matrix(prev) == "_manifest.json records no digest of its parts (recompute)"
 
 
 def test_distributed_local_cluster(tmp_path: Path, data) -> None:

@@ -47,3 +47,40 @@ def test_damaged_feature_cache_entry_is_recomputed(
     caplog.set_level(logging.INFO)
     assert cli.main([*args, "--out", str(tmp_path / "d" / "p01p02.parquet")]) == 0
     assert any("reused" in r.getMessage() for r in caplog.records)
+
+
+def test_feature_cache_entry_edited_in_place_is_recomputed(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A cache entry rewritten with other values (same rows, valid Parquet and metadata) does
+    not match the digest recorded when it was stored: one log line, recomputed bit-identically;
+    an entry without a recorded digest likewise."""
+    import pyarrow as pa
+
+    frames = tmp_path / "frames" / "p01p02.parquet"
+    spec = json.dumps({"seed": 1, "n_sets": 2, "sequences_per_class": 1})
+    assert cli.main(["ingest", "--dataset", "synthetic", "--spec", spec, "--group", "p01p02",
+                     "--out", str(frames)]) == 0
+    cache = tmp_path / "cache"
+    args = ["features", "--frames", str(frames), "--kind", "jd", "--name", "jd",
+            "--cache", str(cache)]
+    assert cli.main([*args, "--out", str(tmp_path / "a" / "p01p02.parquet")]) == 0
+    (entry,) = cache.glob("*.parquet")
+    assert (cache / f"{entry.name}.sha256").is_file()
+    good = pq.read_table(tmp_path / "a" / "p01p02.parquet")
+    col = good.column_names[-1]
+    edited = good.set_column(good.schema.get_field_index(col), col,
+                             pa.array(good[col].to_numpy() * 2))
+    entry.unlink()  # the output is a hard link of the entry: edit the entry alone
+    pq.write_table(edited.replace_schema_metadata(good.schema.metadata), entry)
+    caplog.clear()
+    assert cli.main([*args, "--out", str(tmp_path / "b" / "p01p02.parquet")]) == 0
+    msgs = [r.getMessage() for r in caplog.records if "cache entry" in r.getMessage()]
+    assert len(msgs) == 1 and "does not match its recorded digest" in msgs[0]
+    assert pq.read_table(tmp_path / "b" / "p01p02.parquet").equals(good)
+    (entry,) = cache.glob("*.parquet")
+    (cache / f"{entry.name}.sha256").unlink()
+    caplog.clear()
+    assert cli.main([*args, "--out", str(tmp_path / "c" / "p01p02.parquet")]) == 0
+    assert any("does not match its recorded digest" in r.getMessage() for r in caplog.records)
+    assert pq.read_table(tmp_path / "c" / "p01p02.parquet").equals(good)

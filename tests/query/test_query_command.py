@@ -175,3 +175,52 @@ def test_packed_library_copy_is_used_and_renewed(library, sbu_root, tmp_path):
     assert third.neighbours == first.neighbours
     now = sorted((lib / "cache" / "query" / "sbu").glob("jd.*.npz"))
     assert len(now) == 1 and now != copies
+
+
+def test_packed_library_copy_edited_in_place_is_rebuilt(library, sbu_root, tmp_path, caplog):
+    """Rewriting the packed copy's ``.npz`` in place (same name, other frames) does not match
+    the digest its ``.json`` records: one log line, the copy rebuilt, the same answer; a
+    ``.json`` without the digest likewise."""
+    lib = tmp_path / "results"
+    shutil.copytree(library, lib)
+    capture = sbu_root / "s03s04" / "04" / "001"
+    first = Engine(lib, "sbu", "jd").answer(capture)
+    (npz,) = (lib / "cache" / "query" / "sbu").glob("jd.*.npz")
+    with np.load(npz) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["frames"] = arrays["frames"] * 1.5
+    np.savez(npz, **arrays)
+    caplog.clear()
+    second = Engine(lib, "sbu", "jd").answer(capture)
+    assert [r.getMessage() for r in caplog.records if "query library copy" in r.getMessage()
+            ] == [f"{npz}: repaired: query library copy does not match its recorded digest, "
+           "rebuilt"]
+    assert second.neighbours == first.neighbours
+    np.testing.assert_array_equal(second.distances[0], first.distances[0])
+    meta = npz.with_suffix(".json")
+    info = json.loads(meta.read_text())
+    del info["npz_sha256"]
+    meta.write_text(json.dumps(info))
+    caplog.clear()
+    third = Engine(lib, "sbu", "jd").answer(capture)
+    assert any("does not match its recorded digest" in r.getMessage() for r in caplog.records)
+    np.testing.assert_array_equal(third.distances[0], first.distances[0])
+
+
+def test_library_copy_key_does_not_depend_on_the_library_path(library, tmp_path):
+    """The same feature files reached through another path (a copy keeping names, sizes and
+    modification times, as a bind mount does) have the same key, so querying through the
+    second path does not replace (delete) the first path's copy."""
+    from srbp.query.library_cache import cache_key
+
+    src = sorted((library / "features" / "sbu" / "jd").glob("*.parquet"))
+    other = tmp_path / "mnt" / "features" / "sbu" / "jd"
+    other.mkdir(parents=True)
+    for f in src:
+        shutil.copy2(f, other / f.name)
+    twin = [other / f.name for f in src]
+    assert cache_key({"name": "jd"}, [src]) == cache_key({"name": "jd"}, [twin])
+    (lib2 := tmp_path / "link").symlink_to(library)
+    eng = Engine(lib2, "sbu", "jd")
+    assert eng.reps[0].ids
+    assert len(list((library / "cache" / "query" / "sbu").glob("jd.*.npz"))) == 1

@@ -1,0 +1,20 @@
+"""Content digests of files, recorded when a cache entry is written and checked when it is read."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+
+def file_sha256(path: str | Path, chunk: int = 1 << 20) -> str:
+    """SHA-256 (64 hex digits) of the bytes of ``path``, read in ``chunk``-byte pieces."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while block := fh.read(chunk):
+            h.update(block)
+    return h.hexdigest()
+
+
+def bytes_sha256(data: bytes) -> str:
+    """SHA-256 (64 hex digits) of ``data``."""
+    return hashlib.sha256(data).hexdigest()
