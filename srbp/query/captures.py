@@ -22,6 +22,12 @@ in its metadata, written by ``srbp index`` from the dataset's config entry:
 raises the reader's one-line :class:`~srbp.errors.CaptureError` (file, line or frame, what is
 wrong); a capture whose skeleton differs from the library's is a :class:`ConfigError`.
 
+Frame rate: a capture must have the library's rate (the ``fps`` its frames files record,
+:func:`library_rates`). One recorded at another rate is resampled to it when the settings the
+captures are read with resample to that rate (``fps_out``), else refused in one line naming
+both rates (:func:`at_library_rate`); the same for ingested frames (``srbp query --frames``,
+the inbox).
+
 Features are computed by the feature code of the library
 (:func:`srbp.features.featuresets.compute`, with the library's topology), NaN frames
 interpolated as the DTW stage does, then transformed, scaled and joined as each
@@ -114,6 +120,41 @@ def read_capture(path: str | Path, spec: DatasetSpec | None = None) -> Capture:
         if not f.exists():
             raise CaptureError(f, "no such file or folder")
     return spec.kind_impl.read_capture(spec, files, "+".join(f.name for f in files))
+
+
+def library_rates(results: str | Path, dataset: str, groups: Sequence[str]) -> list[float]:
+    """The frame rates (frames per second) the library's frames files of ``groups`` record
+    (sorted; files that are absent or record none are skipped)."""
+    layout = Layout(str(results))
+    rates: set[float] = set()
+    for group in sorted(set(groups)):
+        path = Path(layout.frames(dataset, group))
+        if path.is_file():
+            rates.update(float(r) for r in read_metadata(path).get("fps") or []
+                         if isinstance(r, int | float) and np.isfinite(r))
+    return sorted(rates)
+
+
+def _same_rate(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(abs(a), abs(b))
+
+
+def at_library_rate(capture: Capture, rates: Sequence[float], spec: DatasetSpec,
+                    library: str) -> Capture:
+    """``capture`` at the library's frame rate: as it is when its ``fps`` is one of ``rates``
+    (or ``rates`` is empty: unknown), resampled when ``spec``'s ``fps_out`` is the library's
+    single rate, else a :class:`CaptureError` naming both rates."""
+    if not rates or any(_same_rate(capture.fps, r) for r in rates):
+        return capture
+    fps_out = spec.options.get("fps_out")
+    if fps_out is not None and len(rates) == 1 and _same_rate(float(fps_out), rates[0]):
+        from srbp.resample import resample_capture
+
+        return resample_capture(capture, rates[0], spec.options.get("max_gap_s"))
+    want = " or ".join(f"{r:g}" for r in rates)
+    raise CaptureError(capture.source, f"recorded at {capture.fps:g} fps, the library "
+                                       f"{library!r} at {want} fps (set fps_out: {rates[0]:g} "
+                                       "in the captures' settings to resample)")
 
 
 def featurise(capture: Capture, feature_sets: Sequence[tuple[str, dict]],

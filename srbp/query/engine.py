@@ -52,10 +52,12 @@ from srbp.layout import Layout
 from srbp.query import library_cache
 from srbp.query import model as qm
 from srbp.query.captures import (
+    at_library_rate,
     capture_dataset,
     capture_topology,
     featurise,
     library_dataset,
+    library_rates,
     read_capture,
 )
 from srbp.query.search import Library, topk
@@ -162,6 +164,9 @@ class Engine:
                       for sid, lab, grp, ff in zip(cols["sequence_id"], cols["label"],
                                                    cols["group"], cols["frames_file"],
                                                    strict=True)}
+        #: frame rates of the library's frames (fps; empty: unknown); captures must have one
+        self.rates = library_rates(self.results, dataset, [r["group"] for r in
+                                                           self.index.values()])
         self.reps: list[LibraryRep] = []
         for rep in self.model.representations:
             ids, library, columns, metas = self._library(rep, files)
@@ -258,6 +263,7 @@ class Engine:
     def answer_capture(self, cap: Any, name: str, t0: float | None = None) -> Answer:
         """Featurise, search and classify one :class:`~srbp.frames.Capture` named ``name``."""
         t0 = time.perf_counter() if t0 is None else t0
+        cap = at_library_rate(cap, self.rates, self.reader, self.dataset)
         feats = featurise(cap, self.feature_sets, self.topology)
         qseqs = [self._query_sequence(r, feats, cap.source) for r in self.reps]
         rep0 = self.reps[0]

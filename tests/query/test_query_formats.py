@@ -12,6 +12,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
@@ -229,3 +230,40 @@ def test_an_sbu_index_of_another_format_reads_sbu_captures_with_a_capture_spec(
         sbu_root / "s01s02" / "04" / "001")
     assert a.neighbours[0]["sequence_id"] == "sbu/s01s02/04/001"
     assert a.neighbours[0]["distance"] == 0.0
+
+
+def test_a_capture_at_another_frame_rate_is_refused_or_resampled(
+        bvh_library, cmu_root, tmp_path, capsys):
+    """The real 120 fps takes against the 15 fps library: read without ``fps_out`` they are
+    refused in one line naming both rates (the other capture still answered); ingested at
+    120 fps and given as ``--frames``, they are resampled by the library's ``fps_out: 15``
+    (the library's own frames: distance 0), and refused when the settings do not resample."""
+    entry = cmu_entry(cmu_root)
+    raw = {k: v for k, v in entry.items() if k != "fps_out"}
+    take = f"{cmu_root / '20_11.bvh'}+{cmu_root / '21_11.bvh'}"
+    good = f"{cmu_root / '22_07.bvh'}+{cmu_root / '23_07.bvh'}"
+    lib = ["--library", str(bvh_library), "--dataset", "cmu"]
+    capsys.readouterr()
+    assert main(["query", take, *lib, "--capture-spec", json.dumps(raw),
+                 "--out", str(tmp_path / "a.parquet")]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ": error: " in ln]
+    assert len(err) == 1, err
+    assert err[0].startswith(f"srbp query: error: {cmu_root / '20_11.bvh'}")
+    assert "recorded at 120 fps, the library 'cmu' at 15 fps" in err[0]
+    frames = tmp_path / "frames" / "s20s21.parquet"
+    assert main(["ingest", "--dataset", "inbox", "--spec", json.dumps(raw), "--group",
+                 "s20s21", "--out", str(frames)]) == 0
+    assert read_metadata(frames)["fps"] == [120.0]
+    capsys.readouterr()
+    assert main(["query", "--frames", str(frames), *lib, "--out", str(tmp_path / "b.parquet")]
+                ) == 0
+    first = pd.read_parquet(tmp_path / "b.parquet").query("rank == 1")
+    assert first["sequence_id"].tolist() == ["cmu/s20s21/high_five"]
+    assert first["distance"].tolist() == [0.0]
+    capsys.readouterr()
+    assert main(["query", "--frames", str(frames), *lib, "--capture-spec", json.dumps(raw),
+                 "--out", str(tmp_path / "c.parquet")]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ": error: " in ln]
+    assert len(err) == 1 and "recorded at 120 fps, the library 'cmu' at 15 fps" in err[0], err
+    rc, err, answers = _answers(capsys, [good, *lib], tmp_path / "d.json")
+    assert rc == 0 and answers[0]["neighbours"][0]["distance"] == 0.0
