@@ -335,6 +335,7 @@ def save(model: Model, out: str | Path) -> Path:
         (tmp / ARRAYS).mkdir()
         listing: dict[str, Any] = {}
         meta = json_safe(dict(model.meta))
+        meta.pop("model_digest", None)  # a loaded model's: the digest is of the rest
         for name, f in model.fitted.items():
             files = {}
             for key, a in f.arrays.items():
@@ -353,8 +354,6 @@ def save(model: Model, out: str | Path) -> Path:
 
 def load(path: str | Path) -> Model:
     """Read and check a model folder (see the module docstring for what is refused)."""
-    from srbp.dtw.kernel import DTW_CODE_VERSION
-
     path = Path(path)
     mfile = path / MODEL_FILE
     try:
@@ -370,6 +369,24 @@ def load(path: str | Path) -> Model:
     if stored != hashlib.sha256(_canonical(meta)).hexdigest():
         raise ModelError(f"{mfile}: content does not match its model_digest (edited by hand?); "
                          "retrain the model")
+    try:
+        _check_code(meta, mfile)
+        fitted = _load_fitted(meta, path, mfile)
+        _check_fitted(meta, fitted, mfile)
+    except ModelError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        what = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
+        raise ModelError(f"{mfile}: malformed model ({type(exc).__name__}: {what}); "
+                         "retrain the model") from None
+    meta["model_digest"] = stored
+    return Model(meta, fitted)
+
+
+def _check_code(meta: Mapping[str, Any], mfile: Path) -> None:
+    """Refuse a model of other classifier code, DTW code or feature code."""
+    from srbp.dtw.kernel import DTW_CODE_VERSION
+
     code = classifier_code_digest()
     if meta["code"]["classifiers"] != code:
         raise ModelError(f"{mfile}: trained by other classifier code (digest "
@@ -384,6 +401,20 @@ def load(path: str | Path) -> Model:
                 raise ModelError(f"{mfile}: feature set {f['name']}: trained on digest "
                                  f"{f['params_digest']}, the installed feature code gives "
                                  f"{now}; retrain the model")
+
+
+def _plain_name(fname: Any, mfile: Path) -> str:
+    """``fname`` when it is a plain file name inside the arrays folder (no folder part, not
+    ``.`` / ``..``, not absolute), else a :class:`ModelError`."""
+    if (not isinstance(fname, str) or not fname or fname in (".", "..") or "/" in fname
+            or "\\" in fname or "\0" in fname or Path(fname).name != fname):
+        raise ModelError(f"{mfile}: array name {fname!r} is not a plain file name in "
+                         f"{ARRAYS}/")
+    return fname
+
+
+def _load_fitted(meta: Mapping[str, Any], path: Path, mfile: Path) -> dict[str, Fitted]:
+    """Every classifier's parameters and checked arrays."""
     listing = meta["arrays"]
     fitted = {}
     for name, params in meta["classifiers"].items():
@@ -391,15 +422,77 @@ def load(path: str | Path) -> Model:
         files = params.pop("arrays")
         arrays = {}
         for key, fname in files.items():
+            fname = _plain_name(fname, mfile)
             arrays[key] = _load_array(path / ARRAYS / fname, listing.get(fname), mfile)
         fitted[name] = Fitted(name, params, arrays)
-    meta["model_digest"] = stored
-    return Model(meta, fitted)
+    return fitted
+
+
+def _check_array(where: str, a: np.ndarray | None, shape: tuple[int, ...], kind: str,
+                 finite: bool = True) -> None:
+    """Refuse a missing array, or one of another shape or kind (``i`` integer, ``f`` float),
+    or (``finite``) one holding NaN or inf."""
+    if a is None:
+        raise ModelError(f"{where}: missing")
+    if a.shape != shape or a.dtype.kind != kind:
+        raise ModelError(f"{where}: shape {a.shape} dtype {a.dtype}, expected {shape} "
+                         f"({'integer' if kind == 'i' else 'float'})")
+    if kind == "f" and (not np.isfinite(a).all() if finite else np.isnan(a).any()):
+        raise ModelError(f"{where}: holds {'non-finite' if finite else 'NaN'} values")
+
+
+def _check_widths(where: str, widths: Any, m: int) -> None:
+    w = np.asarray(widths, dtype=np.float64)
+    if w.shape != (m,) or not (np.isfinite(w).all() and (w > 0).all()):
+        raise ModelError(f"{where}: widths {widths!r}, expected {m} finite values > 0")
+
+
+def _check_fitted(meta: Mapping[str, Any], fitted: Mapping[str, Fitted], mfile: Path) -> None:
+    """Refuse parameters and arrays that :meth:`Model.decide` cannot use: shapes against the
+    classes (K), training sequences (n) and representations (M), finiteness, index ranges."""
+    classes, ids = list(meta["classes"]), list(meta["training_ids"])
+    K, n, M = len(classes), len(ids), len(meta["representations"])
+    if K < 1 or n < 1 or M < 1 or len(meta["training_labels"]) != n:
+        raise ValueError(f"{K} classes, {n} training ids, {len(meta['training_labels'])} "
+                         f"training labels, {M} representations")
+    if meta["primary"] not in fitted:
+        raise ModelError(f"{mfile}: primary classifier {meta['primary']!r} not stored")
+    for name, f in fitted.items():
+        where = f"{mfile}: classifier {name}"
+        a = f.arrays
+        if name == "nn1":
+            _check_widths(where, f.params["widths"], M)
+            _check_array(f"{where}: codes", a.get("codes"), (n,), "i")
+            if ((a["codes"] < 0) | (a["codes"] >= K)).any():
+                raise ModelError(f"{where}: codes outside 0..{K - 1}")
+            continue
+        if name not in ("svm_linear", "svm_rbf_dtw"):
+            raise ModelError(f"{where}: unknown classifier")
+        if not (isinstance(f.params["C"], int | float) and np.isfinite(f.params["C"])):
+            raise ModelError(f"{where}: C {f.params['C']!r} is not a finite number")
+        if name == "svm_linear":
+            for m in range(M):
+                _check_array(f"{where}: mean_{m}", a.get(f"mean_{m}"), (n,), "f")
+                _check_array(f"{where}: std_{m}", a.get(f"std_{m}"), (n,), "f")
+            _check_array(f"{where}: xtr", a.get("xtr"), (n, M * n), "f")
+        else:
+            _check_widths(where, f.params["widths"], M)
+        _check_array(f"{where}: intercepts", a.get("intercepts"), (K,), "f", finite=False)
+        for k in range(K):
+            if f"support_{k}" not in a:
+                continue
+            sup = a[f"support_{k}"]
+            _check_array(f"{where}: support_{k}", sup, sup.shape[:1], "i")
+            _check_array(f"{where}: dual_{k}", a.get(f"dual_{k}"), sup.shape, "f")
+            if ((sup < 0) | (sup >= n)).any():
+                raise ModelError(f"{where}: support_{k} outside 0..{n - 1}")
 
 
 def _load_array(p: Path, entry: Mapping[str, Any] | None, mfile: Path) -> np.ndarray:
     if entry is None:
         raise ModelError(f"{mfile}: array {p.name} is not listed")
+    if not p.is_file():  # a FIFO or device is not read
+        raise ModelError(f"{p}: array file missing or not a regular file")
     try:
         data = p.read_bytes()
     except OSError:

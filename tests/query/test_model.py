@@ -107,3 +107,82 @@ def test_non_finite_parameters_are_written_as_null_and_read_as_none(tmp_path):
     assert "NaN" not in text and "Infinity" not in text and '"nan"' not in text
     params = qm.load(path).fitted["nn1"].params
     assert params["C"] is None and params["inner_cv_mean_accuracy"] == {"1.0": None}
+
+
+def _resigned(path, edit_meta=None, arrays=None):
+    """Edit a saved model as someone who recomputes its digests would: ``edit_meta(meta)``
+    changes ``model.json``, ``arrays`` (file name -> ndarray) replaces array files; the array
+    listing and ``model_digest`` are recomputed, so only the content checks can refuse it."""
+    import hashlib
+
+    meta = json.loads((path / "model.json").read_text())
+    meta.pop("model_digest")
+    for fname, a in (arrays or {}).items():
+        data = qm._npy_bytes(a)
+        (path / "arrays" / fname).write_bytes(data)
+        meta["arrays"][fname] = {"sha256": hashlib.sha256(data).hexdigest(),
+                                 "shape": list(a.shape), "dtype": str(a.dtype)}
+    if edit_meta is not None:
+        edit_meta(meta)
+    meta["model_digest"] = hashlib.sha256(qm._canonical(meta)).hexdigest()
+    (path / "model.json").write_text(json.dumps(meta))
+    return path
+
+
+def _arr(path, fname):
+    return np.load(path / "arrays" / fname, allow_pickle=False)
+
+
+def _set_array_name(meta, name):
+    meta["classifiers"]["svm_linear"]["arrays"]["xtr"] = name
+    meta["arrays"][name] = meta["arrays"]["svm_linear.xtr.npy"]
+
+
+@pytest.mark.parametrize(("case", "expect"), [
+    ("no-code", r"malformed model \(KeyError: missing key 'code'\)"),
+    ("nan-intercept", r"classifier svm_linear: intercepts: holds NaN"),
+    ("xtr-shape", r"classifier svm_linear: xtr: shape \(60, 59\) dtype float64, "
+                  r"expected \(60, 60\)"),
+    ("support-outside", r"classifier svm_rbf_dtw: support_0 outside 0\.\.59"),
+    ("nan-mean", r"classifier svm_linear: mean_0: holds non-finite"),
+    ("widths", r"classifier svm_rbf_dtw: widths \[1\.0, 2\.0\], expected 1"),
+    ("primary", r"primary classifier 'nn1' not stored"),
+    ("name-parent", r"array name '\.\./\.\.' is not a plain file name"),
+    ("name-absolute", r"array name '/etc/passwd' is not a plain file name"),
+    ("name-dotdot", r"array name '\.\.' is not a plain file name"),
+])
+def test_a_resigned_edited_model_is_one_line(tmp_path, case, expect):
+    """An edited model whose digests were recomputed: a one-line ModelError at load (naming
+    model.json), never IndexError / KeyError / a matmul mismatch, nor NaN decisions."""
+    path = _saved(tmp_path)
+    edits = {
+        "no-code": lambda m: m.pop("code"),
+        "widths": lambda m: m["classifiers"]["svm_rbf_dtw"].update(widths=[1.0, 2.0]),
+        "primary": lambda m: m.update(primary="nn1"),
+        "name-parent": lambda m: _set_array_name(m, "../.."),
+        "name-absolute": lambda m: _set_array_name(m, "/etc/passwd"),
+        "name-dotdot": lambda m: _set_array_name(m, ".."),
+    }
+    arrays = {
+        "nan-intercept": {"svm_linear.intercepts.npy":
+                          _arr(path, "svm_linear.intercepts.npy") * np.nan},
+        "xtr-shape": {"svm_linear.xtr.npy": _arr(path, "svm_linear.xtr.npy")[:, :-1]},
+        "support-outside": {"svm_rbf_dtw.support_0.npy":
+                            _arr(path, "svm_rbf_dtw.support_0.npy") + 1000},
+        "nan-mean": {"svm_linear.mean_0.npy": _arr(path, "svm_linear.mean_0.npy") * np.nan},
+    }
+    _resigned(path, edits.get(case), arrays.get(case))
+    with pytest.raises(qm.ModelError, match=expect) as err:
+        qm.load(path)
+    assert "\n" not in str(err.value) and str(err.value).startswith(str(path))
+
+
+def test_save_of_a_loaded_model_is_loaded_and_identical(tmp_path):
+    """``save(load(p), q)`` writes a model ``load`` accepts, file for file the same as ``p``."""
+    path = _saved(tmp_path)
+    again = qm.save(qm.load(path), tmp_path / "again")
+    model = qm.load(again)
+    assert (again / "model.json").read_bytes() == (path / "model.json").read_bytes()
+    for f in (path / "arrays").iterdir():
+        assert (again / "arrays" / f.name).read_bytes() == f.read_bytes()
+    assert model.meta == qm.load(path).meta
