@@ -11,6 +11,7 @@ from srbp.evaluate.classifiers import cross_validate
 from srbp.evaluate.protocol import fold_splits
 from srbp.query import model as qm
 from tests.evaluate.conftest import as_problem, clustered
+from tests.query.model_edits import resigned as _resigned
 
 REPS = [qm.Representation.from_dict({"name": "toy", "features": [{"name": "jd",
                                                                  "spec": {"kind": "jd"}}]})]
@@ -107,26 +108,6 @@ def test_non_finite_parameters_are_written_as_null_and_read_as_none(tmp_path):
     assert "NaN" not in text and "Infinity" not in text and '"nan"' not in text
     params = qm.load(path).fitted["nn1"].params
     assert params["C"] is None and params["inner_cv_mean_accuracy"] == {"1.0": None}
-
-
-def _resigned(path, edit_meta=None, arrays=None):
-    """Edit a saved model as someone who recomputes its digests would: ``edit_meta(meta)``
-    changes ``model.json``, ``arrays`` (file name -> ndarray) replaces array files; the array
-    listing and ``model_digest`` are recomputed, so only the content checks can refuse it."""
-    import hashlib
-
-    meta = json.loads((path / "model.json").read_text())
-    meta.pop("model_digest")
-    for fname, a in (arrays or {}).items():
-        data = qm._npy_bytes(a)
-        (path / "arrays" / fname).write_bytes(data)
-        meta["arrays"][fname] = {"sha256": hashlib.sha256(data).hexdigest(),
-                                 "shape": list(a.shape), "dtype": str(a.dtype)}
-    if edit_meta is not None:
-        edit_meta(meta)
-    meta["model_digest"] = hashlib.sha256(qm._canonical(meta)).hexdigest()
-    (path / "model.json").write_text(json.dumps(meta))
-    return path
 
 
 def _arr(path, fname):
