@@ -5,10 +5,24 @@ The temporary file is created private (``tempfile.mkstemp``: mode 0600); before 
 gets the mode a plain ``open()`` would have given it under the process's umask (0644 under the
 usual 022), so that colleagues and Dask workers or cluster jobs of other accounts can read a
 shared ``results/``; folders made by :func:`link_tree` likewise get 0777 minus the umask.
+
+Folders are replaced by exchanging the two names in one rename (Linux ``renameat2`` with
+``RENAME_EXCHANGE``), so a reader never finds the folder missing; where the file system cannot
+exchange, the older folder is moved aside and the new one renamed in its place (a window of
+microseconds, which readers such as :func:`srbp.query.model.load` retry over). Concurrent
+writers of one folder each succeed (the last to swap wins) and leave no older copy behind.
+
+A write that fails because the disk is full or the file-size limit is reached
+(``ENOSPC``, ``EDQUOT``, ``EFBIG``) is re-raised as an :class:`OSError` naming the target file
+(or folder), so the command prints one line saying which output could not be written.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
+import errno
 import json
 import os
 import shutil
@@ -18,6 +32,28 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from srbp.io.jsonfile import json_safe
+
+#: errors of a full disk or of the file-size limit (``ulimit -f``)
+FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+_RENAME_EXCHANGE = 2
+#: attempts of a swap that other writers of the same folder keep interrupting
+SWAP_ATTEMPTS = 1000
+
+
+def _full_disk(exc: OSError) -> bool:
+    """Whether ``exc`` says the disk is full or the file-size limit is reached (pyarrow's
+    errors carry the errno in their text only)."""
+    if exc.errno in FULL:
+        return True
+    text = str(exc)
+    return exc.errno is None and any(os.strerror(e) in text for e in FULL)
+
+
+def _naming(exc: OSError, path: Path) -> OSError:
+    """``exc`` as an :class:`OSError` naming ``path`` (the output being written)."""
+    code = exc.errno if exc.errno in FULL else next(
+        (e for e in FULL if os.strerror(e) in str(exc)), errno.ENOSPC)
+    return OSError(code, f"cannot be written: {os.strerror(code)}", str(path))
 
 
 def current_umask() -> int:
@@ -59,6 +95,11 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
         os.replace(tmp, path)
         if os.path.lexists(tmp):  # two links to one file: the rename did nothing
             os.unlink(tmp)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if _full_disk(exc):
+            raise _naming(exc, path) from None
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -96,22 +137,98 @@ def link_file(src: str | Path, dst: str | Path) -> Path:
     return Path(dst)
 
 
+def _libc_renameat2():  # -> the C function, or None
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                   ctypes.c_uint]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+_RENAMEAT2 = _libc_renameat2()
+_AT_FDCWD = -100
+
+
+def exchange(a: str | Path, b: str | Path) -> bool:
+    """Exchange the paths ``a`` and ``b`` (both existing) in one rename; ``False`` where the
+    system or file system cannot (then nothing happened). Other errors raise ``OSError``."""
+    if _RENAMEAT2 is None:
+        return False
+    rc = _RENAMEAT2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE)
+    if rc == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EPERM):
+        return False
+    raise OSError(code, os.strerror(code), str(b))
+
+
+def _move_aside_and_rename(src: Path, dst: Path) -> bool:
+    """Without an exchange: move ``dst`` aside, rename ``src`` to it, delete the older folder;
+    whether ``src`` is in place (``False``: another writer got in first; try again)."""
+    old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.old.", dir=dst.parent))
+    try:
+        with contextlib.suppress(FileNotFoundError):  # another writer moved it first
+            os.replace(dst, old)
+        try:
+            os.rename(src, dst)
+        except OSError as exc:
+            if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                raise
+            return False
+        return True
+    finally:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def replace_dir(src: str | Path, dst: str | Path) -> Path:
     """Put the finished folder ``src`` in place as ``dst``, replacing an older ``dst`` whole.
 
-    Both must be on one file system (``src`` beside ``dst``). An older ``dst`` is first moved
-    aside under a fresh hidden name, then deleted, so that readers see either the old folder
-    or the new one, never a mixture.
+    Both must be on one file system (``src`` beside ``dst``). An older ``dst`` is exchanged
+    with ``src`` in one rename (:func:`exchange`; where that is impossible, moved aside under
+    a fresh hidden name first), then deleted: readers see either the old folder or the new
+    one, never a mixture, and (with the exchange) never no folder. Another writer swapping
+    the same ``dst`` meanwhile makes this one retry (at most :data:`SWAP_ATTEMPTS` times);
+    the last to swap wins.
     """
     src, dst = Path(src), Path(dst)
-    old = None
-    if dst.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.old.", dir=dst.parent))
-        os.replace(dst, old)
-    os.replace(src, dst)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-    return dst
+    for _ in range(SWAP_ATTEMPTS):
+        try:
+            os.rename(src, dst)  # no dst (or an empty one): done
+            return dst
+        except OSError as exc:
+            if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                raise
+        try:
+            if exchange(src, dst):
+                shutil.rmtree(src, ignore_errors=True)  # the older folder, now at src
+                return dst
+        except FileNotFoundError:
+            continue  # another writer moved dst meanwhile: rename again
+        if _move_aside_and_rename(src, dst):
+            return dst
+    raise OSError(errno.EBUSY, f"could not be replaced in {SWAP_ATTEMPTS} attempts "
+                  "(other writers keep replacing it)", str(dst))
+
+
+def being_replaced(path: str | Path) -> bool:
+    """Whether a writer is at work on folder ``path`` (a hidden ``.<name>.*`` sibling of
+    :func:`atomic_dir` or :func:`replace_dir` exists): a reader that found ``path`` missing
+    or changing under it should look again."""
+    path = Path(path)
+    try:
+        return any(path.parent.glob(f".{glob_escape(path.name)}.*"))
+    except OSError:
+        return False
+
+
+def glob_escape(name: str) -> str:
+    """``name`` with the glob characters ``*?[`` taken literally."""
+    return "".join(f"[{c}]" if c in "*?[" else c for c in name)
 
 
 @contextmanager
@@ -126,6 +243,11 @@ def atomic_dir(path: str | Path) -> Iterator[Path]:
         os.chmod(tmp, plain_mode(directory=True))
         yield tmp
         replace_dir(tmp, path)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if _full_disk(exc):
+            raise _naming(exc, path) from None
+        raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

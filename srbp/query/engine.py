@@ -47,6 +47,7 @@ from srbp.dtw.store import feature_metadata
 from srbp.dtw.transforms import apply_transforms
 from srbp.errors import ConfigError
 from srbp.features.extract import _group_topology
+from srbp.io.atomic import being_replaced
 from srbp.io.parquet import read_metadata
 from srbp.layout import Layout
 from srbp.query import library_cache
@@ -146,7 +147,8 @@ class Engine:
                 raise ConfigError(f"{Path(self.layout.models(dataset))}: no model (run the "
                                   "workflow's models rule, or srbp model)")
             evaluation = "selected" if "selected" in have else have[0]
-        elif evaluation not in have:
+        elif evaluation not in have and not being_replaced(self.layout.model(dataset,
+                                                                          evaluation)):
             raise ConfigError(f"{Path(self.layout.model(dataset, evaluation))}: no such "
                               f"model; available: {', '.join(have) or 'none'}")
         self.model = qm.load(Path(self.layout.model(dataset, evaluation)))

@@ -48,6 +48,8 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,7 +63,7 @@ from srbp.evaluate.binary_svm import BinarySVM
 from srbp.evaluate.classifiers import OneVsAllSVC, nn1_decision, rbf_kernel, run_fold
 from srbp.evaluate.protocol import NO_FOLD, Split
 from srbp.features.featuresets import FeatureSpec, params_digest
-from srbp.io.atomic import atomic_dir
+from srbp.io.atomic import atomic_dir, being_replaced
 from srbp.io.jsonfile import json_safe
 
 FORMAT = "srbp-model/1"
@@ -352,9 +354,39 @@ def save(model: Model, out: str | Path) -> Path:
     return out
 
 
-def load(path: str | Path) -> Model:
-    """Read and check a model folder (see the module docstring for what is refused)."""
+def _identity(path: Path) -> tuple[Any, ...] | None:
+    """Which folder ``path`` is (inode and change times: a freed inode can be reused by the
+    next copy; and its model file's digest), or ``None`` when there is none."""
+    try:
+        st = os.stat(path)
+        text = hashlib.sha256((path / MODEL_FILE).read_bytes()).digest()
+    except OSError:
+        return None
+    return st.st_dev, st.st_ino, st.st_mtime_ns, st.st_ctime_ns, text
+
+
+def load(path: str | Path, attempts: int = 50) -> Model:
+    """Read and check a model folder (see the module docstring for what is refused).
+
+    A model folder replaced while it is read (the models retrained: :func:`save` swaps the
+    whole folder) is read again, up to ``attempts`` times, so that a reader gets the old
+    model or the new one, never "no such model" nor a mixture of the two.
+    """
     path = Path(path)
+    for attempt in range(attempts):
+        before = _identity(path)
+        try:
+            return _load_once(path)
+        except ModelError:
+            swapped = _identity(path) != before or (before is None and being_replaced(path))
+            if not swapped or attempt + 1 == attempts:
+                raise
+        time.sleep(0.01)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _load_once(path: Path) -> Model:
+    """:func:`load` of one reading."""
     mfile = path / MODEL_FILE
     try:
         meta = json.loads(mfile.read_text())

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+from srbp.io import atomic
 from srbp.io.atomic import atomic_dir, atomic_target, link_file, link_tree, write_text_atomic
 
 
@@ -105,3 +108,77 @@ def test_atomic_writes_get_the_mode_of_a_plain_open(
     for path, mode in got["modes"].items():
         want = dir_mode if path.endswith("-copy") else file_mode  # folders: -copy
         assert mode == want, (path, oct(mode))
+
+
+_WRITER = """
+import sys
+from pathlib import Path
+from srbp.io.atomic import atomic_dir
+target, tag, n = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+for k in range(n):
+    with atomic_dir(target) as tmp:
+        for j in range(3):
+            (tmp / f"{j}.txt").write_text(f"{tag} {k}")
+"""
+
+
+def _python(code: str, *args: str, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def test_two_writers_of_one_folder_both_succeed_and_leave_no_old_copy(tmp_path: Path) -> None:
+    """Two processes replacing one folder 300 times each: every write succeeds, a reader
+    never finds the folder (or one of its files) missing once it exists, and no hidden older
+    copy is left behind."""
+    target = tmp_path / "model"
+    procs = [_python(_WRITER, str(target), tag, "300") for tag in ("a", "b")]
+    seen = 0
+    while any(p.poll() is None for p in procs):
+        if seen == 0 and not target.exists():
+            continue
+        assert target.is_dir()
+        assert all((target / f"{j}.txt").read_text() for j in range(3))
+        seen += 1
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err[-2000:]
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["model"]  # no .model.* left
+    assert len({f.read_text() for f in target.iterdir()}) == 1  # one writer's last write
+    assert seen > 0
+
+
+def test_replace_dir_without_exchange_still_replaces(tmp_path: Path, monkeypatch) -> None:
+    """Where the file system cannot exchange two names, the older folder is moved aside."""
+    monkeypatch.setattr(atomic, "_RENAMEAT2", None)
+    target = tmp_path / "m"
+    for k in range(3):
+        with atomic_dir(target) as tmp:
+            (tmp / "x").write_text(str(k))
+    assert (target / "x").read_text() == "2"
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["m"]
+
+
+_FULL = """
+import resource, sys
+from srbp.cli import main
+resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_full_disk_is_one_line_naming_the_output(tmp_path: Path) -> None:
+    """The file-size limit (``ulimit -f``: EFBIG) reached while writing an output: exit 2 and
+    one line naming the file, no temporary file left."""
+    import json
+
+    target = tmp_path / "out" / "frames.parquet"
+    spec = json.dumps({"seed": 1, "n_sets": 2, "sequences_per_class": 1})
+    p = _python(_FULL, "ingest", "--dataset", "synthetic", "--spec", spec, "--group", "p01p02",
+                "--out", str(target))
+    _, err = p.communicate(timeout=120)
+    lines = [ln for ln in err.splitlines() if ": error: " in ln]
+    assert p.returncode == 2 and len(lines) == 1, err[-2000:]
+    assert "Traceback" not in err
+    assert lines[0].endswith(f": error: {target}: cannot be written: File too large"), lines
+    assert not target.exists() and not list(target.parent.glob(".*"))

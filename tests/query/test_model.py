@@ -167,3 +167,39 @@ def test_save_of_a_loaded_model_is_loaded_and_identical(tmp_path):
     for f in (path / "arrays").iterdir():
         assert (again / "arrays" / f.name).read_bytes() == f.read_bytes()
     assert model.meta == qm.load(path).meta
+
+
+_RETRAIN = """
+import sys
+from pathlib import Path
+from srbp.query import model as qm
+a, b, target, n = qm.load(sys.argv[1]), qm.load(sys.argv[2]), Path(sys.argv[3]), int(sys.argv[4])
+for k in range(n):
+    qm.save(a if k % 2 else b, target)
+"""
+
+
+def test_a_model_read_while_it_is_retrained_is_the_old_or_the_new(tmp_path):
+    """A process saving two models in turn over one folder (the models retrained, 200 times)
+    while this one loads it: every load gives one of the two models, whole, never "no such
+    model" nor a mixture; no hidden older copy is left."""
+    import subprocess
+    import sys
+
+    problem = _problem()
+    models = {}
+    for C in (1.0, 10.0):
+        fitted = qm.fit(problem, ["svm_linear", "nn1"], C=C)
+        models[C] = qm.save(qm.build(problem, fitted, REPS, "toy", "toy"), tmp_path / f"C{C}")
+    digests = {qm.load(p).meta["model_digest"] for p in models.values()}
+    target = tmp_path / "models" / "toy"
+    qm.save(qm.load(models[1.0]), target)
+    writer = subprocess.Popen([sys.executable, "-c", _RETRAIN, *map(str, models.values()),
+                               str(target), "200"], stderr=subprocess.PIPE, text=True)
+    loads = 0
+    while writer.poll() is None:
+        assert qm.load(target).meta["model_digest"] in digests
+        loads += 1
+    assert writer.returncode == 0, writer.stderr.read()[-2000:]
+    assert loads > 0
+    assert sorted(p.name for p in target.parent.iterdir()) == ["toy"]
