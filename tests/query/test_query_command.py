@@ -224,3 +224,30 @@ def test_library_copy_key_does_not_depend_on_the_library_path(library, tmp_path)
     eng = Engine(lib2, "sbu", "jd")
     assert eng.reps[0].ids
     assert len(list((library / "cache" / "query" / "sbu").glob("jd.*.npz"))) == 1
+
+
+def test_querying_through_a_bind_mount_keeps_the_first_paths_copy(library, tmp_path):
+    """The library queried at its path, then through a bind mount of it (a private mount
+    namespace: ``unshare -m``; skipped where that is not permitted): the first path's packed
+    copy is still there, and the second query used it (no second copy)."""
+    import subprocess
+    import sys
+
+    lib = tmp_path / "results"
+    shutil.copytree(library, lib)
+    Engine(lib, "sbu", "jd")
+    cache = lib / "cache" / "query" / "sbu"
+    first = sorted(p.name for p in cache.iterdir())
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    code = (f"from srbp.query.engine import Engine; Engine({str(mnt)!r}, 'sbu', 'jd')")
+    try:
+        res = subprocess.run(["unshare", "-m", "sh", "-c",
+                              f"mount --bind '{lib}' '{mnt}' && '{sys.executable}' -c \"{code}\""],
+                             capture_output=True, text=True, timeout=300)
+    except FileNotFoundError:
+        pytest.skip("no unshare")
+    if res.returncode != 0 and ("mount" in res.stderr or "unshare" in res.stderr):
+        pytest.skip(f"bind mounts not permitted: {res.stderr.strip()[-200:]}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert sorted(p.name for p in cache.iterdir()) == first
