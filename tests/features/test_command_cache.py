@@ -12,9 +12,9 @@ import pytest
 from srbp import cli
 
 
-def test_damaged_feature_cache_entry_is_recomputed(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
-) -> None:
+def _cached(tmp_path: Path) -> tuple[Path, list[str]]:
+    """Frames of one synthetic group, their jd features written to ``tmp_path/a`` and kept in
+    the cache ``tmp_path/cache``; ``(cache, the features command without --out)``."""
     frames = tmp_path / "frames" / "p01p02.parquet"
     spec = json.dumps({"seed": 1, "n_sets": 2, "sequences_per_class": 1})
     assert cli.main(["ingest", "--dataset", "synthetic", "--spec", spec, "--group", "p01p02",
@@ -23,6 +23,13 @@ def test_damaged_feature_cache_entry_is_recomputed(
     args = ["features", "--frames", str(frames), "--kind", "jd", "--name", "jd",
             "--cache", str(cache)]
     assert cli.main([*args, "--out", str(tmp_path / "a" / "p01p02.parquet")]) == 0
+    return cache, args
+
+
+def test_damaged_feature_cache_entry_is_recomputed(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    cache, args = _cached(tmp_path)
     (entry,) = cache.glob("*.parquet")
     good = pq.read_table(tmp_path / "a" / "p01p02.parquet")
     # the entry is replaced by a readable Parquet file with fewer rows than it records
@@ -57,14 +64,7 @@ def test_feature_cache_entry_edited_in_place_is_recomputed(
     an entry without a recorded digest likewise."""
     import pyarrow as pa
 
-    frames = tmp_path / "frames" / "p01p02.parquet"
-    spec = json.dumps({"seed": 1, "n_sets": 2, "sequences_per_class": 1})
-    assert cli.main(["ingest", "--dataset", "synthetic", "--spec", spec, "--group", "p01p02",
-                     "--out", str(frames)]) == 0
-    cache = tmp_path / "cache"
-    args = ["features", "--frames", str(frames), "--kind", "jd", "--name", "jd",
-            "--cache", str(cache)]
-    assert cli.main([*args, "--out", str(tmp_path / "a" / "p01p02.parquet")]) == 0
+    cache, args = _cached(tmp_path)
     (entry,) = cache.glob("*.parquet")
     assert (cache / f"{entry.name}.sha256").is_file()
     good = pq.read_table(tmp_path / "a" / "p01p02.parquet")
