@@ -3,7 +3,7 @@
 
 from snakemake.logging import logger as LOG
 
-from srbp.io.lock import hold_results_lock
+from srbp.io.lock import hold_results_lock, remember_results
 from srbp.io.yamlfile import check_yaml_files
 from srbp.logbridge import forward_warnings
 
@@ -27,3 +27,6 @@ onstart:
     # run (another checkout or working folder) on the same results would delete what this
     # one reads; it is refused with one message naming this run (see srbp.io.lock)
     hold_results_lock(RESULTS)
+    # for `srbp run`: the results folder whose lock tells a dead run's Snakemake lock (stale)
+    # from a live one's
+    remember_results(RESULTS)

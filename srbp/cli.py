@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from srbp import __version__
-from srbp.cliutil import parse_spec
+from srbp.cliutil import pairs, parse_spec
 from srbp.errors import ConfigError, SrbpError
 
 if TYPE_CHECKING:
@@ -46,6 +46,8 @@ STAGES: dict[str, tuple[str, str]] = {
               "train an evaluation's classifiers on every labelled sequence and persist them"),
     "query": ("srbp.query.command",
               "nearest library sequences and predicted class of new captures"),
+    "run": ("srbp.run_command",
+            "the scheduled workflow run: refuses a live run, recovers from a dead one"),
 }
 
 
@@ -96,9 +98,16 @@ def _spec(args: argparse.Namespace) -> DatasetSpec:
 
 
 def _cmd_ingest(args: argparse.Namespace) -> int:
-    from srbp.ingest import ingest_group
+    from srbp.errors import CaptureError
+    from srbp.ingest import ingest_group, write_quarantine
 
-    summary = ingest_group(_spec(args), args.group, args.out, topology=args.topology)
+    spec = _spec(args)
+    try:
+        summary = ingest_group(spec, args.group, args.out, topology=args.topology)
+    except CaptureError as exc:
+        if not args.quarantine:
+            raise
+        summary = write_quarantine(spec, args.group, args.out, str(exc), args.topology)
     if args.summary:
         from srbp.io.atomic import write_json_atomic
 
@@ -113,7 +122,8 @@ def _cmd_index(args: argparse.Namespace) -> int:
     spec = _spec(args)
     if spec.kind == "sbu" and spec.options.get("root") and spec.root.is_dir():
         spec.groups()  # logs one line per entry of the release folder that is not a set
-    n = build_index(args.frames, spec.fold_map(), args.out, spec)
+    refused = pairs(args.quarantined, "--quarantined")
+    n = build_index(args.frames, spec.fold_map(), args.out, spec, refused)
     log.info("index of %s: %d sequences -> %s", args.dataset, n, args.out)
     return 0
 
@@ -152,12 +162,18 @@ def _ingest_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="frames Parquet file to write")
     p.add_argument("--topology", default="kinect15", help="topology name or YAML file")
     p.add_argument("--summary", help="also write the job summary (JSON) here")
+    p.add_argument("--quarantine", action="store_true",
+                   help="a capture that cannot be read quarantines the group instead: its "
+                        "--out is a record of the one-line error, no frames (exit status 0)")
 
 
 def _index_args(p: argparse.ArgumentParser) -> None:
     _dataset_args(p)
     p.add_argument("--frames", nargs="+", required=True, help="frames Parquet files")
     p.add_argument("--out", required=True, help="index Parquet file to write")
+    p.add_argument("--quarantined", nargs="*", default=[], metavar="GROUP=WHY",
+                   help="groups left out (refused names), recorded with the quarantine "
+                        "records among --frames in the index's metadata")
 
 
 def _topology_args(p: argparse.ArgumentParser) -> None:
@@ -178,7 +194,8 @@ COMMANDS: dict[str, tuple[str, str, Callable[[argparse.ArgumentParser], None],
         "group of a bvh or table dataset) and write its frames Parquet file (one row per "
         "sequence, frame, person and joint; metres) atomically; prints a JSON summary. A "
         "capture that cannot be read stops the command with one line naming the file and line "
-        "(exit status 2).",
+        "(exit status 2), or with --quarantine (the workflow) writes the group's quarantine "
+        "record instead (exit status 0).",
         _ingest_args, _cmd_ingest),
     "index": (
         "write a dataset's sequence index from its frames files",
@@ -258,7 +275,12 @@ def _command_of(argv: list[str]) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser, handlers = build_parser(_command_of(argv))
-    args = parser.parse_args(argv)
+    # a command with ``passthrough`` (srbp run) gets the arguments it does not know
+    args, unknown = parser.parse_known_args(argv)
+    if unknown and getattr(args, "passthrough", None) is None:
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    if unknown:
+        args.passthrough = unknown
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",

@@ -4,13 +4,15 @@ The subcommands document themselves in their module docstrings; :func:`plain` tu
 what ``argparse`` prints: double-backquoted literals and ``:func:`` / ``:mod:`` roles lose their
 markup, a trailing ``::`` becomes ``:``, and the layout (examples, paragraphs) is kept.
 
-:func:`parse_spec` reads a ``--spec`` given as JSON, YAML or ``KEY=VALUE`` words.
+:func:`parse_spec` reads a ``--spec`` given as JSON, YAML or ``KEY=VALUE`` words;
+:func:`pairs` options of ``NAME=VALUE`` words.
 """
 
 from __future__ import annotations
 
 import argparse
 import re
+from collections.abc import Sequence
 
 from srbp.errors import ConfigError
 
@@ -75,4 +77,15 @@ def parse_spec(values: str | list[str] | None, option: str = "--spec") -> dict:
             raise ConfigError(f"{option} {word!r}: must be a mapping (JSON or YAML object) or "
                               "KEY=VALUE")
         out.update(value)
+    return out
+
+
+def pairs(items: Sequence[str] | None, what: str) -> dict[str, str]:
+    """``NAME=VALUE`` words as a dict (``what``: the option, for the error message)."""
+    out = {}
+    for it in items or []:
+        if "=" not in it:
+            raise ConfigError(f"{what}: expected NAME=VALUE, got {it!r}")
+        k, v = it.split("=", 1)
+        out[k] = v
     return out

@@ -70,9 +70,28 @@ def ingest_group(
     return summary
 
 
+def write_quarantine(spec: DatasetSpec, group: str, out: str | Path, error: str,
+                     topology: str = "kinect15") -> dict:
+    """Write the quarantine record of a group whose ingest failed: a frames file of no
+    sequences whose metadata ``quarantined`` holds the one-line ``error`` (the index, the
+    features and the inbox's answers leave the group out and list it). Returns the summary."""
+    topo = spec.kind_impl.frames_topology(spec) or load_topology(topology)
+    write_frames([], out, topo, extra_meta={"dataset": spec.name, "group": group,
+                                            "dataset_kind": spec.kind, "quarantined": error})
+    log.warning("%s/%s: quarantined (no frames; retried when its files change): %s",
+                spec.name, group, error)
+    return {"dataset": spec.name, "group": group, "sequences": 0, "frames": 0,
+            "quarantined": error}
+
+
 def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: str | Path,
-                spec: DatasetSpec | None = None) -> int:
+                spec: DatasetSpec | None = None,
+                refused: dict[str, str] | None = None) -> int:
     """Write the dataset index (one row per sequence) from the frames files' metadata.
+
+    The metadata's ``quarantined`` maps each group left out to its one-line error: the
+    ``refused`` names (given), and each frames file that is a quarantine record
+    (:func:`write_quarantine`).
 
     With ``spec`` (the dataset as configured) the index's metadata records its kind
     (``dataset_kind``) and settings (``dataset_settings``, the entry without ``kind``,
@@ -85,10 +104,13 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     dataset = None
     files = sorted(str(p) for p in frames_files)
     as_recorded = dict(zip(files, recorded(files, [out]), strict=True))  # see srbp.io.paths
+    quarantined = dict(refused or {})
     for path in files:
         meta = read_metadata(path)
         group = meta["group"]
         dataset = meta["dataset"]
+        if meta.get("quarantined"):
+            quarantined[group] = meta["quarantined"]
         for s in meta["sequences"]:
             rows["sequence_id"].append(s["sequence_id"])
             rows["dataset"].append(dataset)
@@ -107,7 +129,11 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     no_fold = sorted({g for g, f in zip(rows["group"], rows["fold"], strict=True) if f is None})
     if no_fold:
         log.warning("groups without a fold (left out of cross-validation): %s", ", ".join(no_fold))
-    meta = {"kind": "index", "dataset": dataset, "groups_without_fold": no_fold}
+    meta = {"kind": "index", "dataset": dataset or (spec.name if spec is not None else None),
+            "groups_without_fold": no_fold}
+    if quarantined:  # (absent when none: the index of a clean dataset is as it was)
+        log.warning("groups quarantined (left out): %s", ", ".join(sorted(quarantined)))
+        meta["quarantined"] = {g: quarantined[g] for g in sorted(quarantined)}
     if spec is not None:
         meta["dataset_kind"] = spec.kind
         meta["dataset_settings"] = {k: spec.options[k] for k in sorted(spec.options)}

@@ -139,6 +139,11 @@ class DatasetKind:
     def groups(self, spec: DatasetEntry) -> list[str]:
         raise NotImplementedError
 
+    def refused_groups(self, spec: DatasetEntry) -> dict[str, str]:
+        """Group names found but refused (not in :meth:`groups`) -> their one-line error;
+        the study quarantines them and runs the other groups."""
+        return {}
+
     def group_inputs(self, spec: DatasetEntry, group: str) -> list[Path]:
         return []
 

@@ -137,6 +137,10 @@ class DatasetSpec:
         """Capture groups, sorted."""
         return self.kind_impl.groups(self)
 
+    def refused_groups(self) -> dict[str, str]:
+        """Group names found but refused -> their one-line error (see :meth:`groups`)."""
+        return self.kind_impl.refused_groups(self)
+
     def group_inputs(self, group: str) -> list[Path]:
         """Source files of a group (the inputs of its ingest job); empty for generated data."""
         return self.kind_impl.group_inputs(self, group)

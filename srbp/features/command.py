@@ -35,6 +35,8 @@ from srbp.io.atomic import write_json_atomic
 from srbp.parallel import scheduler_choice
 from srbp.topology import load as load_topology
 
+log = logging.getLogger(__name__)
+
 NAME = "features"
 
 
@@ -99,6 +101,23 @@ def out_paths(args: argparse.Namespace) -> list[str]:
     return [str(Path(args.out_dir) / n) for n in names]
 
 
+def _not_quarantined(frames: list[str], outs: list[str]) -> tuple[list[str], list[str]]:
+    """The ``(frames, out)`` pairs whose frames file is not a group's quarantine record
+    (:func:`srbp.ingest.write_quarantine`): a quarantined group gets no features file."""
+    from srbp.quarantine import quarantined_of
+
+    for o in outs:  # the job's folder exists even when every group is quarantined
+        Path(o).parent.mkdir(parents=True, exist_ok=True)
+    keep = []
+    for f, o in zip(frames, outs, strict=True):
+        why = quarantined_of(f)
+        if why is None:
+            keep.append((f, o))
+        else:
+            log.warning("%s: group quarantined, no features: %s", f, why)
+    return [f for f, _ in keep], [o for _, o in keep]
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit status (errors raise :class:`SrbpError`)."""
     if not logging.getLogger().handlers:
@@ -115,8 +134,9 @@ def run(args: argparse.Namespace) -> int:
     for frames in args.frames:
         if not Path(frames).is_file():
             raise ConfigError(f"{frames}: no such frames file")
+    frames, outs = _not_quarantined(args.frames, outs)
     cache = FeatureCache(Path(args.cache), args.cache_key, args.topology) if args.cache else None
-    summaries = extract_cached(args.frames, outs, args.name or spec.kind, spec, cache,
+    summaries = extract_cached(frames, outs, args.name or spec.kind, spec, cache,
                                threads=args.threads, scheduler=args.scheduler,
                                topology=topology)
     if args.summary:

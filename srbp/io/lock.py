@@ -130,3 +130,50 @@ def hold_results_lock(results: str | Path) -> Path:
             raise LockHeldError(f"{exc}; another workflow is writing this results folder: wait for "
                            "it to finish, or give this run its own `results:` folder") from None
     return lock_path(results_lock_target(results))
+
+
+def results_lock_holder(results: str | Path) -> str | None:
+    """Who holds the run lock of ``results`` (pid, host, start, working directory), or
+    ``None`` when no live process does (the lock is only tried, never kept)."""
+    path = lock_path(results_lock_target(results))
+    if not path.is_file():
+        return None
+    with open(path, "a+", encoding="utf-8") as fh:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return _holder(fh)
+        fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+    return None
+
+
+#: where a workflow run records its results folder in its working folder (for ``srbp run``)
+RUNS_RECORD = ".snakemake/srbp-results.json"
+
+
+def remember_results(results: str | Path, workdir: str | Path = ".") -> None:
+    """Record ``results`` (absolute) as the last results folder of a run in ``workdir``
+    (:data:`RUNS_RECORD`: ``last`` and every folder seen), for :func:`remembered_results`."""
+    record = Path(workdir) / RUNS_RECORD
+    seen = remembered_results(workdir)
+    path = str(Path(results).absolute())
+    data = {"last": path, "all": sorted({*seen, path})}
+    record.parent.mkdir(parents=True, exist_ok=True)
+    tmp = record.with_name(f".{record.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data))
+    os.replace(tmp, record)
+
+
+def remembered_results(workdir: str | Path = ".", last: bool = False) -> list[str]:
+    """The results folders that runs in ``workdir`` recorded (``last``: only the latest);
+    empty when none did or the record is unreadable."""
+    try:
+        data = json.loads((Path(workdir) / RUNS_RECORD).read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(data, dict):
+        return []
+    if last:
+        return [data["last"]] if isinstance(data.get("last"), str) else []
+    return [p for p in data.get("all", []) if isinstance(p, str)]
+

@@ -15,7 +15,7 @@ import json
 import logging
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -26,6 +26,7 @@ from srbp.errors import SrbpError
 from srbp.frames import read_captures
 from srbp.io.atomic import write_json_atomic
 from srbp.io.parquet import read_metadata, with_metadata, write_atomic
+from srbp.quarantine import quarantined_of
 from srbp.query.engine import Answer, Engine
 
 log = logging.getLogger(__name__)
@@ -66,6 +67,8 @@ class Answered:
     answers: list[Answer]
     reused: list[str]
     rejected: int
+    #: capture groups left out (quarantined at ingest, or refused names) -> the one-line error
+    quarantined: dict[str, str] = field(default_factory=dict)
 
 
 def answers_frame(answers: list[Answer], model: str, classes: list[str]) -> pd.DataFrame:
@@ -185,7 +188,8 @@ def _write_parquet(engine: Engine, done: Answered, old: pd.DataFrame | None, dig
             "model_digest": engine.model.meta["model_digest"],
             "library_digest": digest, "k": engine.k,
             "captures": len(done.answers) + len(done.reused), "new": len(done.answers),
-            "reused": len(done.reused), "rejected": done.rejected}
+            "reused": len(done.reused), "rejected": done.rejected,
+            "quarantined": dict(sorted(done.quarantined.items()))}
     table = answers_table(df, meta, classes)
     write_atomic(table, outs.out)
     if outs.keep_copy is not None:
@@ -193,15 +197,33 @@ def _write_parquet(engine: Engine, done: Answered, old: pd.DataFrame | None, dig
         write_atomic(table, outs.keep_copy)
 
 
+def quarantined_groups(frames: list[Path], refused: dict[str, str] | None = None
+                       ) -> dict[str, str]:
+    """Group -> one-line error of the capture groups left out: ``refused`` (names the study
+    refused) and each of ``frames`` that is a quarantine record (:func:`quarantined_of`)."""
+    out = dict(refused or {})
+    for f in frames:
+        why = quarantined_of(f)
+        if why is not None:
+            out[read_metadata(f).get("group", str(f))] = why
+    for group, why in sorted(out.items()):
+        log.warning("group %s quarantined (its captures are not answered): %s", group, why)
+    return out
+
+
 def answer_captures(engine: Engine, captures: list[str], frames: list[Path], outs: Outputs,
-                    previous: Path | None = None) -> Answered:
+                    previous: Path | None = None, refused: dict[str, str] | None = None
+                    ) -> Answered:
     """Answer the capture files ``captures`` and every sequence of the frames files
-    ``frames`` (see the module docstring), write and draw the answers as ``outs`` says."""
+    ``frames`` (see the module docstring), write and draw the answers as ``outs`` says; the
+    groups quarantined (``refused``, and the quarantine records among ``frames``) are listed
+    in the Parquet answers' metadata (``quarantined``)."""
     digest = library_digest(engine)
     old = reusable(previous, digest)
     seen = set() if old is None else set(zip(old["capture"], old["checksum"], strict=True))
     todo: list[tuple[str, Any]] = [(str(p), None) for p in captures]
     done = _answer_all(engine, todo + frames_captures(frames), seen)
+    done.quarantined = quarantined_groups(frames, refused)
     if outs.out is not None and outs.out.suffix == ".json" and done.answers:
         write_json_atomic([a.as_dict() for a in done.answers], outs.out)
     elif outs.out is not None:

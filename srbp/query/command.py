@@ -10,7 +10,8 @@ settings as the library's index records them (SBU, BVH or a joint table, with th
 units, frame rate, map and resampling; ``--capture-spec`` reads them as another dataset entry;
 one file per person joined by ``+``: ``a.bvh+b.bvh``; see :mod:`srbp.query.captures`). A
 rejected capture gets the ingest's one-line error, and the others are still answered (exit
-status 2 then). Then compute the features
+status 2 then); with ``--frames``, a group's quarantine record (its ingest failed) and the
+groups of ``--quarantined`` are listed in the answers' metadata. Then compute the features
 of the model's representations with the library dataset's settings, the exact ``k`` nearest
 library sequences and the DTW to them and to the model's training sequences (minimised over
 person orderings when the library's dataset has ``people: unordered``; see
@@ -29,7 +30,7 @@ import argparse
 import json
 from pathlib import Path
 
-from srbp.cliutil import parse_spec
+from srbp.cliutil import pairs, parse_spec
 from srbp.errors import ConfigError
 
 
@@ -61,6 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, help="write the answers (.json/.parquet)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: poses and DTW alignment")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the DTW (1)")
+    p.add_argument("--quarantined", nargs="*", default=[], metavar="GROUP=WHY",
+                   help="capture groups left out (names the study refused), listed with the "
+                        "quarantine records among --frames in the answers' metadata")
 
 
 def check_args(args: argparse.Namespace) -> None:
@@ -89,10 +93,12 @@ def run(args: argparse.Namespace) -> int:
                     else parse_spec(args.capture_spec, "--capture-spec"))
     engine = Engine(args.library, args.dataset, args.model, k=args.k,
                     capture_spec=capture_spec)
+    refused = pairs(args.quarantined, "--quarantined")
     done = answer_captures(engine, args.captures, args.frames,
-                           Outputs(args.out, args.keep_copy, args.plot), args.previous)
+                           Outputs(args.out, args.keep_copy, args.plot), args.previous, refused)
     summary = {"answered": len(done.answers), "reused": len(done.reused),
-               "rejected": done.rejected, "model": engine.evaluation,
+               "rejected": done.rejected, "quarantined": len(done.quarantined),
+               "model": engine.evaluation,
                "out": str(args.out) if args.out else None}
     print(json.dumps(summary))
     return 2 if done.rejected else 0

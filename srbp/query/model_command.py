@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
     if C_select == "inner_cv" and not args.C_grid:
         raise ConfigError("--C-select inner_cv needs --C-grid")
-    summary = train(args.index, args.spec, job_of(args.spec, args.selected), args.out,
+    summary = train(args.index, args.spec, job_of(args.spec, args.selected, args.out), args.out,
                     args.classifiers, args.primary,
                     C_grid=args.C_grid if C_select == "inner_cv" else None,
                     sigma_grid=args.sigma_grid, C=args.C)

@@ -26,6 +26,7 @@ from srbp.errors import ConfigError
 from srbp.evaluate.inputs import drop_excluded, excluded_sequences, read_matrix
 from srbp.evaluate.protocol import make_problem
 from srbp.evaluate.selection import SELECTED
+from srbp.io.paths import recorded_one
 from srbp.query import model as qm
 
 log = logging.getLogger(__name__)
@@ -93,9 +94,10 @@ class Job:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def job_of(spec: Any, selected: str | Path | None = None) -> Job:
+def job_of(spec: Any, selected: str | Path | None = None, out: str | Path | None = None) -> Job:
     """The :class:`Job` of a ``--spec`` object; with ``selected`` (a ``selected.json``), that
-    of the selection's winner among the spec's candidates."""
+    of the selection's winner among the spec's candidates (its file recorded relative to the
+    results folder of the model folder ``out``: :mod:`srbp.io.paths`)."""
     if not isinstance(spec, dict):
         raise ConfigError("--spec must be a JSON object")
     if not selected:
@@ -108,11 +110,13 @@ def job_of(spec: Any, selected: str | Path | None = None) -> Job:
     evaluation, classifier, why = winner(json.loads(Path(selected).read_text()), set(cands))
     if evaluation not in cands:
         raise ConfigError(f"{selected}: winner {evaluation} is not among the spec's candidates")
+    selected_as_recorded = (str(selected) if out is None
+                            else recorded_one(selected, [Path(out) / "model.json"]))
     return Job("selected", cands[evaluation]["representations"],
                cands[evaluation].get("people", spec.get("people", "ordered")),
                [classifier], classifier,
                {"selection": {"evaluation": evaluation, "classifier": classifier, **why,
-                              "selected_file": str(selected)}})
+                              "selected_file": selected_as_recorded}})
 
 
 def train(index: str | Path, spec: Mapping[str, Any], job: Job, out: str | Path,

@@ -3,22 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
 
-from srbp.errors import ConfigError
+from srbp.cliutil import pairs
 from srbp.report.figure3 import Figure3Inputs
 from srbp.report.similarity import POSE_CHOICES
-
-
-def pairs(items: Sequence[str] | None, what: str) -> dict[str, str]:
-    """``NAME=VALUE`` words as a dict (``what``: the option, for the error message)."""
-    out = {}
-    for it in items or []:
-        if "=" not in it:
-            raise ConfigError(f"{what}: expected NAME=VALUE, got {it!r}")
-        k, v = it.split("=", 1)
-        out[k] = v
-    return out
 
 
 def add_list(p: argparse.ArgumentParser, flag: str, text: str, metavar: str | None = None

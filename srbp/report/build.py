@@ -26,6 +26,7 @@ from srbp.evaluate.metrics import read_metrics
 from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import with_metadata, write_atomic
 from srbp.io.paths import recorded
+from srbp.quarantine import index_quarantined
 from srbp.report import figures, similarity, tables
 from srbp.report.figure3 import Figure3Inputs, figure3_files, figure3_listed, safe_name, write_csv
 
@@ -121,6 +122,8 @@ class ReportInputs:
     figure3: Figure3Inputs = field(default_factory=lambda: Figure3Inputs(None))
     figure3_ratios: Sequence[str] = ()
     queries: Sequence[str] = ()
+    #: every dataset's index (the groups they list as quarantined: :mod:`srbp.quarantine`)
+    indexes: Sequence[str] = ()
     benchmarks: str | None = None
     notes: str | None = None
 
@@ -135,6 +138,9 @@ def build_report(r: ReportInputs, out: Path) -> list[str]:
     if bad:
         raise ConfigError(f"--row-map: unknown paper rows {bad}; use {list(tables.PAPER_TABLE1)}")
     metrics = read_metrics(r.metrics)
+    # Table 1's metrics_file: relative to the results folder (srbp.io.paths)
+    for m, rel in zip(metrics, recorded(r.metrics, [out / "table1.csv"]), strict=True):
+        m["_recorded"] = rel
     t1 = tables.table1_frame(metrics, row_map, set_map)
     pred = concat_predictions(r.predictions) if r.predictions else None
     release = tables.release_differences(metrics, pred, set_map)
@@ -153,7 +159,8 @@ def build_report(r: ReportInputs, out: Path) -> list[str]:
     notes = Path(r.notes).read_text() if r.notes else None
     names = [p.name for p in written] + ["summary.md"]
     write_text_atomic(tables.summary_markdown(metrics, t1, r.classifier, timings, notes,
-                                              names, release, r.not_evaluated, r.queries),
+                                              names, release, r.not_evaluated, r.queries,
+                                              index_quarantined(r.indexes)),
                       out / "summary.md")
     return names
 

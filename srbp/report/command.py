@@ -18,8 +18,8 @@ import argparse
 import logging
 from pathlib import Path
 
-from srbp.cliutil import subcommand
-from srbp.report.arguments import add_figure3_arguments, add_list, figure3_inputs, pairs
+from srbp.cliutil import pairs, subcommand
+from srbp.report.arguments import add_figure3_arguments, add_list, figure3_inputs
 from srbp.report.build import ReportInputs, build_report
 
 log = logging.getLogger(__name__)
@@ -47,6 +47,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_figure3_arguments(p)
     add_list(p, "--figure3-ratios", "figure3_ratios.json of a Figure 3 written by srbp "
              "figure3: its files are listed in the summary", "JSON")
+    add_list(p, "--dataset-indexes", "every dataset's index: the capture groups its metadata "
+             "lists as quarantined get a summary section", "PARQUET")
     add_list(p, "--queries", "answers of srbp query for the inbox (results/queries/<inbox>/"
              "<library>.parquet): a summary section lists them", "PARQUET")
     p.add_argument("--benchmarks", help="folder of Snakemake benchmark TSVs (column s)")
@@ -64,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         confusion_all=args.confusion_all,
         not_evaluated=pairs(args.not_evaluated, "--not-evaluated"),
         figure3=figure3_inputs(args), figure3_ratios=args.figure3_ratios,
-        queries=args.queries, benchmarks=args.benchmarks, notes=args.notes), Path(args.out))
+        queries=args.queries, indexes=args.dataset_indexes,
+        benchmarks=args.benchmarks, notes=args.notes), Path(args.out))
     log.info("report: %d files under %s", len(names), args.out)
     return 0

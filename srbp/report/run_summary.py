@@ -3,7 +3,8 @@
     srbp summary --results results [--html report.html]
 
 Where the report is (``summary.md``, ``table1.md``, the HTML report or the command that builds
-it), the main rows of Table 1 (the paper's rows, the table's classifier) and every warning in
+it), the main rows of Table 1 (the paper's rows, the table's classifier), the inbox's answers,
+the capture groups quarantined (:mod:`srbp.quarantine`) and every warning in
 the job logs of the results (``<results>/logs/**/*.log``: groups without a fold, NaN frames,
 excluded sequences, repaired captures, data that differ from the official release, ...), each
 message once with the log it came from, so that nothing that matters stays hidden in a log.
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from srbp.cliutil import subcommand
 from srbp.layout import Layout
+from srbp.quarantine import quarantine_lines, read_quarantined
 
 #: A warning line of a job log (the package's logging format).
 _WARNING = re.compile(r"\bWARNING\s+(?P<logger>[\w.]+):\s*(?P<message>.*)$")
@@ -118,6 +120,10 @@ def terminal_summary(results: str | Path, html: str | Path = "report.html",
     lines += ["", f"Table 1, classifier {classifier}, accuracy % (mean of folds):",
               *table1_rows(report / "table1.csv", classifier)]
     lines += inbox_lines(results)
+    found = read_quarantined(results)
+    if found:
+        lines += ["", f"Quarantined capture groups ({len(found)}; left out, retried when their "
+                  "files change; `srbp run` exits 3):", *quarantine_lines(found, "  - ")]
     logs = layout.logs()
     warnings = collect_warnings(Path(logs))
     lines.append("")

@@ -20,6 +20,7 @@ from srbp.datasets.sbu import fold_map
 from srbp.errors import ConfigError, InputError
 from srbp.folds import TEST_FOLD
 from srbp.io.parquet import read_metadata
+from srbp.quarantine import quarantine_lines
 
 log = logging.getLogger(__name__)
 
@@ -91,7 +92,9 @@ def table1_frame(
     Columns: ``representation, paper_row, dataset, paper_set, classifier, C_select,
     accuracy_pct`` (mean of folds), ``accuracy_std_pct, accuracy_pooled_pct, paper_pct,
     gap_pct, n_tested, fold_<f>_pct ..., mAP, P@1, P@5, P@10, step, metrics_file, people``
-    (``ordered`` = people in file order, ``unordered``), ``base`` (the representation's name
+    (``ordered`` = people in file order, ``unordered``; ``metrics_file``: the metrics dict's
+    ``_recorded`` path, relative to the results folder, else its ``_path`` as given),
+    ``base`` (the representation's name
     without the protocol suffix, which decides the paper row).
     Ordered: paper rows in paper order, then other representations by name.
     """
@@ -122,7 +125,7 @@ def table1_frame(
             ret = m.get("retrieval") or {}
             row.update({k: ret.get(k) for k in RETRIEVAL_KEYS})
             row["step"] = m.get("step")
-            row["metrics_file"] = m.get("_path")
+            row["metrics_file"] = m.get("_recorded", m.get("_path"))
             row["people"] = people
             row["base"] = base
             rows.append(row)
@@ -432,6 +435,7 @@ def summary_markdown(
     release_notes: Sequence[str] | None = None,
     not_evaluated: Mapping[str, str] | None = None,
     inbox: Sequence[str | Path] = (),
+    quarantined: Sequence[tuple[str, str, str]] = (),
 ) -> str:
     """The summary skeleton: what ran, on which data, parameters, timings, paper vs ours.
 
@@ -440,9 +444,16 @@ def summary_markdown(
     else a placeholder is left. ``release_notes`` (:func:`release_differences`) flag data that
     differ from the official release where they are compared with the paper;
     ``not_evaluated`` (dataset -> why) gets one line per dataset without classification;
-    ``inbox``: the answers files of the inbox (:func:`inbox_markdown`).
+    ``inbox``: the answers files of the inbox (:func:`inbox_markdown`); ``quarantined``:
+    ``(dataset, group, error)`` of the capture groups left out (:mod:`srbp.quarantine`).
     """
-    lines = ["# SRBP reproduction — summary", "", "## What was run", ""]
+    lines = ["# SRBP reproduction — summary", ""]
+    if quarantined:
+        lines += [f"## Quarantined capture groups ({len(quarantined)})", "",
+                  "Left out of this run with their one-line error (every other group was "
+                  "processed; each is retried when its files change):", "",
+                  *quarantine_lines(quarantined), ""]
+    lines += ["## What was run", ""]
     skipped = not_evaluated_markdown(not_evaluated)
     if skipped:
         lines += ["Datasets without classification (ingested, featurised; no evaluation, "

@@ -38,9 +38,12 @@ def _datasets(config: Mapping[str, Any]
             skipped.append(sp.SkippedDataset(name, why))
             warnings.append(f"dataset {name!r} is not used: {why}")
             continue
-        groups = tuple(spec.groups())
+        groups, refused = _groups(spec)
+        for g, why in refused.items():
+            warnings.append(f"dataset {name!r}: group {g!r} is quarantined: {why}")
         active[name] = sp.DatasetPlan(name=name, kind=spec.kind, spec=spec, entry=frozen(entry),
-                                   groups=groups, not_evaluated=_not_evaluated(spec, groups))
+                                      groups=groups, not_evaluated=_not_evaluated(spec, groups),
+                                      refused=MappingProxyType(refused))
     if not active:
         raise ConfigError("no dataset is enabled in the configuration")
     if all(kind_of(d.kind).embedded for d in active.values()):
@@ -49,6 +52,20 @@ def _datasets(config: Mapping[str, Any]
             "configured); to add SBU, download its release and set datasets.sbu.root in "
             "config/config.yaml (see README)")
     return active, tuple(skipped), tuple(warnings)
+
+
+def _groups(spec: DatasetSpec) -> tuple[tuple[str, ...], dict[str, str]]:
+    """The dataset's capture groups, and the names refused (the kind's, and any name that is
+    not a :data:`~srbp.study.plan.GROUP_NAME`) -> their one-line error."""
+    refused = dict(spec.refused_groups())
+    groups = []
+    for g in spec.groups():
+        if sp.GROUP_NAME.fullmatch(g):
+            groups.append(g)
+        else:
+            refused[g] = (f"datasets.{spec.name}: group {g!r} may hold only letters, digits, "
+                          "'_', '.' and '-'")
+    return tuple(groups), dict(sorted(refused.items()))
 
 
 def _not_evaluated(spec: DatasetSpec, groups: tuple[str, ...]) -> str | None:

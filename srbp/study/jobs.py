@@ -24,6 +24,15 @@ def ingest_spec_json(plan: Plan, dataset: str) -> str:
     return json.dumps(content, sort_keys=True)
 
 
+def quarantined_args(plan: Plan, dataset: str) -> str:
+    """``--quarantined GROUP=WHY ...`` (shell-quoted) of the dataset's refused group names
+    (:attr:`~srbp.study.plan.DatasetPlan.refused`), or ``""``."""
+    refused = plan.datasets[dataset].refused
+    if not refused:
+        return ""
+    return "--quarantined " + " ".join(shlex.quote(f"{g}={why}") for g, why in refused.items())
+
+
 def dataset_spec_json(plan: Plan, dataset: str) -> str:
     """The dataset's whole config entry (the index job's spec: groups and folds)."""
     return json.dumps(thawed(plan.datasets[dataset].entry), sort_keys=True)
@@ -124,9 +133,11 @@ def model_spec_json(plan: Plan, dataset: str, model: str) -> str:
 def query_args(plan: Plan, dataset: str, library: str) -> str:
     """``srbp query`` options of an inbox job but ``--frames`` and ``--out`` (quoted)."""
     copy = shlex.quote(plan.layout.answers_copy(dataset, library))
-    return (f"--library {shlex.quote(plan.results)} --dataset {library} "
+    args = (f"--library {shlex.quote(plan.results)} --dataset {library} "
             f"--model {shlex.quote(plan.inbox_models[library])} --k {plan.inbox_k} "
             f"--previous {copy} --keep-copy {copy}")
+    refused = quarantined_args(plan, dataset)
+    return f"{args} {refused}" if refused else args
 
 
 # ---------------------------------------------------------------------------- report

@@ -11,6 +11,7 @@ job :mod:`srbp.study.jobs`. See :mod:`srbp.study` for the overview and how to ex
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -49,6 +50,10 @@ def thawed(value: Any) -> Any:
     return value
 
 
+#: what a capture group's name may hold (the workflow's ``{group}`` wildcard): letters, digits,
+#: ``_``, ``.`` and ``-`` (so no shell metacharacter, space or path separator)
+GROUP_NAME = re.compile(r"[A-Za-z0-9_.-]+")
+
 #: suffix of the matrices and evaluations of the people-unordered protocol: ``jd.unordered``,
 #: ``jd.unordered.w3`` (matrix), ``jd.unordered.C0.1`` (evaluation of a sweep point)
 UNORDERED = ".unordered"
@@ -67,7 +72,8 @@ def step_name(step: float) -> str:
 # ---------------------------------------------------------------------------- plan parts
 @dataclass(frozen=True)
 class DatasetPlan:
-    """A dataset in use: its parsed spec, its config entry as given, its capture groups.
+    """A dataset in use: its parsed spec, its config entry as given, its capture groups (those
+    whose names are refused in :attr:`refused` instead, see :data:`GROUP_NAME`).
 
     ``not_evaluated``: ``None`` for a dataset that is evaluated, else why it gets no
     evaluations (no classification, no selection, no models, none of their outputs): it is
@@ -84,6 +90,9 @@ class DatasetPlan:
     entry: Mapping[str, Any]
     groups: tuple[str, ...]
     not_evaluated: str | None = None
+    #: group names found but refused (quarantined: no job, listed with their one-line error
+    #: in the index's metadata, the inbox's answers and the report) -> the error
+    refused: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def labelled(self) -> bool:

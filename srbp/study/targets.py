@@ -118,7 +118,7 @@ def figure3_ratios(plan: Plan) -> str:
 
 def report_inputs(plan: Plan) -> dict[str, list[str]]:
     """The report's inputs by kind (``metrics``, ``predictions``, ``param_sweep``, ``sweep``,
-    ``figure3``, ``queries``)."""
+    ``figure3``, ``queries``, ``indexes``: the groups they list as quarantined)."""
     ds = plan.evaluated_datasets()
     ev = {d: plan.evaluations_of(d) for d in ds}
     table = {d: plan.table_evaluations(d) for d in ds}
@@ -133,6 +133,7 @@ def report_inputs(plan: Plan) -> dict[str, list[str]]:
                   if plan.evaluations[e].step is not None],
         "figure3": [figure3_ratios(plan)] if plan.figure3.representations else [],
         "queries": query_outputs(plan),
+        "indexes": index_outputs(plan),
     }
 
 
@@ -162,13 +163,20 @@ def main_matrices(plan: Plan, dataset: str) -> list[str]:
     return out
 
 
+def index_outputs(plan: Plan) -> list[str]:
+    """The index of every dataset in use but an empty inbox (nothing arrived yet)."""
+    return [plan.layout.index(name) for name, d in plan.datasets.items()
+            if d.groups or d.labelled]
+
+
 def all_outputs(plan: Plan) -> list[str]:
     """Targets of the default rule: the summary, every index and every evaluation; for a
     dataset that is not evaluated, the main representations' matrices (labelled) or
     features (unlabelled)."""
     out = [plan.layout.report("summary.md")]
+    indexes = index_outputs(plan)
     for name in plan.datasets:
-        if not plan.datasets[name].groups and not plan.datasets[name].labelled:
+        if plan.layout.index(name) not in indexes:
             continue  # an empty inbox: nothing arrived yet (logged)
         out.append(plan.layout.index(name))
         out += [eval_file(plan, name, e, "metrics") for e in plan.evaluations_of(name)]

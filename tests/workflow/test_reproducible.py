@@ -1,5 +1,6 @@
 """Two runs of the synthetic default in fresh folders give the same bytes (real Snakemake runs:
-the session's shared :func:`tests.conftest.synthetic_study` and one more).
+the session's shared :func:`tests.conftest.synthetic_study` and one more, whose results folder
+is at another path, absolute, with spaces).
 
 Compared byte for byte: every ``results/eval/**/metrics.json``, ``results/report/table1.csv``,
 every model (``results/models/*/*/``: its JSON and arrays) and every Parquet file under
@@ -29,9 +30,10 @@ def _files(results: Path) -> dict[str, bytes]:
 def test_two_runs_of_the_synthetic_default_are_byte_identical(
         synthetic_study: Study, tmp_path: Path) -> None:
     wf = Workflow(tmp_path / "second")
-    wf.configure()  # the repository's default config: the synthetic dataset
+    results = tmp_path / "other place" / "my results"  # elsewhere, by absolute path, spaces
+    wf.configure(results=str(results))  # the repository's default config: the synthetic dataset
     wf.run()
-    first, second = _files(synthetic_study.path("results")), _files(wf.path("results"))
+    first, second = _files(synthetic_study.path("results")), _files(results)
     assert len(first) > 100 and set(first) == set(second)
     assert any(k.startswith("eval/") for k in first) and "report/table1.csv" in first
     differ = sorted(k for k in first if first[k] != second[k])

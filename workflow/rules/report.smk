@@ -82,6 +82,7 @@ rule report:
     shell:
         "srbp report --metrics {input.metrics:q} --predictions {input.predictions:q} "
         "{params.not_evaluated} --queries {input.queries:q} "
+        "--dataset-indexes {input.indexes:q} "
         "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
         "--figure3-ratios {input.figure3:q} --benchmarks {params.benchmarks:q} "
         "--notes {input.notes:q} --out {params.out:q} > {log:q} 2>&1"

@@ -68,8 +68,11 @@ def load_manifest(cfg: TableSettings) -> manifest_mod.Manifest:
                              allow_outside_root=cfg.allow_outside_root)
 
 
-def _pattern_files(cfg: TableSettings, group: str | None) -> list[tuple[Path, dict[str, str]]]:
-    """Files matching the path pattern (of one group, or all), with their fields."""
+def _pattern_files(cfg: TableSettings, group: str | None,
+                   refused: dict[str, str] | None = None) -> list[tuple[Path, dict[str, str]]]:
+    """Files matching the path pattern (of one group, or all), with their fields; a group
+    name that is refused raises, or (``refused`` given) is left out and added to it with
+    its one-line error."""
     root = cfg.root
     if root is None or not root.is_dir():
         raise ConfigError(f"datasets.{cfg.dataset}.root: folder {str(root)!r} does not exist")
@@ -91,8 +94,12 @@ def _pattern_files(cfg: TableSettings, group: str | None) -> list[tuple[Path, di
             if group is not None:
                 fields["group"] = group
             elif not manifest_mod.NAME_PATTERN.match(fields["group"]):
-                raise CaptureError(path, f"group {fields['group']!r} (from the path pattern) "
+                exc = CaptureError(path, f"group {fields['group']!r} (from the path pattern) "
                                    "may hold only letters, digits, '_', '.' and '-'")
+                if refused is None:
+                    raise exc
+                refused.setdefault(fields["group"], str(exc))
+                continue
             out.append((path, fields))
     return out
 
@@ -163,7 +170,7 @@ def group_labels(cfg: TableSettings) -> dict[str, frozenset[str]] | None:
             for r in m.rows:
                 out.setdefault(r.group, set()).add(_label(cfg, r.label, r.where))
         else:
-            for path, fields in _pattern_files(cfg, None):
+            for path, fields in _pattern_files(cfg, None, {}):
                 out.setdefault(fields["group"], set()).add(
                     _label(cfg, fields.get("label", ""), str(path)))
     except CaptureError:
@@ -175,7 +182,16 @@ def groups(cfg: TableSettings) -> list[str]:
     """Capture groups, sorted (from the manifest, or the ``{group}`` field of the files)."""
     if cfg.manifest is not None:
         return load_manifest(cfg).groups()
-    return sorted({fields["group"] for _, fields in _pattern_files(cfg, None)})
+    return sorted({fields["group"] for _, fields in _pattern_files(cfg, None, {})})
+
+
+def refused_groups(cfg: TableSettings) -> dict[str, str]:
+    """Group names of the path pattern that are refused (left out of :func:`groups`) ->
+    their one-line error (none from a manifest: its rows' problems are their group's)."""
+    refused: dict[str, str] = {}
+    if cfg.manifest is None:
+        _pattern_files(cfg, None, refused)
+    return refused
 
 
 def group_files(cfg: TableSettings, group: str) -> list[Path]:

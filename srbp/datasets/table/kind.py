@@ -47,6 +47,9 @@ class TableKind(DatasetKind):
     def groups(self, spec: DatasetEntry) -> list[str]:
         return discovery.groups(self.table_settings(spec))
 
+    def refused_groups(self, spec: DatasetEntry) -> dict[str, str]:
+        return discovery.refused_groups(self.table_settings(spec))
+
     def group_inputs(self, spec: DatasetEntry, group: str) -> list[Path]:
         return discovery.group_files(self.table_settings(spec), group)
 
