@@ -19,6 +19,10 @@ its process ends, however it ends (a SIGKILL too), so a stale file never blocks 
 files are never deleted (deleting one while another process waits on it would let a third
 take a second, different lock). ``flock`` works across processes of one machine and, on
 Linux, over NFS (emulated with byte-range locks).
+
+``srbp run`` (the scheduled command) tells a dead run from a live one by the results folder's
+lock: each run records its results folder in its working folder (:func:`remember_results`),
+and :func:`results_lock_holder` tries that folder's lock without keeping it.
 """
 
 from __future__ import annotations
