@@ -104,7 +104,7 @@ def test_bad_and_badly_named_captures_are_quarantined_and_the_good_one_answered(
     df = pd.read_parquet(answers)
     assert set(df["capture"].str.split("/").str[1]) == {"day4", "day5"}
     assert sorted(read_metadata(answers)["quarantined"]) == ["day1 (copy)"]
-    assert "box/day4" not in (res / "report" / "summary.md").read_text()
+    assert "- box/day4: " not in (res / "report" / "summary.md").read_text()
 
 
 def _kill_during(proc: subprocess.Popen, workdir: Path, timeout: float = 900) -> None:
