@@ -24,8 +24,8 @@ import pandas as pd
 import pytest
 
 from srbp.io.parquet import read_metadata
+from tests.studies import REPO, Workflow
 from tests.study.test_not_evaluated import SBU_TABLE
-from tests.workflow.conftest import REPO, Workflow
 from tests.workflow.test_reproducible import _files
 
 pytestmark = pytest.mark.slow
