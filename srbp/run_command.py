@@ -4,8 +4,11 @@
     srbp run --cores 2 --configfile config/config.yaml my-inbox.yaml
 
 Runs ``snakemake --rerun-incomplete ARGUMENTS`` in the working folder (``--directory`` among the
-arguments, else the current folder), after two checks:
+arguments, else the current folder), after three checks:
 
+0. **The config files are read by srbp's bounded YAML loader first** (``config/config.yaml``
+   and every ``--configfile``): a duplicate key, a syntax error, an alias bomb or a FIFO is one
+   line, exit 2, before Snakemake (which parses a ``--configfile`` itself) sees it.
 1. **A live run is refused.** When a results folder that a run in this working folder used
    (recorded in ``.snakemake/srbp-results.json`` when each run starts) is locked by a live
    process (its run lock, :mod:`srbp.io.lock`), ``srbp run`` prints one line naming it (pid,
@@ -74,6 +77,40 @@ def working_folder(args: Sequence[str]) -> Path:
     return Path(".")
 
 
+def config_files(args: Sequence[str], workdir: Path) -> list[Path]:
+    """The YAML files Snakemake will read: ``config/config.yaml`` of ``workdir`` and every
+    ``--configfile``/``--configfiles`` argument (relative to ``workdir``)."""
+    files, taking = [workdir / "config" / "config.yaml"], False
+    for a in args:
+        if a in ("--configfile", "--configfiles"):
+            taking = True
+        elif a.startswith(("--configfile=", "--configfiles=")):
+            files.append(workdir / a.split("=", 1)[1])
+            taking = False
+        elif a.startswith("-"):
+            taking = False
+        elif taking:
+            files.append(workdir / a)
+    return files
+
+
+def check_config_files(args: Sequence[str], workdir: Path) -> str | None:
+    """The one-line error of the first config file that the bounded loader
+    (:func:`srbp.io.yamlfile.load_yaml`: duplicate keys, syntax, alias bombs, FIFOs) refuses,
+    or ``None``. Checked before Snakemake, which reads a ``--configfile`` itself and would hang
+    on a bomb of nested mappings there."""
+    from srbp.errors import ConfigError
+    from srbp.io.yamlfile import load_yaml
+
+    for path in config_files(args, workdir):
+        if path.exists() or path.is_symlink():
+            try:
+                load_yaml(path, "configuration file")
+            except ConfigError as exc:
+                return str(exc)
+    return None
+
+
 def live_holder(workdir: Path) -> tuple[str, str] | None:
     """``(results folder, holder)`` of a live run on a results folder that runs in
     ``workdir`` recorded, or ``None``."""
@@ -100,6 +137,10 @@ def run(args: argparse.Namespace) -> int:
     snakemake = snakemake_executable(args.snakemake)
     extra = list(args.passthrough)
     workdir = working_folder(extra)
+    bad = check_config_files(extra, workdir)
+    if bad is not None:
+        print(f"srbp run: error: {bad}", file=sys.stderr)
+        return 2
     live = live_holder(workdir)
     if live is not None:
         print(f"srbp run: refused: {live[0]}: results folder is in use by a live run "

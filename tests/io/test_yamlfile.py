@@ -6,6 +6,8 @@ line naming the file; anchors and aliases of ordinary size still work.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -126,3 +128,21 @@ def test_bomb_in_a_configfile_given_to_snakemake(tmp_path: Path) -> None:
     lines = [ln for ln in (res.stdout + res.stderr).splitlines() if "bomb.yaml" in ln]
     assert lines == [f"{bomb}: YAML aliases expand to more than 10000 nodes (an alias bomb?)"]
     assert "Traceback" not in res.stdout + res.stderr
+
+
+def test_bomb_in_a_configfile_given_to_srbp_run(tmp_path: Path) -> None:
+    """The scheduled command reads every config file with the bounded loader before Snakemake:
+    a bomb of nested mappings (which hangs Snakemake's own merge) is one line, exit 2."""
+    bomb = tmp_path / "bomb.yaml"
+    bomb.write_text("a: &a {x: 1, y: 1}\n" + "".join(
+        f"{chr(98 + k)}: &{chr(98 + k)} {{x: *{chr(97 + k)}, y: *{chr(97 + k)}}}\n"
+        for k in range(24)))
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "srbp.cli", "run", "--snakemake", "/bin/false",
+                          "--cores", "1", "--configfile", str(bomb)], capture_output=True,
+                         text=True, timeout=60, cwd=tmp_path)
+    assert time.perf_counter() - t0 < 20
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"srbp run: error: {bomb}: "), res.stderr
+    assert "alias bomb" in lines[0]
