@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from srbp.frames import read_captures
+from srbp.quarantine import quarantined_of
 from tests.studies import REPO, Workflow
 
 pytestmark = pytest.mark.slow
@@ -32,14 +33,18 @@ def test_cmu_takes_keep_going_then_frames_index_features(
     cfg["datasets"]["cmu"] = {**extra["cmu"], "root": str(takes)}
     workflow.configure(datasets=cfg["datasets"])
 
+    # the bad take's group is quarantined (its ingest writes a quarantine record naming the
+    # file and line); the run completes and the other groups are ingested
     res = workflow.run("ingest_all", "--keep-going", check=False)
-    assert res.returncode != 0
+    assert res.returncode == 0, res.stderr[-4000:]
     frames = workflow.path("results/frames/cmu")
-    assert sorted(p.name for p in frames.iterdir()) == ["s18s19.parquet", "s20s21.parquet"]
+    assert sorted(p.name for p in frames.iterdir()) == ["s18s19.parquet", "s20s21.parquet",
+                                                        "s22s23.parquet"]
+    error = (f"{bad}:186: 'Frames: 305' but the MOTION section holds 304 frame lines")
+    assert quarantined_of(frames / "s22s23.parquet") == error
+    assert quarantined_of(frames / "s20s21.parquet") is None
     log = workflow.path("results/logs/ingest/cmu/s22s23.log").read_text()
-    errors = [ln for ln in log.splitlines() if ": error: " in ln]
-    assert errors == [f"srbp ingest: error: {bad}:186: 'Frames: 305' but the MOTION section "
-                      "holds 304 frame lines"], log
+    assert f"quarantined (no frames; retried when its files change): {error}" in log, log
 
     bad.write_bytes(good)
     workflow.run("ingest_all", "results/features/cmu/jd", "results/features/cmu/srbp_limb")
