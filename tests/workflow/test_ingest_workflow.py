@@ -8,6 +8,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
+from srbp.quarantine import quarantined_of, read_quarantined
 from tests.studies import REPO, Workflow
 
 pytestmark = pytest.mark.slow
@@ -21,20 +22,29 @@ def test_bad_group_keeps_others_then_new_group_adds_only_its_jobs(
     good_text = bad.read_text()
     bad.write_text(good_text.replace(",", ",x", 1))
 
+    # the bad group is quarantined: a record naming the file and line instead of frames; the
+    # run completes, the index holds the other groups and lists the quarantined one
     res = workflow.run("ingest_all", "--keep-going", check=False)
-    assert res.returncode != 0
+    assert res.returncode == 0, res.stderr[-4000:]
     frames = workflow.path("results/frames/sbu")
-    assert sorted(p.name for p in frames.iterdir()) == ["s01s02.parquet", "s02s01.parquet"]
+    assert sorted(p.name for p in frames.iterdir()) == ["s01s02.parquet", "s01s03.parquet",
+                                                        "s02s01.parquet"]
+    why = quarantined_of(frames / "s01s03.parquet")
+    assert why is not None and why.startswith(f"{bad}:1: value 2 is not a number: 'x"), why
     log = workflow.path("results/logs/ingest/sbu/s01s03.log").read_text()
     assert f"{bad}:1: value 2 is not a number: 'x" in log
-    assert not workflow.path("results/index/sbu.parquet").exists()
+    index = pq.read_table(workflow.path("results/index/sbu.parquet")).to_pandas()
+    assert sorted(index["group"].unique()) == ["s01s02", "s02s01"]
+    assert [(d, g) for d, g, _ in read_quarantined(workflow.path("results"))] == [
+        ("sbu", "s01s03")]
 
-    bad.write_text(good_text)
+    bad.write_text(good_text)  # fixed: retried, because its file changed
     assert workflow.dry_run_jobs("ingest_all") == {"ingest": 1, "index": 1, "ingest_all": 1}
     workflow.run("ingest_all")
     assert workflow.dry_run_jobs("ingest_all") == {}
     index = pq.read_table(workflow.path("results/index/sbu.parquet")).to_pandas()
     assert sorted(index["group"].unique()) == ["s01s02", "s01s03", "s02s01"]
+    assert read_quarantined(workflow.path("results")) == []
 
     shutil.copytree(sbu_root / "s03s04", mini_release / "s03s04")
     assert workflow.dry_run_jobs("ingest_all") == {"ingest": 1, "index": 1, "ingest_all": 1}
