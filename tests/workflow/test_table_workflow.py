@@ -10,6 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from srbp.quarantine import quarantined_of
 from tests.datasets.test_table_three_persons import (
     SOURCES,
     three_person_sequences,
@@ -39,15 +40,16 @@ def test_three_person_table_dataset_keep_going_then_features(
     datasets["synthetic"]["enabled"] = False
     workflow.configure(datasets={**datasets, "trio": entry})
 
+    # the damaged group is quarantined (a record naming file and line); the run completes
     res = workflow.run("ingest_all", "--keep-going", check=False)
-    assert res.returncode != 0
+    assert res.returncode == 0, res.stderr[-4000:]
     frames = workflow.path("results/frames/trio")
-    assert frames.is_dir(), res.stderr[-3000:]
-    assert sorted(p.name for p in frames.iterdir()) == ["grp1.parquet", "grp2.parquet"]
+    assert sorted(p.name for p in frames.iterdir()) == ["grp1.parquet", "grp2.parquet",
+                                                        "grp3.parquet"]
+    error = f"{bad}:4: coordinate (column 'p1:neck:x') is not finite (nan)"
+    assert quarantined_of(frames / "grp3.parquet") == error
     log = workflow.path("results/logs/ingest/trio/grp3.log").read_text()
-    errors = [ln for ln in log.splitlines() if ": error: " in ln]
-    assert errors == [f"srbp ingest: error: {bad}:4: coordinate (column "
-                      f"'p1:neck:x') is not finite (nan)"], log
+    assert f"quarantined (no frames; retried when its files change): {error}" in log, log
 
     bad.write_text(good_text)
     targets = [f"results/features/trio/{f}" for f in ("rp", "jd", "srbp_limb")]
