@@ -29,8 +29,9 @@ real index, and a model ``srbp_limb`` (people unordered) trained by ``srbp model
 282 sequences' matrix (``<results>/dtw/sbu/srbp_limb.unordered``, computed by ``srbp dtw`` if
 absent). Measured: the engine's first load (feature files read, the packed copy written) and
 its load from the packed copy; **warm** = :meth:`srbp.query.engine.Engine.answer` of a real
-SBU capture (best of 3 after one warm-up: read, features, ``topk`` over the library, the
-matrix code's distances to the neighbours and the training sequences, the model), for each of
+SBU capture (best of 3 after one warm-up: read, features, the matrix code's distances to the
+training sequences, ``topk`` over the library bounded by them, the matrix code's distances to
+the neighbours outside the training set, the model), for each of
 ``--captures`` captures; and **CLI** = the wall time of ``srbp query CAPTURE --library ...
 --dataset sbu --model srbp_limb --k 10 --threads T`` as a new process, best of ``--runs``
 (interpreter start, imports, numba cache and library copy loads, the answer).
@@ -58,7 +59,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(1, str(REPO / "tests" / "query"))  # the brute-force reference
+sys.path.insert(1, str(REPO))  # the brute-force reference, imported as the tests import it
 from bench_workflow import calibration_loop  # noqa: E402
 
 OUT = REPO / "benchmarks" / "results" / "search.json"
@@ -99,9 +100,8 @@ def search_rows(args: argparse.Namespace, lib, ids: list[str], real: list[np.nda
                 perms: list[np.ndarray]) -> tuple[list[dict], float, list[np.ndarray]]:
     """Per query: ``topk``'s warm time and work counts, and brute force for the first
     ``args.brute``; the first call's time (compile or cache load); the queries."""
-    from reference_dtw import all_distances
-
     from srbp.query.search import topk
+    from tests.query.reference_dtw import all_distances
 
     rng = np.random.default_rng(7)
     picks = rng.choice(len(real), size=args.queries, replace=False)

@@ -163,12 +163,48 @@ def _centred(q: Packed, r: Packed, symmetric: bool, center: np.ndarray | None,
     mu = np.asarray(center, dtype=np.float64)
     if adjust is not None:
         mu = adjust(mu)
-    qc = q.frames - mu
-    q_norm = np.einsum("ij,ij->i", qc, qc)
+    qc, q_norm = _centre(q.frames, mu)
     if symmetric:
         return qc, q_norm, qc, q_norm
-    rc = r.frames - mu
-    return qc, q_norm, rc, np.einsum("ij,ij->i", rc, rc)
+    return (qc, q_norm, *_centre(r.frames, mu))
+
+
+def _centre(frames: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(frames - mu, squared norms)``: (F, d) and (F,) float64."""
+    c = frames - mu
+    return c, np.einsum("ij,ij->i", c, c)
+
+
+@dataclass(frozen=True)
+class References:
+    """A reference set prepared once for many :func:`cross_distances` calls (a query library):
+    the packed sequences, the centre (d,) (averaged over the column orbits of ``perms``), the
+    centred frames (F, d) with their squared norms (F,), and the reference side of the
+    products of :func:`_perm_grams` (``parts``). Distances against it are those of
+    :func:`cross_distances` with the same references, ``center`` and ``perms``, bit for bit."""
+
+    packed: Packed
+    center: np.ndarray
+    rc: np.ndarray
+    r_norm: np.ndarray
+    perms: np.ndarray | None
+    parts: tuple[np.ndarray, ...] | None
+
+
+def prepare_references(references: Sequence[np.ndarray] | Packed,
+                       center: np.ndarray | None = None,
+                       perms: np.ndarray | None = None) -> References:
+    """:class:`References` of ``references`` ((T_j, d) arrays, or already packed) centred on
+    ``center`` (d,) (default: the mean of their frames), with column permutations ``perms``
+    (P, d) as in :func:`cross_distances`."""
+    r = references if isinstance(references, Packed) else pack(references, what="reference")
+    perms = check_perms(perms, r.dim)
+    mu = r.frames.mean(axis=0) if center is None else np.asarray(center, dtype=np.float64)
+    if perms is not None:
+        mu = orbit_mean(mu, perms)
+    rc, r_norm = _centre(r.frames, mu)
+    parts = None if perms is None else _reference_parts(rc, perms)
+    return References(r, mu, rc, r_norm, perms, parts)
 
 
 def _block_pairs(qg: tuple[int, int], rg: tuple[int, int],
@@ -226,6 +262,7 @@ def compute_pairs(
     stats: DTWStats | None = None,
     limit_blas: bool = True,
     center: np.ndarray | None = None,
+    refs: References | None = None,
 ) -> np.ndarray:
     """DTW distances between all sequences of ``q`` and ``r``.
 
@@ -234,7 +271,8 @@ def compute_pairs(
     ``limit_blas=False`` leaves the BLAS thread count to the caller (already limited).
     ``center`` (d,): the frame mean the products are centred on (default: the mean of the
     frames of ``q`` and ``r``); a tiled matrix passes the whole matrix's, so that with the
-    grid groups (:data:`GRID_SEQUENCES`) no distance depends on the tile layout.
+    grid groups (:data:`GRID_SEQUENCES`) no distance depends on the tile layout. ``refs``: the
+    references prepared beforehand (:class:`References`; ``r`` is then its packed sequences).
     """
     w = _checked_window(q, r, window, n_jobs)
     out = np.zeros((q.n, r.n), dtype=np.float64)
@@ -242,7 +280,8 @@ def compute_pairs(
         return out
     stats = stats if stats is not None else DTWStats()
     kappa = cancellation_kappa(q.dim)
-    qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center)
+    qc, q_norm, rc, r_norm = (_centred(q, r, symmetric, center) if refs is None
+                              else (*_centre(q.frames, refs.center), refs.rc, refs.r_norm))
 
     def block(pq: np.ndarray, pr: np.ndarray, qf0: int, qf1: int, rf0: int, rf1: int) -> None:
         gram = qc[qf0:qf1] @ rc[rf0:rf1].T
@@ -325,7 +364,18 @@ def involution_split(pi: np.ndarray):
     return split
 
 
-def _perm_grams(qc: np.ndarray, rc: np.ndarray, perms: np.ndarray, symmetric: bool
+def _reference_parts(rc: np.ndarray, perms: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The reference side of :func:`_perm_grams`'s products: ``(plus, minus)`` of
+    :func:`involution_split` for two permutations whose second is an involution, else ``rc``
+    (F, d) with its columns permuted by each row of ``perms``."""
+    split = involution_split(perms[1]) if len(perms) == 2 else None
+    if split is not None:
+        return split(rc)
+    return tuple(rc if k == 0 else np.ascontiguousarray(rc[:, p]) for k, p in enumerate(perms))
+
+
+def _perm_grams(qc: np.ndarray, rc: np.ndarray, perms: np.ndarray, symmetric: bool,
+                r_parts: tuple[np.ndarray, ...] | None = None
                 ) -> tuple[Callable[[int, int, int, int], np.ndarray], int]:
     """``(grams, kappa_dim)``: ``grams(qf0, qf1, rf0, rf1)`` the ``(P, qf1 - qf0, rf1 - rf0)``
     dot products of the centred query frames ``qc[qf0:qf1]`` with the centred reference frames
@@ -333,12 +383,16 @@ def _perm_grams(qc: np.ndarray, rc: np.ndarray, perms: np.ndarray, symmetric: bo
     cancellation threshold is computed for. Two people (one exchange): both grams of a block
     come from one product's worth of BLAS work (:func:`involution_split`; the threshold is
     widened for the extra rounding of the change of basis); more people: one product per
-    permutation."""
+    permutation. ``r_parts``: the reference side (:func:`_reference_parts` of ``rc``) when
+    prepared beforehand (:class:`References`)."""
     n_perm = len(perms)
     split = involution_split(perms[1]) if n_perm == 2 else None
     if split is not None:
         q_plus, q_minus = split(qc)
-        r_plus, r_minus = (q_plus, q_minus) if symmetric else split(rc)
+        if symmetric:
+            r_plus, r_minus = q_plus, q_minus
+        else:
+            r_plus, r_minus = r_parts if r_parts is not None else split(rc)
 
         def grams(qf0: int, qf1: int, rf0: int, rf1: int) -> np.ndarray:
             out = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
@@ -350,7 +404,7 @@ def _perm_grams(qc: np.ndarray, rc: np.ndarray, perms: np.ndarray, symmetric: bo
             return out
 
         return grams, 2 * qc.shape[1] + 8
-    r_perm = [rc if k == 0 else np.ascontiguousarray(rc[:, p]) for k, p in enumerate(perms)]
+    r_perm = r_parts if r_parts is not None else _reference_parts(rc, perms)
 
     def grams(qf0: int, qf1: int, rf0: int, rf1: int) -> np.ndarray:
         out = np.empty((n_perm, qf1 - qf0, rf1 - rf0))
@@ -371,6 +425,7 @@ def compute_pairs_perm(
     stats: DTWStats | None = None,
     limit_blas: bool = True,
     center: np.ndarray | None = None,
+    refs: References | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Like :func:`compute_pairs`, the minimum over column permutations of the reference.
 
@@ -386,7 +441,7 @@ def compute_pairs_perm(
     leaves unchanged, exactly), so one squared norm per frame serves every permutation; blocks
     follow the grid groups of :func:`compute_pairs`, so that tiles whose side is a multiple of
     :data:`GRID_SEQUENCES` give the in-memory matrix bit for bit. The products of a block:
-    :func:`_perm_grams`.
+    :func:`_perm_grams`. ``refs`` as in :func:`compute_pairs` (prepared with ``perms``).
     """
     w = _checked_window(q, r, window, n_jobs)
     out = np.zeros((q.n, r.n), dtype=np.float64)
@@ -397,9 +452,14 @@ def compute_pairs_perm(
     inverse = inverse_indices(perms) if symmetric else None
     n_perm = len(perms)
     stats = stats if stats is not None else DTWStats()
-    qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center,
-                                      lambda mu: orbit_mean(mu, perms))
-    grams, kappa_dim = _perm_grams(qc, rc, perms, symmetric)
+    if refs is None:
+        qc, q_norm, rc, r_norm = _centred(q, r, symmetric, center,
+                                          lambda mu: orbit_mean(mu, perms))
+        grams, kappa_dim = _perm_grams(qc, rc, perms, symmetric)
+    else:
+        qc, q_norm = _centre(q.frames, refs.center)
+        rc, r_norm = refs.rc, refs.r_norm
+        grams, kappa_dim = _perm_grams(qc, rc, perms, False, refs.parts)
     kappa = cancellation_kappa(kappa_dim)
 
     def block(pq: np.ndarray, pr: np.ndarray, qf0: int, qf1: int, rf0: int, rf1: int) -> None:
@@ -458,7 +518,7 @@ def distance_matrix(
 
 def cross_distances(
     queries: Sequence[np.ndarray],
-    references: Sequence[np.ndarray],
+    references: Sequence[np.ndarray] | References,
     window: int | None = None,
     n_jobs: int = 1,
     stats: DTWStats | None = None,
@@ -474,13 +534,26 @@ def cross_distances(
     permutations whose row 0 is the identity). ``center`` (d,): the frame mean the products
     are centred on (default: the mean of all frames of both sides); the frame mean of a
     library's matrix gives, with the references in that matrix's order, the products that
-    matrix computed (:mod:`srbp.query.engine`).
+    matrix computed (:mod:`srbp.query.engine`). ``references`` may be prepared once
+    (:func:`prepare_references`, which then holds the centre and the permutations:
+    ``center`` and ``perms`` must be None): the same distances, without centring and
+    rearranging the references at every call.
     Returns (len(queries), len(references)) float64 distances in feature units (with
     ``return_permutation``: and the winning permutation's row, int16).
     """
     q = pack(queries, what="query")
-    r = pack(references, dim=q.dim if q.n else None, what="reference")
-    return _matrix(q, r, False, window, n_jobs, stats, perms, return_permutation, center)
+    if not isinstance(references, References):
+        r = pack(references, dim=q.dim if q.n else None, what="reference")
+        return _matrix(q, r, False, window, n_jobs, stats, perms, return_permutation, center)
+    if center is not None or perms is not None:
+        raise DTWInputError("prepared references hold their centre and permutations")
+    refs, perms = references, references.perms
+    if perms is None:
+        if return_permutation:
+            raise DTWInputError("return_permutation needs perms")
+        return compute_pairs(q, refs.packed, False, window, n_jobs, stats, refs=refs)
+    D, W = compute_pairs_perm(q, refs.packed, False, window, perms, n_jobs, stats, refs=refs)
+    return (D, W) if return_permutation else D
 
 
 def _matrix(q: Packed, r: Packed, symmetric: bool, window: int | None, n_jobs: int,

@@ -11,21 +11,25 @@ values from the distances to the training sequences (:meth:`srbp.query.model.Mod
 
 Two codes, one distance:
 
-* **Ranking**: the k nearest library sequences come from :func:`srbp.query.search.topk`, the
-  exact top k with LB_Kim / LB_Keogh bounds and early abandoning (the fast path that
-  ``benchmarks/bench_search.py`` measures): its local costs come from the frames' differences,
-  so its ranking is the brute-force ranking of those costs exactly (ties: smaller library
-  index first), and its person ordering the first that reaches the minimum.
-* **Distances**: every distance reported or given to the model (to the k neighbours and to
-  every training sequence) comes from the matrix code (:func:`srbp.dtw.matrix.cross_distances`
-  against the library sequences in library order, centred on the library's frame mean, as the
+* **Distances**: every distance reported or given to the model (to every training sequence
+  and to the k neighbours) comes from the matrix code (:func:`srbp.dtw.matrix.cross_distances`
+  against the training sequences in library order, prepared once per library:
+  :func:`srbp.dtw.matrix.prepare_references`, centred on the library's frame mean, as the
   library's matrix was), so the model sees the distances it was trained on: for a capture that
-  is a library sequence they are the library matrix's row, bit for bit for most entries and
-  within 2 ulp for the others (BLAS rounds a dot product according to the shape of the product
-  it is part of and its place in it, and the matrix's blocks hold other sequences beside the
-  capture's; only recomputing the matrix's own blocks would give every bit). The two codes'
-  local costs agree to ~1e-10 relative, so the ranking and the reported distances can disagree
-  only between sequences whose distances tie to that precision.
+  is a library sequence they are the library matrix's row, bit for bit for most entries (on
+  SBU's 282 sequences, JD and SRBP paper: 99.8 %) and within 2 ulp for the others (measured:
+  1 ulp; BLAS rounds a dot product according to the shape of the product it is part of, and
+  the matrix's blocks hold other sequences beside the capture's).
+* **Ranking**: when the library is the model's training set, the k nearest are the k
+  smallest of those distances (ties: smaller library index first). When the library holds
+  more sequences (a large library, a model trained on part of it), they come from
+  :func:`srbp.query.search.topk`, the exact top k with LB_Kim / LB_Keogh bounds and early
+  abandoning (the fast path that ``benchmarks/bench_search.py`` measures), started from the
+  k-th training distance as a bound: its local costs come from the frames' differences, so
+  its ranking is the brute-force ranking of those costs exactly, and its person ordering the
+  first that reaches the minimum. The two codes' local costs agree to ~1e-10 relative, so the
+  ranking and the reported distances can disagree only between sequences whose distances tie
+  to that precision.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from srbp.dtw.blocks import join_sequences, load_blocks
-from srbp.dtw.matrix import cross_distances
+from srbp.dtw.matrix import References, cross_distances, prepare_references
 from srbp.dtw.people import PeopleSpec, inverse_indices, representation_permutations, roles_label
 from srbp.dtw.store import feature_metadata
 from srbp.dtw.transforms import apply_transforms
@@ -82,9 +86,18 @@ class LibraryRep:
     roles: list[tuple[str, ...]]
     persons: tuple[str, ...]
     center: np.ndarray = field(init=False, repr=False)
+    #: the training sequences prepared for the matrix code (:meth:`prepare`)
+    training: References | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.center = self.library.frames.mean(axis=0)
+
+    def prepare(self, train_pos: np.ndarray) -> None:
+        """Centre and arrange the training sequences ``train_pos`` (library indices, in
+        library order) once for :func:`srbp.dtw.matrix.cross_distances`."""
+        seqs = [self.library.sequence(int(i)) for i in train_pos]
+        self.training = prepare_references(seqs, self.center,
+                                           self.perms if len(self.perms) > 1 else None)
 
 
 @dataclass
@@ -184,7 +197,11 @@ class Engine:
         if missing:
             raise qm.ModelError(f"the library lacks {len(missing)} of the model's training "
                                 f"sequences (e.g. {missing[0]}); retrain the model")
+        #: library indices of the model's training sequences, in the model's order / sorted
         self.train_pos = np.array([pos[s] for s in self.model.training_ids], dtype=np.int64)
+        self.train_lib = np.sort(self.train_pos)
+        for r in self.reps:
+            r.prepare(self.train_lib)
         self.load_seconds = time.perf_counter() - t0
 
     def _library(self, rep: qm.Representation, files: dict[str, list[Path]]
@@ -268,20 +285,17 @@ class Engine:
         cap = at_library_rate(cap, self.rates, self.reader, self.dataset)
         feats = featurise(cap, self.feature_sets, self.topology)
         qseqs = [self._query_sequence(r, feats, cap.source) for r in self.reps]
-        rep0 = self.reps[0]
-        near = topk(rep0.library, qseqs[0], self.k, rep0.rep.window, list(rep0.perms))
-        dists, which = [], []
-        for r, q in zip(self.reps, qseqs, strict=True):
-            d, w = self._distances(r, q, near.index)
-            dists.append(d)
-            which.append(w)
-        which[0][near.index] = near.perm
+        dists, which = zip(*[self._distances(r, q) for r, q in zip(self.reps, qseqs,
+                                                                   strict=True)], strict=True)
+        near, perm = self._nearest(qseqs[0], dists[0], which[0])
+        for r, q, d, w in zip(self.reps, qseqs, dists, which, strict=True):
+            self._add_neighbours(r, q, near, d, w)
+        which[0][near] = perm
         neighbours = [self._neighbour(rank, int(i), float(dists[0][i]), int(p))
-                      for rank, (i, p) in enumerate(zip(near.index, near.perm, strict=True),
-                                                    start=1)]
+                      for rank, (i, p) in enumerate(zip(near, perm, strict=True), start=1)]
         preds, names = self._predictions([d[self.train_pos][None, :] for d in dists])
         return Answer(name, cap.n_frames, neighbours, preds, names[0],
-                      time.perf_counter() - t0, dists, which, feats, qseqs,
+                      time.perf_counter() - t0, list(dists), list(which), feats, qseqs,
                       checksum=cap.checksum)
 
     def _query_sequence(self, r: LibraryRep, feats: Any, source: str) -> np.ndarray:
@@ -295,26 +309,63 @@ class Engine:
                                   [f.name for f in r.rep.features], [source])
         return join_sequences(blocks, list(r.rep.scales))[0]
 
-    def _distances(self, r: LibraryRep, q: np.ndarray, near: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray]:
-        """``(distance (n,), query permutation (n,))`` of ``q`` to the training sequences and
-        the sequences ``near`` by the matrix code (see the module docstring); NaN / -1 at the
-        other library sequences."""
+    def _distances(self, r: LibraryRep, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(distance (n,), query permutation (n,))`` of ``q`` to the training sequences by
+        the matrix code (see the module docstring); NaN / -1 at the other library
+        sequences."""
         n = r.library.n
-        refs = np.union1d(self.train_pos, near).astype(np.int64)
-        seqs = [r.library.sequence(int(i)) for i in refs]
         dist = np.full(n, np.nan)
         which = np.full(n, -1, dtype=np.int64)
-        if len(r.perms) == 1:
-            dist[refs] = cross_distances([q], seqs, r.rep.window, center=r.center)[0]
-            which[refs] = 0
+        if r.training.perms is None:
+            dist[self.train_lib] = cross_distances([q], r.training, r.rep.window)[0]
+            which[self.train_lib] = 0
             return dist, which
+        D, W = cross_distances([q], r.training, r.rep.window, return_permutation=True)
+        dist[self.train_lib] = D[0]
+        # the winner permutes the reference: the query permuted by its inverse
+        which[self.train_lib] = inverse_indices(r.perms)[W[0].astype(np.int64)]
+        return dist, which
+
+    def _nearest(self, q: np.ndarray, dist: np.ndarray, which: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """``(library indices (k,), query permutations (k,))`` of the k nearest sequences of
+        the first representation: when the library is the training set, its k smallest
+        matrix-code distances (ties: smaller index); else :func:`srbp.query.search.topk`
+        bounded by the training distances (:meth:`_bound`)."""
+        rep0 = self.reps[0]
+        if len(self.train_lib) == rep0.library.n:
+            order = np.lexsort((np.arange(len(dist)), dist))[: self.k]
+            return order.astype(np.int64), which[order]
+        near = topk(rep0.library, q, self.k, rep0.rep.window, list(rep0.perms),
+                    bound=self._bound(dist))
+        return near.index, near.perm
+
+    def _bound(self, dist: np.ndarray) -> float | None:
+        """An upper bound on the k-th distance of the search (feature units): the k-th
+        smallest distance to a training sequence, widened by 1e-6 relative for the two codes'
+        rounding (the search then skips its seed step; its result is the same); None when
+        there are fewer than k training sequences."""
+        known = dist[self.train_lib]
+        if len(known) < self.k:
+            return None
+        return float(np.partition(known, self.k - 1)[self.k - 1]) * (1.0 + 1e-6) + 1e-12
+
+    def _add_neighbours(self, r: LibraryRep, q: np.ndarray, near: np.ndarray,
+                        dist: np.ndarray, which: np.ndarray) -> None:
+        """Fill in ``dist`` / ``which`` for the neighbours ``near`` that are not training
+        sequences (the matrix code, against those sequences only)."""
+        extra = np.setdiff1d(near, self.train_lib).astype(np.int64)
+        if not len(extra):
+            return
+        seqs = [r.library.sequence(int(i)) for i in extra]
+        if len(r.perms) == 1:
+            dist[extra] = cross_distances([q], seqs, r.rep.window, center=r.center)[0]
+            which[extra] = 0
+            return
         D, W = cross_distances([q], seqs, r.rep.window, perms=r.perms, center=r.center,
                                return_permutation=True)
-        dist[refs] = D[0]
-        # the winner permutes the reference: the query permuted by its inverse
-        which[refs] = inverse_indices(r.perms)[W[0].astype(np.int64)]
-        return dist, which
+        dist[extra] = D[0]
+        which[extra] = inverse_indices(r.perms)[W[0].astype(np.int64)]
 
     def _neighbour(self, rank: int, i: int, distance: float, p: int) -> dict[str, Any]:
         """The listing of library sequence ``i`` (of the first representation) at ``rank``."""

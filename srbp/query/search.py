@@ -321,15 +321,20 @@ def _dtw_batch(qs: np.ndarray, frames: np.ndarray, offsets: np.ndarray, lid: np.
 class _TopK:
     """The k best (squared cost, index, permutation) seen so far, ties by index."""
 
-    def __init__(self, k: int) -> None:
+    def __init__(self, k: int, cap: float = np.inf) -> None:
         self.k = k
-        self.cost = np.full(k, np.inf)
+        self.cost = np.full(k, cap)
         self.index = np.full(k, np.iinfo(np.int64).max, dtype=np.int64)
         self.perm = np.full(k, -1, dtype=np.int64)
 
     @property
     def threshold(self) -> float:
         return float(self.cost[-1])
+
+    @property
+    def full(self) -> bool:
+        """Whether k sequences were found (no placeholder of the initial cap is left)."""
+        return bool((self.index != np.iinfo(np.int64).max).all())
 
     def merge(self, cost: np.ndarray, index: np.ndarray, perm: np.ndarray) -> None:
         keep = np.isfinite(cost)
@@ -451,12 +456,17 @@ def _stats(search: _Search, keogh_done: np.ndarray, range_done: np.ndarray,
 
 
 def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = None,
-         perms: Sequence[np.ndarray] | None = None) -> SearchResult:
+         perms: Sequence[np.ndarray] | None = None, bound: float | None = None
+         ) -> SearchResult:
     """The exact ``k`` nearest library sequences of ``query`` (T, d) under DTW.
 
     ``perms``: column permutations of the query (default: the identity); the distance to a
     library sequence is the minimum over them, and ``SearchResult.perm`` says which matched.
     ``window``: Sakoe-Chiba window in frames (dtaidistance convention), None = no band.
+    ``bound``: an upper bound on the k-th smallest distance known beforehand (feature units;
+    e.g. from the matrix code's distances, :mod:`srbp.query.engine`): the seed DTWs are skipped
+    and the search abandons above it from the start. The result is the same as without it; if
+    fewer than ``k`` sequences lie within the bound, the search runs again without it.
     Distances in feature units, ``(k,)`` float64, ascending (ties: smaller index first).
     """
     t0 = time.perf_counter()
@@ -466,16 +476,23 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     k = min(int(k), n)
     if k < 1:
         raise DTWInputError(f"k must be >= 1, got {k}")
-    search = _Search(library, qs, w, _TopK(k))
+    if bound is not None and not float(bound) >= 0.0:
+        raise DTWInputError(f"bound must be a distance >= 0, got {bound}")
+    cap = np.inf if bound is None else float(bound) ** 2
+    search = _Search(library, qs, w, _TopK(k, cap))
     t_env = time.perf_counter()
     kim = np.empty((qs.shape[0], n))
     _lb_kim(qs, library.frames, library.offsets, kim)
-    # seed: the SEED_FACTOR * k smallest LB_Kim, searched exactly (nothing to abandon against
-    # yet; a few hundred DTWs give a k-th best close to the final one, so the bounds prune more)
-    seed = np.argsort(kim.min(axis=0), kind="stable")[: min(n, SEED_FACTOR * k)]
-    seed = seed.astype(np.int64)
+    seed = np.zeros(0, dtype=np.int64)
+    if bound is None:
+        # seed: the SEED_FACTOR * k smallest LB_Kim, searched exactly (nothing to abandon
+        # against yet; a few hundred DTWs give a k-th best close to the final one, so the
+        # bounds prune more)
+        seed = np.argsort(kim.min(axis=0), kind="stable")[: min(n, SEED_FACTOR * k)]
+        seed = seed.astype(np.int64)
     t_kim = time.perf_counter()
-    search.run(seed, np.inf)
+    if len(seed):
+        search.run(seed, np.inf)
     thr = search.top.threshold
     t_seed = time.perf_counter()
     lb, keogh_done, range_done = search.bounds(kim, thr)
@@ -483,6 +500,8 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     t_lb = time.perf_counter()
     cand = np.flatnonzero(lb <= thr)
     search.visit(cand[np.argsort(lb[cand], kind="stable")].astype(np.int64), lb)
+    if not search.top.full:  # the bound was below the k-th distance
+        return topk(library, query, k, window, perms)
     stats = _stats(search, keogh_done, range_done,
                    [t0, t_env, t_kim, t_seed, t_lb, time.perf_counter()])
     top = search.top

@@ -56,8 +56,9 @@ def test_unordered_orderings_are_the_matrix_winners(library, sbu_root):
 
 
 def test_neighbours_are_the_brute_force_top_k(library, sbu_root):
-    """The neighbours are :func:`srbp.query.search.topk`'s: the brute-force reference's top k
-    (local costs from the frames' differences), in its order, with its person orderings."""
+    """The neighbours (the library is the training set: its k smallest matrix-code distances)
+    are the brute-force reference's top k (local costs from the frames' differences), in its
+    order, with its person orderings."""
     eng = Engine(library, "sbu", "jd.unordered", k=7)
     rep = eng.reps[0]
     for cap in ("s03s04/01/001", "s01s02/04/001"):
@@ -68,3 +69,21 @@ def test_neighbours_are_the_brute_force_top_k(library, sbu_root):
             eng.ordering_label(rep, int(p)) for p in ref.perm]
         np.testing.assert_allclose([n["distance"] for n in a.neighbours], ref.distance,
                                    rtol=1e-9, atol=1e-12)
+
+
+def test_a_library_beyond_the_training_set_is_searched(library, sbu_root):
+    """When the library holds sequences the model was not trained on (so without a
+    matrix-code distance), the neighbours come from :func:`srbp.query.search.topk`, bounded by
+    the training distances: still the brute-force top k, the nearest non-training sequences
+    included."""
+    eng = Engine(library, "sbu", "jd.unordered", k=6)
+    rep = eng.reps[0]
+    a = eng.answer(sbu_root / "s01s03/06/001")
+    first = [rep.ids.index(n["sequence_id"]) for n in a.neighbours[:3]]
+    eng.train_lib = np.setdiff1d(eng.train_lib, first)  # as if never trained on
+    dist = a.distances[0].copy()
+    dist[first] = np.nan
+    near, perm = eng._nearest(a.query_seqs[0], dist, a.orderings[0].copy())
+    ref = brute_force(rep.library, a.query_seqs[0], 6, rep.rep.window, list(rep.perms))
+    assert np.array_equal(near, ref.index) and np.array_equal(perm, ref.perm)
+    assert list(near[:3]) == first

@@ -45,6 +45,49 @@ def test_topk_equals_brute_force_on_random_data(window, perms, k):
         assert np.array_equal(got.perm, ref.perm)
 
 
+@pytest.mark.parametrize("perms", [None, [np.arange(12), SWAP]])
+@pytest.mark.parametrize("k", [1, 7])
+def test_a_bound_changes_nothing_but_the_work(perms, k):
+    """``bound`` (an upper bound on the k-th distance known beforehand, as ``srbp query``
+    passes from the matrix code) skips the seed DTWs and gives the unbounded result bit for
+    bit; a bound below the k-th distance falls back to the unbounded search."""
+    seqs = random_library()
+    lib = Library.from_sequences(seqs, dtype=np.float64)
+    q = seqs[3][::-1] + np.random.default_rng(1).normal(0, 0.1, seqs[3].shape)
+    ref = topk(lib, q, k, 4, perms)
+    kth = float(ref.distance[-1])
+    for bound in (kth * (1 + 1e-6), kth * 1.5, kth * 0.5, 0.0):
+        got = topk(lib, q, k, 4, perms, bound=bound)
+        assert np.array_equal(got.index, ref.index)
+        assert np.array_equal(got.distance, ref.distance)
+        assert np.array_equal(got.perm, ref.perm)
+    tight = topk(lib, q, k, 4, perms, bound=kth * (1 + 1e-6))
+    assert tight.stats["seconds_seed_dtw"] < ref.stats["seconds_seed_dtw"]
+    assert tight.stats["dtw_started"] <= ref.stats["dtw_started"]
+    with pytest.raises(DTWInputError, match="bound"):
+        topk(lib, q, k, 4, perms, bound=-1.0)
+
+
+def test_prepared_references_give_cross_distances_bit_for_bit():
+    """:func:`srbp.dtw.matrix.prepare_references` (what ``srbp query`` prepares once per
+    library) gives :func:`cross_distances`'s distances and winners exactly."""
+    from srbp.dtw.matrix import prepare_references
+
+    seqs = random_library(n=80)
+    qs = [seqs[5] + 0.25, seqs[40][::2]]
+    center = np.concatenate(seqs).mean(axis=0)
+    for perms in (None, np.stack([np.arange(12), SWAP])):
+        refs = prepare_references(seqs, center, perms)
+        kw = {} if perms is None else {"return_permutation": True}
+        got = cross_distances(qs, refs, 3, **kw)
+        want = cross_distances(qs, seqs, 3, center=center, perms=perms, **kw)
+        for g, w in zip(got if perms is not None else [got], want if perms is not None
+                        else [want], strict=True):
+            assert np.array_equal(g, w)
+    with pytest.raises(DTWInputError, match="prepared"):
+        cross_distances(qs, refs, 3, center=center)
+
+
 @pytest.mark.parametrize("window", [None, 3])
 def test_brute_force_is_srbp_dtw(window):
     """The search's DTW is srbp.dtw's (cross_distances), minimised over the permutations."""
