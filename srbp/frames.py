@@ -124,6 +124,9 @@ class Capture:
         SHA-256 of the source bytes (or of the generated positions for synthetic data).
     repairs:
         human-readable notes of repairs applied while reading (e.g. frame-number gaps).
+    metadata:
+        per-sequence metadata of the source (a manifest's other columns: name -> text);
+        written to the frames file's metadata when not empty, and into the dataset index.
     """
 
     sequence_id: str
@@ -138,6 +141,7 @@ class Capture:
     participants: tuple[str, ...] = ()
     checksum: str = ""
     repairs: list[str] = field(default_factory=list)
+    metadata: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32)
@@ -252,6 +256,7 @@ def write_frames(
                 "source": c.source,
                 "checksum": c.checksum,
                 "repairs": list(c.repairs),
+                **({"metadata": dict(c.metadata)} if c.metadata else {}),
             }
             for c in caps
         ],

@@ -9,6 +9,7 @@ from pathlib import Path
 import pyarrow as pa
 
 from srbp.datasets.registry import DatasetSpec
+from srbp.errors import ConfigError
 from srbp.frames import write_frames
 from srbp.io.parquet import read_metadata, with_metadata, write_atomic
 from srbp.io.paths import recorded
@@ -98,9 +99,15 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     ``enabled``, ``folds``, ``people``, ``protocols``): what ``srbp query`` reads new captures
     of the library with (:mod:`srbp.query.captures`).
 
+    Per-sequence metadata (a manifest's other columns, :class:`srbp.frames.Capture.metadata`)
+    become text columns after :data:`INDEX_COLUMNS` (sorted by name; null for a sequence
+    without it), each documented in the schema, and ``sequence_metadata`` in the index's
+    metadata lists them; a name of an index column is a :class:`ConfigError`.
+
     Returns the number of sequences. Reads only the Parquet footers, not the frames.
     """
     rows: dict[str, list] = {k: [] for k in INDEX_COLUMNS}
+    extra: list[dict[str, str]] = []
     dataset = None
     files = sorted(str(p) for p in frames_files)
     as_recorded = dict(zip(files, recorded(files, [out]), strict=True))  # see srbp.io.paths
@@ -124,7 +131,9 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
             rows["source"].append(s["source"])
             rows["checksum"].append(s["checksum"])
             rows["frames_file"].append(as_recorded[path])
+            extra.append(dict(s.get("metadata") or {}))
     table = pa.table({k: pa.array(rows[k], type=t) for k, (t, _) in INDEX_COLUMNS.items()})
+    table, docs = _with_sequence_metadata(table, extra)
     table = table.sort_by("sequence_id")
     no_fold = sorted({g for g, f in zip(rows["group"], rows["fold"], strict=True) if f is None})
     if no_fold:
@@ -137,6 +146,25 @@ def build_index(frames_files: list[str | Path], fold_map: dict[str, int], out: s
     if spec is not None:
         meta["dataset_kind"] = spec.kind
         meta["dataset_settings"] = {k: spec.options[k] for k in sorted(spec.options)}
-    table = with_metadata(table, meta, {k: doc for k, (_, doc) in INDEX_COLUMNS.items()})
+    if docs:  # (absent when none: the index of a dataset without metadata is as it was)
+        meta["sequence_metadata"] = list(docs)
+    table = with_metadata(table, meta, {**{k: doc for k, (_, doc) in INDEX_COLUMNS.items()},
+                                        **docs})
     write_atomic(table, out)
     return table.num_rows
+
+
+def _with_sequence_metadata(table: pa.Table, extra: list[dict[str, str]]
+                            ) -> tuple[pa.Table, dict[str, str]]:
+    """``table`` with a text column per metadata name of ``extra`` (one dict per row), and
+    the columns' descriptions."""
+    names = sorted({k for e in extra for k in e})
+    clash = [n for n in names if n in INDEX_COLUMNS]
+    if clash:
+        raise ConfigError(f"sequence metadata {clash[0]!r} (a manifest column) has the name of "
+                          "an index column; rename it")
+    docs = {}
+    for name in names:
+        table = table.append_column(name, pa.array([e.get(name) for e in extra], pa.string()))
+        docs[name] = f"per-sequence metadata: the manifest's column {name!r} (text)"
+    return table, docs

@@ -24,11 +24,12 @@ unless ``labelled: false``), ``fold``, either ``file`` (one file, one person per
 file order) or ``file_<P>`` per person ``P`` (one file per person, one ``ROOT`` each),
 ``offset_<P>`` (frame ``k`` of the sequence is frame ``k + offset`` of person ``P``'s file,
 counted after ``drop_frames``), ``participant_<P>``, ``start`` / ``stop`` (a segment, frames
-after offsets) and ``fps``.
+after offsets, ``stop`` excluded) and ``fps``.
 
 Reading one file: parse, drop the configured frames, forward kinematics, scale to metres,
-match its joints (names compared after any ``namespace:`` prefix) to the topology, map them
-to ``map_to``. Then the people of a sequence are aligned by frame index (with their offsets):
+match its joints (names compared after any ``namespace:`` prefix) to the topology (without
+``topology``: recognised, :func:`~srbp.datasets.skeleton.recognise_topology`), map them to
+``map_to``. Then the people of a sequence are aligned by frame index (with their offsets):
 the sequence holds the frames every person has (a person with fewer frames than their offset
 needs is an error; frames beyond the shortest person are cut and the cut is recorded as a
 repair). Then the segment, then ``fps_out``. Frame rate: per file ``files.<f>.fps``, else the
@@ -60,8 +61,8 @@ import numpy as np
 from srbp.datasets import manifest as manifest_mod
 from srbp.datasets.kind import COMMON_SETTINGS, DatasetEntry, DatasetKind
 from srbp.datasets.manifest import NAME_PATTERN, PersonFile, SequenceRow
-from srbp.datasets.skeleton import SkeletonSettings
-from srbp.errors import CaptureError, ConfigError
+from srbp.datasets.skeleton import SkeletonSettings, recognise_topology, recognised_output
+from srbp.errors import CaptureError, ConfigError, TopologyError
 from srbp.frames import Capture, default_person_ids
 from srbp.io import bvh as bvh_io
 from srbp.resample import resample_capture
@@ -86,7 +87,8 @@ SETTINGS: dict[str, Any] = {
         "anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"},
                                        "minItems": 1}],
         "description": "skeleton of the files: a topology name or YAML file, or a list of "
-                       "them (each file gets the first whose joints it has)"},
+                       "them (each file gets the first whose joints it has); unset (with "
+                       "map_to): recognised per file among the built-in topologies"},
     "map_to": {"type": ["string", "null"],
                "description": "target topology (or map file) every person is expressed on"},
     "units": {"type": ["string", "number"],
@@ -208,9 +210,11 @@ class BvhSettings:
                               f"kind bvh (takes {', '.join(SETTINGS)})")
         root = options.get("root")
         topo = options.get("topology")
-        if not topo:
-            raise ConfigError(f"{key}.topology: name the files' skeleton (e.g. cmu31_mb)")
-        topologies = (topo,) if isinstance(topo, str) else tuple(str(t) for t in topo)
+        if not topo and options.get("map_to") is None:
+            raise ConfigError(f"{key}.topology: name the files' skeleton (e.g. cmu31_mb), or "
+                              "set map_to (each file's is then recognised from its joints)")
+        topologies = () if not topo else (topo,) if isinstance(topo, str) else tuple(
+            str(t) for t in topo)
         units = options.get("units")
         if units is None:
             raise ConfigError(f"{key}.units: say the files' length unit ({', '.join(UNITS)} or "
@@ -378,6 +382,8 @@ class BvhSettings:
     @property
     def output_topology(self) -> Topology:
         """The topology of the frames written: ``map_to``'s target, else the files' one."""
+        if not self.topologies:  # recognised per file (map_to is then set)
+            return recognised_output(self.dataset, str(self.map_to))
         outs = {t: self.skeleton(t).output_topology for t in self.topologies}
         if len({o.digest for o in outs.values()}) > 1:
             listing = ", ".join(f"{t} -> {o.name}" for t, o in outs.items())
@@ -398,6 +404,13 @@ def _person_joints(settings: BvhSettings, parsed: bvh_io.BvhFile, root: int,
     ``topology``), the joint names it reads and the matching nodes of the file."""
     nodes = [k for k in parsed.subtree(root) if not parsed.joints[k].end_site]
     by_name = {_bare(parsed.joints[k].name): k for k in nodes}
+    if not settings.topologies:
+        try:
+            opts = recognise_topology(settings.dataset, by_name, settings.map_to)
+        except TopologyError as exc:
+            raise CaptureError(path, f"ROOT {parsed.joints[root].name!r}: {exc}",
+                               line=parsed.joints[root].line) from None
+        return opts, list(opts.required_joints), [by_name[j] for j in opts.required_joints]
     lacking: list[str] = []
     for tname in settings.topologies:
         opts = settings.skeleton(tname)
@@ -579,6 +592,7 @@ def read_take(settings: BvhSettings, take: SequenceRow) -> Capture:
         group=take.group, label=take.label, positions=pos, source_frames=src_frames,
         fps=first.fps, source=";".join(sorted({str(p.path) for p in people})),
         persons=names or (), participants=participants, checksum=checksum, repairs=repairs,
+        metadata=dict(take.metadata),
     )
     if settings.fps_out is not None and settings.fps_out != cap.fps:
         cap = resample_capture(cap, settings.fps_out, settings.max_gap_s)
@@ -627,10 +641,9 @@ class BVHKind(DatasetKind):
 
     def unavailable(self, spec: DatasetEntry) -> str | None:
         why = self._settings(spec).unavailable()
-        if why is None:
-            return None
-        return (f"{why}. To use it, put the BVH files there or set datasets.{spec.name}.root "
-                "(see README, 'Your own captures').")
+        return None if why is None else (f"{why}. To use it, put the BVH files there or set "
+                                         f"datasets.{spec.name}.root (see README, 'Your own "
+                                         "captures').")
 
     def groups(self, spec: DatasetEntry) -> list[str]:
         return self._settings(spec).groups()

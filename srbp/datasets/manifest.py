@@ -33,6 +33,12 @@ required; column order is free; cells are trimmed; blank lines are skipped):
 ``fps``
     optional frame rate of the row's files (frames per second, > 0), overriding the one the
     file states or the dataset's.
+any other column (``leader``, ``notes``, ...)
+    per-sequence metadata: kept as text (trimmed) in :attr:`SequenceRow.metadata`, written
+    with the sequence's frames and as a column of the dataset index (``srbp index``), where the
+    report and the analyses read it. A name one letter or so from a known column (``lable``,
+    ``particpant_B``: :func:`difflib.get_close_matches`, cutoff 0.8) is taken for a typo and is
+    an error, as is a name with a person suffix of another prefix known here.
 
 A file must lie inside the folder paths start from (the dataset's ``root``, else the
 manifest's folder), symlinks resolved: ``../../etc/passwd``, an absolute path elsewhere or a
@@ -49,6 +55,7 @@ wrong>``.
 from __future__ import annotations
 
 import csv
+import difflib
 import math
 import os
 import re
@@ -106,6 +113,8 @@ class SequenceRow:
     stop: int | None = None
     #: frames per second of the row's files, overriding the file's or the dataset's
     fps: float | None = None
+    #: the other columns of the row: (name, text) pairs in header order (per-sequence metadata)
+    metadata: tuple[tuple[str, str], ...] = ()
 
     @property
     def where(self) -> str:
@@ -216,6 +225,8 @@ class _Header:
     col: dict[str, int]
     #: person -> index of its ``file_<person>`` column
     per_person: dict[str, int]
+    #: the metadata columns (neither plain nor per-person), in header order
+    extra: tuple[str, ...] = ()
 
 
 def load(
@@ -281,6 +292,7 @@ def _read_header(path: Path, reader: Any, allowed: list[str] | None,
     else:
         raise CaptureError(path, "manifest is empty (no header line)")
     seen: set[str] = set()
+    extra: list[str] = []
     person_cols: dict[str, dict[str, int]] = {p: {} for p in PERSON_PREFIXES}
     for k, name in enumerate(names):
         if not name:
@@ -297,12 +309,23 @@ def _read_header(path: Path, reader: Any, allowed: list[str] | None,
                     f"persons are {', '.join(allowed)})", line=line)
             person_cols[prefix][person] = k
         elif name not in PLAIN_COLUMNS:
-            raise CaptureError(
-                path, f"unknown column {name!r} (known: {', '.join(PLAIN_COLUMNS)}, "
-                "file_<person>, offset_<person>, participant_<person>)", line=line)
+            _check_metadata_name(path, line, name)
+            extra.append(name)
     _check_columns(path, line, seen, person_cols, labelled)
     return _Header(names=names, line=line, col={name: k for k, name in enumerate(names)},
-                   per_person=person_cols["file"])
+                   per_person=person_cols["file"], extra=tuple(extra))
+
+
+def _check_metadata_name(path: Path, line: int, name: str) -> None:
+    """A metadata column's name must not look like a typo of a known column."""
+    stem = name.split("_", 1)[0] if "_" in name else name
+    near = (difflib.get_close_matches(name, PLAIN_COLUMNS, n=1, cutoff=0.8)
+            or difflib.get_close_matches(stem, PERSON_PREFIXES, n=1, cutoff=0.8))
+    if near:
+        raise CaptureError(
+            path, f"unknown column {name!r} (did you mean {near[0]!r}? known: "
+            f"{', '.join(PLAIN_COLUMNS)}, file_<person>, offset_<person>, participant_<person>; "
+            "other names are kept as per-sequence metadata)", line=line)
 
 
 def _check_columns(path: Path, line: int, seen: set[str],
@@ -420,7 +443,8 @@ def _read_row(path: Path, row: list[str], line: int, header: _Header, state: _Ro
     return SequenceRow(source=path, name=sequence, group=group, label=label,
                        files=_row_files(cell, header, base_dir, check_files,
                                         state.allow_outside_root), line=line,
-                       fold=fold, start=start, stop=stop, fps=fps)
+                       fold=fold, start=start, stop=stop, fps=fps,
+                       metadata=tuple((c, cell(c)) for c in header.extra))
 
 
 def _row_fps(cell: _Cells) -> float | None:

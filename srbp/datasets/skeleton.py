@@ -28,12 +28,19 @@ Reader API (what ``kind: bvh`` and ``kind: table`` call)::
 ``skel.required_joints`` are the source joints the output needs (all of the topology's without
 ``map_to``, only those the map reads with it): a reader may check a file against them and name
 the missing ones (``skel.check_joints(file_joints, where)``).
+
+A reader whose files name their joints (BVH) may leave ``topology`` out when ``map_to`` is set:
+:func:`recognise_topology` then picks the skeleton of each file among the built-in topologies
+(the one from which the file can be read: its output joints, or with ``map_to`` the joints its
+map reads, are all among the file's joint names); none or more than one is an error naming
+the candidates.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +49,7 @@ import numpy as np
 from srbp.errors import ConfigError, TopologyError
 from srbp.frames import Capture
 from srbp.resample import resample_capture
-from srbp.topology import Topology
+from srbp.topology import Topology, builtin_names
 from srbp.topology import load as load_topology
 from srbp.topology_map import TopologyMap, load_map
 
@@ -186,3 +193,48 @@ class SkeletonSettings:
             "fps_out": self.fps_out,
             "max_gap_s": self.max_gap_s,
         }
+
+
+@cache
+def _builtin_skeleton(dataset: str, name: str, map_to: str | None) -> SkeletonSettings | None:
+    """The skeleton settings of built-in topology ``name`` with ``map_to``; ``None`` when no
+    map leads from it to ``map_to``."""
+    try:
+        return SkeletonSettings.from_options(dataset, {"topology": name, "map_to": map_to})
+    except ConfigError:
+        return None
+
+
+def recognise_topology(dataset: str, joints: Iterable[str], map_to: str | None
+                       ) -> SkeletonSettings:
+    """The skeleton settings of a file whose joints are named ``joints`` (``topology`` not
+    given): the one built-in topology from which it can be read with ``map_to`` (every joint
+    of :attr:`SkeletonSettings.required_joints` among ``joints``).
+
+    Raises :class:`TopologyError` (one line, without the file: the reader adds it) when none
+    or more than one fits.
+    """
+    have = set(joints)
+    fits = [s for s in (_builtin_skeleton(dataset, n, map_to) for n in builtin_names())
+            if s is not None and set(s.required_joints) <= have]
+    if len(fits) == 1:
+        return fits[0]
+    target = f" and mapped to {map_to}" if map_to is not None else ""
+    if not fits:
+        raise TopologyError(f"its joints fit no built-in topology that can be read{target} "
+                            f"({', '.join(builtin_names())}); set topology")
+    names = ", ".join(s.topology.name for s in fits)
+    raise TopologyError(f"its joints fit several built-in topologies ({names}); name one in "
+                        "topology")
+
+
+def recognised_output(dataset: str, map_to: str) -> Topology:
+    """The topology of the frames when the files' skeleton is recognised (``topology`` not
+    given): ``map_to``'s target, which every built-in topology that maps to it must share."""
+    outs = {s.output_topology.digest: s.output_topology for s in
+            (_builtin_skeleton(dataset, n, map_to) for n in builtin_names()) if s is not None}
+    if len(outs) != 1:
+        raise ConfigError(f"dataset {dataset!r}: map_to {map_to}: "
+                          f"{'no' if not outs else 'more than one'} built-in topology maps to "
+                          "it; set topology (the files' skeleton)")
+    return next(iter(outs.values()))

@@ -18,9 +18,17 @@ dataset's settings, as its ingest read the library's own files:
 
 The settings are those the library's index records (``dataset_kind``, ``dataset_settings``
 in its metadata, written by ``srbp index`` from the dataset's config entry:
-:func:`library_dataset`), or a ``--capture-spec`` given to ``srbp query``. A rejected file
-raises the reader's one-line :class:`~srbp.errors.CaptureError` (file, line or frame, what is
-wrong); a capture whose skeleton differs from the library's is a :class:`ConfigError`.
+:func:`library_dataset`), or a ``--capture-spec`` given to ``srbp query``
+(:func:`capture_spec`): words merged in order, each a YAML file holding a dataset entry,
+``CONFIG.yaml:DATASET`` (the entry ``datasets.DATASET`` of a workflow configuration, its
+``kind`` defaulting to the dataset's name as in the workflow: ``config/cmu_pairs.yaml:cmu``),
+or JSON, YAML or ``KEY=VALUE`` text (``fps_out=15``). Relative paths in an entry (``root``, a
+``topology`` or ``map_to`` file) are read from the current folder, as the workflow reads its
+configuration from the folder it runs in. A rejected file raises the reader's one-line
+:class:`~srbp.errors.CaptureError` (file, line or frame, what is wrong); a capture in another
+format than the settings read (a BVH file for an SBU library: :func:`sniff_kind`) is refused
+in one line suggesting ``--capture-spec`` with an example; a capture whose skeleton differs
+from the library's is a :class:`ConfigError`.
 
 Frame rate: a capture must have the library's rate (the ``fps`` its frames files record,
 :func:`library_rates`). One recorded at another rate is resampled to it when the settings the
@@ -98,6 +106,51 @@ def library_dataset(results: str | Path, dataset: str) -> DatasetSpec:
                                            **(meta["dataset_settings"] or {})})
 
 
+def capture_spec(words: Sequence[str]) -> dict[str, Any]:
+    """The dataset entry of a ``--capture-spec`` (see the module docstring): each word a YAML
+    file of a dataset entry, ``CONFIG.yaml:DATASET``, or JSON / YAML / ``KEY=VALUE`` text
+    (:func:`srbp.cliutil.parse_spec`), merged in order. Raises a one-line ConfigError."""
+    from srbp.cliutil import parse_spec
+
+    out: dict[str, Any] = {}
+    for word in words:
+        entry = _spec_file(word)
+        out.update(parse_spec([word], "--capture-spec") if entry is None else entry)
+    return out
+
+
+def _spec_file(word: str) -> dict[str, Any] | None:
+    """The dataset entry a ``--capture-spec`` word names as a file (``None``: not a file)."""
+    from srbp.io.yamlfile import load_yaml
+
+    text = word.strip()
+    if not text or text.startswith(("{", "[")) or "\n" in text:
+        return None
+    path, name = Path(text), None
+    if not path.is_file():
+        head, sep, tail = text.rpartition(":")
+        if not (sep and tail and Path(head).is_file()):
+            if text.endswith((".yaml", ".yml", ".json")):
+                raise ConfigError(f"--capture-spec {text}: no such file")
+            return None
+        path, name = Path(head), tail
+    data = load_yaml(path, "--capture-spec file")
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"--capture-spec {text}: {path} holds no mapping (a dataset entry, "
+                          "or a configuration with datasets:)")
+    datasets = data.get("datasets")
+    names = ", ".join(datasets) if isinstance(datasets, Mapping) else ""
+    if name is None:
+        if names:
+            raise ConfigError(f"--capture-spec {text}: a configuration; name one of its "
+                              f"datasets ({names}): --capture-spec {path}:NAME")
+        return dict(data)
+    if not isinstance(datasets, Mapping) or not isinstance(datasets.get(name), Mapping):
+        raise ConfigError(f"--capture-spec {text}: {path} has no dataset {name!r} "
+                          f"(datasets: {names or 'none'})")
+    return {"kind": name, **datasets[name]}  # the kind defaults to the name, as in a config
+
+
 def capture_dataset(name: str, spec: Mapping[str, Any]) -> DatasetSpec:
     """A ``--capture-spec`` (a dataset entry with its ``kind``) as a dataset named ``name``."""
     if "kind" not in spec:
@@ -110,16 +163,62 @@ def capture_topology(spec: DatasetSpec) -> Topology | None:
     return spec.kind_impl.capture_topology(spec)
 
 
-def read_capture(path: str | Path, spec: DatasetSpec | None = None) -> Capture:
+def read_capture(path: str | Path, spec: DatasetSpec | None = None,
+                 rates: Sequence[float] = ()) -> Capture:
     """Read one capture (see the module docstring) with ``spec``'s reader and settings
-    (default: an SBU capture); raises :class:`CaptureError`."""
+    (default: an SBU capture); raises :class:`CaptureError`, also for a capture in another
+    format (``rates``: the library's frame rates, for the example the message gives)."""
     if spec is None:
         spec = DatasetSpec.from_dict("query", {"kind": "sbu"})
     files = capture_files(path)
     for f in files:
         if not f.exists():
             raise CaptureError(f, "no such file or folder")
+    check_format(files, spec, rates)
     return spec.kind_impl.read_capture(spec, files, "+".join(f.name for f in files))
+
+
+#: what :func:`sniff_kind` calls each format, and what the settings of that kind read
+FORMATS = {"bvh": "a BVH file", "table": "a joint table",
+           "sbu": "an SBU skeleton_pos.txt or its folder"}
+_TABLE_SUFFIXES = (".csv", ".tsv", ".tab", ".parquet", ".pq")
+
+
+def sniff_kind(path: Path) -> str | None:
+    """The kind whose format ``path`` has, told from its name and first bytes: ``bvh`` (a
+    file starting with ``HIERARCHY``), ``table`` (``.csv``, ``.tsv``, ``.tab``, ``.parquet``,
+    ``.pq``), ``sbu`` (a folder or a ``skeleton_pos.txt``); ``None``: cannot tell."""
+    if path.is_dir() or path.name == "skeleton_pos.txt":
+        return "sbu"
+    if not path.is_file():
+        return None
+    with open(path, "rb") as fh:
+        head = fh.read(64)
+    if head.lstrip(b"\xef\xbb\xbf \t\r\n").upper().startswith(b"HIERARCHY"):
+        return "bvh"
+    return "table" if path.suffix.lower() in _TABLE_SUFFIXES else None
+
+
+def check_format(files: Sequence[Path], spec: DatasetSpec, rates: Sequence[float] = ()) -> None:
+    """Refuse captures whose files are all of one other kind than ``spec``'s (synthetic reads
+    SBU files): a :class:`CaptureError` suggesting ``--capture-spec`` with an example."""
+    found = {sniff_kind(Path(f)) for f in files}
+    own = "sbu" if spec.kind == "synthetic" else spec.kind
+    if len(found) != 1 or None in found or own in found:
+        return
+    (kind,) = found
+    topo = capture_topology(spec)
+    example = f"kind={kind}"
+    if kind == "bvh":
+        rate = f", fps_out: {rates[0]:g}" if len(rates) == 1 else ""
+        example = (f"'{{kind: bvh, units: cmu, map_to: {topo.name if topo else 'kinect15'}"
+                   f"{rate}}}' (CMU takes: --capture-spec config/cmu_pairs.yaml:cmu, from the "
+                   "repository's folder)")
+    elif kind == "table":
+        example = "CONFIG.yaml:DATASET (a table dataset's entry) or kind=table with its settings"
+    raise CaptureError(files[0], f"{FORMATS[kind]}, but the library's settings read kind "
+                       f"{spec.kind} ({FORMATS.get(own, own)}); read it with --capture-spec, "
+                       f"e.g. --capture-spec {example}")
 
 
 def library_rates(results: str | Path, dataset: str, groups: Sequence[str]) -> list[float]:

@@ -7,8 +7,10 @@ Example::
 
 For each capture: read it with the ingest's reader of the library dataset's kind and its
 settings as the library's index records them (SBU, BVH or a joint table, with the dataset's
-units, frame rate, map and resampling; ``--capture-spec`` reads them as another dataset entry;
-one file per person joined by ``+``: ``a.bvh+b.bvh``; see :mod:`srbp.query.captures`). A
+units, frame rate, map and resampling; ``--capture-spec`` reads them as another dataset entry:
+a YAML file, ``CONFIG.yaml:DATASET`` such as ``config/cmu_pairs.yaml:cmu``, or JSON, YAML or
+``KEY=VALUE``; one file per person joined by ``+``: ``a.bvh+b.bvh``; see
+:mod:`srbp.query.captures`). A
 rejected capture gets the ingest's one-line error, and the others are still answered (exit
 status 2 then); with ``--frames``, a group's quarantine record (its ingest failed) and the
 groups of ``--quarantined`` are listed in the answers' metadata. Then compute the features
@@ -30,7 +32,7 @@ import argparse
 import json
 from pathlib import Path
 
-from srbp.cliutil import pairs, parse_spec
+from srbp.cliutil import pairs
 from srbp.errors import ConfigError
 
 
@@ -42,10 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "the library dataset's format; one file per person joined by '+' "
                    "(a.bvh+b.bvh)")
     p.add_argument("--capture-spec", nargs="+", default=None, metavar="SPEC",
-                   help="read the captures as this dataset entry (JSON, YAML or KEY=VALUE, "
-                        "with its kind, e.g. '{kind: bvh, topology: cmu31_mb, map_to: "
-                        "kinect15, units: cmu, fps_out: 15}') instead of with the library "
-                        "dataset's recorded settings")
+                   help="read the captures as this dataset entry instead of with the library "
+                        "dataset's recorded settings: a YAML file of the entry, CONFIG.yaml:"
+                        "DATASET (a dataset of a workflow config, e.g. config/cmu_pairs.yaml:"
+                        "cmu), or JSON, YAML or KEY=VALUE with its kind (e.g. '{kind: bvh, "
+                        "map_to: kinect15, units: cmu, fps_out: 15}'), merged in order")
     p.add_argument("--frames", nargs="+", type=Path, default=[],
                    help="ingested frames files (srbp ingest): every sequence is a capture")
     p.add_argument("--previous", type=Path, default=None,
@@ -87,10 +90,10 @@ def run(args: argparse.Namespace) -> int:
 
     numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
     from srbp.query.answers import Outputs, answer_captures  # pyarrow, numba
+    from srbp.query.captures import capture_spec as read_spec
     from srbp.query.engine import Engine
 
-    capture_spec = (None if args.capture_spec is None
-                    else parse_spec(args.capture_spec, "--capture-spec"))
+    capture_spec = None if args.capture_spec is None else read_spec(args.capture_spec)
     engine = Engine(args.library, args.dataset, args.model, k=args.k,
                     capture_spec=capture_spec)
     refused = pairs(args.quarantined, "--quarantined")

@@ -277,7 +277,8 @@ class Engine:
     def answer(self, path: str | Path) -> Answer:
         """Read, featurise, search and classify one capture (raises on a rejected capture)."""
         t0 = time.perf_counter()
-        return self.answer_capture(read_capture(path, self.reader), str(path), t0)
+        return self.answer_capture(read_capture(path, self.reader, self.rates), str(path),
+                                   t0)
 
     def answer_capture(self, cap: Any, name: str, t0: float | None = None) -> Answer:
         """Featurise, search and classify one :class:`~srbp.frames.Capture` named ``name``."""

@@ -24,6 +24,7 @@ import numpy as np
 
 from srbp.datasets.table.readers import RawTable, read_raw, short_list
 from srbp.datasets.table.settings import AXES, UP_AXES, TableSettings, unit_ratio
+from srbp.datasets.table.times import FrameGrid, column_times, frame_grid, frame_rate
 from srbp.errors import CaptureError, ConfigError
 from srbp.io.source import read_source
 
@@ -78,7 +79,9 @@ def _unit(raw: RawTable, cfg: TableSettings) -> tuple[float, float]:
 
 
 def to_metres(values: np.ndarray, cfg: TableSettings, unit: tuple[float, float]) -> np.ndarray:
-    """Source coordinates ``(..., 3)`` -> metres, +Y up (float64)."""
+    """Source coordinates ``(..., 3)`` -> metres, +Y up (float64): scale, offset, unit, then
+    (``handedness: left``) the source's z axis negated (its y when the up axis is ±z: the
+    last horizontal axis) to make the axes right-handed, then the up axis turned to +Y."""
     out = np.empty(values.shape, np.float64)
     for a in range(3):
         num, den = cfg.scale[a]
@@ -90,6 +93,8 @@ def to_metres(values: np.ndarray, cfg: TableSettings, unit: tuple[float, float])
         if unit != (1.0, 1.0):
             v = v * unit[0] / unit[1]
         out[..., a] = v
+    if cfg.handedness == "left":
+        out[..., 1 if cfg.up[1] == "z" else 2] *= -1.0
     if cfg.up == "+y":
         return out
     turned = np.empty_like(out)
@@ -190,40 +195,11 @@ def _wide_columns(raw: RawTable, cfg: TableSettings, jmap: _JointMap,
     return person_order, cols
 
 
-def _frames_of(raw: RawTable, cfg: TableSettings, fps: float | None) -> tuple[np.ndarray,
-                                                                             float | None]:
-    """Per-row recorded frame numbers (int64) and the fps, from the frame or time column."""
-    if "frame" in cfg.columns:
-        return _frame_numbers(raw, raw.column_index(cfg.columns["frame"], "frame")), fps
-    if "time" in cfg.columns:
-        k = raw.column_index(cfg.columns["time"], "time")
-        t = raw.floats(k, "time")
-        return t, fps
-    return np.arange(raw.n_rows, dtype=np.int64), fps
-
-
-def _times_to_numbers(raw: RawTable, rows: np.ndarray, t: np.ndarray,
-                      fps: float | None) -> tuple[np.ndarray, float]:
-    """Distinct sorted times -> frame numbers at ``fps``.
-
-    Default fps: 1 / the median time step, snapped to the nearest integer when within 0.1 %
-    of it (times are often written with few decimals).
-    """
-    dt = np.diff(t)
-    if fps is None:
-        if t.size < 2:
-            raise raw.error(None, "one frame only: the frame rate cannot be told from the "
-                            "time column; set fps")
-        fps = float(1.0 / np.median(dt))
-        if abs(fps - round(fps)) < 1e-3 * fps:  # times written with few decimals
-            fps = float(round(fps))
-    numbers = np.round((t - t[0]) * fps).astype(np.int64)
-    same = np.flatnonzero(np.diff(numbers) == 0)
-    if same.size:
-        r = int(rows[same[0] + 1])
-        raise raw.error(r, f"time {t[same[0] + 1]} s is less than one frame (1/{fps:g} s) "
-                        f"after the previous frame's {t[same[0]]} s")
-    return numbers, fps
+def _time_grid(raw: RawTable, cfg: TableSettings, times: np.ndarray,
+               fps: float | None) -> FrameGrid:
+    """The frames of rows at ``times`` at ``fps`` (default: told from the times)
+    (:mod:`srbp.datasets.table.times`)."""
+    return frame_grid(times, fps if fps is not None else frame_rate(raw, times))
 
 
 def _check_order(raw: RawTable, rows: np.ndarray, numbers: np.ndarray, values: np.ndarray,
@@ -259,15 +235,18 @@ def read_wide(raw: RawTable, cfg: TableSettings, jmap: _JointMap, person_hint: s
     values = raw.float_block(needed, "coordinate")
     values[-1] = np.full(raw.n_rows, np.nan)  # a joint the output does not need, absent
     pos = np.stack([values[k] for k in flat], axis=1).reshape(raw.n_rows, P, J, 3)
-    numbers, fps = _frames_of(raw, cfg, fps)
     rows = np.arange(raw.n_rows)
-    if "time" in cfg.columns and "frame" not in cfg.columns:
-        bad = np.flatnonzero(np.diff(numbers) <= 0)
-        if bad.size:
-            r = int(bad[0]) + 1
-            raise raw.error(r, f"time {numbers[r]} s does not increase (previous "
-                            f"{numbers[r - 1]} s)")
-        numbers, fps = _times_to_numbers(raw, rows, numbers, fps)
+    if "frame" in cfg.columns:
+        numbers = _frame_numbers(raw, raw.column_index(cfg.columns["frame"], "frame"))
+    elif "time" in cfg.columns:
+        times = column_times(raw, raw.column_index(cfg.columns["time"], "time"),
+                             cfg.time_values == "steps")
+        grid = _time_grid(raw, cfg, times, fps)
+        numbers, fps = grid.numbers, grid.fps
+        if not grid.exact:  # jittery times: resampled onto the grid
+            return numbers, grid.apply(pos), persons, fps, grid.repairs
+    else:
+        numbers = np.arange(raw.n_rows, dtype=np.int64)
     repairs: list[str] = []
     # compare duplicates on every value of the row (as the SBU reader does)
     keep = _check_order(raw, rows, numbers, _row_values(raw, needed, values), repairs)
@@ -321,9 +300,9 @@ def read_long(raw: RawTable, cfg: TableSettings, jmap: _JointMap, person_hint: s
                         "column; name it in `columns`)")
     use = np.flatnonzero(j_of >= 0)
     uniq, inverse = np.unique(fnum[use], return_inverse=True)
-    if time_col:
-        first_rows = use[np.unique(inverse, return_index=True)[1]]
-        numbers, fps = _times_to_numbers(raw, first_rows, uniq, fps)
+    grid = _time_grid(raw, cfg, uniq, fps) if time_col else None
+    if grid is not None:
+        numbers, fps = grid.numbers, grid.fps
     else:
         numbers = uniq.astype(np.int64)
     T, P, J = uniq.size, len(persons), len(jmap.topo)
@@ -346,6 +325,8 @@ def read_long(raw: RawTable, cfg: TableSettings, jmap: _JointMap, person_hint: s
         p, j = divmod(rest, J)
         raise raw.error(None, f"frame {_fmt(uniq[t])} has no row for joint "
                         f"{jmap.topo[j]!r} of person {persons[p]!r}")
+    if grid is not None and not grid.exact:  # jittery times: resampled onto the grid
+        return numbers, grid.apply(pos), persons, fps, grid.repairs
     repairs: list[str] = []
     if numbers.size > 1:
         steps = np.diff(numbers)

@@ -72,6 +72,7 @@ def read_sequence(src: SequenceSource, cfg: TableSettings, topo_joints: Sequence
         positions=pos, source_frames=numbers.astype(np.int32), fps=float(fps),
         source="; ".join(str(p.path) for p in parts), participants=participants,
         checksum=checksum, repairs=repairs,
+        metadata=dict(src.row.metadata) if src.row is not None else {},
     )
 
 

@@ -99,7 +99,11 @@ class TableSettings:
     scale: tuple[tuple[float, float], ...] = ((1.0, 1.0),) * 3
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     up: str = "+y"
+    #: ``left``: the source's axes are left-handed (one horizontal axis is mirrored)
+    handedness: str = "right"
     fps: float | None = None
+    #: what the time column holds: ``absolute`` times or ``steps`` since the previous row
+    time_values: str = "absolute"
     labels: Mapping[str, str] = field(default_factory=dict)
     labelled: bool = True
     #: a manifest row's file may lie outside ``root`` (or the manifest's folder)
@@ -134,7 +138,9 @@ class TableSettings:
             units=unit_ratio(_get(o, "units", "m"), f"{w}.units"), units_set="units" in o,
             scale=tuple(_ratio(v, f"{w}.scale") for v in scale),
             offset=tuple(float(_ratio(v, f"{w}.offset")[0]) for v in offset),
-            up=up, fps=float(fps) if fps is not None else None,
+            up=up, handedness=_choice(o, w, "handedness", ("right", "left")),
+            fps=float(fps) if fps is not None else None,
+            time_values=_time_values(o, w, layout, columns),
             labels={str(k): str(v) for k, v in _get(o, "labels", {}).items()},
             labelled=bool(_get(o, "labelled", True)),
             allow_outside_root=bool(_get(o, "allow_outside_root", False)),
@@ -264,6 +270,23 @@ def _geometry(o: Mapping[str, Any], w: str) -> tuple[list[Any], list[Any], str]:
     return scale, offset, up
 
 
+def _choice(o: Mapping[str, Any], w: str, key: str, choices: tuple[str, ...]) -> str:
+    """A setting that is one of ``choices`` (default the first)."""
+    value = _get(o, key, choices[0])
+    if value not in choices:
+        raise ConfigError(f"{w}.{key}: {value!r} is not {' or '.join(choices)}")
+    return str(value)
+
+
+def _time_values(o: Mapping[str, Any], w: str, layout: str, columns: Mapping[str, Any]) -> str:
+    """``time_values``: ``steps`` needs a time column in a wide table (rows in frame order)."""
+    value = _choice(o, w, "time_values", ("absolute", "steps"))
+    if value == "steps" and ("time" not in columns or layout != "wide"):
+        raise ConfigError(f"{w}.time_values: steps needs a time column (columns: {{time: ...}}) "
+                          "in a wide table (a long table's rows are in any order)")
+    return value
+
+
 def _fps(o: Mapping[str, Any], w: str, columns: Mapping[str, Any], manifest: str | None,
          captures_only: bool) -> float | None:
     """``fps`` (frames per second), required unless a time column or a manifest gives it."""
@@ -311,7 +334,15 @@ SETTINGS: dict[str, Any] = {
               "items": {"type": ["number", "string"]}},
     "offset": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "number"}},
     "up": {"type": "string", "description": "the source's up axis: +x -x +y -y +z -z"},
-    "fps": {"type": "number", "exclusiveMinimum": 0},
+    "handedness": {"enum": ["right", "left"],
+                   "description": "the source's axes: right-handed (default) or left-handed "
+                                  "(mirrored to right-handed: z negated, y when up is ±z)"},
+    "fps": {"type": "number", "exclusiveMinimum": 0,
+            "description": "frame rate; with a time column the rate its rows are resampled to"},
+    "time_values": {"enum": ["absolute", "steps"],
+                    "description": "the time column holds each row's time (absolute, "
+                                   "default) or the step since the previous row (steps, "
+                                   "seconds; wide tables)"},
     "labels": {"type": "object", "additionalProperties": {"type": "string"},
                "description": "label in the path or manifest -> class name"},
     "topology": {"type": "string", "description": "the files' skeleton (default kinect15)"},
