@@ -286,7 +286,8 @@ def test_error_bad_file_names_the_file(cmu_root: Path, tmp_path: Path) -> None:
 @pytest.mark.parametrize(("changes", "message"), [
     ({"units": None}, r"datasets\.cmu\.units: say the files' length unit"),
     ({"units": "furlong"}, r"datasets\.cmu\.units: unknown unit 'furlong'"),
-    ({"topology": None}, r"datasets\.cmu\.topology: name the files' skeleton"),
+    ({"topology": None, "map_to": None}, r"datasets\.cmu\.topology: name the files' skeleton "
+                                         r"\(e\.g\. cmu31_mb\), or set map_to"),
     ({"map_to": None}, r"datasets\.cmu\.map_to: the topologies give different skeletons"),
     ({"fps_out": 0}, r"datasets\.cmu\.fps_out: must be a number > 0"),
     ({"drop_frames": [-1]}, r"datasets\.cmu\.drop_frames: must be a list of frame indices"),
@@ -516,3 +517,52 @@ def test_error_file_outside_the_manifest_folder(cmu_root: Path, tmp_path: Path) 
         bvh_kind.read_group(s, "g")
     s = bvh_kind.BvhSettings.from_options("d", {**opts, "allow_outside_root": True})
     assert bvh_kind.read_group(s, "g")[0].n_frames > 0
+
+
+# --------------------------------------------------------------------------- recognised topology
+def test_topology_recognised_from_the_joint_names(cmu_root: Path, tmp_path: Path) -> None:
+    """Without ``topology`` (``map_to`` set) each file gets the built-in topology its joints
+    fit, cmu31_mb for the MotionBuilder-style files and cmu31_amc for 18_01: the captures of
+    the shipped config's list, bit for bit, also through ``srbp ingest``."""
+    import json
+
+    from srbp.cli import main
+
+    opts = cmu_options(cmu_root)
+    assert opts.pop("topology") == ["cmu31_mb", "cmu31_amc"]
+    auto = bvh_kind.BvhSettings.from_options("cmu", opts)
+    assert auto.topologies == () and auto.output_topology.name == "kinect15"
+    listed = read_all(settings(cmu_root))
+    for group, cap in read_all(auto).items():
+        np.testing.assert_array_equal(cap.positions, listed[group].positions)
+    outs = []
+    for k, spec in enumerate((opts, cmu_options(cmu_root))):
+        outs.append(tmp_path / f"{k}.parquet")
+        assert main(["ingest", "--dataset", "cmu", "--spec", json.dumps({"kind": "bvh", **spec}),
+                     "--group", "s18s19", "--out", str(outs[-1])]) == 0
+    (a,), (b,) = (list(read_captures(o)) for o in outs)
+    np.testing.assert_array_equal(a.positions, b.positions)
+
+
+def test_topology_recognition_errors(cmu_root: Path, tmp_path: Path) -> None:
+    """Joints fitting no built-in topology, or several: one line listing them."""
+    from srbp.datasets.skeleton import recognise_topology
+    from srbp.errors import TopologyError
+    from srbp.topology import load as load_topology
+
+    mb, amc = load_topology("cmu31_mb").joints, load_topology("cmu31_amc").joints
+    assert recognise_topology("d", mb, "kinect15").topology.name == "cmu31_mb"
+    assert recognise_topology("d", amc, None).topology.name == "cmu31_amc"
+    with pytest.raises(TopologyError, match=r"its joints fit several built-in topologies "
+                                            r"\(cmu31_amc, cmu31_mb\); name one in topology"):
+        recognise_topology("d", [*mb, *amc], "kinect15")
+    bad = tmp_path / "20_11.bvh"
+    bad.write_text((cmu_root / "20_11.bvh").read_text().replace("ROOT Hips", "ROOT Pelvis"))
+    opts = cmu_options(tmp_path, sequences=[{"sequence": "x", "group": "g", "label": "l",
+                                             "file": "20_11.bvh"}])
+    opts.pop("topology")
+    with pytest.raises(CaptureError, match=r"20_11\.bvh:\d+: ROOT 'Pelvis': its joints fit no "
+                                           r"built-in topology that can be read and mapped to "
+                                           r"kinect15 \(cmu31_amc, cmu31_mb, kinect15, "
+                                           r"kinect25\); set topology"):
+        bvh_kind.read_group(bvh_kind.BvhSettings.from_options("cmu", opts), "g")

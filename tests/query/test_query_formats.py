@@ -267,3 +267,65 @@ def test_a_capture_at_another_frame_rate_is_refused_or_resampled(
     assert len(err) == 1 and "recorded at 120 fps, the library 'cmu' at 15 fps" in err[0], err
     rc, err, answers = _answers(capsys, [good, *lib], tmp_path / "d.json")
     assert rc == 0 and answers[0]["neighbours"][0]["distance"] == 0.0
+
+
+# --------------------------------------------------------------- --capture-spec files, hints
+def test_capture_spec_files_and_config_datasets(tmp_path, monkeypatch):
+    """--capture-spec words: a config's dataset (its kind defaulting to the name, as in the
+    workflow), a YAML file of an entry, KEY=VALUE merged after them; one line for a config
+    without a dataset named, an unknown dataset or a missing file."""
+    from srbp.errors import ConfigError
+    from srbp.query.captures import capture_spec
+
+    monkeypatch.chdir(REPO)
+    cmu = capture_spec(["config/cmu_pairs.yaml:cmu", "fps_out=30"])
+    assert cmu["kind"] == "bvh" and cmu["files"] == {"18_01.bvh": {"fps": 120,
+                                                                   "drop_frames": []}}
+    assert cmu["fps_out"] == 30 and cmu["topology"] == ["cmu31_mb", "cmu31_amc"]
+    assert capture_spec(["config/config.yaml:sbu"])["kind"] == "sbu"
+    entry = tmp_path / "takes.yaml"
+    entry.write_text("kind: bvh\nunits: cmu\nmap_to: kinect15\n")
+    assert capture_spec([str(entry), "{fps_out: 15}"]) == {"kind": "bvh", "units": "cmu",
+                                                           "map_to": "kinect15", "fps_out": 15}
+    for words, message in (
+            (["config/cmu_pairs.yaml"], r"a configuration; name one of its datasets "
+                                        r"\(synthetic, cmu\): --capture-spec "
+                                        r"config/cmu_pairs\.yaml:NAME"),
+            (["config/cmu_pairs.yaml:cmu2"], r"has no dataset 'cmu2' \(datasets: synthetic, "
+                                             r"cmu\)"),
+            (["nowhere.yaml"], r"--capture-spec nowhere\.yaml: no such file")):
+        with pytest.raises(ConfigError, match=message):
+            capture_spec(words)
+
+
+@pytest.mark.slow
+def test_a_cmu_take_against_the_sbu_library_in_one_command(library, cmu_root, tmp_path,
+                                                            capsys, monkeypatch):
+    """The README's recipe (from the repository's folder): the CMU handshake (18_01 with its
+    own frame rate and no T-pose, 19_01) against the SBU library with --capture-spec
+    config/cmu_pairs.yaml:cmu is answered; without it, one line suggesting the option; the
+    entry as a YAML file without its topology (recognised from the joint names) gives the same
+    answer."""
+    monkeypatch.chdir(REPO)
+    take = f"{cmu_root / '18_01.bvh'}+{cmu_root / '19_01.bvh'}"
+    lib = ["--library", str(library), "--dataset", "sbu"]
+    rc, err, answers = _answers(capsys, [take, *lib], tmp_path / "naive.json")
+    assert rc == 2 and answers == [] and len(err) == 1, err
+    assert err[0].startswith(f"srbp query: error: {cmu_root / '18_01.bvh'}: a BVH file, but the "
+                             "library's settings read kind sbu")
+    assert ("--capture-spec '{kind: bvh, units: cmu, map_to: kinect15, fps_out: 15}'" in err[0]
+            and "--capture-spec config/cmu_pairs.yaml:cmu" in err[0])
+    rc, err, answers = _answers(capsys, [take, *lib, "--capture-spec",
+                                         "config/cmu_pairs.yaml:cmu"], tmp_path / "a.json")
+    assert rc == 0 and err == []
+    (a,) = answers
+    assert a["n_frames"] == 38  # 303 frames at 120 fps, at the library's 15 fps
+    assert all(n["sequence_id"].startswith("sbu/") for n in a["neighbours"])
+    entry = cmu_entry(cmu_root)
+    del entry["topology"], entry["sequences"]
+    spec = tmp_path / "cmu.yaml"
+    spec.write_text(yaml.safe_dump(entry))
+    rc, err, again = _answers(capsys, [take, *lib, "--capture-spec", str(spec)],
+                              tmp_path / "b.json")
+    assert rc == 0 and again[0]["neighbours"] == a["neighbours"]
+    assert again[0]["predictions"] == a["predictions"]
