@@ -14,6 +14,9 @@ Reads a finished workflow run (``--results``, the folder holding ``frames/``, ``
 3. **Which order wins.** Per class, among the pairs of sequences of that class, the fraction
    whose unordered JD distance came from the exchanged person order (the matrix's
    ``permutation`` column).
+4. **Recorded roles** (``--role-column leader``: a per-sequence metadata column of the index,
+   from a manifest, naming the person, ``A`` / ``B``, or the participant who leads). Per class:
+   how often the recorded role is the actor told from motion.
 
 Prints a markdown summary and writes it with the numbers to
 ``benchmarks/results/people_roles.json``. Run:
@@ -119,6 +122,31 @@ def gains_section(res: Path, args: argparse.Namespace, by_class: dict) -> tuple[
     return lines, gains
 
 
+def recorded_roles_section(act: pd.DataFrame, index: pd.DataFrame, column: str
+                           ) -> tuple[list[str], dict]:
+    """Markdown lines and counts: per class, the sequences whose ``column`` (a person id, or
+    a participant of ``index``'s ``participants``) names someone, and how often that person
+    is the actor told from motion."""
+    if column not in index.columns:
+        print(f"the index has no column {column!r}; recorded roles skipped", file=sys.stderr)
+        return [], {}
+    rows = index.set_index("sequence_id")
+    lines = ["", f"## Recorded roles (`{column}`) against the actor told from motion", "",
+             "| class | sequences with a role | role = actor |", "|---|---|---|"]
+    out: dict = {}
+    for label, g in act.groupby("label", sort=False):
+        n = same = 0
+        for sid, actor in zip(g["sequence_id"], g["actor"], strict=True):
+            role = str(rows[column].get(sid) or "") if sid in rows.index else ""
+            people = str(rows["participants"].get(sid) or "").split(",")
+            person = {p: "AB"[k] for k, p in enumerate(people[:2]) if p}.get(role, role)
+            if person in ("A", "B"):
+                n, same = n + 1, same + (person == actor)
+        out[label] = {"with_role": n, "role_is_actor": same}
+        lines.append(f"| {label} | {n} | {same} |")
+    return lines, out
+
+
 def _percent(share: float | None) -> str:
     return "—" if share is None else f"{100 * share:.0f} %"
 
@@ -167,6 +195,9 @@ def main() -> int:
                     default=["jd", "srbp_paper", "jd+srbp_paper", "jd+jd_vel"])
     ap.add_argument("--classifier", default="svm_linear")
     ap.add_argument("--matrix", default="jd", help="representation whose permutations are read")
+    ap.add_argument("--role-column", default=None,
+                    help="per-sequence metadata column of the index naming who leads (A / B "
+                         "or a participant), compared with the actor told from motion")
     args = ap.parse_args()
     res = args.results
 
@@ -178,14 +209,19 @@ def main() -> int:
     gain_lines, gains = gains_section(res, args, by_class)
     mpath = res / "dtw" / args.dataset / f"{args.matrix}.unordered"
     swap_lines, swap = swap_section(mpath, args.matrix, act, by_class)
-    text = "\n".join(lines + gain_lines + swap_lines) + "\n"
+    role_lines, roles = [], {}
+    if args.role_column:
+        index = pd.read_parquet(res / "index" / f"{args.dataset}.parquet")
+        role_lines, roles = recorded_roles_section(act, index, args.role_column)
+    text = "\n".join(lines + gain_lines + swap_lines + role_lines) + "\n"
     print(text)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps({
         "command": f"python benchmarks/people_roles.py --results {res}",
         "dataset": args.dataset, "classifier": args.classifier, "actors": by_class,
         "sets_with_both_acting": mixed, "n_sets": n_sets, "accuracy_per_class": gains,
-        "exchanged_order_wins": swap, "markdown": text}, indent=2) + "\n")
+        "exchanged_order_wins": swap, **({"recorded_roles": roles} if roles else {}),
+        "markdown": text}, indent=2) + "\n")
     return 0
 
 

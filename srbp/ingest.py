@@ -168,3 +168,17 @@ def _with_sequence_metadata(table: pa.Table, extra: list[dict[str, str]]
         table = table.append_column(name, pa.array([e.get(name) for e in extra], pa.string()))
         docs[name] = f"per-sequence metadata: the manifest's column {name!r} (text)"
     return table, docs
+
+
+def sequence_metadata(indexes: list[str | Path]) -> pa.Table | None:
+    """``sequence_id`` and the per-sequence metadata columns of dataset indexes (those their
+    ``sequence_metadata`` lists), stacked (null where an index lacks a column); ``None`` when
+    no index has any."""
+    import pyarrow.parquet as pq
+
+    parts = []
+    for path in indexes:
+        names = read_metadata(path).get("sequence_metadata") or []
+        if names:
+            parts.append(pq.read_table(path, columns=["sequence_id", *names]))
+    return pa.concat_tables(parts, promote_options="default") if parts else None

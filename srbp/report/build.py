@@ -23,6 +23,7 @@ import pyarrow.parquet as pq
 
 from srbp.errors import ConfigError
 from srbp.evaluate.metrics import read_metrics
+from srbp.ingest import sequence_metadata
 from srbp.io.atomic import write_text_atomic
 from srbp.io.parquet import with_metadata, write_atomic
 from srbp.io.paths import recorded
@@ -37,6 +38,17 @@ def concat_predictions(paths: Sequence[str | Path]) -> pd.DataFrame:
     """All prediction files stacked (decision columns of absent classes are null)."""
     frames = [pq.read_table(p).to_pandas() for p in paths]
     return pd.concat(frames, ignore_index=True, sort=False) if frames else pd.DataFrame()
+
+
+def with_sequence_metadata(pred: pd.DataFrame, indexes: Sequence[str]) -> pd.DataFrame:
+    """``pred`` with the indexes' per-sequence metadata columns (a manifest's other columns,
+    :func:`srbp.ingest.sequence_metadata`) joined by ``sequence_id``; as it is when none."""
+    meta = sequence_metadata(list(indexes))
+    if meta is None or pred.empty:
+        return pred
+    extra = meta.to_pandas().drop_duplicates("sequence_id")
+    extra = extra[[c for c in extra.columns if c == "sequence_id" or c not in pred.columns]]
+    return pred.merge(extra, on="sequence_id", how="left", sort=False)
 
 
 def write_confusions(pred: pd.DataFrame, classifier: str, representations: Sequence[str] | None,
@@ -143,6 +155,8 @@ def build_report(r: ReportInputs, out: Path) -> list[str]:
         m["_recorded"] = rel
     t1 = tables.table1_frame(metrics, row_map, set_map)
     pred = concat_predictions(r.predictions) if r.predictions else None
+    if pred is not None:
+        pred = with_sequence_metadata(pred, r.indexes)
     release = tables.release_differences(metrics, pred, set_map)
     for note in release:
         log.warning("%s", note)

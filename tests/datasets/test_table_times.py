@@ -222,6 +222,22 @@ def test_manifest_extra_columns_are_sequence_metadata_in_the_index(tmp_path):
     assert read_metadata(index)["sequence_metadata"] == ["leader", "notes"]
     assert table.schema.field("leader").metadata[b"description"] == (
         b"per-sequence metadata: the manifest's column 'leader' (text)")
+    # the report's predictions carry them; the roles analysis compares them with the actor
+    import pandas as pd
+
+    from benchmarks.people_roles import recorded_roles_section
+    from srbp.report.build import with_sequence_metadata
+
+    pred = pd.DataFrame({"sequence_id": ["mine/g1/s2", "mine/g1/s1"], "fold": [1, 1]})
+    joined = with_sequence_metadata(pred, [str(index)])
+    assert joined["leader"].tolist() == ["B", "A"] and joined["fold"].tolist() == [1, 1]
+    assert with_sequence_metadata(pred, []) is pred
+    act = pd.DataFrame({"sequence_id": ["mine/g1/s1", "mine/g1/s2"], "label": ["wave", "hug"],
+                        "actor": ["A", "A"]})
+    lines, counts = recorded_roles_section(act, table.to_pandas(), "leader")
+    assert lines[-2:] == ["| wave | 1 | 1 |", "| hug | 1 | 0 |"]
+    assert counts == {"wave": {"with_role": 1, "role_is_actor": 1},
+                      "hug": {"with_role": 1, "role_is_actor": 0}}
 
 
 def test_a_manifest_column_like_a_known_one_is_a_typo(tmp_path):
