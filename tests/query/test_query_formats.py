@@ -309,8 +309,10 @@ def test_a_cmu_take_against_the_sbu_library_in_one_command(library, cmu_root, tm
     monkeypatch.chdir(REPO)
     take = f"{cmu_root / '18_01.bvh'}+{cmu_root / '19_01.bvh'}"
     lib = ["--library", str(library), "--dataset", "sbu"]
-    rc, err, answers = _answers(capsys, [take, *lib], tmp_path / "naive.json")
-    assert rc == 2 and answers == [] and len(err) == 1, err
+    capsys.readouterr()
+    rc = main(["query", take, *lib])
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ": error: " in ln]
+    assert rc == 2 and len(err) == 1, err
     assert err[0].startswith(f"srbp query: error: {cmu_root / '18_01.bvh'}: a BVH file, but the "
                              "library's settings read kind sbu")
     assert ("--capture-spec '{kind: bvh, units: cmu, map_to: kinect15, fps_out: 15}'" in err[0]

@@ -60,6 +60,7 @@ def column_times(raw: RawTable, k: int, steps: bool) -> np.ndarray:
 
 
 def _snapped(fps: float) -> float:
+    """``fps`` rounded to a whole number when within 0.1 % of it."""
     return float(round(fps)) if abs(fps - round(fps)) < 1e-3 * fps else fps
 
 
