@@ -213,8 +213,7 @@ class BvhSettings:
         if not topo and options.get("map_to") is None:
             raise ConfigError(f"{key}.topology: name the files' skeleton (e.g. cmu31_mb), or "
                               "set map_to (each file's is then recognised from its joints)")
-        topologies = () if not topo else (topo,) if isinstance(topo, str) else tuple(
-            str(t) for t in topo)
+        topologies = tuple(str(t) for t in ([topo] if isinstance(topo, str) else topo or ()))
         units = options.get("units")
         if units is None:
             raise ConfigError(f"{key}.units: say the files' length unit ({', '.join(UNITS)} or "

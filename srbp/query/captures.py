@@ -204,6 +204,11 @@ def check_format(files: Sequence[Path], spec: DatasetSpec, rates: Sequence[float
     SBU files): a :class:`CaptureError` suggesting ``--capture-spec`` with an example."""
     found = {sniff_kind(Path(f)) for f in files}
     own = "sbu" if spec.kind == "synthetic" else spec.kind
+    if own == "sbu" and len(files) > 1 and not found & {"bvh", "table"}:
+        raise CaptureError(files[0], f"an SBU capture is one skeleton_pos.txt (both people), "
+                           f"not {len(files)} files; captures in another format need "
+                           "--capture-spec (e.g. --capture-spec config/cmu_pairs.yaml:cmu for "
+                           "CMU BVH takes, from the repository's folder)")
     if len(found) != 1 or None in found or own in found:
         return
     (kind,) = found

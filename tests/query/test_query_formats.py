@@ -331,3 +331,33 @@ def test_a_cmu_take_against_the_sbu_library_in_one_command(library, cmu_root, tm
                               tmp_path / "b.json")
     assert rc == 0 and again[0]["neighbours"] == a["neighbours"]
     assert again[0]["predictions"] == a["predictions"]
+
+
+def test_a_capture_in_another_format_is_refused_with_a_hint(cmu_root, sbu_root, tmp_path):
+    """The format of a capture is told from its name and first line; one of another kind than
+    the settings read is one line suggesting --capture-spec with an example."""
+    from srbp.datasets.registry import DatasetSpec
+    from srbp.errors import CaptureError
+    from srbp.query.captures import read_capture, sniff_kind
+
+    sbu_seq = sbu_root / "s01s02" / "04" / "001"
+    notes = tmp_path / "notes.txt"
+    notes.write_text("1,2,3\n")
+    assert [sniff_kind(p) for p in (cmu_root / "18_01.bvh", sbu_seq, notes,
+                                    tmp_path / "a.parquet")] == ["bvh", "sbu", None, None]
+    (tmp_path / "a.csv").write_text("frame,x\n")
+    assert sniff_kind(tmp_path / "a.csv") == "table"
+    sbu = DatasetSpec.from_dict("sbu", {"kind": "sbu"})
+    take = f"{cmu_root / '20_11.bvh'}+{cmu_root / '21_11.bvh'}"
+    with pytest.raises(CaptureError, match=r"20_11\.bvh: a BVH file, but the library's settings "
+                                           r"read kind sbu .*'\{kind: bvh, units: cmu, map_to: "
+                                           r"kinect15, fps_out: 15\}'"):
+        read_capture(take, sbu, [15.0])
+    with pytest.raises(CaptureError, match=r"not 2 files; captures in another format need "
+                                           r"--capture-spec"):
+        read_capture(f"{notes}+{notes}", sbu)
+    bvh = DatasetSpec.from_dict("cmu", cmu_entry(cmu_root))
+    with pytest.raises(CaptureError, match=r"001: an SBU skeleton_pos\.txt or its folder, but "
+                                           r"the library's settings read kind bvh .*"
+                                           r"--capture-spec kind=sbu"):
+        read_capture(sbu_seq, bvh)
