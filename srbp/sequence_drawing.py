@@ -3,9 +3,14 @@
 :func:`show` finds a sequence by its id in a results folder's frames
 (:meth:`srbp.layout.Layout.frames`: ``<results>/frames/<dataset>/<group>.parquet``) or in a
 given frames file, and draws it: each person in its own colour (:data:`PERSON_COLOURS`),
-optionally with the SRBP mesh edges that join different people (:func:`mesh_edges`). Drawn
-with matplotlib only (Agg backend, Pillow for the GIF), at a fixed size: :data:`STRIP_POSE_PX`
-per pose of a strip, :data:`GIF_PX` for an animation. ``srbp show`` is :mod:`srbp.show`.
+optionally with the SRBP mesh edges that join different people (:func:`mesh_edges`), on
+3D axes in metres with the vertical axis up. The camera (:func:`view_angles`) is by default
+perpendicular to the line joining the people's mean root positions over the sequence, so
+that partners stand side by side rather than one behind the other; ``front``, ``side``,
+``top`` or an explicit ``AZIMUTH,ELEVATION`` (degrees, matplotlib's convention on the drawn
+axes) override it. Drawn with matplotlib only (Agg backend, Pillow for the GIF), at a fixed
+size: :data:`STRIP_POSE_PX` per pose of a strip, :data:`GIF_PX` for an animation. ``srbp
+show`` is :mod:`srbp.show`.
 """
 
 from __future__ import annotations
@@ -23,8 +28,13 @@ from srbp.layout import Layout
 from srbp.topology import from_dict
 
 #: Pixel size of one pose of a strip (width, height) and of an animation frame.
-STRIP_POSE_PX = (240, 300)
-GIF_PX = (400, 400)
+STRIP_POSE_PX = (320, 380)
+GIF_PX = (520, 520)
+#: Camera elevation (degrees) of the automatic and the named side views.
+ELEVATION = 15.0
+#: Named views: (azimuth, elevation) in degrees on the drawn axes (x, depth, up).
+VIEWS: dict[str, tuple[float, float]] = {"front": (-90.0, ELEVATION), "side": (0.0, ELEVATION),
+                                         "top": (-90.0, 90.0)}
 _DPI = 100
 #: Colours of persons A, B, ... (cycled), and of the mesh edges between them.
 PERSON_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange")
@@ -87,7 +97,57 @@ def mesh_edges(pos: np.ndarray, topology, step: float = 0.09) -> np.ndarray:
     return points[pairs[across]]
 
 
-def _to_plot(xyz: np.ndarray, topology) -> np.ndarray:
+def partner_direction(positions: np.ndarray, topology) -> np.ndarray | None:
+    """Unit horizontal direction (2,) on the drawn axes (x, depth) from the first person's
+    mean root position over the sequence to the second's; None for one person or people
+    standing at one place. ``positions`` (T, P, J, 3) metres."""
+    if positions.shape[1] < 2:
+        return None
+    roots = to_plot(positions[:, :2][:, :, topology.root_index].mean(axis=2), topology)
+    mean = np.nanmean(roots, axis=0)  # (2 people, 3)
+    u = mean[1, :2] - mean[0, :2]
+    norm = float(np.hypot(*u))
+    return None if not np.isfinite(norm) or norm < 1e-6 else u / norm
+
+
+def view_angles(view: str, positions: np.ndarray, topology) -> tuple[float, float]:
+    """``(azimuth, elevation)`` in degrees of ``view``: ``auto`` (perpendicular to
+    :func:`partner_direction`, else ``front``), a name of :data:`VIEWS`, or ``AZ,EL``."""
+    if view == "auto":
+        u = partner_direction(positions, topology)
+        if u is None:
+            return VIEWS["front"]
+        az = float(np.degrees(np.arctan2(u[1], u[0]))) - 90.0
+        # of the two perpendicular sides, the one facing the coordinate origin (a depth
+        # camera's position; for motion capture, the studio's centre)
+        pts = to_plot(positions, topology)[..., :2].reshape(-1, 2)
+        centre = np.nanmean(pts, axis=0)
+        look = np.array([np.cos(np.radians(az)), np.sin(np.radians(az))])
+        if float(look @ -centre) < 0.0:
+            az += 180.0
+        return (az + 180.0) % 360.0 - 180.0, ELEVATION
+    if view in VIEWS:
+        return VIEWS[view]
+    try:
+        az, el = (float(x) for x in view.split(","))
+    except ValueError:
+        raise ConfigError(f"--view {view!r}: expected auto, {', '.join(VIEWS)} or "
+                          "AZIMUTH,ELEVATION in degrees (e.g. -60,20)") from None
+    if not (np.isfinite(az) and -90.0 <= el <= 90.0):
+        raise ConfigError(f"--view {view!r}: the elevation must lie in -90..90 degrees")
+    return az, el
+
+
+def axis_names(topology) -> tuple[str, str, str]:
+    """Labels of the drawn axes: the world coordinates they show, in metres."""
+    up = topology.vertical_axis
+    rest = [a for a in range(3) if a != up]
+    names = "xyz"
+    sign = "" if topology.vertical_sign > 0 else "-"
+    return (f"{names[rest[0]]} (m)", f"{names[rest[1]]} (m)", f"{sign}{names[up]} up (m)")
+
+
+def to_plot(xyz: np.ndarray, topology) -> np.ndarray:
     """World coordinates -> matplotlib's 3D axes (x, depth, up): the vertical axis last."""
     up = topology.vertical_axis
     rest = [a for a in range(3) if a != up]
@@ -99,9 +159,12 @@ def _to_plot(xyz: np.ndarray, topology) -> np.ndarray:
 class _Scene:
     """Fixed limits and drawing of one capture's frames on 3D axes."""
 
-    def __init__(self, capture, topology, mesh: bool, step: float) -> None:
+    def __init__(self, capture, topology, mesh: bool, step: float, view: str = "auto"
+                 ) -> None:
         self.cap, self.top, self.mesh, self.step = capture, topology, mesh, step
-        pts = _to_plot(capture.positions, topology)
+        self.angles = view_angles(view, capture.positions, topology)
+        self.names = axis_names(topology)
+        pts = to_plot(capture.positions, topology)
         finite = pts[np.isfinite(pts).all(axis=-1)]
         if len(finite) == 0:
             raise ConfigError(f"{capture.sequence_id}: no finite joint position to draw")
@@ -112,11 +175,13 @@ class _Scene:
                       for p, c in topology.bones]
 
     def draw(self, ax, t: int, title: str) -> None:
+        from matplotlib.ticker import MaxNLocator
+
         ax.cla()
         pos = self.cap.positions[t]
-        pts = _to_plot(pos, self.top)
+        pts = to_plot(pos, self.top)
         if self.mesh and np.isfinite(pos).all():
-            for a, b in _to_plot(mesh_edges(pos, self.top, self.step), self.top):
+            for a, b in to_plot(mesh_edges(pos, self.top, self.step), self.top):
                 ax.plot(*zip(a, b, strict=True), color=MESH_COLOUR, lw=0.4, alpha=0.6)
         for p in range(pts.shape[0]):
             colour = PERSON_COLOURS[p % len(PERSON_COLOURS)]
@@ -127,11 +192,13 @@ class _Scene:
                                 strict=True):
             set_lim(*lim)
         ax.set_box_aspect((1, 1, 1))
-        ax.view_init(elev=15, azim=-70)
-        ax.set_xticklabels([])
-        ax.set_yticklabels([])
-        ax.set_zticklabels([])
-        ax.set_title(title, fontsize=8)
+        ax.view_init(elev=self.angles[1], azim=self.angles[0])
+        for axis, name in zip((ax.xaxis, ax.yaxis, ax.zaxis), self.names, strict=True):
+            axis.set_major_locator(MaxNLocator(3))
+            axis.set_label_text(name, fontsize=7)
+            axis.labelpad = -4
+        ax.tick_params(labelsize=6, pad=-2)
+        ax.set_title(title, fontsize=10)
 
     def caption(self, t: int) -> str:
         seconds = (self.cap.source_frames[t] - self.cap.source_frames[0]) / self.cap.fps
@@ -139,8 +206,9 @@ class _Scene:
 
 
 def draw_strip(capture, topology, out: str | Path, n_poses: int = 6, mesh: bool = False,
-               step: float = 0.09) -> Path:
-    """PNG strip of key poses of ``capture``: ``n`` poses, ``n * 240`` x 300 pixels."""
+               step: float = 0.09, view: str = "auto") -> Path:
+    """PNG strip of key poses of ``capture``: ``n`` poses of :data:`STRIP_POSE_PX` pixels,
+    seen from ``view`` (:func:`view_angles`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -149,18 +217,19 @@ def draw_strip(capture, topology, out: str | Path, n_poses: int = 6, mesh: bool 
     frames = key_frames(len(capture.positions), n_poses)
     w, h = STRIP_POSE_PX
     fig = plt.figure(figsize=(w * len(frames) / _DPI, h / _DPI), dpi=_DPI)
-    scene = _Scene(capture, topology, mesh, step)
+    scene = _Scene(capture, topology, mesh, step, view)
     for k, t in enumerate(frames):
         ax = fig.add_subplot(1, len(frames), k + 1, projection="3d")
         scene.draw(ax, t, scene.caption(t))
-    fig.suptitle(_title(capture, mesh), fontsize=9)
-    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.88, wspace=0)
+    fig.suptitle(_title(capture, mesh), fontsize=11)
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.04, top=0.86, wspace=0.1)
     return _save(fig, out)
 
 
 def draw_animation(capture, topology, out: str | Path, every: int = 1, mesh: bool = False,
-                   step: float = 0.09) -> Path:
-    """GIF animation of ``capture`` (every ``every``-th frame, at its frame rate), 400 x 400."""
+                   step: float = 0.09, view: str = "auto") -> Path:
+    """GIF animation of ``capture`` (every ``every``-th frame, at its frame rate) of
+    :data:`GIF_PX` pixels, seen from ``view`` (:func:`view_angles`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -171,8 +240,8 @@ def draw_animation(capture, topology, out: str | Path, every: int = 1, mesh: boo
     w, h = GIF_PX
     fig = plt.figure(figsize=(w / _DPI, h / _DPI), dpi=_DPI)
     ax = fig.add_subplot(projection="3d")
-    scene = _Scene(capture, topology, mesh, step)
-    fig.suptitle(_title(capture, mesh), fontsize=8)
+    scene = _Scene(capture, topology, mesh, step, view)
+    fig.suptitle(_title(capture, mesh), fontsize=10)
 
     def update(t: int):
         scene.draw(ax, t, scene.caption(t))
@@ -215,8 +284,9 @@ def default_out(sequence_id: str) -> Path:
 
 def show(sequence_id: str, out: str | Path | None = None, results: str | Path = "results",
          frames: str | Path | None = None, n_poses: int = 6, every: int = 1,
-         mesh: bool = False, step: float = 0.09) -> Path:
-    """Draw ``sequence_id`` to ``out`` (``.png``: key-pose strip; ``.gif``: animation)."""
+         mesh: bool = False, step: float = 0.09, view: str = "auto") -> Path:
+    """Draw ``sequence_id`` to ``out`` (``.png``: key-pose strip; ``.gif``: animation) seen
+    from ``view`` (:func:`view_angles`)."""
     out = Path(out) if out is not None else default_out(sequence_id)
     if out.suffix.lower() not in (".png", ".gif"):
         raise ConfigError(f"--out {out}: must end in .png (key poses) or .gif (animation)")
@@ -224,5 +294,6 @@ def show(sequence_id: str, out: str | Path | None = None, results: str | Path = 
     capture = load_sequence(sequence_id, path)
     topology = from_dict(read_metadata(path)["topology"], source=f"{path}:metadata")
     if out.suffix.lower() == ".gif":
-        return draw_animation(capture, topology, out, every=every, mesh=mesh, step=step)
-    return draw_strip(capture, topology, out, n_poses=n_poses, mesh=mesh, step=step)
+        return draw_animation(capture, topology, out, every=every, mesh=mesh, step=step,
+                              view=view)
+    return draw_strip(capture, topology, out, n_poses=n_poses, mesh=mesh, step=step, view=view)

@@ -2,6 +2,7 @@
 
     srbp show sbu/s01s02/06/001                      # -> show_sbu_s01s02_06_001.png
     srbp show synthetic/p01p02/08/001 --results results --out punch.gif --mesh
+    srbp show cmu/18_19/handshake/001 --view side
 
 The sequence is found by its id (``<dataset>/<group>/<class folder>/<sequence folder>``) in
 ``<results>/frames/<dataset>/<group>.parquet`` (or in ``--frames FILE``). A ``.png`` output is
@@ -9,9 +10,11 @@ a strip of ``--poses`` key poses (evenly spaced frames, first and last included)
 output an animation of every ``--every``-th frame at the capture's frame rate. Each person has
 its own colour; ``--mesh`` also draws the SRBP mesh edges that join different people (the
 inter-person edges of the frame's Delaunay mesh of feature points, ``--step`` apart, the
-relations SRBP sums). Drawn with matplotlib only (Agg backend, Pillow for the GIF), at a fixed
-size: ``--poses`` x 240 by 300 pixels for a strip, 400 x 400 for an animation
-(:mod:`srbp.sequence_drawing`).
+relations SRBP sums). The axes are in metres, the vertical axis up; ``--view auto`` (the
+default) looks perpendicular to the line joining the two people (partners side by side),
+``front`` / ``side`` / ``top`` or ``AZIMUTH,ELEVATION`` in degrees set the camera. Drawn with
+matplotlib only (Agg backend, Pillow for the GIF), at a fixed size: ``--poses`` x 320 by 380
+pixels for a strip, 520 x 520 for an animation (:mod:`srbp.sequence_drawing`).
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--every", type=int, default=1, help="GIF: draw every n-th frame (1)")
     p.add_argument("--mesh", action="store_true",
                    help="also draw the SRBP mesh edges between people")
+    p.add_argument("--view", default="auto",
+                   help="camera: auto (perpendicular to the line joining the people), front, "
+                   "side, top, or AZIMUTH,ELEVATION in degrees (default auto)")
     p.add_argument("--step", type=float, default=0.09,
                    help="feature-point spacing of the mesh, metres (0.09)")
     return p
@@ -47,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from srbp.sequence_drawing import show  # pyarrow, matplotlib
 
     out = show(args.sequence_id, args.out, args.results, args.frames, n_poses=args.poses,
-               every=args.every, mesh=args.mesh, step=args.step)
+               every=args.every, mesh=args.mesh, step=args.step, view=args.view)
     print(out)
     return 0
 

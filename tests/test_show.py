@@ -85,3 +85,42 @@ def test_unknown_sequence_is_one_clear_line(results: Path, tmp_path: Path, capsy
     assert main(["show", "synthetic/p09p01/01/001", "--results", str(results)]) == 2
     assert "no such frames file" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_automatic_view_puts_partners_side_by_side(sbu_root: Path, tmp_path: Path) -> None:
+    """``--view auto`` looks perpendicular to the line joining the people's mean roots (from
+    the coordinate origin's side): on the drawn axes the camera direction is orthogonal to
+    that line; named views and AZ,EL are taken as given; a bad view is one line."""
+    from srbp.errors import ConfigError
+    from srbp.sequence_drawing import VIEWS, partner_direction, view_angles
+    from srbp.topology import load
+
+    frames = tmp_path / "frames" / "sbu" / "s01s02.parquet"
+    ingest_group(DatasetSpec.from_dict("sbu", {"root": str(sbu_root)}), "s01s02", frames)
+    cap = load_sequence("sbu/s01s02/06/001", frames)
+    topo = load("kinect15")
+    u = partner_direction(cap.positions, topo)
+    az, el = view_angles("auto", cap.positions, topo)
+    look = np.array([np.cos(np.radians(az)), np.sin(np.radians(az))])
+    assert abs(float(look @ u)) < 1e-9 and el == VIEWS["front"][1]
+    # the Kinect stands at the origin, in front of the people (depth > 0): the camera too
+    assert look[1] < 0
+    assert view_angles("side", cap.positions, topo) == VIEWS["side"]
+    assert view_angles("-60,20", cap.positions, topo) == (-60.0, 20.0)
+    one = cap.positions[:, :1]
+    assert partner_direction(one, topo) is None
+    assert view_angles("auto", one, topo) == VIEWS["front"]
+    for bad in ("left", "10", "0,95"):
+        with pytest.raises(ConfigError, match="--view"):
+            view_angles(bad, cap.positions, topo)
+    out = tmp_path / "top.png"
+    assert main(["show", "sbu/s01s02/06/001", "--frames", str(frames), "--out", str(out),
+                 "--poses", "2", "--view", "top"]) == 0
+    assert not np.array_equal(pixels(out), pixels(_drawn(frames, tmp_path, "auto")))
+
+
+def _drawn(frames: Path, tmp_path: Path, view: str) -> Path:
+    out = tmp_path / f"{view}.png"
+    assert main(["show", "sbu/s01s02/06/001", "--frames", str(frames), "--out", str(out),
+                 "--poses", "2", "--view", view]) == 0
+    return out

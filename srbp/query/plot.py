@@ -1,10 +1,12 @@
 """``srbp query --plot``: the query's representative pose, its nearest neighbours', the alignment.
 
 Representative pose = the temporal middle frame (frame ``(T - 1) // 2``, as Figure 3 uses),
-drawn as the skeletons' bones projected on the x-y plane (metres, +Y up), one colour per
-person. The alignment panel shows the local DTW costs of the query against its nearest
-neighbour (first representation, in the person ordering that matched) with the optimal warping
-path (:func:`warping_path`, the same DTW definition and window as the search).
+drawn as the skeletons' bones projected on the vertical plane through the line joining the two
+people (metres, the vertical axis up, :func:`project_pose`), one colour per person, every pose
+panel at the same scale (one width and height in metres for all). The alignment panel shows
+the local DTW costs of the query against its nearest neighbour (first representation, in the
+person ordering that matched) with the optimal warping path (:func:`warping_path`, the same
+DTW definition and window as the search).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from srbp.errors import ConfigError
 from srbp.frames import read_captures
 from srbp.io.atomic import atomic_target
 from srbp.layout import Layout
+from srbp.sequence_drawing import partner_direction, to_plot
 
 #: neighbours drawn beside the query
 N_POSES = 3
@@ -62,15 +65,48 @@ def _middle_pose(positions: np.ndarray) -> np.ndarray:
     return positions[(len(positions) - 1) // 2]
 
 
-def _draw_pose(ax, pose: np.ndarray, topology, title: str) -> None:
+def project_pose(pose: np.ndarray, topology) -> np.ndarray:
+    """``(P, J, 2)`` drawing coordinates (metres) of one frame ``pose`` (P, J, 3): the
+    horizontal position along the line from the first person's root to the second's (from the
+    pair's midpoint; the drawn x of :mod:`srbp.sequence_drawing` for one person), and the height
+    along the topology's vertical axis."""
+    pts = to_plot(pose, topology)
+    u = partner_direction(pose[None], topology)
+    if u is None:
+        u = np.array([1.0, 0.0])
+    roots = pts[:, topology.root_index].mean(axis=1)[:, :2]
+    centre = np.nanmean(roots[:2], axis=0)
+    return np.stack([(pts[..., :2] - centre) @ u, pts[..., 2]], axis=-1)
+
+
+def _draw_pose(ax, xy: np.ndarray, topology, title: str,
+               limits: tuple[tuple[float, float], float]) -> None:
+    """Bones of the projected pose ``xy`` (P, J, 2), one colour per person, inside the shared
+    ``limits`` (``((half width, half height), vertical centre)``, metres)."""
     colours = ("tab:blue", "tab:red", "tab:green", "tab:orange")
-    for p in range(pose.shape[0]):
+    for p in range(xy.shape[0]):
         for parent, child in zip(topology.parent_index, topology.child_index, strict=True):
-            seg = pose[p, [parent, child]]
-            ax.plot(seg[:, 0], seg[:, 1], color=colours[p % len(colours)], lw=1.5)
+            seg = xy[p, [parent, child]]
+            ax.plot(seg[:, 0], seg[:, 1], color=colours[p % len(colours)], lw=2)
+    (hw, hh), vc = limits
+    v0 = float(np.nanmean(xy[..., 1])) if vc is None else vc
+    ax.set_xlim(-hw, hw)
+    ax.set_ylim(v0 - hh, v0 + hh)
     ax.set_aspect("equal")
-    ax.set_title(title, fontsize=8)
-    ax.tick_params(labelsize=6)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("along the pair (m)", fontsize=8)
+    ax.set_ylabel("height (m)", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(alpha=0.3)
+
+
+def _shared_limits(projected: list[np.ndarray]) -> tuple[float, float]:
+    """Half width and half height (metres) holding every projected pose about its own
+    horizontal origin and vertical mean, with a 5 % margin."""
+    hw = max(float(np.nanmax(np.abs(xy[..., 0]))) for xy in projected)
+    hh = max(float(np.nanmax(np.abs(xy[..., 1] - np.nanmean(xy[..., 1]))))
+             for xy in projected)
+    return 1.05 * max(hw, 0.3), 1.05 * max(hh, 0.3)
 
 
 def plot_answer(engine, answer, out: str | Path) -> Path:
@@ -89,16 +125,19 @@ def plot_answer(engine, answer, out: str | Path) -> Path:
         cap = next(c for c in read_captures(path, engine.topology)
                    if c.sequence_id == nb["sequence_id"])
         poses.append(_middle_pose(cap.positions))
-    fig = plt.figure(figsize=(3.0 * (len(nbs) + 1), 6.2))
-    grid = fig.add_gridspec(2, len(nbs) + 1, height_ratios=[1, 1.1])
+    fig = plt.figure(figsize=(3.4 * (len(nbs) + 1), 7.0))
+    grid = fig.add_gridspec(2, len(nbs) + 1, height_ratios=[1.2, 1])
     q = answer.features.capture
-    _draw_pose(fig.add_subplot(grid[0, 0]), _middle_pose(q.positions), engine.topology,
-               f"query ({answer.n_frames} frames)\npredicted: "
-               f"{answer.predictions[answer.primary]['label']}")
-    for k, (nb, pose) in enumerate(zip(nbs, poses, strict=True), start=1):
-        _draw_pose(fig.add_subplot(grid[0, k]), pose, engine.topology,
-                   f"#{nb['rank']} {nb['label']} d={nb['distance']:.3g}\n"
-                   f"{nb['sequence_id']}\n({nb['person_order']})")
+    projected = [project_pose(p, engine.topology)
+                 for p in [_middle_pose(q.positions), *poses]]
+    half = _shared_limits(projected)
+    titles = [f"query ({answer.n_frames} frames)\npredicted: "
+              f"{answer.predictions[answer.primary]['label']}"]
+    titles += [f"#{nb['rank']} {nb['label']} d={nb['distance']:.3g}\n"
+               f"{nb['sequence_id']}\n({nb['person_order']})" for nb in nbs]
+    for k, (xy, title) in enumerate(zip(projected, titles, strict=True)):
+        _draw_pose(fig.add_subplot(grid[0, k]), xy, engine.topology, title,
+                   (half, float(np.nanmean(xy[..., 1]))))
     rep = engine.reps[0]
     i = rep.ids.index(nbs[0]["sequence_id"])
     p = int(answer.orderings[0][i])
@@ -112,7 +151,7 @@ def plot_answer(engine, answer, out: str | Path) -> Path:
     ax.set_xlabel("query frame")
     ax.set_ylabel(f"frame of {nbs[0]['sequence_id']}")
     ax.set_title(f"DTW alignment with the nearest ({rep.rep.name}; local squared cost)",
-                 fontsize=9)
+                 fontsize=10)
     fig.tight_layout()
     with atomic_target(out) as tmp:
         fig.savefig(tmp, format="png", dpi=110)

@@ -165,7 +165,7 @@ def build_report(r: ReportInputs, out: Path) -> list[str]:
                                                         r.not_evaluated), out / "table1.md")]
     if pred is not None:
         written += _prediction_files(pred, r, row_map, out)
-    written += _figure_files(r, metrics, out)
+    written += _figure_files(r, metrics, out, set_map)
     timings = None
     if r.benchmarks:
         timings = tables.stage_timings(tables.read_benchmarks(r.benchmarks))
@@ -194,15 +194,25 @@ def _prediction_files(pred: pd.DataFrame, r: ReportInputs, row_map: Mapping[str,
     return [*written, *pngs, write_csv(conf, out / "confusion.csv")]
 
 
-def _figure_files(r: ReportInputs, metrics: Sequence[Mapping[str, Any]], out: Path
-                  ) -> list[Path]:
-    """Figure 2, Figure 3 (drawn here, or listed from ``srbp figure3``) and the C and window
+def figure2_paper_point(datasets: Sequence[str], set_map: Mapping[str, str]
+                        ) -> tuple[float, float] | None:
+    """The paper's Figure-2 point (:data:`srbp.report.figures.PAPER_FIG2_POINT`, on SBU Set 1)
+    when one of ``datasets`` is the paper's Set 1 in ``set_map``; else None (a figure of other
+    data shows no paper point)."""
+    return figures.PAPER_FIG2_POINT if any(set_map.get(d) == "Set 1" for d in datasets) else None
+
+
+def _figure_files(r: ReportInputs, metrics: Sequence[Mapping[str, Any]], out: Path,
+                  set_map: Mapping[str, str]) -> list[Path]:
+    """Figure 2 (the paper's point only beside a dataset that is the paper's Set 1 in
+    ``set_map``), Figure 3 (drawn here, or listed from ``srbp figure3``) and the C and window
     sweeps, in that order."""
     written: list[Path] = []
     if r.sweep_metrics:
         pts = sweep_points(read_metrics(r.sweep_metrics), r.classifier)
         written.append(write_csv(pts, out / "figure2.csv"))
-        written.append(figures.plot_sweep(pts, out / "figure2_accuracy_vs_step.png"))
+        written.append(figures.plot_sweep(pts, out / "figure2_accuracy_vs_step.png",
+                                          figure2_paper_point(pts["dataset"], set_map)))
     if r.figure3.wanted:
         written += figure3_files(r.figure3, out)
     for ratios in r.figure3_ratios:

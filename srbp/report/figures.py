@@ -33,19 +33,19 @@ def plot_confusion(cm: np.ndarray, classes: Sequence[str], title: str, path: str
                    ) -> Path:
     """Confusion matrix (K, K) counts, rows true class, columns predicted; cells annotated."""
     K = len(classes)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.7 * K, 1.0 + 0.6 * K))
+    fig, ax = plt.subplots(figsize=(1.5 + 0.85 * K, 1.5 + 0.75 * K))
     row = cm.sum(axis=1, keepdims=True)
     frac = np.divide(cm, row, out=np.zeros_like(cm, dtype=float), where=row > 0)
     ax.imshow(frac, cmap="Blues", vmin=0, vmax=1)
     for i in range(K):
         for j in range(K):
             ax.text(j, i, str(int(cm[i, j])), ha="center", va="center",
-                    color="white" if frac[i, j] > 0.5 else "black", fontsize=8)
-    ax.set_xticks(range(K), classes, rotation=45, ha="right", fontsize=8)
-    ax.set_yticks(range(K), classes, fontsize=8)
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("true")
-    ax.set_title(title, fontsize=9)
+                    color="white" if frac[i, j] > 0.5 else "black", fontsize=10)
+    ax.set_xticks(range(K), classes, rotation=45, ha="right", fontsize=10)
+    ax.set_yticks(range(K), classes, fontsize=10)
+    ax.set_xlabel("predicted", fontsize=11)
+    ax.set_ylabel("true", fontsize=11)
+    ax.set_title(title, fontsize=11)
     return _save(fig, path)
 
 
@@ -54,9 +54,10 @@ def plot_sweep(points: pd.DataFrame, path: str | Path,
     """Figure 2: accuracy (%) against sampling step (m), one line per (dataset, series).
 
     ``points`` needs ``step``, ``accuracy_pct`` and ``series`` columns; with ``fold_min_pct``
-    and ``fold_max_pct`` a band shows the range of the per-fold accuracies.
+    and ``fold_max_pct`` a band shows the range of the per-fold accuracies. ``paper_point``:
+    the paper's point (its SBU Set 1 figure; None on a figure without SBU Set 1 data).
     """
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
     for name, g in points.sort_values("step").groupby("series", sort=True):
         (line,) = ax.plot(g["step"], g["accuracy_pct"], marker="o", label=str(name))
         if {"fold_min_pct", "fold_max_pct"} <= set(g.columns):
@@ -64,13 +65,15 @@ def plot_sweep(points: pd.DataFrame, path: str | Path,
                             color=line.get_color(), alpha=0.15, linewidth=0,
                             label=f"{name}: range of the folds")
     if paper_point is not None:
-        ax.scatter([paper_point[0]], [paper_point[1]], marker="*", s=160, color="red",
-                   zorder=5, label=f"paper: {paper_point[1]:.2f}% at {paper_point[0]:g} m")
-    ax.set_xlabel("feature-point sampling step (m)")
-    ax.set_ylabel("accuracy (%), mean of folds")
+        ax.scatter([paper_point[0]], [paper_point[1]], marker="*", s=200, color="red",
+                   zorder=5, label=f"paper (SBU Set 1): {paper_point[1]:.2f}% at "
+                                   f"{paper_point[0]:g} m")
+    ax.set_xlabel("feature-point sampling step (m)", fontsize=11)
+    ax.set_ylabel("accuracy (%), mean of folds", fontsize=11)
+    ax.tick_params(labelsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Accuracy vs sampling resolution", fontsize=10)
+    ax.legend(fontsize=9)
+    ax.set_title("Accuracy vs sampling resolution", fontsize=12)
     return _save(fig, path)
 
 
@@ -80,7 +83,7 @@ def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
     blocks and a colour bar labelled ``scale_label``."""
     lab = list(map(str, labels_in_order))
     n = len(lab)
-    fig, ax = plt.subplots(figsize=(5.5, 5.0))
+    fig, ax = plt.subplots(figsize=(7.0, 6.4))
     im = ax.imshow(S, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     start = 0
     ticks, names = [], []
@@ -91,9 +94,10 @@ def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
             ticks.append((start + i - 1) / 2)
             names.append(lab[start])
             start = i
-    ax.set_xticks(ticks, names, rotation=45, ha="right", fontsize=7)
-    ax.set_yticks(ticks, names, fontsize=7)
+    ax.set_xticks(ticks, names, rotation=45, ha="right", fontsize=11)
+    ax.set_yticks(ticks, names, fontsize=11)
     bar = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
-    bar.set_label(scale_label, fontsize=7)
-    ax.set_title(title, fontsize=9)
+    bar.set_label(scale_label, fontsize=11)
+    bar.ax.tick_params(labelsize=10)
+    ax.set_title(title, fontsize=12)
     return _save(fig, path)

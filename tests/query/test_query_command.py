@@ -251,3 +251,34 @@ def test_querying_through_a_bind_mount_keeps_the_first_paths_copy(library, tmp_p
         pytest.skip(f"bind mounts not permitted: {res.stderr.strip()[-200:]}")
     assert res.returncode == 0, res.stderr[-2000:]
     assert sorted(p.name for p in cache.iterdir()) == first
+
+
+def test_plotted_poses_share_one_scale(library, sbu_root):
+    """``--plot``: every pose panel has the same width and height in metres (the capture and
+    its neighbours compared at one scale), in the plane of the two people, heights along the
+    vertical axis."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from unittest import mock
+
+    from srbp.query import plot as qplot
+
+    eng = Engine(library, "sbu", "jd", k=3)
+    a = eng.answer(sbu_root / "s01s02/04/001")
+    seen = []
+    real = qplot._draw_pose
+
+    def spy(ax, xy, topology, title, limits):
+        real(ax, xy, topology, title, limits)
+        seen.append((ax.get_xlim(), ax.get_ylim()))
+
+    with mock.patch.object(qplot, "_draw_pose", spy):
+        qplot.plot_answer(eng, a, library.parent / "plot-scale.png")
+    widths = {round(x1 - x0, 9) for (x0, x1), _ in seen}
+    heights = {round(y1 - y0, 9) for _, (y0, y1) in seen}
+    assert len(seen) == 4 and len(widths) == 1 and len(heights) == 1
+    xy = qplot.project_pose(a.features.capture.positions[0], eng.topology)
+    pos = a.features.capture.positions[0]
+    np.testing.assert_allclose(xy[..., 1], pos[..., eng.topology.vertical_axis]
+                               * eng.topology.vertical_sign)

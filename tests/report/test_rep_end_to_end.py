@@ -265,3 +265,16 @@ def test_figure3_alone_then_listed_by_the_report(report_dir):
                                  str(alone / "figure3_ratios.json"), "--out", str(alone)])
     with pytest.raises(ConfigError, match="give --fig3-features and/or --fig3-matrices"):
         run_cli(figure3_command, ["figure3", "--out", str(alone)])
+
+
+def test_the_papers_figure2_point_only_beside_sbu_set_1():
+    """Figure 2 draws the paper's SBU Set 1 point only when a plotted dataset is Set 1."""
+    from srbp.report.build import figure2_paper_point
+    from srbp.report.figures import PAPER_FIG2_POINT
+    from srbp.report.tables import DEFAULT_SET_MAP
+
+    assert figure2_paper_point(["sbu"], DEFAULT_SET_MAP) == PAPER_FIG2_POINT
+    assert figure2_paper_point(["synthetic", "sbu"], DEFAULT_SET_MAP) == PAPER_FIG2_POINT
+    assert figure2_paper_point(["synthetic"], DEFAULT_SET_MAP) is None
+    assert figure2_paper_point(["sbu_noisy"], DEFAULT_SET_MAP) is None  # Set 2
+    assert figure2_paper_point(["mine"], {**DEFAULT_SET_MAP, "mine": "Set 1"}) == PAPER_FIG2_POINT
