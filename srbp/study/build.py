@@ -13,6 +13,7 @@ from srbp.errors import ConfigError
 from srbp.study import digests
 from srbp.study import plan as sp
 from srbp.study.plan import DEFAULTS, UNORDERED, Plan, frozen, step_name, unordered_twin
+from srbp.study.profile import apply_profile
 from srbp.topology import load as load_topology
 
 
@@ -352,8 +353,10 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
 
     Lists the capture groups of every dataset in use (SBU: its set folders). Raises a one-line
     :class:`~srbp.errors.ConfigError` naming the key for a collision, an unknown reference or a
-    combination that does not fit.
+    combination that does not fit. The configuration is first rewritten by its ``profile``
+    (:func:`srbp.study.profile.apply_profile`).
     """
+    config = apply_profile(config)
     datasets, skipped, warnings = _datasets(config)
     features = {k: dict(v) for k, v in config["features"].items()}
     reps = {k: dict(v) for k, v in config["representations"].items()}

@@ -321,3 +321,33 @@ def test_people_errors() -> None:
     fails(config(datasets=_both()["datasets"],
                  evaluation={**BASE["evaluation"], "preregistered": pre}),
           "unknown evaluation 'nothing'")
+
+
+def test_profile_main_keeps_the_main_rows_one_protocol_no_sweeps(tmp_path: Path) -> None:
+    """``profile: main`` (the large-dataset profile): the main and pre-registered rows, the
+    representations and feature sets they need, one person-order protocol, no sweeps;
+    ``profile: full`` is the configuration as written."""
+    sbu = tmp_path / "sbu"
+    (sbu / "s01s02" / "01" / "001").mkdir(parents=True)
+    datasets = {**BASE["datasets"], "sbu": {**BASE["datasets"]["sbu"], "root": str(sbu)}}
+    full = build_plan(config(datasets=datasets))
+    assert build_plan(config(datasets=datasets, profile="full")) == full
+    plan = build_plan(config(datasets=datasets, profile="main"))
+    pre = BASE["evaluation"]["preregistered"]["evaluations"]
+    rows = set(BASE["evaluation"]["main"]) | set(pre)
+    # (each representation kept is evaluated on its own too: jd_vel, a member of jd+jd_vel)
+    assert {e for e, v in plan.evaluations.items() if v.people == "ordered"} == rows | {"jd_vel"}
+    assert set(plan.representations) == {"jd", "srbp_paper", "jd_vel"}
+    assert set(plan.features) == {"jd", "rp", "srbp_limb", "jd_vel"}
+    assert not plan.step_sweep and not plan.sweep_points and not plan.sweep_points_unordered
+    # SBU runs both protocols when full; the one its `people` names under the profile
+    assert full.datasets["sbu"].spec.protocols == ("ordered", "unordered")
+    assert plan.datasets["sbu"].spec.protocols == ("unordered",)
+    # a dataset configured with one protocol keeps it
+    assert plan.datasets["synthetic"].spec.protocols == full.datasets["synthetic"].spec.protocols
+    assert plan.figure3.representations == ("jd",)
+    assert set(plan.preregistered["evaluations"]) == {f"{e}.unordered" for e in pre}
+    assert len(plan.evaluations) < len(full.evaluations) / 4
+    fails(config(datasets=datasets, profile="main",
+                 evaluation={**BASE["evaluation"], "main": ["jd", "nope"]}),
+          "evaluation.main names unknown representation 'nope'")

@@ -6,6 +6,14 @@ properties:
     type: string
     description: output folder
     default: results
+  profile:
+    type: string
+    enum: [full, main]
+    default: full
+    description: >-
+      full = every configured representation, combination, sweep and person-order protocol;
+      main = the main and pre-registered rows only, one person-order protocol per dataset, no
+      sweeps (what to run first on a large dataset; srbp.study.profile)
   threads:
     type: integer
     minimum: 1
