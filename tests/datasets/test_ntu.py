@@ -285,3 +285,32 @@ def test_read_capture_reads_one_file_as_the_ingest(tmp_path: Path, sbu_set) -> N
     np.testing.assert_array_equal(got.positions, cap.positions)
     with pytest.raises(ConfigError, match=r"one .skeleton file \(both people\), not 2"):
         spec.kind_impl.read_capture(spec, [path, path], "new")
+
+
+# --------------------------------------------------------------------------- the scale data
+def test_the_scale_benchmarks_files_are_the_generators_takes(tmp_path: Path) -> None:
+    """``benchmarks/ntu_like.py`` (the data of ``bench_scale.py``): ``n`` files, one name each,
+    read by the kind as the synthetic takes they were made from (kinect15 joints exactly, 30
+    fps, the NTU mutual action of the class), both splits of the cross-subject protocol."""
+    from benchmarks.ntu_like import ACTION_OF, generate, settings
+    from srbp.datasets.synthetic import generate_group, groups
+
+    files = generate(tmp_path / "ntu", 20)
+    assert len(files) == len({f.name for f in files}) == 20
+    assert generate(tmp_path / "ntu", 20) == files  # reused
+    spec = _spec(tmp_path / "ntu", min_track_frames=1)
+    sets = groups(settings(20))  # the generator's order: p01p02, p01p03, ...
+    assert len(sets) == 3 and {s[:3] for s in sets} == {"p01"}
+    source = {(ACTION_OF[cap.label], g): cap for g in sets
+              for cap in generate_group(g, settings(20))}
+    seen = 0
+    for group in spec.groups():
+        for cap in spec.read_group(group):
+            name = cap.sequence_id.rsplit("/", 1)[1]
+            action, count = int(name[17:20]), int(name[1:4]) - 1
+            src = source[(action, sets[count])]
+            np.testing.assert_array_equal(cap.positions, src.positions)
+            assert cap.fps == 30.0 and 40 <= cap.n_frames <= 100
+            assert cap.label == ntu.ACTIONS[action]
+            seen += 1
+    assert seen == 20

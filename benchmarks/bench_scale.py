@@ -1,0 +1,243 @@
+"""The study's cost as the dataset grows: NTU-like data at N sequences, the large-dataset
+profile, a fitted cost model and its prediction for NTU RGB+D 120's mutual actions.
+
+Data: ``N`` NTU-like ``.skeleton`` files (:mod:`ntu_like`: the synthetic generator's
+two-person motion at 30 fps, 40-100 frames, on Kinect v2's 25 joints), read by the ``ntu``
+kind (cross-subject protocol, resampled to 15 fps, mapped to kinect15) and run through the
+whole workflow with ``profile: main`` (the main and pre-registered rows, people unordered, no
+sweeps; ``config/README.md``) by ``snakemake --cores CORES`` in a scratch folder.
+
+Measured per N: the wall time of the run; the job-seconds of each stage (the ``benchmark:``
+files of the rules, grouped by :data:`STAGES`) and its jobs; the peak resident memory of the
+largest job of each stage (``max_rss``), also as a multiple of one N x N float64 array; the
+bytes on disk of the results folder and of the input files.
+
+Cost model: per stage, job-seconds ``t(N) = a * N**b`` fitted by least squares on log-log
+(the exponent ``b`` of each stage is the figure to read: 1 for the per-sequence stages, 2 for
+DTW's pairs); the prediction at ``--predict`` sequences (default 24,000, NTU RGB+D 120's
+mutual actions) on a ``distributed`` cluster of W workers of one core each takes the stages
+that spread over the cluster (ingest, features: one job per group; DTW: the tiles of a matrix
+are Dask tasks, ``dask_scheduler``) as ``t / W``, evaluation and models as ``t / min(W, jobs)``
+(their jobs run side by side; inside one a fold's SVMs run in one process) and the report as
+``t`` (one job). ``--distributed`` checks the DTW part at the largest N: one matrix computed
+by ``srbp dtw`` in-process (local scheduler, 2 threads) and on a real local ``dask scheduler``
+with two ``dask worker`` processes of one thread each: identical matrices, and the
+throughput ratio (in-process time / distributed time; 2 single-thread workers against 2
+threads, so about 1 when the cluster costs nothing).
+
+Run: ``python benchmarks/bench_scale.py [--n 500 1000 2000 5000] [--cores 2]
+[--scratch DIR] [--distributed] [--predict 24000]``; prints the figures and writes
+``benchmarks/results/scale.json``. Takes the machine for the whole run (N = 5,000: tens of
+minutes): time it on a quiet machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchlib import (
+    REPO,
+    RESULTS,
+    calibration_loop,
+    count_jobs,
+    run_snakemake,
+    snakemake_cmd,
+)
+from ntu_like import generate
+
+OUT = RESULTS / "scale.json"
+#: rule -> stage of the cost model
+STAGES = {"ingest": "ingest", "index": "ingest", "features": "features", "dtw": "dtw",
+          "dtw_folds": "dtw", "model": "models", "model_selected": "models",
+          "report": "report", "figure3": "report"}
+#: stages spread over the cluster's workers (the others: see the module docstring)
+SPREAD = ("ingest", "features", "dtw")
+WORKERS = (2, 16, 64)
+
+
+def stage_of(rule: str) -> str:
+    """The cost-model stage of a Snakemake rule (evaluate* and select*: evaluation)."""
+    return STAGES.get(rule, "evaluation" if rule.startswith(("evaluate", "select")) else rule)
+
+
+def study_config(files: Path, results: Path) -> dict:
+    """The configuration of one run: the repository's, with the NTU-like files as its only
+    dataset and the large-dataset profile."""
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    cfg.update({"results": str(results), "profile": "main", "threads": 1})
+    cfg["datasets"] = {"ntu": {"kind": "ntu", "root": str(files), "protocol": "cross_subject",
+                               "fps_out": 15}}
+    return cfg
+
+
+def stage_figures(results: Path, n: int) -> dict[str, dict[str, float]]:
+    """Per stage: jobs, job-seconds and the peak ``max_rss`` (MiB) of its largest job (also
+    as a multiple of one N x N float64 array)."""
+    out: dict[str, dict[str, float]] = {}
+    for f in sorted((results / "benchmarks").rglob("*.tsv")):
+        rule = f.relative_to(results / "benchmarks").parts[0]
+        with f.open() as fh:
+            row = next(csv.DictReader(fh, delimiter="\t"))
+        s = out.setdefault(stage_of(rule), {"jobs": 0, "job_seconds": 0.0, "peak_rss_mib": 0.0})
+        s["jobs"] += 1
+        s["job_seconds"] += float(row["s"])
+        rss = float(row["max_rss"]) if row.get("max_rss") not in (None, "", "-") else 0.0
+        s["peak_rss_mib"] = max(s["peak_rss_mib"], rss)
+    nn_mib = n * n * 8 / 2**20
+    for s in out.values():
+        s["job_seconds"] = round(s["job_seconds"], 2)
+        s["peak_rss_in_nxn_arrays"] = round(s["peak_rss_mib"] / nn_mib, 2)
+    return dict(sorted(out.items()))
+
+
+def folder_bytes(path: Path) -> int:
+    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+
+
+def run_one(n: int, args: argparse.Namespace) -> dict:
+    """Generate (once) and run the study at ``n`` sequences; its figures."""
+    files = args.scratch / f"ntu-like-{n}"
+    t0 = time.perf_counter()
+    generate(files, n)
+    gen_s = time.perf_counter() - t0
+    work = args.scratch / f"run-{n}"
+    shutil.rmtree(work, ignore_errors=True)
+    (work / "config").mkdir(parents=True)
+    cfg = work / "config" / "scale.yaml"
+    cfg.write_text(yaml.safe_dump(study_config(files, work / "results")))
+    print(f"N = {n}: running the study ({files})", flush=True)
+    wall, res = run_snakemake(snakemake_cmd(work, args.cores, "--configfile", str(cfg)),
+                              f"N = {n}")
+    stages = stage_figures(work / "results", n)
+    row = {"n": n, "wall_seconds": round(wall, 1), "generate_seconds": round(gen_s, 1),
+           "jobs": sum(count_jobs(res.stdout + res.stderr).values()),
+           "job_seconds_total": round(sum(s["job_seconds"] for s in stages.values()), 1),
+           "stages": stages, "results_bytes": folder_bytes(work / "results"),
+           "input_bytes": folder_bytes(files)}
+    print(json.dumps({k: v for k, v in row.items() if k != "stages"}), flush=True)
+    for name, s in stages.items():
+        print(f"  {name:12s} {s['jobs']:3d} jobs {s['job_seconds']:9.1f} job-s "
+              f"peak {s['peak_rss_mib']:8.1f} MiB ({s['peak_rss_in_nxn_arrays']} N x N)")
+    return row
+
+
+def fit(rows: list[dict], predict: int) -> dict:
+    """Per stage ``a, b`` of ``t = a N^b`` (log-log least squares), the prediction at
+    ``predict`` sequences, and the wall time predicted on each of :data:`WORKERS`."""
+    model: dict[str, dict] = {}
+    for stage in sorted({s for r in rows for s in r["stages"]}):
+        pts = [(r["n"], r["stages"][stage]["job_seconds"], r["stages"][stage]["jobs"])
+               for r in rows if stage in r["stages"] and r["stages"][stage]["job_seconds"] > 0]
+        if len(pts) < 2:
+            continue
+        n, t, _ = (np.array(v, dtype=float) for v in zip(*pts, strict=True))
+        b, log_a = np.polyfit(np.log(n), np.log(t), 1)
+        jobs = pts[-1][2]
+        model[stage] = {"a": float(np.exp(log_a)), "exponent": round(float(b), 3),
+                        "points": len(pts), "jobs_at_largest_n": jobs,
+                        "predicted_job_seconds": round(float(np.exp(log_a) * predict ** b), 1)}
+    walls = {}
+    for w in WORKERS:
+        total = 0.0
+        for stage, m in model.items():
+            t = m["predicted_job_seconds"]
+            total += t / w if stage in SPREAD else (t / min(w, m["jobs_at_largest_n"])
+                                                    if stage != "report" else t)
+        walls[str(w)] = round(total, 1)
+    return {"predict_n": predict, "stages": model, "predicted_wall_seconds_by_workers": walls}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def distributed_check(n: int, args: argparse.Namespace) -> dict:
+    """One matrix (JD, people unordered) in-process and on a local scheduler with two
+    workers: equal, and the throughput ratio (see the module docstring)."""
+    from srbp.dtw.store import read_matrix
+
+    results = args.scratch / f"run-{n}" / "results"
+    feats = sorted((results / "features" / "ntu" / "jd").glob("*.parquet"))
+    exe = str(Path(sys.executable).parent / "srbp")
+    base = [exe, "dtw", "--features", *map(str, feats), "--name", "jd", "--people",
+            "unordered", "--quiet"]
+    tmp = Path(tempfile.mkdtemp(dir=args.scratch))
+    t = time.perf_counter()
+    subprocess.run([*base, "--threads", "2", "--out", str(tmp / "local")], check=True)
+    local_s = time.perf_counter() - t
+    port = _free_port()
+    bindir = Path(sys.executable).parent
+    procs = [subprocess.Popen([str(bindir / "dask"), "scheduler", "--host", "127.0.0.1",
+                               "--port", str(port), "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    address = f"tcp://127.0.0.1:{port}"
+    try:
+        time.sleep(3)
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [str(bindir / "dask"), "worker", address, "--nthreads", "1", "--nworkers", "1",
+                 "--no-dashboard", "--memory-limit", "0"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}))
+        time.sleep(5)
+        t = time.perf_counter()
+        subprocess.run([*base, "--scheduler", address, "--out", str(tmp / "cluster")],
+                       check=True)
+        cluster_s = time.perf_counter() - t
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            p.wait(timeout=30)
+    ids_a, a = read_matrix(tmp / "local")
+    ids_b, b = read_matrix(tmp / "cluster")
+    ids_w, w = read_matrix(results / "dtw" / "ntu" / "jd.unordered")
+    return {"n": n, "matrix": "jd.unordered", "in_process_seconds": round(local_s, 2),
+            "cluster_seconds": round(cluster_s, 2),
+            "throughput_ratio": round(local_s / cluster_s, 3),
+            "identical": bool(ids_a == ids_b and np.array_equal(a, b)),
+            "identical_to_workflow": bool(ids_a == ids_w and np.array_equal(a, w))}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--n", type=int, nargs="+", default=[500, 1000, 2000, 5000])
+    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--scratch", type=Path, default=Path(tempfile.gettempdir()) / "srbp-scale")
+    ap.add_argument("--distributed", action="store_true")
+    ap.add_argument("--predict", type=int, default=24_000)
+    args = ap.parse_args()
+    args.scratch.mkdir(parents=True, exist_ok=True)
+    before = calibration_loop()
+    rows = [run_one(n, args) for n in sorted(args.n)]
+    out = {"benchmark": "bench_scale", "cores": args.cores, "profile": "main", "runs": rows,
+           "model": fit(rows, args.predict), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    if args.distributed:
+        out["distributed"] = distributed_check(max(args.n), args)
+        print(json.dumps(out["distributed"]))
+    out["calibration_loop_s"] = {"before": before, "after": calibration_loop(),
+                                 "what": "best of 3 runs of a fixed pure-Python loop; larger = "
+                                         "the machine was slower"}
+    print(json.dumps(out["model"], indent=1))
+    OUT.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {OUT}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
