@@ -47,6 +47,16 @@ ROW_DOCS: dict[str, str] = {
     "classifier": "the model's primary classifier",
     "predicted_label": "its predicted class of the capture",
 }
+#: columns after the decision columns: whether the model knows (:mod:`srbp.query.unknown`)
+KNOWN_DOCS: dict[str, str] = {
+    "answer": "the predicted class, or 'unknown' (outside the library, or not confident)",
+    "inside_library": "the capture's nearest-neighbour distance is within the model's "
+                      "percentile threshold of the library's own, for every representation",
+    "nn_distance_percentile": "the largest over the representations of the percentile of "
+                              "the capture's nearest-neighbour distance among the library's "
+                              "leave-one-group-out nearest-neighbour distances (0-100)",
+    "probability": "the calibrated probability of the predicted class (null: no calibration)",
+}
 
 
 @dataclass
@@ -82,16 +92,34 @@ def answers_frame(answers: list[Answer], model: str, classes: list[str]) -> pd.D
                                          "representation", "person_order")},
                    "model": model, "classifier": a.primary, "predicted_label": prim["label"]}
             row.update({f"decision_{c}": prim["decision"][c] for c in classes})
+            row.update(_known_columns(a, classes))
             rows.append(row)
-    cols = [*ROW_DOCS, *(f"decision_{c}" for c in classes)]
+    cols = [*ROW_DOCS, *(f"decision_{c}" for c in classes), *KNOWN_DOCS,
+            *(f"probability_{c}" for c in classes)]
     df = pd.DataFrame(rows, columns=cols)
-    return df.astype({"rank": "int32", "n_frames": "int32", "distance": "float64"})
+    return df.astype({"rank": "int32", "n_frames": "int32", "distance": "float64",
+                      "inside_library": "bool", "nn_distance_percentile": "float64",
+                      "probability": "float64",
+                      **{f"probability_{c}": "float64" for c in classes}})
+
+
+def _known_columns(a: Answer, classes: list[str]) -> dict[str, Any]:
+    """The :data:`KNOWN_DOCS` and ``probability_<class>`` columns of answer ``a``."""
+    probs = a.predictions[a.primary].get("probabilities") or {}
+    pct = list(a.known["nn_distance_percentile"].values())
+    return {"answer": a.known["answer"], "inside_library": a.known["inside_library"],
+            "nn_distance_percentile": max(pct) if pct else float("nan"),
+            "probability": a.known["probability"],
+            **{f"probability_{c}": probs.get(c) for c in classes}}
 
 
 def answers_table(df: pd.DataFrame, meta: dict[str, Any], classes: list[str]) -> pa.Table:
     """The Arrow table of :func:`answers_frame`'s rows, documented, with ``meta``."""
     docs = dict(ROW_DOCS)
     docs.update({f"decision_{c}": f"primary classifier's one-vs-all decision value of {c}"
+                 for c in classes})
+    docs.update(KNOWN_DOCS)
+    docs.update({f"probability_{c}": f"primary classifier's calibrated probability of {c}"
                  for c in classes})
     table = pa.Table.from_pandas(df, preserve_index=False)
     return with_metadata(table, {"kind": "query_answers", "classes": classes, **meta}, docs)
@@ -125,14 +153,28 @@ def print_answer(a: Answer, out: TextIO | None = None) -> None:
     print(f"{a.source} ({a.n_frames} frames): {prim['label']} ({a.primary})", file=out)
     print("  decision: " + ", ".join(f"{c} {v:+.3f}" for c, v in sorted(
         prim["decision"].items(), key=lambda kv: -kv[1])), file=out)
+    if prim.get("probabilities"):
+        print("  probability: " + ", ".join(f"{c} {v:.3f}" for c, v in sorted(
+            prim["probabilities"].items(), key=lambda kv: -kv[1])), file=out)
     others = [f"{n}: {p['label']}" for n, p in a.predictions.items() if n != a.primary]
     if others:
         print("  other classifiers: " + ", ".join(others), file=out)
+    print(f"  answer: {known_line(a.known)}", file=out)
     print(f"  {'rank':>4}  {'distance':>10}  {'label':<18} {'group':<8} {'person order':<12} "
           "sequence", file=out)
     for nb in a.neighbours:
         print(f"  {nb['rank']:>4}  {nb['distance']:>10.4f}  {nb['label'] or '':<18} "
               f"{nb['group'] or '':<8} {nb['person_order']:<12} {nb['sequence_id']}", file=out)
+
+
+def known_line(known: dict[str, Any]) -> str:
+    """The answer and why (one line): ``pushing (inside the library: nearest-neighbour
+    distance at percentile 12.1 jd, ...)`` or ``unknown (outside the library ...)``."""
+    pct = ", ".join(f"{v:.1f} {r}" for r, v in known["nn_distance_percentile"].items())
+    if known["why"]:
+        return f"{known['answer']} ({'; '.join(known['why'])}; percentile {pct})"
+    return (f"{known['answer']} (inside the library: nearest-neighbour distance at "
+            f"percentile {pct})")
 
 
 def plot_path(base: Path, k: int, n: int) -> Path:

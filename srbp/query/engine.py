@@ -66,6 +66,7 @@ from srbp.query.captures import (
     read_capture,
 )
 from srbp.query.search import Library, topk
+from srbp.query.unknown import assess
 from srbp.topology import builtin_names
 from srbp.topology import load as load_topology
 
@@ -118,13 +119,17 @@ class Answer:
     features: Any = field(default=None, repr=False)
     query_seqs: list[np.ndarray] = field(default_factory=list, repr=False)
     checksum: str = ""
+    #: whether the model knows (:func:`srbp.query.unknown.assess`): ``answer``,
+    #: ``inside_library``, ``nn_distance`` / ``nn_distance_percentile`` (representation ->
+    #: value), ``probability`` (of the predicted class, None without a calibration), ``why``
+    known: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         return {"capture": self.source, "checksum": self.checksum, "n_frames": self.n_frames,
                 "primary": self.primary,
                 "prediction": self.predictions[self.primary]["label"],
                 "predictions": self.predictions, "neighbours": self.neighbours,
-                "seconds": round(self.seconds, 4)}
+                "seconds": round(self.seconds, 4), **self.known}
 
 
 def models_available(results: Path, dataset: str) -> list[str]:
@@ -294,10 +299,11 @@ class Engine:
         which[0][near] = perm
         neighbours = [self._neighbour(rank, int(i), float(dists[0][i]), int(p))
                       for rank, (i, p) in enumerate(zip(near, perm, strict=True), start=1)]
-        preds, names = self._predictions([d[self.train_pos][None, :] for d in dists])
+        blocks = [d[self.train_pos][None, :] for d in dists]
+        preds, names = self._predictions(blocks)
         return Answer(name, cap.n_frames, neighbours, preds, names[0],
                       time.perf_counter() - t0, list(dists), list(which), feats, qseqs,
-                      checksum=cap.checksum)
+                      checksum=cap.checksum, known=self._known(blocks, preds[names[0]]))
 
     def _query_sequence(self, r: LibraryRep, feats: Any, source: str) -> np.ndarray:
         """The capture's joined ``(T, d)`` sequence of representation ``r`` (the library's
@@ -394,4 +400,19 @@ class Engine:
             preds[clf] = {"label": classes[int(pred[0])],
                           "decision": {c: float(v) for c, v in zip(classes, dec[0],
                                                                    strict=True)}}
+            prob = self.model.probabilities(dec, clf)
+            preds[clf]["probabilities"] = (None if prob is None else dict(
+                zip(classes, (float(p) for p in prob[0]), strict=True)))
         return preds, names
+
+    def _known(self, blocks: list[np.ndarray], pred: dict[str, Any]) -> dict[str, Any]:
+        """:attr:`Answer.known` of a capture: its distance rows ``blocks`` to the training
+        sequences and its primary prediction ``pred``."""
+        names = [r.rep.name for r in self.reps]
+        d, pct = self.model.nn_percentiles(blocks)
+        prob = None if pred["probabilities"] is None else pred["probabilities"][pred["label"]]
+        verdict = assess(pred["label"], prob, pct, self.model.meta["unknown"])
+        return {"answer": verdict["answer"], "inside_library": verdict["inside_library"],
+                "nn_distance": dict(zip(names, d, strict=True)),
+                "nn_distance_percentile": dict(zip(names, pct, strict=True)),
+                "probability": prob, "why": verdict["why"]}

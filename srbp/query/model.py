@@ -65,15 +65,18 @@ from srbp.evaluate.protocol import NO_FOLD, Split
 from srbp.features.featuresets import FeatureSpec, params_digest
 from srbp.io.atomic import atomic_dir, being_replaced
 from srbp.io.jsonfile import json_safe
+from srbp.query import unknown
 
-FORMAT = "srbp-model/1"
+FORMAT = "srbp-model/2"
+#: earlier formats, refused with a hint
+OLD_FORMATS = ("srbp-model/1",)
 MODEL_FILE = "model.json"
 ARRAYS = "arrays"
 #: person-order protocols a dataset can declare
 PEOPLE = ("ordered", "unordered")
 #: source files (relative to the package) whose content defines the classifiers
 CLASSIFIER_SOURCES = ("evaluate/protocol.py", "evaluate/classifiers.py",
-                      "evaluate/binary_svm.py", "query/model.py")
+                      "evaluate/binary_svm.py", "query/model.py", "query/unknown.py")
 
 
 class ModelError(SrbpError):
@@ -218,6 +221,8 @@ def fit(problem: Any, classifiers: Sequence[str], train: np.ndarray | None = Non
         fr = run_fold(name, problem, split, C=C, C_grid=C_grid,
                       C_select="inner_cv" if C_grid else "fixed", sigma_grid=sigma_grid)
         out[name] = _fitted_from_fold(name, fr, len(problem.classes), codes[train])
+        out[name].params["calibration"] = unknown.calibrate(
+            name, problem, train, fr.C, float(fr.record.get("sigma_scale", 1.0)))
     return out
 
 
@@ -228,6 +233,9 @@ class Model:
 
     meta: dict[str, Any]
     fitted: dict[str, Fitted]
+    #: per representation (in order), the library's sorted nearest-neighbour distances
+    #: (n_train,) float64 (:func:`srbp.query.unknown.nn_reference`)
+    nn_reference: list[np.ndarray] = field(default_factory=list)
 
     @property
     def classes(self) -> list[str]:
@@ -280,11 +288,31 @@ class Model:
         dec = svm.decision_function(X)
         return dec, np.argmax(dec, axis=1)
 
+    def probabilities(self, dec: np.ndarray, classifier: str | None = None
+                      ) -> np.ndarray | None:
+        """Calibrated class probabilities (n, K) of decision values ``dec`` (n, K) of
+        ``classifier`` (default ``primary``); ``None`` when it has no calibration."""
+        f = self.fitted[classifier or self.meta["primary"]]
+        return unknown.probabilities(dec, f.params.get("calibration") or {})
+
+    def nn_percentiles(self, blocks: Sequence[np.ndarray]) -> tuple[list[float], list[float]]:
+        """``(nearest-neighbour distance, its percentile in the library's)`` per
+        representation, of one capture's distance rows ``blocks`` ((n_train,) or
+        (1, n_train) each, :meth:`decide`'s order)."""
+        d = [float(np.min(np.asarray(b, dtype=np.float64))) for b in blocks]
+        return d, [unknown.percentile(ref, x) for ref, x in zip(self.nn_reference, d,
+                                                               strict=True)]
+
 
 def build(problem: Any, fitted: Mapping[str, Fitted], representations: Sequence[Representation],
           dataset: str, evaluation: str, people: str = "ordered", primary: str | None = None,
-          train: np.ndarray | None = None, extra: Mapping[str, Any] | None = None) -> Model:
-    """A :class:`Model` from :func:`fit`'s output and what it was trained on."""
+          train: np.ndarray | None = None, extra: Mapping[str, Any] | None = None,
+          max_nn_percentile: float = unknown.MAX_NN_PERCENTILE,
+          min_probability: float = unknown.MIN_PROBABILITY) -> Model:
+    """A :class:`Model` from :func:`fit`'s output and what it was trained on; the library's
+    nearest-neighbour distances from the ``train`` rows of ``problem``'s matrices and the
+    thresholds of an ``unknown`` answer (:mod:`srbp.query.unknown`)."""
+    unknown.check_thresholds(max_nn_percentile, min_probability)
     if people not in PEOPLE:  # or groups of interchangeable person labels
         try:
             PeopleSpec.parse(people)
@@ -313,10 +341,14 @@ def build(problem: Any, fitted: Mapping[str, Fitted], representations: Sequence[
         "code": {"classifiers": classifier_code_digest(), "scikit_learn": sk},
         "classifiers": {n: f.params for n, f in fitted.items()},
         **dict(extra or {}),
+        "unknown": {"max_nn_percentile": float(max_nn_percentile),
+                    "min_probability": float(min_probability),
+                    "nn_distance": {"leave_out": "group"}},
     }
     if meta["primary"] not in fitted:
         raise ModelError(f"primary classifier {meta['primary']!r} was not fitted")
-    return Model(meta, dict(fitted))
+    refs = [unknown.nn_reference(D, train, problem.groups) for D in problem.matrices]
+    return Model(meta, dict(fitted), refs)
 
 
 # --------------------------------------------------------------------------- files
@@ -330,6 +362,15 @@ def _npy_bytes(a: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
+def _write_array(folder: Path, fname: str, a: np.ndarray, listing: dict[str, Any]) -> str:
+    """Write ``a`` to ``folder/arrays/fname`` and list it; returns ``fname``."""
+    data = _npy_bytes(a)
+    (folder / ARRAYS / fname).write_bytes(data)
+    listing[fname] = {"sha256": hashlib.sha256(data).hexdigest(),
+                      "shape": list(a.shape), "dtype": str(a.dtype)}
+    return fname
+
+
 def save(model: Model, out: str | Path) -> Path:
     """Write ``model`` to folder ``out`` (replaced as a whole: readers never see a mixture)."""
     out = Path(out)
@@ -339,15 +380,12 @@ def save(model: Model, out: str | Path) -> Path:
         meta = json_safe(dict(model.meta))
         meta.pop("model_digest", None)  # a loaded model's: the digest is of the rest
         for name, f in model.fitted.items():
-            files = {}
-            for key, a in f.arrays.items():
-                fname = f"{name}.{key}.npy"
-                data = _npy_bytes(a)
-                (tmp / ARRAYS / fname).write_bytes(data)
-                listing[fname] = {"sha256": hashlib.sha256(data).hexdigest(),
-                                  "shape": list(a.shape), "dtype": str(a.dtype)}
-                files[key] = fname
+            files = {key: _write_array(tmp, f"{name}.{key}.npy", a, listing)
+                     for key, a in f.arrays.items()}
             meta["classifiers"][name] = {**json_safe(f.params), "arrays": files}
+        meta["unknown"]["nn_distance"]["arrays"] = [
+            _write_array(tmp, f"library.nn_distance_{m}.npy", a, listing)
+            for m, a in enumerate(model.nn_reference)]
         meta["arrays"] = listing
         meta["model_digest"] = hashlib.sha256(_canonical(meta)).hexdigest()
         (tmp / MODEL_FILE).write_text(json.dumps(meta, indent=1) + "\n")
@@ -395,6 +433,9 @@ def _load_once(path: Path) -> Model:
                          "workflow's models rule)") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ModelError(f"{mfile}: not a readable model file ({exc})") from None
+    if isinstance(meta, dict) and meta.get("format") in OLD_FORMATS:
+        raise ModelError(f"{mfile}: model format {meta['format']} (without the library's "
+                         f"distances and calibration of {FORMAT}); retrain the model")
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise ModelError(f"{mfile}: not a {FORMAT} model file")
     stored = meta.pop("model_digest", None)
@@ -405,6 +446,7 @@ def _load_once(path: Path) -> Model:
         _check_code(meta, mfile)
         fitted = _load_fitted(meta, path, mfile)
         _check_fitted(meta, fitted, mfile)
+        refs = _load_reference(meta, path, mfile)
     except ModelError:
         raise
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
@@ -412,7 +454,7 @@ def _load_once(path: Path) -> Model:
         raise ModelError(f"{mfile}: malformed model ({type(exc).__name__}: {what}); "
                          "retrain the model") from None
     meta["model_digest"] = stored
-    return Model(meta, fitted)
+    return Model(meta, fitted, refs)
 
 
 def _check_code(meta: Mapping[str, Any], mfile: Path) -> None:
@@ -458,6 +500,31 @@ def _load_fitted(meta: Mapping[str, Any], path: Path, mfile: Path) -> dict[str, 
             arrays[key] = _load_array(path / ARRAYS / fname, listing.get(fname), mfile)
         fitted[name] = Fitted(name, params, arrays)
     return fitted
+
+
+def _load_reference(meta: Mapping[str, Any], path: Path, mfile: Path) -> list[np.ndarray]:
+    """The library's nearest-neighbour distances, one sorted (n_train,) array per
+    representation, and the thresholds, checked."""
+    rule = meta["unknown"]
+    try:
+        unknown.check_thresholds(float(rule["max_nn_percentile"]),
+                                 float(rule["min_probability"]))
+    except SrbpError as exc:
+        raise ModelError(f"{mfile}: {exc}") from None
+    names = rule["nn_distance"]["arrays"]
+    n, M = len(meta["training_ids"]), len(meta["representations"])
+    if len(names) != M:
+        raise ModelError(f"{mfile}: {len(names)} nearest-neighbour distance arrays for {M} "
+                         "representations")
+    refs = []
+    for fname in names:
+        a = _load_array(path / ARRAYS / _plain_name(fname, mfile), meta["arrays"].get(fname),
+                        mfile)
+        _check_array(f"{mfile}: {fname}", a, (n,), "f")
+        if (np.diff(a) < 0).any():
+            raise ModelError(f"{mfile}: {fname}: not sorted ascending")
+        refs.append(a)
+    return refs
 
 
 def _check_array(where: str, a: np.ndarray | None, shape: tuple[int, ...], kind: str,

@@ -21,6 +21,13 @@ order), retrained on every labelled sequence, its classifier the model's primary
 C and the RBF width multiplier are chosen by the same leave-one-fold-out inner CV over the
 folds as ``srbp evaluate`` (:func:`srbp.query.model.fit`). Sequences without a fold are not
 trained on (the inner CV cannot place them).
+
+The model also stores, from the training sequences only, what lets ``srbp query`` answer
+``unknown`` (:mod:`srbp.query.unknown`): per representation the library's leave-one-group-out
+nearest-neighbour distances, per classifier a Platt calibration of its decision values fitted
+by the same inner CV, and the thresholds ``--max-nn-percentile`` (a capture whose
+nearest-neighbour distance is above this percentile of the library's is outside it) and
+``--min-probability`` (the predicted class's calibrated probability must reach it).
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import CLASSIFIERS
 from srbp.io.jsonfile import json_safe
 from srbp.query.training import job_of, train
+from srbp.query.unknown import MAX_NN_PERCENTILE, MIN_PROBABILITY, check_thresholds
 
 
 def _json_arg(text: str) -> Any:
@@ -70,16 +78,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "--C-grid is given (the options of srbp evaluate)")
     p.add_argument("--sigma-grid", dest="sigma_grid", type=float, nargs="+", default=None,
                    help="svm_rbf_dtw width multipliers (inner CV), default 1")
+    p.add_argument("--max-nn-percentile", dest="max_nn_percentile", type=float,
+                   default=MAX_NN_PERCENTILE,
+                   help="srbp query answers 'unknown' for a capture whose nearest-neighbour "
+                        "distance is above this percentile (0-100) of the library's own "
+                        f"leave-one-group-out nearest-neighbour distances ({MAX_NN_PERCENTILE:g})")
+    p.add_argument("--min-probability", dest="min_probability", type=float,
+                   default=MIN_PROBABILITY,
+                   help="... or whose predicted class has a calibrated probability below this "
+                        f"(0-1; {MIN_PROBABILITY:g})")
 
 
 def run(args: argparse.Namespace) -> int:
     """Train, write the model folder, print a JSON summary line."""
     C_select = args.C_select or ("inner_cv" if args.C_grid else "fixed")
+    check_thresholds(args.max_nn_percentile, args.min_probability)
     if C_select == "inner_cv" and not args.C_grid:
         raise ConfigError("--C-select inner_cv needs --C-grid")
     summary = train(args.index, args.spec, job_of(args.spec, args.selected, args.out), args.out,
                     args.classifiers, args.primary,
                     C_grid=args.C_grid if C_select == "inner_cv" else None,
-                    sigma_grid=args.sigma_grid, C=args.C)
+                    sigma_grid=args.sigma_grid, C=args.C,
+                    thresholds={"max_nn_percentile": args.max_nn_percentile,
+                                "min_probability": args.min_probability})
     print(json.dumps(json_safe(summary)))
     return 0

@@ -122,12 +122,14 @@ def job_of(spec: Any, selected: str | Path | None = None, out: str | Path | None
 def train(index: str | Path, spec: Mapping[str, Any], job: Job, out: str | Path,
           classifiers: Sequence[str], primary: str | None = None,
           C_grid: Sequence[float] | None = None, sigma_grid: Sequence[float] | None = None,
-          C: float = 1.0) -> dict[str, Any]:
+          C: float = 1.0, thresholds: Mapping[str, float] | None = None) -> dict[str, Any]:
     """Train ``job`` on the sequences of ``index`` and write the model folder ``out``.
 
     ``classifiers`` and ``primary`` apply unless the job names its own; C from ``C_grid`` by
     inner CV (else the fixed ``C``), the RBF width multiplier from ``sigma_grid``
-    (:func:`srbp.query.model.fit`). Returns the summary ``srbp model`` prints.
+    (:func:`srbp.query.model.fit`); ``thresholds``: ``max_nn_percentile`` and
+    ``min_probability`` of an ``unknown`` answer (default: :mod:`srbp.query.unknown`'s).
+    Returns the summary ``srbp model`` prints.
     """
     t0 = time.perf_counter()
     classifiers = list(job.classifiers or classifiers)
@@ -141,13 +143,16 @@ def train(index: str | Path, spec: Mapping[str, Any], job: Job, out: str | Path,
     problem = make_problem(table, [read_matrix(m) for m in matrices])
     fitted = qm.fit(problem, classifiers, C_grid=C_grid, sigma_grid=sigma_grid, C=C)
     model = qm.build(problem, fitted, reps, spec.get("dataset", problem.dataset), job.name,
-                     people=job.people, primary=primary, extra=job.extra)
+                     people=job.people, primary=primary, extra=job.extra,
+                     **dict(thresholds or {}))
     qm.save(model, out)
     summary = {"out": str(out), "evaluation": job.name, "classifiers": classifiers,
                "primary": model.meta["primary"], "n_train": len(model.training_ids),
                "C": {n: f.params.get("C") for n, f in fitted.items()},
                "sigma_scale": {n: f.params["sigma_scale"] for n, f in fitted.items()
                                if "sigma_scale" in f.params},
+               "unknown": {k: model.meta["unknown"][k]
+                           for k in ("max_nn_percentile", "min_probability")},
                "seconds": round(time.perf_counter() - t0, 3)}
     if "selection" in job.extra:
         summary["selection"] = {k: job.extra["selection"][k] for k in ("evaluation", "classifier")}

@@ -266,3 +266,43 @@ def test_poisoned_test_part_changes_nothing(make_problem_from, make_clustered, n
     for inner in clean.record.get("inner_cv", {}).get("inner", []):
         assert not (set(inner["train"].tolist()) | set(inner["test"].tolist())) & set(
             split.test.tolist())
+
+
+@pytest.mark.parametrize("name", CLASSIFIERS)
+def test_a_model_s_unknown_statistics_see_no_test_fold(make_problem_from, make_clustered, name):
+    """A model trained on a fold's training sequences: its calibration (Platt A, B by inner CV)
+    and the library's nearest-neighbour distances are those of the training folds only."""
+    from srbp.query import model as qm
+
+    index, D1 = make_clustered(n_groups=10, spread=1.0, seed=0)
+    _, D2 = make_clustered(n_groups=10, spread=1.0, seed=7)
+    problem = make_problem_from(index, D1, D2)
+    reps = [qm.Representation.from_dict({"name": f"r{m}", "features": [
+        {"name": "jd", "spec": {"kind": "jd"}}]}) for m in range(2)]
+    for split in fold_splits(problem.folds):
+        models = []
+        for p in (problem, poison(problem, split.test), poison(problem, split.test, seed=2)):
+            fitted = qm.fit(p, [name], train=split.train, C_grid=GRID, sigma_grid=SIGMAS)
+            models.append(qm.build(p, fitted, reps, "toy", "toy", train=split.train))
+        clean = models[0]
+        assert clean.fitted[name].params["calibration"]["A"][0] is not None
+        for dirty in models[1:]:
+            assert (dirty.fitted[name].params["calibration"]
+                    == clean.fitted[name].params["calibration"])
+            for a, b in zip(clean.nn_reference, dirty.nn_reference, strict=True):
+                np.testing.assert_array_equal(a, b)
+
+
+def test_control_poisoning_training_rows_changes_the_unknown_statistics(toy):
+    from srbp.query import model as qm
+
+    split = fold_splits(toy.folds)[0]
+    reps = [qm.Representation.from_dict({"name": "r", "features": [
+        {"name": "jd", "spec": {"kind": "jd"}}]})]
+    built = []
+    for p in (toy, poison(toy, split.train[:10])):
+        fitted = qm.fit(p, ["svm_linear"], train=split.train, C_grid=GRID)
+        built.append(qm.build(p, fitted, reps, "toy", "toy", train=split.train))
+    assert (built[0].fitted["svm_linear"].params["calibration"]
+            != built[1].fitted["svm_linear"].params["calibration"])
+    assert not np.array_equal(built[0].nn_reference[0], built[1].nn_reference[0])
