@@ -126,8 +126,12 @@ def answers_table(df: pd.DataFrame, meta: dict[str, Any], classes: list[str]) ->
 
 
 def library_digest(engine: Engine) -> str:
-    """Digest of what an answer depends on besides the capture: model, library ids, k."""
-    blob = json.dumps([engine.model.meta["model_digest"], engine.reps[0].ids, engine.k])
+    """Digest of what an answer depends on besides the capture: model, library ids, k (and
+    the mean skeleton captures are retargeted to)."""
+    key = [engine.model.meta["model_digest"], engine.reps[0].ids, engine.k]
+    if engine.bones is not None:  # retargeted captures: other answers
+        key.append(engine.bones.tolist())
+    blob = json.dumps(key)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -229,6 +233,9 @@ def _write_parquet(engine: Engine, done: Answered, old: pd.DataFrame | None, dig
             "model": engine.evaluation, "dataset": engine.dataset,
             "model_digest": engine.model.meta["model_digest"],
             "library_digest": digest, "k": engine.k,
+            "unknown": {k: engine.model.meta["unknown"][k]
+                        for k in ("max_nn_percentile", "min_probability")},
+            "retargeted": engine.bones is not None,
             "captures": len(done.answers) + len(done.reused), "new": len(done.answers),
             "reused": len(done.reused), "rejected": done.rejected,
             "quarantined": dict(sorted(done.quarantined.items()))}

@@ -20,7 +20,12 @@ person orderings when the library's dataset has ``people: unordered``; see
 :mod:`srbp.query.engine`), and print the ``k`` nearest sequences (id, label, group, distance,
 which person ordering matched) and the model's predicted class with its decision values (the model:
 ``results/models/<dataset>/<model>/``, default ``selected`` when present, else the first;
-see :mod:`srbp.query.model`). ``--out`` writes the same (``.json``: a list of answers;
+see :mod:`srbp.query.model`), its calibrated class probabilities, and the answer: the
+predicted class, or ``unknown`` when the capture is outside the library (its nearest-neighbour
+distance above the model's percentile threshold of the library's own) or the predicted class's
+probability is below the model's threshold (:mod:`srbp.query.unknown`). ``--retarget`` sets
+each capture's bone lengths to the library's mean skeleton first (:mod:`srbp.query.retarget`).
+``--out`` writes the same (``.json``: a list of answers;
 ``.parquet``: one row per capture and neighbour rank, documented columns); ``--plot`` draws the
 query's representative pose beside its nearest neighbours' and the DTW alignment with the
 nearest (one file per capture: ``q.png``, or ``q-2.png``, ... with several captures).
@@ -64,6 +69,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--k", type=int, default=10, help="neighbours to list (10)")
     p.add_argument("--out", type=Path, default=None, help="write the answers (.json/.parquet)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: poses and DTW alignment")
+    p.add_argument("--retarget", action="store_true",
+                   help="set each capture's bone lengths to the library's mean skeleton (mean "
+                        "over the model's training sequences) before its features, bone "
+                        "directions and each person's root kept: for bodies of another "
+                        "dataset (JD is not scale-free)")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the DTW (1)")
     p.add_argument("--quarantined", nargs="*", default=[], metavar="GROUP=WHY",
                    help="capture groups left out (names the study refused), listed with the "
@@ -95,13 +105,13 @@ def run(args: argparse.Namespace) -> int:
 
     capture_spec = None if args.capture_spec is None else read_spec(args.capture_spec)
     engine = Engine(args.library, args.dataset, args.model, k=args.k,
-                    capture_spec=capture_spec)
+                    capture_spec=capture_spec, retarget=args.retarget)
     refused = pairs(args.quarantined, "--quarantined")
     done = answer_captures(engine, args.captures, args.frames,
                            Outputs(args.out, args.keep_copy, args.plot), args.previous, refused)
     summary = {"answered": len(done.answers), "reused": len(done.reused),
                "rejected": done.rejected, "quarantined": len(done.quarantined),
-               "model": engine.evaluation,
+               "model": engine.evaluation, "retargeted": args.retarget,
                "out": str(args.out) if args.out else None}
     print(json.dumps(summary))
     return 2 if done.rejected else 0

@@ -65,6 +65,7 @@ from srbp.query.captures import (
     library_rates,
     read_capture,
 )
+from srbp.query.retarget import library_bone_lengths, retarget
 from srbp.query.search import Library, topk
 from srbp.query.unknown import assess
 from srbp.topology import builtin_names
@@ -151,9 +152,11 @@ class Engine:
     """Everything :meth:`answer` needs, loaded once (see the module docstring)."""
 
     def __init__(self, results: str | Path, dataset: str, evaluation: str | None = None,
-                 k: int = 10, capture_spec: Mapping[str, Any] | None = None) -> None:
+                 k: int = 10, capture_spec: Mapping[str, Any] | None = None,
+                 retarget: bool = False) -> None:
         """``capture_spec``: a dataset entry (with ``kind``) to read captures with instead of
-        the library dataset's recorded settings."""
+        the library dataset's recorded settings; ``retarget``: set each capture's bone lengths
+        to the library's mean skeleton before its features (:mod:`srbp.query.retarget`)."""
         t0 = time.perf_counter()
         self.results = Path(results)
         self.layout = Layout(str(results))
@@ -207,6 +210,10 @@ class Engine:
         self.train_lib = np.sort(self.train_pos)
         for r in self.reps:
             r.prepare(self.train_lib)
+        #: the library's mean bone lengths (n_bones,) metres, with ``retarget``; else None
+        self.bones = (library_bone_lengths(self.results, dataset, self.index,
+                                           self.model.training_ids, self.topology)
+                      if retarget else None)
         self.load_seconds = time.perf_counter() - t0
 
     def _library(self, rep: qm.Representation, files: dict[str, list[Path]]
@@ -289,6 +296,8 @@ class Engine:
         """Featurise, search and classify one :class:`~srbp.frames.Capture` named ``name``."""
         t0 = time.perf_counter() if t0 is None else t0
         cap = at_library_rate(cap, self.rates, self.reader, self.dataset)
+        if self.bones is not None:
+            cap = retarget(cap, self.topology, self.bones)
         feats = featurise(cap, self.feature_sets, self.topology)
         qseqs = [self._query_sequence(r, feats, cap.source) for r in self.reps]
         dists, which = zip(*[self._distances(r, q) for r, q in zip(self.reps, qseqs,
@@ -415,4 +424,5 @@ class Engine:
         return {"answer": verdict["answer"], "inside_library": verdict["inside_library"],
                 "nn_distance": dict(zip(names, d, strict=True)),
                 "nn_distance_percentile": dict(zip(names, pct, strict=True)),
-                "probability": prob, "why": verdict["why"]}
+                "probability": prob, "why": verdict["why"],
+                "retargeted": self.bones is not None}
