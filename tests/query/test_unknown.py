@@ -20,7 +20,7 @@ def test_platt_fit_is_scikit_learn_s_sigmoid_calibration():
     y = (rng.uniform(size=300) < 1 / (1 + np.exp(-2.0 * f + 0.5))).astype(int)
     A, B = unknown.platt_fit(f, y)
     a, b = _sigmoid_calibration(f, y)
-    assert A == pytest.approx(a, abs=2e-3) and B == pytest.approx(b, abs=2e-3)
+    assert abs(A - a) < 2e-3 and abs(B - b) < 2e-3
     assert A < 0  # larger decision value, more probable
 
 
@@ -48,7 +48,7 @@ def test_percentile_and_the_rule():
     assert out["answer"] == "unknown" and out["inside_library"]
     assert out["why"] == ["not confident (probability 0.300 below 0.5)"]
     assert unknown.assess("a", None, [0.0], rule)["answer"] == "a"  # no calibration
-    with pytest.raises(ConfigError, match="0..1"):
+    with pytest.raises(ConfigError, match=r"0\.\.1"):
         unknown.check_thresholds(99, 1.5)
 
 
@@ -100,5 +100,5 @@ def test_an_old_format_or_bad_reference_is_refused_in_one_line(tmp_path):
         qm.load(path)
     resigned(path, lambda m: m.update(format=qm.FORMAT, unknown={"max_nn_percentile": 120,
                                                                  "min_probability": 0.5}))
-    with pytest.raises(qm.ModelError, match="0..100"):
+    with pytest.raises(qm.ModelError, match=r"0\.\.100"):
         qm.load(path)
