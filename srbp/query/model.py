@@ -23,7 +23,11 @@ person orderings), ``training_ids`` / ``training_labels`` (sorted by id: the ord
 array's training axis), ``representations`` (per DTW matrix: its feature sets with their
 specs and parameter digests, transforms, scales, window, the matrix's digest and the DTW code
 version), ``code`` (digest of the classifier code, scikit-learn's version), ``classifiers``
-(per name: C, width multiplier s, widths, inner-CV scores, and its arrays), ``arrays`` (file
+(per name: C, width multiplier s, widths, inner-CV scores, ``calibration``: Platt's ``A`` /
+``B`` per class fitted by inner CV, and its arrays), ``unknown`` (the thresholds
+``max_nn_percentile`` and ``min_probability`` of an ``unknown`` answer, and ``nn_distance``:
+``leave_out`` and the file names of the library's nearest-neighbour distances, one per
+representation; :mod:`srbp.query.unknown`), ``arrays`` (file
 name -> SHA-256, shape, dtype) and ``model_digest`` (SHA-256 of the canonical JSON of every
 other key). Non-finite values are written as ``null``
 (:func:`srbp.io.jsonfile.json_safe`) and read back as ``None``.
@@ -35,12 +39,15 @@ linear kernel's other side); per class ``support_k`` (n_sv,) int64 training indi
 (``+inf`` / ``-inf`` for a class that holds all / none of the training sequences).
 ``svm_rbf_dtw``: the same per-class arrays and intercepts (the kernel widths are in the JSON).
 ``nn1``: ``codes`` (n_train,) int64 class codes of the training sequences.
+``library.nn_distance_m`` (n_train,) float64: the training sequences' leave-one-group-out
+nearest-neighbour distances in matrix m, sorted ascending.
 
 Loading (:func:`load`) refuses, with one line naming the file: a ``model.json`` whose digest
 does not match its content (edited by hand), an array whose SHA-256, shape or dtype differs
 (edited or truncated), classifier code other than the installed code, a DTW code version other
-than the installed one, or a feature set whose digest the installed feature code would compute
-differently. :func:`check_library` refuses library feature files whose digests differ.
+than the installed one, a feature set whose digest the installed feature code would compute
+differently, or a model of an earlier format (``srbp-model/1``, without the ``unknown``
+statistics). :func:`check_library` refuses library feature files whose digests differ.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ EVALUATE_FILES = ("evaluate/*.py", "dtw/store.py", "io/*.py", "errors.py")
 REPORT_FILES = ("report/*.py", "evaluate/metrics.py")
 #: srbp model: the classifier code (the evaluation's), the model format and its specs
 MODEL_FILES = (*EVALUATE_FILES, "query/model.py", "query/model_command.py", "query/specs.py",
-               "query/training.py")
+               "query/training.py", "query/unknown.py")
 #: srbp query (the inbox): reading frames, the features, the search, the model's decisions
 QUERY_FILES = ("query/*.py", *FEATURE_COMMON, *(f for fs in FEATURE_KIND_FILES.values()
                                                  for f in fs), *DTW_FILES, *EVALUATE_FILES)
