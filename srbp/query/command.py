@@ -65,7 +65,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="the results folder of the study (holding features/, index/, models/)")
     p.add_argument("--dataset", required=True, help="library dataset name (e.g. sbu)")
     p.add_argument("--model", default=None,
-                   help="model (evaluation) name; default: selected, else the first")
+                   help="model (evaluation) name; default: selected, else the first. Its "
+                        "answer is 'unknown' for a capture outside the library or below its "
+                        "probability threshold (the thresholds it was trained with: srbp model "
+                        "--max-nn-percentile, --min-probability)")
     p.add_argument("--k", type=int, default=10, help="neighbours to list (10)")
     p.add_argument("--out", type=Path, default=None, help="write the answers (.json/.parquet)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: poses and DTW alignment")
