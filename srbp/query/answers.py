@@ -54,7 +54,7 @@ KNOWN_DOCS: dict[str, str] = {
                       "percentile threshold of the library's own, for every representation",
     "nn_distance_percentile": "the largest over the representations of the percentile of "
                               "the capture's nearest-neighbour distance among the library's "
-                              "leave-one-group-out nearest-neighbour distances (0-100)",
+                              "leave-one-fold-out nearest-neighbour distances (0-100)",
     "probability": "the calibrated probability of the predicted class (null: no calibration)",
 }
 

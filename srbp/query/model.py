@@ -26,9 +26,9 @@ version), ``code`` (digest of the classifier code, scikit-learn's version), ``cl
 (per name: C, width multiplier s, widths, inner-CV scores, ``calibration``: Platt's ``A`` /
 ``B`` per class fitted by inner CV, and its arrays), ``unknown`` (the thresholds
 ``max_nn_percentile`` and ``min_probability`` of an ``unknown`` answer, and ``nn_distance``:
-``leave_out`` and the file names of the library's nearest-neighbour distances, one per
-representation; :mod:`srbp.query.unknown`), ``arrays`` (file
-name -> SHA-256, shape, dtype) and ``model_digest`` (SHA-256 of the canonical JSON of every
+``leave_out`` (``fold`` or ``group``) and the file names of the library's nearest-neighbour
+distances, one per representation; :mod:`srbp.query.unknown`), ``arrays`` (file name ->
+SHA-256, shape, dtype) and ``model_digest`` (SHA-256 of the canonical JSON of every
 other key). Non-finite values are written as ``null``
 (:func:`srbp.io.jsonfile.json_safe`) and read back as ``None``.
 
@@ -39,7 +39,7 @@ linear kernel's other side); per class ``support_k`` (n_sv,) int64 training indi
 (``+inf`` / ``-inf`` for a class that holds all / none of the training sequences).
 ``svm_rbf_dtw``: the same per-class arrays and intercepts (the kernel widths are in the JSON).
 ``nn1``: ``codes`` (n_train,) int64 class codes of the training sequences.
-``library.nn_distance_m`` (n_train,) float64: the training sequences' leave-one-group-out
+``library.nn_distance_m`` (n_train,) float64: the training sequences' leave-one-fold-out
 nearest-neighbour distances in matrix m, sorted ascending.
 
 Loading (:func:`load`) refuses, with one line naming the file: a ``model.json`` whose digest
@@ -350,11 +350,12 @@ def build(problem: Any, fitted: Mapping[str, Fitted], representations: Sequence[
         **dict(extra or {}),
         "unknown": {"max_nn_percentile": float(max_nn_percentile),
                     "min_probability": float(min_probability),
-                    "nn_distance": {"leave_out": "group"}},
+                    "nn_distance": {"leave_out": unknown.leave_out(problem, train)[0]}},
     }
     if meta["primary"] not in fitted:
         raise ModelError(f"primary classifier {meta['primary']!r} was not fitted")
-    refs = [unknown.nn_reference(D, train, problem.groups) for D in problem.matrices]
+    units = unknown.leave_out(problem, train)[1]
+    refs = [unknown.nn_reference(D, train, units) for D in problem.matrices]
     return Model(meta, dict(fitted), refs)
 
 

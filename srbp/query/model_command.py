@@ -23,7 +23,7 @@ folds as ``srbp evaluate`` (:func:`srbp.query.model.fit`). Sequences without a f
 trained on (the inner CV cannot place them).
 
 The model also stores, from the training sequences only, what lets ``srbp query`` answer
-``unknown`` (:mod:`srbp.query.unknown`): per representation the library's leave-one-group-out
+``unknown`` (:mod:`srbp.query.unknown`): per representation the library's leave-one-fold-out
 nearest-neighbour distances, per classifier a Platt calibration of its decision values fitted
 by the same inner CV, and the thresholds ``--max-nn-percentile`` (a capture whose
 nearest-neighbour distance is above this percentile of the library's is outside it) and
@@ -82,7 +82,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    default=MAX_NN_PERCENTILE,
                    help="srbp query answers 'unknown' for a capture whose nearest-neighbour "
                         "distance is above this percentile (0-100) of the library's own "
-                        f"leave-one-group-out nearest-neighbour distances ({MAX_NN_PERCENTILE:g})")
+                        f"leave-one-fold-out nearest-neighbour distances ({MAX_NN_PERCENTILE:g})")
     p.add_argument("--min-probability", dest="min_probability", type=float,
                    default=MIN_PROBABILITY,
                    help="... or whose predicted class has a calibrated probability below this "

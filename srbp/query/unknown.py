@@ -6,10 +6,13 @@ the training indices; nothing of another sequence is read):
 
 **Nearest-neighbour distances of the library** (:func:`nn_reference`): per representation
 (DTW matrix ``D_m``), for every training sequence its distance to the nearest training
-sequence of *another capture group* (leave one group out: a new capture comes from people the
-library has not seen, as a held-out group does; a group alone in the training set falls back
-to leaving the sequence itself out), sorted ascending, ``(n_train,)`` float64 in the
-representation's distance units. A capture's nearest-neighbour distance ``d`` (its smallest
+sequence of *another fold* (leave one fold out: the unit the evaluation protocol holds out,
+so a training sequence is placed against the rest of the library as a held-out capture is
+against the library; SBU puts both person orders of a pair, ``s01s07`` and ``s07s01``, in one
+fold, which leaving one capture group out would not hide), sorted ascending, ``(n_train,)``
+float64 in the representation's distance units. Training sequences of a single fold fall
+back to leaving the capture group out (:func:`leave_out`), a single group to leaving the
+sequence itself out. A capture's nearest-neighbour distance ``d`` (its smallest
 distance to a training sequence) is placed in it by :func:`percentile`: ``100 * #{values <=
 d} / n_train``, so 0 for a capture closer to the library than any library sequence is to the
 others and 100 for one farther than all of them.
@@ -52,12 +55,22 @@ MIN_PROBABILITY = 0.5
 UNKNOWN = "unknown"
 
 
-def nn_reference(matrix: np.ndarray, train: np.ndarray, groups: np.ndarray) -> np.ndarray:
-    """Sorted ``(n_train,)`` leave-one-group-out nearest-neighbour distances of the training
-    sequences ``train`` (global indices) in ``matrix`` (N, N); see the module docstring."""
+def leave_out(problem: Any, train: np.ndarray) -> tuple[str, np.ndarray]:
+    """``("fold", folds)`` when the training sequences ``train`` span 2 folds or more, else
+    ``("group", groups)``: what :func:`nn_reference` leaves out (arrays over every sequence)."""
+    folds = np.asarray(problem.folds)
+    if len(set(folds[np.asarray(train, dtype=np.int64)].tolist())) > 1:
+        return "fold", folds
+    return "group", np.asarray(problem.groups)
+
+
+def nn_reference(matrix: np.ndarray, train: np.ndarray, units: np.ndarray) -> np.ndarray:
+    """Sorted ``(n_train,)`` nearest-neighbour distances of the training sequences ``train``
+    (global indices) in ``matrix`` (N, N), each to the training sequences of another unit
+    (``units`` (N,): folds or groups; a sequence alone in its unit: to every other one)."""
     train = np.asarray(train, dtype=np.int64)
     D = np.asarray(matrix, dtype=np.float64)[np.ix_(train, train)]
-    g = np.asarray(groups)[train]
+    g = np.asarray(units)[train]
     other = g[:, None] != g[None, :]
     alone = ~other.any(axis=1)
     other[alone] = True

@@ -24,7 +24,7 @@ def test_platt_fit_is_scikit_learn_s_sigmoid_calibration():
     assert A < 0  # larger decision value, more probable
 
 
-def test_nn_reference_leaves_the_group_out():
+def test_nn_reference_leaves_the_unit_out():
     D = np.array([[0, 1, 5, 7], [1, 0, 6, 2], [5, 6, 0, 3], [7, 2, 3, 0]], dtype=float)
     groups = np.array(["g1", "g1", "g2", "g3"])
     # 0: others 5, 7 -> 5; 1: 6, 2 -> 2; 2: 5, 6, 3 -> 3; 3: 7, 2, 3 -> 2
@@ -33,6 +33,12 @@ def test_nn_reference_leaves_the_group_out():
     np.testing.assert_array_equal(unknown.nn_reference(D, np.arange(3), groups), [5, 5, 6])
     # one group: leave the sequence itself out
     np.testing.assert_array_equal(unknown.nn_reference(D, np.arange(2), groups[:2]), [1, 1])
+    problem = _problem()
+    name, units = unknown.leave_out(problem, np.arange(problem.n))
+    assert name == "fold" and units is problem.folds
+    one_fold = np.flatnonzero(problem.folds == 1)
+    name, units = unknown.leave_out(problem, one_fold)
+    assert name == "group" and (units == problem.groups).all()
 
 
 def test_percentile_and_the_rule():
@@ -72,10 +78,11 @@ def test_a_saved_model_holds_the_statistics_and_is_calibrated(tmp_path, name):
                             tmp_path / "m"))
     assert model.meta["unknown"]["max_nn_percentile"] == 95.0
     assert model.meta["unknown"]["min_probability"] == 0.6
+    assert model.meta["unknown"]["nn_distance"]["leave_out"] == "fold"
     train = np.arange(problem.n)
     for m, D in enumerate(problem.matrices):
         np.testing.assert_array_equal(model.nn_reference[m],
-                                      unknown.nn_reference(D, train, problem.groups))
+                                      unknown.nn_reference(D, train, problem.folds))
     cal = model.fitted[name].params["calibration"]
     assert cal["n_decisions"] == problem.n and len(cal["A"]) == len(problem.classes)
     # out-of-fold probabilities of the training sequences: better than chance, Brier < prior's
