@@ -173,10 +173,11 @@ def print_answer(a: Answer, out: TextIO | None = None) -> None:
 
 def known_line(known: dict[str, Any]) -> str:
     """The answer and why (one line): ``pushing (inside the library: nearest-neighbour
-    distance at percentile 12.1 jd, ...)`` or ``unknown (outside the library ...)``."""
+    distance at percentile 12.1 jd, ...)`` or ``unknown: outside the library (...); ...``."""
     pct = ", ".join(f"{v:.1f} {r}" for r, v in known["nn_distance_percentile"].items())
     if known["why"]:
-        return f"{known['answer']} ({'; '.join(known['why'])}; percentile {pct})"
+        return (f"{known['answer']}: {'; '.join(known['why'])}; nearest-neighbour distance "
+                f"at percentile {pct}")
     return (f"{known['answer']} (inside the library: nearest-neighbour distance at "
             f"percentile {pct})")
 

@@ -202,7 +202,7 @@ def assess(label: str, probability: float | None, nn_percentiles: Sequence[float
     why = []
     if not inside:
         why.append(f"outside the library (nearest-neighbour distance above percentile "
-                   f"{rule['max_nn_percentile']:g} of the library's own)")
+                   f"{rule['max_nn_percentile']:g})")
     if probability is not None and not probability >= rule["min_probability"]:
         why.append(f"not confident (probability {probability:.3f} below "
                    f"{rule['min_probability']:g})")

@@ -61,7 +61,8 @@ def test_a_capture_far_from_the_library_is_unknown(library, tmp_path, capsys):
     assert (df["nn_distance_percentile"] == 100.0).all()
     np.testing.assert_allclose(df.filter(like="probability_").sum(axis=1), 1.0)
     assert pq.read_schema(out).field("answer").metadata
-    assert "  answer: unknown (outside the library" in capsys.readouterr().out
+    assert "  answer: unknown: outside the library (nearest-neighbour distance above " \
+        "percentile 99)" in capsys.readouterr().out
 
 
 def test_srbp_model_refuses_a_bad_threshold_in_one_line(library, tmp_path, capsys):
