@@ -111,3 +111,23 @@ def test_query_retarget_sets_the_library_s_mean_skeleton(library, sbu_root, tmp_
                  "--out", str(out)]) == 0
     got = json.loads(out.read_text())[0]
     assert got["retargeted"] and got["neighbours"][0]["distance"] == a.neighbours[0]["distance"]
+
+
+def test_a_cmu_take_far_from_the_sbu_library_is_unknown(library, cmu_root, tmp_path, capsys):
+    """The CMU high-five (two people walking past each other, a class SBU does not have),
+    read with the CMU dataset entry of ``config/cmu_pairs.yaml``, against the real SBU mini
+    library: outside the library, answered ``unknown``; with ``--retarget`` too."""
+    from tests.conftest import REPO
+
+    take = f"{cmu_root / '20_11.bvh'}+{cmu_root / '21_11.bvh'}"
+    for extra in ([], ["--retarget"]):
+        out = tmp_path / f"cmu{len(extra)}.json"
+        assert main(["query", take, "--library", str(library), "--dataset", "sbu", "--model",
+                     "jd.unordered", "--capture-spec",
+                     str(REPO / "config" / "cmu_pairs.yaml") + ":cmu", "--out", str(out),
+                     *extra]) == 0
+        got = json.loads(out.read_text())[0]
+        assert got["answer"] == "unknown" and not got["inside_library"], got["why"]
+        assert got["nn_distance_percentile"]["jd"] == 100.0
+        assert got["retargeted"] == bool(extra)
+    assert "answer: unknown: outside the library" in capsys.readouterr().out
