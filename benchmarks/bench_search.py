@@ -154,13 +154,20 @@ def engine_library(results: Path, real: list[np.ndarray], n: int, scratch: Path)
     """The results folder of the engine benchmark (see the module docstring), built once."""
     import pyarrow.parquet as pq
 
-    from srbp.cli import main as cli
+    from srbp.query.model import ModelError, load
 
     lib = scratch / f"library-{n}" / "results"
     model = lib / "models" / "sbu" / "srbp_limb"
     if (model / "model.json").exists():
-        return lib
+        try:
+            load(model)
+            return lib
+        except ModelError as err:  # written by an older srbp: trained again below
+            print(f"retraining the library's model ({err})")
+            shutil.rmtree(model)
     feats = lib / "features" / "sbu" / "srbp_limb"
+    if (lib / "index" / "sbu.parquet").exists() and any(feats.glob("zz-generated-*.parquet")):
+        return _train(lib, results, scratch, model)
     feats.mkdir(parents=True, exist_ok=True)
     (lib / "index").mkdir(parents=True, exist_ok=True)
     shutil.copy(results / "index" / "sbu.parquet", lib / "index" / "sbu.parquet")
@@ -175,8 +182,17 @@ def engine_library(results: Path, real: list[np.ndarray], n: int, scratch: Path)
         write_features(feats / f"zz-generated-{k:03d}.parquet",
                        [f"generated/{start + i:06d}" for i in range(m)],
                        generate(real, m, seed=1000 + k), columns, schema.metadata)
+    return _train(lib, results, scratch, model)
+
+
+def _train(lib: Path, results: Path, scratch: Path, model: Path) -> Path:
+    """``srbp model`` of the real 282 sequences' matrix (computed by ``srbp dtw`` if
+    ``results`` has none) into ``model``; returns ``lib``."""
+    from srbp.cli import main as cli
+
     matrix = results / "dtw" / "sbu" / "srbp_limb.unordered"
     if not (matrix / "_manifest.json").exists():
+        files = sorted((results / "features" / "sbu" / "srbp_limb").glob("*.parquet"))
         matrix = scratch / "srbp_limb.unordered"
         assert cli(["dtw", "--features", *map(str, files), "--name", "srbp_limb", "--people",
                     "unordered", "--quiet", "--out", str(matrix)]) == 0

@@ -464,8 +464,8 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     library sequence is the minimum over them, and ``SearchResult.perm`` says which matched.
     ``window``: Sakoe-Chiba window in frames (dtaidistance convention), None = no band.
     ``bound``: an upper bound on the k-th smallest distance known beforehand (feature units;
-    e.g. from the matrix code's distances, :mod:`srbp.query.engine`): the seed DTWs are skipped
-    and the search abandons above it from the start. The result is the same as without it; if
+    e.g. from the matrix code's distances, :mod:`srbp.query.engine`): the search abandons
+    above it from the start (the seed DTWs too). The result is the same as without it; if
     fewer than ``k`` sequences lie within the bound, the search runs again without it.
     Distances in feature units, ``(k,)`` float64, ascending (ties: smaller index first).
     """
@@ -483,16 +483,13 @@ def topk(library: Library, query: np.ndarray, k: int = 10, window: int | None = 
     t_env = time.perf_counter()
     kim = np.empty((qs.shape[0], n))
     _lb_kim(qs, library.frames, library.offsets, kim)
-    seed = np.zeros(0, dtype=np.int64)
-    if bound is None:
-        # seed: the SEED_FACTOR * k smallest LB_Kim, searched exactly (nothing to abandon
-        # against yet; a few hundred DTWs give a k-th best close to the final one, so the
-        # bounds prune more)
-        seed = np.argsort(kim.min(axis=0), kind="stable")[: min(n, SEED_FACTOR * k)]
-        seed = seed.astype(np.int64)
+    # seed: the SEED_FACTOR * k smallest LB_Kim, searched exactly (abandoned above the bound
+    # only; a few hundred DTWs give a k-th best close to the final one, so the bounds prune
+    # more)
+    seed = np.argsort(kim.min(axis=0), kind="stable")[: min(n, SEED_FACTOR * k)]
+    seed = seed.astype(np.int64)
     t_kim = time.perf_counter()
-    if len(seed):
-        search.run(seed, np.inf)
+    search.run(seed, cap)
     thr = search.top.threshold
     t_seed = time.perf_counter()
     lb, keogh_done, range_done = search.bounds(kim, thr)

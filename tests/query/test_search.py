@@ -49,8 +49,9 @@ def test_topk_equals_brute_force_on_random_data(window, perms, k):
 @pytest.mark.parametrize("k", [1, 7])
 def test_a_bound_changes_nothing_but_the_work(perms, k):
     """``bound`` (an upper bound on the k-th distance known beforehand, as ``srbp query``
-    passes from the matrix code) skips the seed DTWs and gives the unbounded result bit for
-    bit; a bound below the k-th distance falls back to the unbounded search."""
+    passes from the matrix code) abandons the DTWs above it from the start and gives the
+    unbounded result bit for bit; a bound below the k-th distance falls back to the unbounded
+    search."""
     seqs = random_library()
     lib = Library.from_sequences(seqs, dtype=np.float64)
     q = seqs[3][::-1] + np.random.default_rng(1).normal(0, 0.1, seqs[3].shape)
@@ -62,8 +63,8 @@ def test_a_bound_changes_nothing_but_the_work(perms, k):
         assert np.array_equal(got.distance, ref.distance)
         assert np.array_equal(got.perm, ref.perm)
     tight = topk(lib, q, k, 4, perms, bound=kth * (1 + 1e-6))
-    assert tight.stats["seconds_seed_dtw"] < ref.stats["seconds_seed_dtw"]
-    assert tight.stats["dtw_started"] <= ref.stats["dtw_started"]
+    assert tight.stats["dtw_completed"] <= ref.stats["dtw_completed"]
+    assert tight.stats["dtw_abandoned"] >= ref.stats["dtw_abandoned"]
     with pytest.raises(DTWInputError, match="bound"):
         topk(lib, q, k, 4, perms, bound=-1.0)
 
