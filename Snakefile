@@ -6,6 +6,7 @@ from snakemake.logging import logger as LOG
 from srbp.io.lock import hold_results_lock, remember_results
 from srbp.io.yamlfile import check_yaml_files
 from srbp.logbridge import forward_warnings
+from srbp.runargs import report_command, write_run_record
 
 # the package's warnings while the workflow is built (e.g. a skipped SBU folder) go to
 # Snakemake's log too (.snakemake/log/), not only to the terminal
@@ -30,3 +31,14 @@ onstart:
     # for `srbp run`: the results folder whose lock tells a dead run's Snakemake lock (stale)
     # from a live one's
     remember_results(RESULTS)
+    # for `srbp summary`: the command that builds this run's HTML report into its report
+    # folder, as it works in the folder the run was started in
+    write_run_record(
+        RESULTS,
+        report_command(
+            RESULTS,
+            workflow.main_snakefile,
+            workflow.overwrite_configfiles,
+            workflow.config_settings.config,
+        ),
+    )

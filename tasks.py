@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Set-up and entry points that work on a fresh machine with only Python >= 3.11 and pip.
 
-    python3 tasks.py reproduce [snakemake args...]   # venv + install + `snakemake --cores 2`
-                                                     # (--quiet rules: no job headers)
+    python3 tasks.py reproduce [snakemake args...]   # venv + install + `snakemake --cores 2`,
+                                                     # one line per finished job (srbp.progress)
+    python3 tasks.py report [snakemake args...]      # Snakemake's HTML report of the run those
+                                                     # arguments name, into its report folder
     python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest:
                                                      # the full suite (what CI runs)
     python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow": no
@@ -14,7 +16,9 @@ the session's shared studies (``tests/conftest.py``), run on one worker, which b
 fixtures once; the slow tests are sent first.
 
 The virtual environment is ``.venv`` beside this file (``SRBP_VENV`` overrides it); it is
-created when missing and re-installed when ``pyproject.toml`` changes.
+created when missing and re-installed when ``pyproject.toml`` changes. Its commands are
+``.venv/bin/snakemake``, ``.venv/bin/srbp`` (or, after ``. .venv/bin/activate``, plain
+``snakemake`` and ``srbp``).
 """
 
 from __future__ import annotations
@@ -64,7 +68,8 @@ def ensure_venv() -> None:
     for cmd in steps:
         if _install_step(cmd, t0) != 0:
             sys.exit("installation failed (pip's output is above)")
-    print(f"installed in {time.monotonic() - t0:.0f} s", flush=True)
+    print(f"installed in {time.monotonic() - t0:.0f} s; the commands are {BIN}/snakemake and "
+          f"{BIN}/srbp (plain `snakemake`, `srbp` after `. {BIN}/activate`)", flush=True)
     STAMP.write_text(want + "\n")
 
 
@@ -95,17 +100,39 @@ def _install_step(cmd: list[str], t0: float) -> int:
     return rc
 
 
-#: Snakemake options of ``reproduce`` unless the caller chooses its own output options: one
-#: progress line per finished job instead of a header listing every input of every job (the
-#: full details stay in each job's log and in ``.snakemake/log/``).
-QUIET = ["--quiet", "rules"]
+#: options that choose Snakemake's own terminal output: ``reproduce`` then runs plain Snakemake
+OWN_OUTPUT = ("--quiet", "-q", "--verbose", "-p", "--printshellcmds", "--logger")
 
 
 def reproduce(args: list[str]) -> int:
+    """The workflow with two cores: one line per finished job and a live count
+    (:mod:`srbp.progress`, a Snakemake logger plugin), or plain Snakemake when ``args``
+    choose its output."""
     ensure_venv()
-    own = any(a.startswith(("--quiet", "--verbose", "-p", "--printshellcmds")) for a in args)
-    return _run([str(BIN / "snakemake"), "--cores", "2", *([] if own else QUIET), *args],
-                env=_env())
+    own = any(a.startswith(OWN_OUTPUT) for a in args)
+    runner = [str(BIN / "snakemake")] if own else [str(BIN / "python"), "-m", "srbp.progress"]
+    return _run([*runner, "--cores", "2", *args], env=_env())
+
+
+#: prints where the HTML report of the run that Snakemake arguments name goes (srbp.runargs)
+_HTML_OF = ("import sys; from srbp.runargs import html_report_of; "
+            "print(html_report_of(sys.argv[1:]))")
+
+
+def report(args: list[str]) -> int:
+    """Snakemake's HTML report of the run ``args`` name (its ``--configfile``/``--config``)
+    into that run's report folder: ``<results>/report/report.html``."""
+    ensure_venv()
+    done = subprocess.run([str(BIN / "python"), "-c", _HTML_OF, *args], cwd=ROOT, env=_env(),
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.stderr.write(done.stderr)
+        return done.returncode
+    html = done.stdout.strip()
+    status = _run([str(BIN / "snakemake"), "--report", html, *args], env=_env())
+    if status == 0:
+        print(f"HTML report: {html}", flush=True)
+    return status
 
 
 #: the tests ``test --quick`` leaves out: the real Snakemake runs (pytest marker ``slow``)
@@ -136,7 +163,7 @@ def test(args: list[str]) -> int:
 
 
 def main() -> int:
-    commands = {"reproduce": reproduce, "test": test}
+    commands = {"reproduce": reproduce, "report": report, "test": test}
     if len(sys.argv) < 2 or sys.argv[1] not in commands:
         print(__doc__)
         return 2

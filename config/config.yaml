@@ -1,8 +1,12 @@
 # srbp workflow configuration. Validated against workflow/schemas/config.schema.yaml.
 # Every path is relative to the folder you run snakemake in (the repository root).
 
-# Where every output goes.
-results: results
+# Where every output goes: null = results/<name>, one folder per study. The name is `name:`
+# when set, else the stems of the config files given after this one (--configfile
+# config/config.yaml config/cmu_pairs.yaml: results/cmu_pairs), else default
+# (results/default). A path here (e.g. /data/out) is used as it is.
+name: null
+results: null
 
 # Threads of each heavy job (features, DTW): its Dask workers. Snakemake runs as many jobs at
 # once as --cores allows, so 1 keeps both cores of a small machine busy with two jobs (the

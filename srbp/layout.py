@@ -19,23 +19,72 @@ concrete dataset are the same text)::
         cache/features/<dataset>/<fset>/        feature groups,
         cache/queries/<dataset>/<library>.parquet   the inbox's last answers,
         cache/query/<dataset>/                  packed query libraries (srbp.query.library_cache)
-        report/                                 Table 1, figures, summary
+        report/                                 Table 1, figures, summary (only the
+                                                files of the run that wrote it)
+        report/report.html                      Snakemake's HTML report (tasks.py report)
         logs/<stage>/<...>.log                  each job's log
+        logs/run.json                           the last run's HTML report command
         benchmarks/<stage>/<...>.tsv            each job's Snakemake benchmark
         .srbp-run.lock                          the run lock (srbp.io.lock)
 
 ``Layout("results").features("sbu", "jd")`` is ``"results/features/sbu/jd"``. Parts are
 joined with ``/`` as given (no normalisation), so the paths are those a shell command names.
+
+Every study has its own results folder (:func:`results_folder`): the config's ``results:``
+when it names one, else ``results/<name>``, where the name is the config's ``name:``, else the
+stems of the config files given on the command line after the default ``config/config.yaml``
+(``--configfile config/config.yaml config/cmu_pairs.yaml`` -> ``results/cmu_pairs``; two
+files -> ``results/a+b``), else ``default`` (``results/default``).
 """
 
 from __future__ import annotations
 
+import os
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 #: file names of an evaluation's outputs, by kind
 EVALUATION_FILES = {"metrics": "metrics.json", "predictions": "predictions.parquet"}
 #: what the run lock guards (its lock file is ``.srbp-run.lock`` beside it: srbp.io.lock)
 RUN_LOCK = "srbp-run"
+#: the folder that holds each study's default results folder ``results/<name>``
+RESULTS_PARENT = "results"
+#: the name of the study of the default config file alone
+DEFAULT_NAME = "default"
+#: the workflow's own config file (relative to the working folder); not part of a name
+DEFAULT_CONFIG = "config/config.yaml"
+#: the results folder of the default config file alone
+DEFAULT_RESULTS = f"{RESULTS_PARENT}/{DEFAULT_NAME}"
+#: the Snakemake HTML report's file name in the report folder
+HTML_REPORT = "report.html"
+
+
+def study_name(configfiles: Sequence[str | os.PathLike], workdir: str | os.PathLike = "."
+               ) -> str:
+    """The name of the study that ``configfiles`` (Snakemake's ``--configfile`` list, in order)
+    configure: their stems joined by ``+``, leaving out ``config/config.yaml`` of ``workdir``
+    and repeats; ``default`` when nothing is left. A character outside ``[A-Za-z0-9_.+-]``
+    becomes ``_``."""
+    default = (Path(workdir) / DEFAULT_CONFIG).resolve()
+    stems: list[str] = []
+    for f in configfiles:
+        path = Path(workdir) / f
+        stem = re.sub(r"[^A-Za-z0-9_.+-]", "_", path.stem)
+        if path.resolve() != default and stem not in stems:
+            stems.append(stem)
+    return "+".join(stems) or DEFAULT_NAME
+
+
+def results_folder(config: Mapping[str, object], configfiles: Sequence[str | os.PathLike] = (),
+                   workdir: str | os.PathLike = ".") -> str:
+    """The study's results folder: ``config["results"]`` when set, else
+    ``results/<config["name"]>``, else ``results/<study_name(configfiles)>``."""
+    if config.get("results"):
+        return str(config["results"])
+    name = config.get("name") or study_name(configfiles, workdir)
+    return f"{RESULTS_PARENT}/{name}"
 
 
 @dataclass(frozen=True)
@@ -125,6 +174,14 @@ class Layout:
     def report(self, name: str) -> str:
         """One report file (``summary.md``, ``table1.csv``, ``figure3_ratios.json``, ...)."""
         return self._join("report", name)
+
+    def html_report(self) -> str:
+        """Snakemake's HTML report of the study (``snakemake --report``, ``tasks.py report``)."""
+        return self._join("report", HTML_REPORT)
+
+    def run_record(self) -> str:
+        """The last run's record: the command that builds its HTML report (srbp.runargs)."""
+        return self._join("logs", "run.json")
 
     def logs(self) -> str:
         """Folder of the job logs."""

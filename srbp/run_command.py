@@ -4,7 +4,8 @@
     srbp run --cores 2 --configfile config/config.yaml my-inbox.yaml
 
 Runs ``snakemake --rerun-incomplete ARGUMENTS`` in the working folder (``--directory`` among the
-arguments, else the current folder), after three checks:
+arguments, else the current folder; one line per finished job, :mod:`srbp.progress`), after
+three checks:
 
 0. **The config files are read by srbp's bounded YAML loader first** (``config/config.yaml``
    and every ``--configfile``): a duplicate key, a syntax error, an alias bomb or a FIFO is one
@@ -28,13 +29,14 @@ is live); else Snakemake's own (1: a job failed; a later run retries it).
 from __future__ import annotations
 
 import argparse
-import shutil
+import importlib.util
 import subprocess
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from srbp.cliutil import subcommand
+from srbp.runargs import config_files, snakemake_executable, working_folder
 
 #: exit status when some capture groups were quarantined (every other job done)
 QUARANTINED = 3
@@ -48,50 +50,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "recovers from a dead one, exit 3 when capture groups were quarantined",
                    __doc__)
     p.add_argument("--snakemake", default=None, metavar="EXE",
-                   help="the snakemake executable (default: the one beside this Python, "
-                        "else on PATH)")
+                   help="the snakemake executable (default: this Python's Snakemake, one "
+                        "line per finished job (srbp.progress), else the one on PATH)")
     p.set_defaults(passthrough=[])
 
 
-def snakemake_executable(given: str | None = None) -> str:
-    """``given``, else the ``snakemake`` beside the running interpreter, else on ``PATH``."""
+def snakemake_runner(given: str | None = None) -> list[str]:
+    """The command that runs Snakemake: ``given``; else this interpreter's Snakemake with the
+    one-line-per-job terminal (``python -m srbp.progress``); else the ``snakemake`` on
+    ``PATH``."""
     if given:
-        return given
-    beside = Path(sys.executable).parent / "snakemake"
-    found = str(beside) if beside.exists() else shutil.which("snakemake")
-    if not found:
-        from srbp.errors import ConfigError
-
-        raise ConfigError("snakemake is not installed beside this Python nor on PATH "
-                          "(give --snakemake)")
-    return found
-
-
-def working_folder(args: Sequence[str]) -> Path:
-    """The folder Snakemake runs in: ``--directory``/``-d`` among ``args``, else the current."""
-    for k, a in enumerate(args):
-        if a in ("--directory", "-d") and k + 1 < len(args):
-            return Path(args[k + 1])
-        if a.startswith("--directory="):
-            return Path(a.split("=", 1)[1])
-    return Path(".")
-
-
-def config_files(args: Sequence[str], workdir: Path) -> list[Path]:
-    """The YAML files Snakemake will read: ``config/config.yaml`` of ``workdir`` and every
-    ``--configfile``/``--configfiles`` argument (relative to ``workdir``)."""
-    files, taking = [workdir / "config" / "config.yaml"], False
-    for a in args:
-        if a in ("--configfile", "--configfiles"):
-            taking = True
-        elif a.startswith(("--configfile=", "--configfiles=")):
-            files.append(workdir / a.split("=", 1)[1])
-            taking = False
-        elif a.startswith("-"):
-            taking = False
-        elif taking:
-            files.append(workdir / a)
-    return files
+        return [given]
+    if importlib.util.find_spec("snakemake") is not None:
+        return [sys.executable, "-m", "srbp.progress"]
+    return [snakemake_executable()]
 
 
 def check_config_files(args: Sequence[str], workdir: Path) -> str | None:
@@ -134,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     from srbp.io.lock import remembered_results
     from srbp.quarantine import quarantine_lines, read_quarantined
 
-    snakemake = snakemake_executable(args.snakemake)
+    snakemake = snakemake_runner(args.snakemake)
     extra = list(args.passthrough)
     workdir = working_folder(extra)
     bad = check_config_files(extra, workdir)
@@ -150,10 +122,10 @@ def run(args: argparse.Namespace) -> int:
     if locks:
         print(f"srbp run: {len(locks)} Snakemake lock file(s) in {workdir / '.snakemake'} and "
               "no live run: left by a run that died; unlocking", file=sys.stderr, flush=True)
-        done = subprocess.run([snakemake, *extra, "--unlock"], check=False)
+        done = subprocess.run([*snakemake, *extra, "--unlock"], check=False)
         if done.returncode != 0:
             return done.returncode
-    status = subprocess.run([snakemake, "--rerun-incomplete", *extra], check=False).returncode
+    status = subprocess.run([*snakemake, "--rerun-incomplete", *extra], check=False).returncode
     if status != 0:
         return status
     last = remembered_results(workdir, last=True)

@@ -1,7 +1,7 @@
 """``srbp show``: look at a sequence, the skeletons of all its people over time.
 
     srbp show sbu/s01s02/06/001                      # -> show_sbu_s01s02_06_001.png
-    srbp show synthetic/p01p02/08/001 --results results --out punch.gif --mesh
+    srbp show synthetic/p01p02/08/001 --results results/default --out punch.gif --mesh
     srbp show cmu/18_19/handshake/001 --view side
 
 The sequence is found by its id (``<dataset>/<group>/<class folder>/<sequence folder>``) in
@@ -23,6 +23,7 @@ import argparse
 
 from srbp.cliutil import subcommand
 from srbp.errors import ConfigError
+from srbp.layout import DEFAULT_RESULTS
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -30,7 +31,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p = subcommand(subparsers, "show", "draw a sequence's skeletons (key poses PNG or GIF)",
                    __doc__)
     p.add_argument("sequence_id", help="e.g. sbu/s01s02/06/001 (see the index's sequence_id)")
-    p.add_argument("--results", default="results", help="results folder (default results)")
+    p.add_argument("--results", default=DEFAULT_RESULTS,
+                   help=f"results folder (default {DEFAULT_RESULTS})")
     p.add_argument("--frames", help="frames Parquet file holding the sequence (instead)")
     p.add_argument("--out", help="output .png (key poses) or .gif (animation); default "
                    "show_<id>.png")

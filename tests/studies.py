@@ -44,8 +44,11 @@ class Workflow:
         (workdir / "config").mkdir(parents=True, exist_ok=True)
 
     def configure(self, base: Path = REPO / "config" / "config.yaml", **overrides) -> dict:
-        """Write ``base`` (default: the repository's config) with top-level ``overrides``."""
+        """Write ``base`` (default: the repository's config) with top-level ``overrides``;
+        its results folder is ``results/`` unless ``results`` is among them (``None``: the
+        config's default, ``results/<study name>``: srbp.layout.results_folder)."""
         cfg = yaml.safe_load(base.read_text())
+        cfg["results"] = cfg.get("results") or "results"
         cfg.update(overrides)
         (self.workdir / "config" / "config.yaml").write_text(yaml.safe_dump(cfg))
         return cfg

@@ -47,3 +47,22 @@ def test_parts_are_joined_as_given_so_wildcard_patterns_pass_through() -> None:
     assert lay.log("evaluate_sweep", "{dataset}", "{point}") == (
         "/tmp/res with space/logs/evaluate_sweep/{dataset}/{point}.log")
     assert Layout("out/").index("x") == "out//index/x.parquet"
+
+
+def test_every_study_has_its_own_results_folder(tmp_path: Path) -> None:
+    from srbp.layout import DEFAULT_RESULTS, results_folder, study_name
+
+    assert study_name([]) == "default" and DEFAULT_RESULTS == "results/default"
+    assert study_name(["config/config.yaml"]) == "default"  # the workflow's own file
+    assert study_name(["config/config.yaml", "config/cmu_pairs.yaml"]) == "cmu_pairs"
+    assert study_name([tmp_path / "my-sbu.yaml", "my inbox.yml"]) == "my-sbu+my_inbox"
+    assert study_name(["a.yaml", "a.yaml"]) == "a"
+    work = tmp_path / "w"
+    assert study_name([work / "config" / "config.yaml", work / "b.yaml"], work) == "b"
+    assert results_folder({"results": None, "name": None}) == "results/default"
+    assert results_folder({}, ["config/cmu_pairs.yaml"]) == "results/cmu_pairs"
+    assert results_folder({"name": "sbu"}, ["x.yaml"]) == "results/sbu"  # name: wins
+    assert results_folder({"results": "/data/out", "name": "sbu"}) == "/data/out"  # results: too
+    lay = Layout("results/sbu")
+    assert lay.html_report() == "results/sbu/report/report.html"
+    assert lay.run_record() == "results/sbu/logs/run.json"

@@ -32,14 +32,27 @@ def test_install_prints_one_line_per_package(tasks, capsys) -> None:
     assert "ERROR: no such package" in capsys.readouterr().out  # full output on failure
 
 
-def test_reproduce_hides_job_headers_unless_asked(tasks, monkeypatch) -> None:
+def test_reproduce_prints_one_line_per_job_unless_asked(tasks, monkeypatch) -> None:
     ran = []
     monkeypatch.setattr(tasks, "ensure_venv", lambda: None)
     monkeypatch.setattr(tasks, "_run", lambda cmd, **kw: ran.append(cmd) or 0)
     tasks.reproduce(["-n"])
-    assert ran[-1][1:] == ["--cores", "2", "--quiet", "rules", "-n"]
-    tasks.reproduce(["--verbose"])
-    assert "--quiet" not in ran[-1]
+    assert ran[-1] == [str(tasks.BIN / "python"), "-m", "srbp.progress", "--cores", "2", "-n"]
+    tasks.reproduce(["--verbose"])  # the caller chooses Snakemake's own output
+    assert ran[-1] == [str(tasks.BIN / "snakemake"), "--cores", "2", "--verbose"]
+
+
+def test_report_builds_the_html_report_of_the_run_its_arguments_name(
+        tasks, monkeypatch, capsys) -> None:
+    ran = []
+    monkeypatch.setattr(tasks, "ensure_venv", lambda: None)
+    monkeypatch.setattr(tasks, "_run", lambda cmd, **kw: ran.append(cmd) or 0)
+    monkeypatch.setattr(tasks, "BIN", Path(sys.executable).parent)
+    args = ["--configfile", "config/config.yaml", "config/cmu_pairs.yaml"]
+    assert tasks.report(args) == 0
+    html = "results/cmu_pairs/report/report.html"
+    assert ran == [[str(tasks.BIN / "snakemake"), "--report", html, *args]]
+    assert f"HTML report: {html}" in capsys.readouterr().out
 
 
 def test_quick_leaves_out_the_snakemake_runs_and_the_full_suite_keeps_them(

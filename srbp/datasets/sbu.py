@@ -272,17 +272,26 @@ def read_capture(files: Sequence[Path], name: str) -> Capture:
                    participants=("A", "B"), checksum=digest, repairs=repairs)
 
 
+#: the skipped folders already warned about in this process (each is warned about once)
+_WARNED: set[str] = set()
+
+
 def groups(root: str | Path) -> list[str]:
     """Set folders (``sAAsBB``) of a release folder, sorted.
 
-    Every other entry of the folder is skipped with one warning each (see
-    :func:`skipped_entries`), so a set folder named ``S05S03`` or ``s05s02_copy`` is never
-    left out silently.
+    Every other folder is skipped with one warning (see :func:`skipped_entries`), once per
+    process, so a set folder named ``S05S03`` or ``s05s02_copy`` is never left out silently; a
+    regular file (the release's ``README.md``) is skipped with a debug line only.
     """
     root = Path(root)
     check_root(root)
     for name, why in skipped_entries(root):
-        log.warning("%s: skipped %s", root / name, why)
+        path = root / name
+        if path.is_dir() and str(path) not in _WARNED:
+            _WARNED.add(str(path))
+            log.warning("%s: skipped %s", path, why)
+        else:
+            log.debug("%s: skipped %s", path, why)
     return sorted(p.name for p in root.iterdir() if p.is_dir() and SET_PATTERN.match(p.name))
 
 

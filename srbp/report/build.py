@@ -11,7 +11,8 @@ Every output has a stable name in the output folder: ``table1.md``, ``table1.csv
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, Sequence
+import shutil
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -222,3 +223,21 @@ def _figure_files(r: ReportInputs, metrics: Sequence[Mapping[str, Any]], out: Pa
         written.append(write_csv(sweep, out / "sweeps.csv"))
         written.append(write_text_atomic(tables.param_sweep_markdown(sweep), out / "sweeps.md"))
     return written
+
+
+def remove_other_files(out: Path, keep: Collection[str]) -> list[str]:
+    """Remove every entry of folder ``out`` whose name is not in ``keep`` (the files of this
+    report: :func:`build_report`'s names), so that the folder holds one run's report and never
+    files of an earlier run with other datasets or representations beside it. The names
+    removed, sorted (each logged)."""
+    removed = []
+    for path in sorted(out.iterdir()):
+        if path.name in keep:
+            continue
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+        log.info("report: removed %s (not a file of this run's report)", path)
+        removed.append(path.name)
+    return removed

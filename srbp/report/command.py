@@ -20,7 +20,7 @@ from pathlib import Path
 
 from srbp.cliutil import pairs, subcommand
 from srbp.report.arguments import add_figure3_arguments, add_list, figure3_inputs
-from srbp.report.build import ReportInputs, build_report
+from srbp.report.build import ReportInputs, build_report, remove_other_files
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--notes", help="markdown file (on the gap to the paper) pasted into the "
                    "Notes section of summary.md when a dataset of the run is one of the paper's")
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--remove-others", action="store_true",
+                   help="remove every other entry of --out (files of an earlier run's report; "
+                        "the workflow's report job passes it)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,5 +71,7 @@ def run(args: argparse.Namespace) -> int:
         figure3=figure3_inputs(args), figure3_ratios=args.figure3_ratios,
         queries=args.queries, indexes=args.dataset_indexes,
         benchmarks=args.benchmarks, notes=args.notes), Path(args.out))
+    if args.remove_others:
+        remove_other_files(Path(args.out), names)
     log.info("report: %d files under %s", len(names), args.out)
     return 0

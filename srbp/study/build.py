@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+import os
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from types import MappingProxyType
 from typing import Any
 
 from srbp.datasets.registry import DatasetSpec, kind_of
 from srbp.errors import ConfigError
+from srbp.layout import results_folder
 from srbp.study import digests
 from srbp.study import plan as sp
 from srbp.study.plan import DEFAULTS, UNORDERED, Plan, frozen, step_name, unordered_twin
@@ -348,8 +350,11 @@ def _code(kinds: set[str]) -> sp.CodeDigests:
     )
 
 
-def build_plan(config: Mapping[str, Any]) -> Plan:
-    """The plan of a validated configuration (see ``workflow/schemas/config.schema.yaml``).
+def build_plan(config: Mapping[str, Any], configfiles: Sequence[str | os.PathLike] = ()
+               ) -> Plan:
+    """The plan of a validated configuration (see ``workflow/schemas/config.schema.yaml``);
+    ``configfiles``: the run's ``--configfile`` list, which names the results folder when the
+    config names none (:func:`srbp.layout.results_folder`).
 
     Lists the capture groups of every dataset in use (SBU: its set folders). Raises a one-line
     :class:`~srbp.errors.ConfigError` naming the key for a collision, an unknown reference or a
@@ -386,7 +391,7 @@ def build_plan(config: Mapping[str, Any]) -> Plan:
         batches["combinations_unordered"] = [unordered_twin(evaluations[e])
                                              for e in batches["combinations"]]
     plan = Plan(
-        results=str(config.get("results", "results")),
+        results=results_folder(config, configfiles),
         datasets=MappingProxyType(datasets),
         skipped=skipped,
         warnings=warnings,

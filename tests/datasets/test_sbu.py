@@ -209,13 +209,18 @@ def test_other_entries_of_the_release_are_skipped_with_one_line_each(
     (root / "s05s02_copy").mkdir()
     (root / "notes.txt").write_text("x")
     (root / ".hidden").mkdir()
-    with caplog.at_level(logging.WARNING):
+    with caplog.at_level(logging.DEBUG):
         assert sbu.groups(root) == ["s01s02"]
-    skipped = [r.getMessage() for r in caplog.records if "skipped" in r.getMessage()]
-    assert len(skipped) == 3
+        assert sbu.groups(root) == ["s01s02"]  # a second listing warns no more
+    skipped = [r.getMessage() for r in caplog.records
+               if "skipped" in r.getMessage() and r.levelno == logging.WARNING]
+    assert len(skipped) == 2
     assert skipped[0].startswith(f"{root / 'S05S03'}: skipped (not a set folder")
-    assert skipped[1].startswith(f"{root / 'notes.txt'}: skipped (a file")
-    assert skipped[2].startswith(f"{root / 's05s02_copy'}: skipped (not a set folder")
+    assert skipped[1].startswith(f"{root / 's05s02_copy'}: skipped (not a set folder")
+    # a regular file (the release's README.md) is not worth a warning: a debug line
+    debug = [r.getMessage() for r in caplog.records
+             if "skipped" in r.getMessage() and r.levelno == logging.DEBUG]
+    assert debug[0].startswith(f"{root / 'notes.txt'}: skipped (a file")
     # ... and in the log of `srbp index` (the index job of the workflow)
     spec = json.dumps({"root": str(root)})
     frames = tmp_path / "frames" / "s01s02.parquet"
@@ -228,4 +233,4 @@ def test_other_entries_of_the_release_are_skipped_with_one_line_each(
     res = srbp("index", "--dataset", "sbu", "--spec", spec, "--frames", str(frames), "--out",
                str(tmp_path / "index.parquet"))
     lines = [ln for ln in res.stderr.splitlines() if ": skipped (" in ln]
-    assert len(lines) == 3 and all("WARNING" in ln for ln in lines)
+    assert len(lines) == 2 and all("WARNING" in ln for ln in lines)

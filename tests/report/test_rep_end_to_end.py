@@ -278,3 +278,19 @@ def test_the_papers_figure2_point_only_beside_sbu_set_1():
     assert figure2_paper_point(["synthetic"], DEFAULT_SET_MAP) is None
     assert figure2_paper_point(["sbu_noisy"], DEFAULT_SET_MAP) is None  # Set 2
     assert figure2_paper_point(["mine"], {**DEFAULT_SET_MAP, "mine": "Set 1"}) == PAPER_FIG2_POINT
+
+
+def test_the_report_folder_keeps_only_the_files_of_this_report(report_dir, tmp_path):
+    """``--remove-others`` (the workflow's report job): an earlier run's files go."""
+    _, tmp = report_dir
+    metrics = sorted(map(str, (tmp / "eval").glob("*.json")))
+    folder = tmp_path / "report"
+    folder.mkdir()
+    for stale in ("confusion_cmu_jd.png", "figure3_pose_rp.png", "report.html", "sweeps.md"):
+        (folder / stale).write_text("an earlier run's")
+    (folder / "old").mkdir()
+    assert run_cli(report_command, ["report", "--metrics", *metrics, "--out", str(folder)]) == 0
+    assert (folder / "sweeps.md").is_file()  # by hand, without the option: nothing removed
+    assert run_cli(report_command, ["report", "--metrics", *metrics, "--out", str(folder),
+                                    "--remove-others"]) == 0
+    assert {p.name for p in folder.iterdir()} == {"table1.csv", "table1.md", "summary.md"}

@@ -63,3 +63,44 @@ def test_terminal_summary_names_files_rows_and_warnings(tmp_path: Path, capsys) 
     assert "Warnings in the job logs" in capsys.readouterr().out
     empty = tmp_path / "empty"
     assert "No warnings in the job logs" in terminal_summary(empty)
+
+
+def test_long_names_keep_the_columns_aligned(tmp_path: Path) -> None:
+    from srbp.report.run_summary import table1_rows
+
+    csv = tmp_path / "table1.csv"
+    pd.DataFrame([
+        {"representation": "jd", "paper_row": "JD", "dataset": "sbu", "classifier": "svm_linear",
+         "accuracy_pct": 89.31, "paper_pct": 88.89, "gap_pct": 0.42},
+        {"representation": "srbp_paper.unordered", "paper_row": "SRBP only",
+         "dataset": "sbu_noisy_release", "classifier": "svm_linear", "accuracy_pct": 92.02,
+         "paper_pct": 92.17, "gap_pct": -0.15},
+    ]).to_csv(csv, index=False)
+    lines = table1_rows(csv)
+    assert len({len(line) for line in lines}) == 1  # each row as long as the header
+    header = lines[0]
+    for row, ours in ((lines[1], "89.31"), (lines[2], "92.02")):
+        assert row.index(ours) + len(ours) == header.index("ours") + len("ours")  # aligned
+    assert lines[2].split() == ["srbp_paper.unordered", "sbu_noisy_release", "92.02", "92.17",
+                                "-0.15"]
+
+
+def test_the_html_report_is_named_only_when_this_report_built_it(tmp_path: Path) -> None:
+    import os
+
+    from srbp.layout import Layout
+    from srbp.report.run_summary import html_line
+    from srbp.runargs import write_run_record
+
+    res = _results(tmp_path)
+    html = Path(Layout(str(res)).html_report())
+    assert "--report" in html_line(res) and str(html) in html_line(res)  # none yet
+    write_run_record(str(res), "python3 tasks.py report --configfile my.yaml")
+    assert html_line(res).endswith(": python3 tasks.py report --configfile my.yaml")
+    html.write_text("<html>")
+    summary = res / "report" / "summary.md"
+    os.utime(html, (summary.stat().st_mtime - 60,) * 2)  # built before this report: stale
+    assert "tasks.py report" in html_line(res)
+    os.utime(html, (summary.stat().st_mtime + 1,) * 2)
+    assert html_line(res) == f"  {html}  (HTML report with figures)"
+    assert str(tmp_path / "report.html") not in terminal_summary(res)  # a ./report.html: not ours

@@ -14,6 +14,8 @@ from srbp.study import build_plan, jobs, targets
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+# an explicit results folder (the config's default is results/<study name>: srbp.layout)
+BASE["results"] = "results"
 
 
 def spec(plan, dataset: str, model: str) -> dict:

@@ -19,6 +19,8 @@ from srbp.study import build_plan, jobs, targets
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+# an explicit results folder (the config's default is results/<study name>: srbp.layout)
+BASE["results"] = "results"
 CMU = yaml.safe_load((REPO / "config" / "cmu_pairs.yaml").read_text())["datasets"]["cmu"]
 #: an SBU sequence folder as a table (README "Your own captures"), without labels
 SBU_TABLE = {

@@ -14,7 +14,8 @@ from snakemake.settings.types import DeploymentMethod
 
 from srbp.study import build_plan, jobs, put_srbp_on_path, targets
 
-PLAN = build_plan(config)
+# the results folder: the config's `results`, else results/<name> (srbp.layout.results_folder)
+PLAN = build_plan(config, workflow.overwrite_configfiles)
 RESULTS = PLAN.results
 LAYOUT = PLAN.layout
 # Snakemake's own logger: these messages also go to the run's log in .snakemake/log/

@@ -85,7 +85,7 @@ rule report:
         "--dataset-indexes {input.indexes:q} "
         "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
         "--figure3-ratios {input.figure3:q} --benchmarks {params.benchmarks:q} "
-        "--notes {input.notes:q} --out {params.out:q} > {log:q} 2>&1"
+        "--notes {input.notes:q} --out {params.out:q} --remove-others > {log:q} 2>&1"
 
 
 onsuccess:

@@ -2,10 +2,19 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: configuration of the srbp workflow
 type: object
 properties:
+  name:
+    type: [string, "null"]
+    pattern: "^[A-Za-z0-9_+-][A-Za-z0-9_.+-]*$"
+    default: null
+    description: >-
+      the study's name, its results folder results/<name> when results is null; null = the
+      stems of the --configfile files after config/config.yaml joined by +, else default
   results:
-    type: string
-    description: output folder
-    default: results
+    type: [string, "null"]
+    minLength: 1
+    default: null
+    description: >-
+      output folder (any path); null = results/<name>, one folder per study
   profile:
     type: string
     enum: [full, main]
