@@ -91,6 +91,8 @@ def test_the_readme_examples_on_the_run(small_study: Study, tmp_path: Path) -> N
     """The README's examples (tests/test_readme.py), run in a copy of the run's folder."""
     workflow = small_study.copy(tmp_path / "work")
     res = workflow.path("results")
+    # the README's examples read the default study's folder, results/default: this study's
+    (res / "default").symlink_to(".", target_is_directory=True)
     ns = run_readme_examples(workflow.workdir)
     assert ns["pos"].ndim == 4 and ns["pos"].shape[1:] == (2, 15, 3)
     assert ns["D"].shape == (4, 4) and not ns["nearest"].empty
