@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import io
 import json
 import logging
 import sys
@@ -286,6 +287,10 @@ def main(argv: list[str] | None = None) -> int:
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
         stream=sys.stderr,
     )
+    # stdout a line at a time: when it and the log (stderr) go to one file or pipe, each of
+    # its lines (a command's closing JSON line too) is whole, never split by a log line
+    if isinstance(sys.stdout, io.TextIOWrapper):
+        sys.stdout.reconfigure(line_buffering=True)
     if not args.command:
         parser.print_help()
         return 1

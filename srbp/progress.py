@@ -14,7 +14,10 @@ jobid``, ``N of M steps``) the terminal shows:
   finished jobs and of all jobs, the rule, its wildcard values, the job's wall time);
 * every warning and error in full, and for a failed job Snakemake's error block and the last
   :data:`LOG_TAIL` lines of each of the job's logs;
-* ``Nothing to be done``, ``Complete log: …`` and Snakemake's other closing lines.
+* ``Nothing to be done``, ``Complete log(s): …`` and Snakemake's other closing lines.
+
+The line Snakemake prints (outside its logger) when it reads the workflow's profile
+(``profiles/default``) is left out.
 
 A dry run (``-n``) prints Snakemake's job table once. Everything else stays in Snakemake's
 log (``.snakemake/log/``) and each job's log.
@@ -22,6 +25,8 @@ log (``.snakemake/log/``) and each job's log.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import sys
 from collections.abc import Sequence
@@ -35,6 +40,8 @@ from snakemake_interface_logger_plugins.common import LogEvent
 NAME = "srbp"
 #: lines of a failed job's log printed under its error
 LOG_TAIL = 40
+#: the end of the line Snakemake prints when it reads a profile (left out)
+PROFILE_LINE_END = "for setting default command line arguments."
 #: Snakemake messages without an event that are printed (their beginnings)
 KEPT_INFO = ("Nothing to be done", "Complete log", "This was a dry-run", "Unlock",
              "Would remove", "Removing ", "Touching ", "Report created", "Building report")
@@ -162,20 +169,38 @@ def register() -> None:
     LoggerPluginRegistry().register_plugin(NAME, sys.modules[__name__])
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run Snakemake with ``argv`` and this terminal; Snakemake's exit status."""
-    register()
-    from snakemake.cli import main as snakemake_main
+def _parse(argv: list[str]):
+    """Snakemake's ``parse_args``, minus the line it prints (not through its logger) when it
+    reads the workflow's profile; anything else it prints is passed on."""
+    from snakemake.cli import parse_args
 
-    args = list(sys.argv[1:] if argv is None else argv)
+    printed = io.StringIO()
     try:
-        snakemake_main(["--logger", NAME, *args])
+        with contextlib.redirect_stderr(printed):
+            return parse_args(argv)
+    finally:
+        for line in printed.getvalue().splitlines():
+            if not (line.startswith("Using ") and line.endswith(PROFILE_LINE_END)):
+                print(line, file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run Snakemake with ``argv`` and this terminal (as ``snakemake.cli.main`` does); its exit
+    status."""
+    register()
+    from snakemake.cli import args_to_api, print_exception
+
+    args = ["--logger", NAME, *(sys.argv[1:] if argv is None else argv)]
+    try:
+        parser, parsed = _parse(args)
+        success = args_to_api(parsed, parser)
     except SystemExit as exc:
         code = exc.code
-        status = code if isinstance(code, int) else (0 if code is None else 1)
-    else:
-        status = 0
-    return status
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    except Exception as exc:
+        print_exception(exc)
+        return 1
+    return 0 if success else 1
 
 
 if __name__ == "__main__":

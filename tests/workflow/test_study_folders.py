@@ -33,12 +33,11 @@ TINY = {
     "sweeps": {"step": [], "C": [], "window": []},
     "report": {"figure3_representations": ["jd"]},
 }
-#: the second study: another dataset (synthetic off) and another main representation
+#: the second study: another dataset (synthetic off), Figure 3 of another representation too
 OTHER = {
     "datasets": {"synthetic": {"enabled": False},
                  "other": {"kind": "synthetic", "seed": 4, "n_sets": 5,
                            "protocols": ["ordered"]}},
-    "evaluation": {"main": ["jd", "rp"]},
     "report": {"figure3_representations": ["jd", "rp"]},
 }
 RULE = "=" * 72
@@ -65,7 +64,7 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 def _count_against_the_promise(terminal: str, first: str | None) -> int:
     """The README's promise, line by line: ``first`` (the command ``tasks.py`` prints), the
     plan's warnings (one line each), ``N jobs to run``, one line per finished job counting
-    1..N, the summary block, ``Complete log: …``, and nothing else. Returns N."""
+    1..N, the summary block, ``Complete log(s): …``, and nothing else. Returns N."""
     lines = terminal.splitlines()
     start, end = lines.index(RULE), len(lines) - 1 - lines[::-1].index(RULE)
     summary = lines[start - 1:end + 2]  # with its blank line before and after
@@ -79,7 +78,7 @@ def _count_against_the_promise(terminal: str, first: str | None) -> int:
     head = [first] if first is not None else []
     warnings = [line for line in other if "this run uses the embedded" in line]
     assert len(warnings) == 1
-    assert [o for o in other if not o.startswith(("+ ", "Complete log: "))] == [
+    assert [o for o in other if not o.startswith(("+ ", "Complete log"))] == [
         *warnings, f"{total} jobs to run"], other
     assert [o.split(" ", 1)[0] for o in other if o.startswith(("+ ", "Complete log"))] == [
         *(["+"] if head else []), "Complete"]
@@ -120,8 +119,7 @@ def test_two_studies_two_folders_one_line_per_job(tmp_path: Path) -> None:
                              "--cores", "2", "--configfile", str(b)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert second.returncode == 0, second.stdout[-6000:]
-    n_b = _count_against_the_promise(second.stdout, None)
-    assert n_b > n_a  # one more representation: its features, matrix and model
+    assert _count_against_the_promise(second.stdout, None) == n_a  # the same jobs, b's
     assert "srbp: the study's results are in results/b/" in second.stdout
     assert _snapshot(report_a) == before  # the first study untouched
     report_b = wf.path("results/b/report")
