@@ -96,8 +96,12 @@ def results_of(args: Sequence[str]) -> str:
 
 def html_report_of(args: Sequence[str]) -> str:
     """Where the HTML report of the run ``args`` name goes: its report folder's
-    ``report.html`` (relative to the working folder, as Snakemake's ``--report`` takes it)."""
-    return Layout(results_of(args)).html_report()
+    ``report.html`` (relative, or absolute when ``args`` name another working folder)."""
+    html = Path(Layout(results_of(args)).html_report())
+    workdir = working_folder(args)
+    if html.is_absolute() or workdir == Path("."):
+        return str(html)
+    return str((workdir / html).absolute())
 
 
 def _shown(path: str | os.PathLike, start: Path) -> str:

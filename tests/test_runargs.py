@@ -43,6 +43,9 @@ def test_the_results_folder_of_a_command_line(tmp_path: Path, monkeypatch) -> No
     assert results_of(["--config", "results=/data/out"]) == "/data/out"
     assert html_report_of(["--configfile", "cmu_pairs.yaml"]) == (
         "results/cmu_pairs/report/report.html")
+    monkeypatch.chdir(tmp_path)  # another working folder: the report's path is absolute
+    assert html_report_of(["-d", "work"]) == str(work / "results/default/report/report.html")
+    monkeypatch.chdir(work)
     assert config_overrides(["--config", "a=1", "b=x y", "--cores", "2"]) == {"a": "1",
                                                                              "b": "x y"}
     (work / "config" / "config.yaml").write_text("results: out\n")  # an explicit folder wins
