@@ -118,16 +118,16 @@ def report_command(results: str, snakefile: str | os.PathLike,
                    started_in: str | os.PathLike | None = None) -> str:
     """The shell command that builds the HTML report of this run into its report folder, as it
     works when typed in ``started_in`` (the folder the run was started in; default: the
-    current shell's ``$PWD``): the Snakemake beside this interpreter (by the path that reaches
-    it from there), ``-s``/``-d`` when the Snakefile or the working folder are not that
-    folder's, and the run's ``--configfile`` and ``--config`` arguments."""
+    current shell's ``$PWD``): the Snakemake beside this interpreter by its path from there
+    (``.venv/bin/snakemake``, whether or not the venv is on that shell's ``PATH``), ``-s`` /
+    ``-d`` when the Snakefile or the working folder are not that folder's, and the run's
+    ``--configfile`` and ``--config`` arguments."""
     here = Path.cwd().absolute()
     start = Path(started_in or os.environ.get("PWD") or here).absolute()
-    exe = snakemake_executable()
-    on_path = shutil.which("snakemake")
-    shown_exe = ("snakemake" if on_path and Path(on_path).resolve() == Path(exe).resolve()
-                 else _shown(exe, start))
-    if os.sep not in shown_exe and shown_exe != "snakemake":
+    # by its path, never as a bare `snakemake`: this process's PATH has the venv first (the
+    # jobs' srbp, srbp.study.put_srbp_on_path), the shell it was started from need not
+    shown_exe = _shown(snakemake_executable(), start)
+    if os.sep not in shown_exe:
         shown_exe = f".{os.sep}{shown_exe}"
     cmd = [shown_exe]
     if Path(snakefile).resolve() != (start / "Snakefile").resolve():

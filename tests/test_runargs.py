@@ -60,7 +60,8 @@ def test_the_report_command_works_from_where_the_run_started(tmp_path: Path,
     here = report_command("results/cmu_pairs", work / "Snakefile", [work / "cmu_pairs.yaml"],
                           {"threads": 2}, started_in=work)
     words = shlex.split(here)
-    assert Path(words[0]).resolve() == Path(exe).resolve() or words[0] == "snakemake"
+    assert Path(words[0]).resolve() == Path(exe).resolve()  # by its path, never off PATH
+    assert os.sep in words[0]
     assert words[1:] == ["--report", "results/cmu_pairs/report/report.html", "--configfile",
                          "cmu_pairs.yaml", "--config", "threads=2"]
     # started elsewhere (tests: -s and --directory): both named, the report path absolute

@@ -137,7 +137,9 @@ def test_two_studies_two_folders_one_line_per_job(tmp_path: Path) -> None:
     hint = [line for line in second.stdout.splitlines() if "HTML report (" in line]
     assert len(hint) == 1 and "--report" in hint[0]
     command = hint[0].split(": ", 1)[1]
-    built = subprocess.run(["bash", "-c", command], capture_output=True, text=True)
+    # ... in a shell whose PATH has no venv (the documented set-up puts nothing on it)
+    built = subprocess.run(["bash", "-c", command], capture_output=True, text=True,
+                           env={**os.environ, "PATH": "/usr/bin:/bin"})
     assert built.returncode == 0, built.stderr[-4000:]
     html = report_b / "report.html"
     assert "figure3_pose_rp.png" in html.read_text()
