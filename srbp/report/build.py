@@ -117,9 +117,10 @@ class ReportInputs:
     confusions and Figure 2; ``row_map`` / ``set_map``: representation -> paper row and
     dataset -> paper set (over :data:`~srbp.report.tables.DEFAULT_ROW_MAP` /
     :data:`~srbp.report.tables.DEFAULT_SET_MAP`); ``confusion_all``: confusions of every
-    representation, not only the paper rows; ``not_evaluated``: dataset -> why;
-    ``figure3``: Figure 3 drawn here; ``figure3_ratios``: Figure 3s drawn by ``srbp figure3``;
-    ``queries``: inbox answers files; ``benchmarks``: folder of Snakemake benchmark TSVs;
+    representation; ``confusion_rows``: the evaluations whose confusions are drawn (with
+    their people-unordered twins; default the paper rows of ``row_map``); ``not_evaluated``:
+    dataset -> why; ``figure3``: Figure 3 drawn here; ``figure3_ratios``: Figure 3s drawn by
+    ``srbp figure3``; ``queries``: inbox answers files; ``benchmarks``: folder of Snakemake benchmark TSVs;
     ``notes``: markdown file for the summary's Notes section.
     """
 
@@ -131,6 +132,7 @@ class ReportInputs:
     row_map: Mapping[str, str] = field(default_factory=dict)
     set_map: Mapping[str, str] = field(default_factory=dict)
     confusion_all: bool = False
+    confusion_rows: Sequence[str] = ()
     not_evaluated: Mapping[str, str] = field(default_factory=dict)
     figure3: Figure3Inputs = field(default_factory=lambda: Figure3Inputs(None))
     figure3_ratios: Sequence[str] = ()
@@ -188,8 +190,10 @@ def _prediction_files(pred: pd.DataFrame, r: ReportInputs, row_map: Mapping[str,
                           {"kind": "predictions", "sources": sources})
     written = [write_atomic(table, out / "predictions.parquet")]
     present = set(pred["representation"])
-    # the paper rows, and their people-unordered twins (`jd.unordered`) when run
-    rows = [*row_map, *(rep + tables.UNORDERED_SUFFIX for rep in row_map)]
+    # the rows asked for (default the paper rows), and their people-unordered twins
+    # (`jd.unordered`) when run
+    base = list(r.confusion_rows) or list(row_map)
+    rows = [*base, *(rep + tables.UNORDERED_SUFFIX for rep in base)]
     reps = None if r.confusion_all else [rep for rep in rows if rep in present] or None
     pngs, conf = write_confusions(pred, r.classifier, reps, out)
     return [*written, *pngs, write_csv(conf, out / "confusion.csv")]

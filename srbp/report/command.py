@@ -44,6 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
              "sbu=Set 1, sbu_noisy=Set 2", "DATASET=SET")
     p.add_argument("--confusion-all", action="store_true",
                    help="confusion matrices for every representation, not only the paper rows")
+    add_list(p, "--confusion-rows", "the evaluations whose confusion matrices are drawn (and "
+             "their people-unordered twins; the workflow passes evaluation.main); default the "
+             "paper rows", "NAME")
     add_figure3_arguments(p)
     add_list(p, "--figure3-ratios", "figure3_ratios.json of a Figure 3 written by srbp "
              "figure3: its files are listed in the summary", "JSON")
@@ -66,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         metrics=args.metrics, predictions=args.predictions, sweep_metrics=args.sweep_metrics,
         param_sweep_metrics=args.param_sweep_metrics, classifier=args.classifier,
         row_map=pairs(args.row_map, "--row-map"), set_map=pairs(args.set_map, "--set-map"),
-        confusion_all=args.confusion_all,
+        confusion_all=args.confusion_all, confusion_rows=tuple(args.confusion_rows),
         not_evaluated=pairs(args.not_evaluated, "--not-evaluated"),
         figure3=figure3_inputs(args), figure3_ratios=args.figure3_ratios,
         queries=args.queries, indexes=args.dataset_indexes,

@@ -294,3 +294,23 @@ def test_the_report_folder_keeps_only_the_files_of_this_report(report_dir, tmp_p
     assert run_cli(report_command, ["report", "--metrics", *metrics, "--out", str(folder),
                                     "--remove-others"]) == 0
     assert {p.name for p in folder.iterdir()} == {"table1.csv", "table1.md", "summary.md"}
+
+
+def test_confusion_rows_are_drawn_as_asked(report_dir, tmp_path):
+    """``--confusion-rows`` (the workflow passes ``evaluation.main``): the confusions of those
+    evaluations, not only the paper rows'; default the paper rows."""
+    from srbp.report.build import ReportInputs, _prediction_files
+    from srbp.report.tables import DEFAULT_ROW_MAP
+
+    out, _ = report_dir
+    pred = pd.read_parquet(out / "predictions.parquet")
+    src = [str(out / "predictions.parquet")]
+    asked = _prediction_files(pred, ReportInputs(predictions=src,
+                                                 confusion_rows=("jd", "srbp_body")),
+                              DEFAULT_ROW_MAP, tmp_path / "asked")
+    names = {p.name for p in asked if p.suffix == ".png"}
+    assert names == {"confusion_sbu_jd.png", "confusion_sbu_srbp_body.png"}
+    default = _prediction_files(pred, ReportInputs(predictions=src), DEFAULT_ROW_MAP,
+                                tmp_path / "default")
+    assert {p.name for p in default if p.suffix == ".png"} == {
+        f"confusion_sbu_{r}.png" for r in ("jd", "srbp_paper", "jd+srbp_paper")}

@@ -78,6 +78,7 @@ rule report:
         benchmarks=LAYOUT.benchmarks(),
         out=lambda wc, output: os.path.dirname(output.summary),
         not_evaluated=jobs.not_evaluated_args(PLAN),
+        rows=" ".join(shlex.quote(e) for e in PLAN.main),
         code=PLAN.code.report,
     shell:
         "srbp report --metrics {input.metrics:q} --predictions {input.predictions:q} "
@@ -85,7 +86,8 @@ rule report:
         "--dataset-indexes {input.indexes:q} "
         "--sweep-metrics {input.sweep:q} --param-sweep-metrics {input.param_sweep:q} "
         "--figure3-ratios {input.figure3:q} --benchmarks {params.benchmarks:q} "
-        "--notes {input.notes:q} --out {params.out:q} --remove-others > {log:q} 2>&1"
+        "--notes {input.notes:q} --confusion-rows {params.rows} "
+        "--out {params.out:q} --remove-others > {log:q} 2>&1"
 
 
 onsuccess:
