@@ -120,8 +120,8 @@ class ReportInputs:
     representation; ``confusion_rows``: the evaluations whose confusions are drawn (with
     their people-unordered twins; default the paper rows of ``row_map``); ``not_evaluated``:
     dataset -> why; ``figure3``: Figure 3 drawn here; ``figure3_ratios``: Figure 3s drawn by
-    ``srbp figure3``; ``queries``: inbox answers files; ``benchmarks``: folder of Snakemake benchmark TSVs;
-    ``notes``: markdown file for the summary's Notes section.
+    ``srbp figure3``; ``queries``: inbox answers files; ``benchmarks``: folder of Snakemake
+    benchmark TSVs; ``notes``: markdown file for the summary's Notes section.
     """
 
     metrics: Sequence[str] = ()
