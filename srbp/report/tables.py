@@ -475,33 +475,9 @@ def summary_markdown(
                 lines.append(f"- `{k}`: {v}")
     main = table1[table1["classifier"] == classifier] if not table1.empty else table1
     compared = bool(not main.empty and main["paper_pct"].notna().any())
-    if compared:
-        lines += ["", f"## Paper vs ours (classifier `{classifier}`, accuracy %)", ""]
-        for note in release_notes or []:
-            lines += [f"**Not the official release.** {note}", ""]
-        lines += _md_table(
-            ["paper row", "representation", "people", "dataset", "paper set", "paper",
-             "ours (mean)", "ours (pooled)", "gap"],
-            [[r["paper_row"], r["representation"], r.get("people", "ordered"), r["dataset"],
-              r["paper_set"], r["paper_pct"], r["accuracy_pct"], r["accuracy_pooled_pct"],
-              r["gap_pct"]]
-             for _, r in main.iterrows()])
-    else:
-        lines += ["", f"## Ours (classifier `{classifier}`, accuracy %)", "",
-                  "No dataset of this run is one the paper reports on (its Table 1 is on SBU; "
-                  "see the README, \"Adding the SBU Kinect Interaction dataset\").", ""]
-        lines += _md_table(
-            ["representation", "dataset", "ours (mean)", "ours (pooled)"],
-            [[r["representation"], r["dataset"], r["accuracy_pct"], r["accuracy_pooled_pct"]]
-             for _, r in main.iterrows()])
+    lines += _results_markdown(main, classifier, compared, release_notes)
     lines += inbox_markdown(inbox)
-    lines += ["", "## Stage timings (Snakemake benchmarks)", ""]
-    if timings is None or timings.empty:
-        lines.append("No benchmark folder given.")
-    else:
-        lines += _md_table(["stage", "jobs", "total s", "max s", "max RSS MB"],
-                           timings[["stage", "jobs", "total_s", "max_s", "max_rss_mb"]]
-                           .itertuples(index=False))
+    lines += _timings_markdown(timings)
     if outputs:
         lines += ["", "## Files", ""] + [f"- `{o}`" for o in outputs]
     if notes and not compared:
@@ -509,6 +485,41 @@ def summary_markdown(
                  "has no SBU dataset, so they are left out.")
     lines += ["", "## Notes", "", notes.strip() if notes else "_(to be written by the lead)_", ""]
     return "\n".join(lines)
+
+
+def _results_markdown(main: pd.DataFrame, classifier: str, compared: bool,
+                      release_notes: Sequence[str] | None) -> list[str]:
+    """The summary's accuracy section: paper vs ours when ``compared`` (a dataset the paper
+    reports on), else ours alone; ``main``: Table 1's rows of ``classifier``."""
+    lines: list[str] = []
+    if compared:
+        lines += ["", f"## Paper vs ours (classifier `{classifier}`, accuracy %)", ""]
+        for note in release_notes or []:
+            lines += [f"**Not the official release.** {note}", ""]
+        return lines + _md_table(
+            ["paper row", "representation", "people", "dataset", "paper set", "paper",
+             "ours (mean)", "ours (pooled)", "gap"],
+            [[r["paper_row"], r["representation"], r.get("people", "ordered"), r["dataset"],
+              r["paper_set"], r["paper_pct"], r["accuracy_pct"], r["accuracy_pooled_pct"],
+              r["gap_pct"]]
+             for _, r in main.iterrows()])
+    lines += ["", f"## Ours (classifier `{classifier}`, accuracy %)", "",
+              "No dataset of this run is one the paper reports on (its Table 1 is on SBU; "
+              "see the README, \"Adding the SBU Kinect Interaction dataset\").", ""]
+    return lines + _md_table(
+        ["representation", "dataset", "ours (mean)", "ours (pooled)"],
+        [[r["representation"], r["dataset"], r["accuracy_pct"], r["accuracy_pooled_pct"]]
+         for _, r in main.iterrows()])
+
+
+def _timings_markdown(timings: pd.DataFrame | None) -> list[str]:
+    """The summary's stage timings section (:func:`stage_timings`)."""
+    lines = ["", "## Stage timings (Snakemake benchmarks)", ""]
+    if timings is None or timings.empty:
+        return [*lines, "No benchmark folder given."]
+    return lines + _md_table(["stage", "jobs", "total s", "max s", "max RSS MB"],
+                             timings[["stage", "jobs", "total_s", "max_s", "max_rss_mb"]]
+                             .itertuples(index=False))
 
 
 def excluded_markdown(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
