@@ -87,6 +87,7 @@ def set_up(work: Path, sbu: Path, new: list[str], cores: int) -> float:
         n for n in names if f"{Path(d).relative_to(sbu).as_posix()}/{n}" in new])
     inbox.mkdir()
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    cfg["results"] = "results"  # the scratch folder's results/, read back below
     cfg["datasets"]["synthetic"]["enabled"] = False
     cfg["datasets"]["sbu"]["root"] = str(library)
     cfg["datasets"]["inbox"] = {**INBOX, "root": str(inbox)}

@@ -38,6 +38,7 @@ def _snakemake_run(sbu: Path, cores: int) -> float:
         (work / "config").mkdir()
         cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
         cfg["datasets"] = {"sbu": {"root": str(sbu)}}
+        cfg["results"] = "results"
         (work / "config" / "config.yaml").write_text(yaml.safe_dump(cfg))
         cmd = ["snakemake", "ingest_all", "-s", str(REPO / "Snakefile"), "--directory",
                str(work), "--cores", str(cores), "--quiet"]

@@ -81,6 +81,7 @@ def _arguments() -> argparse.Namespace:
 def study_config(args: argparse.Namespace) -> tuple[dict, str]:
     """The repository's config with the command line's changes, and the dataset's name."""
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    cfg["results"] = "results"  # the scratch folder's results/, read back below
     for item in args.set:
         key, _, val = item.partition("=")
         cfg[key] = _value(val)
