@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import sys
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,7 @@ import pytest
 import yaml
 
 from srbp.io.lock import exclusive
+from tests.warm_jobs import warm_srbp
 
 REPO = Path(__file__).resolve().parents[1]
 #: the small configuration that runs every rule (`snakemake --directory .test`)
@@ -54,15 +56,19 @@ class Workflow:
         return cfg
 
     def run(self, *args: str, check: bool = True, env: dict[str, str] | None = None,
-            snakemake: str | None = None) -> subprocess.CompletedProcess:
+            snakemake: str | None = None, warm: bool = True) -> subprocess.CompletedProcess:
         """``snakemake ARGS`` on the repo's Snakefile in the scratch folder (``env``: its
-        environment; ``snakemake``: the executable, default the test interpreter's)."""
+        environment; ``snakemake``: the executable, default the test interpreter's; ``warm``:
+        the jobs' ``srbp`` commands are forked from one process that imported srbp once,
+        :mod:`tests.warm_jobs`; ``warm=False`` runs the console script in each job)."""
         beside = Path(sys.executable).parent / "snakemake"
         snakemake = snakemake or (str(beside) if beside.exists() else shutil.which("snakemake"))
         assert snakemake, "snakemake is not on PATH"
         cmd = [snakemake, "-s", str(REPO / "Snakefile"), "--directory", str(self.workdir),
                "--cores", "2", *args]
-        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        dry = any(a in ("-n", "--dry-run", "--dryrun", "--report") for a in args)
+        with warm_srbp(env) if warm and not dry else nullcontext(env) as run_env:
+            res = subprocess.run(cmd, capture_output=True, text=True, env=run_env)
         if check and res.returncode != 0:
             raise AssertionError(f"snakemake failed ({res.returncode}):\n{res.stderr[-6000:]}")
         return res
