@@ -62,19 +62,25 @@ def small_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
 
 
 @pytest.fixture(scope="session")
-def synthetic_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
-    """The whole workflow on the repository's default config (the synthetic dataset), run once
-    per session; read-only (``copy()`` to change it)."""
+def small_study_elsewhere(tmp_path_factory: pytest.TempPathFactory) -> Study:
+    """:func:`small_study`'s configuration run again, as a new user runs it: its results folder
+    outside the working folder (an absolute path with spaces, the only entry of the folder
+    ``small elsewhere out``), ``.venv/bin/snakemake`` with the venv neither activated nor on
+    ``PATH``, each job running the ``srbp`` console script (``warm=False``); once per session,
+    read-only."""
 
     def build(wf: Workflow):
-        wf.configure()
-        return wf.run()
+        results = wf.workdir.parent / "small elsewhere out" / "res with space"
+        wf.configure(**SMALL, results=str(results))
+        env = {k: v for k, v in os.environ.items() if k != "VIRTUAL_ENV"}
+        env["PATH"] = "/usr/bin:/bin"
+        return wf.run(env=env, warm=False)
 
-    return shared_study(tmp_path_factory, "synthetic_default", build)
+    return shared_study(tmp_path_factory, "small_elsewhere", build)
 
 
 #: fixtures whose tests run Snakemake (a whole run or a dry run)
-SNAKEMAKE_FIXTURES = frozenset({"workflow", "small_study", "synthetic_study"})
+SNAKEMAKE_FIXTURES = frozenset({"workflow", "small_study", "small_study_elsewhere"})
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -25,6 +25,7 @@ import pytest
 import yaml
 
 from srbp.io.lock import exclusive
+from srbp.layout import Layout
 from tests.warm_jobs import warm_srbp
 
 REPO = Path(__file__).resolve().parents[1]
@@ -102,6 +103,17 @@ class Workflow:
     def path(self, rel: str) -> Path:
         return self.workdir / rel
 
+    @property
+    def results(self) -> Path:
+        """The results folder its config names (a relative one is in the working folder)."""
+        cfg = yaml.safe_load((self.workdir / "config" / "config.yaml").read_text())
+        return self.workdir / cfg["results"]  # an absolute path replaces the working folder
+
+    @property
+    def layout(self) -> Layout:
+        """:class:`srbp.layout.Layout` of :attr:`results`."""
+        return Layout(str(self.results))
+
 
 @dataclass(frozen=True)
 class Study:
@@ -113,6 +125,14 @@ class Study:
 
     def path(self, rel: str) -> Path:
         return self.workflow.path(rel)
+
+    @property
+    def results(self) -> Path:
+        return self.workflow.results
+
+    @property
+    def layout(self) -> Layout:
+        return self.workflow.layout
 
     def copy(self, dest: Path) -> Workflow:
         """A scratch copy of the working folder (times kept: up to date for Snakemake) to
