@@ -19,6 +19,7 @@ import pytest
 from srbp.dtw.store import verify_matrix
 from srbp.io.lock import LockHeldError, exclusive, results_lock_target
 from tests.studies import REPO, Workflow
+from tests.warm_jobs import warm_srbp
 
 pytestmark = pytest.mark.slow
 
@@ -44,20 +45,22 @@ def test_second_workflow_on_one_results_folder_is_refused(tmp_path: Path) -> Non
         wf.configure(**SMALL, results=str(shared))
     cmd = [shutil.which("snakemake"), "-s", str(REPO / "Snakefile"), "--directory",
            str(first.workdir), "--cores", "2"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 600
-        while not _held(shared):
-            assert proc.poll() is None, proc.stderr.read()[-4000:]
-            assert time.monotonic() < deadline
-            time.sleep(0.2)
-        assert second.run("-n", check=True).returncode == 0  # a dry run is not refused
-        res = second.run(check=False)
-        assert res.returncode != 0
-        assert "results folder is in use by another process" in res.stderr
-        assert f"pid {proc.pid}" in res.stderr and str(first.workdir) in res.stderr
-    finally:
-        err = proc.communicate(timeout=1800)[1]
+    with warm_srbp() as env:  # the first run's jobs forked from one process (tests.warm_jobs)
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True, env=env)
+        try:
+            deadline = time.monotonic() + 600
+            while not _held(shared):
+                assert proc.poll() is None, proc.stderr.read()[-4000:]
+                assert time.monotonic() < deadline
+                time.sleep(0.2)
+            assert second.run("-n", check=True).returncode == 0  # a dry run is not refused
+            res = second.run(check=False, warm=False)  # refused before any job starts
+            assert res.returncode != 0
+            assert "results folder is in use by another process" in res.stderr
+            assert f"pid {proc.pid}" in res.stderr and str(first.workdir) in res.stderr
+        finally:
+            err = proc.communicate(timeout=1800)[1]
     assert proc.returncode == 0, err[-4000:]
     matrices = [p for p in (shared / "dtw" / "synthetic").iterdir() if p.is_dir()]
     assert matrices and all(verify_matrix(m) is None for m in matrices)

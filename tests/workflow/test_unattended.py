@@ -18,6 +18,7 @@ import signal
 import subprocess
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 import pandas as pd
@@ -26,6 +27,7 @@ import pytest
 from srbp.io.parquet import read_metadata
 from tests.studies import REPO, Workflow
 from tests.study.test_not_evaluated import SBU_TABLE
+from tests.warm_jobs import warm_srbp
 from tests.workflow.test_reproducible import _files
 
 pytestmark = pytest.mark.slow
@@ -41,11 +43,13 @@ SMALL = {
 }
 
 
-def _srbp_run(wf: Workflow, *args: str, **kw) -> subprocess.CompletedProcess:
-    """``srbp run`` in the repository, on the scratch folder of ``wf``."""
-    return subprocess.run([SRBP, "run", "-s", str(REPO / "Snakefile"), "--directory",
-                           str(wf.workdir), "--cores", "2", *args], cwd=REPO,
-                          capture_output=True, text=True, **kw)
+def _srbp_run(wf: Workflow, *args: str, warm: bool = True) -> subprocess.CompletedProcess:
+    """``srbp run`` in the repository, on the scratch folder of ``wf`` (``warm``: its jobs'
+    ``srbp`` forked from one process, :mod:`tests.warm_jobs`)."""
+    with warm_srbp() if warm else nullcontext(None) as env:
+        return subprocess.run([SRBP, "run", "-s", str(REPO / "Snakefile"), "--directory",
+                               str(wf.workdir), "--cores", "2", *args], cwd=REPO,
+                              capture_output=True, text=True, env=env)
 
 
 def _capture(sbu_root: Path, to: Path, nan: bool = False) -> None:
@@ -132,13 +136,14 @@ def test_kill_9_then_the_scheduled_command_recovers_and_a_live_run_is_refused(
 
     wf = Workflow(tmp_path / "killed")
     wf.configure(**SMALL)
+    # cold: the kill reaches the jobs, which run in the run's process group
     proc = subprocess.Popen([SRBP, "run", "-s", str(REPO / "Snakefile"), "--directory",
                              str(wf.workdir), "--cores", "2"], cwd=REPO,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     _kill_during(proc, wf.workdir)
     assert any((wf.workdir / ".snakemake" / "locks").glob("*.lock"))  # what a person had to fix
-    plain = wf.run(check=False)
+    plain = wf.run(check=False, warm=False)  # refused before any job
     assert plain.returncode != 0 and "cannot be locked" in plain.stderr + plain.stdout
 
     # while a run is live (it holds the results folder's lock), srbp run is refused
@@ -148,7 +153,7 @@ def test_kill_9_then_the_scheduled_command_recovers_and_a_live_run_is_refused(
          str(wf.path("results"))], stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "held"
-        refused = _srbp_run(wf)
+        refused = _srbp_run(wf, warm=False)
         assert refused.returncode == 4 and "refused" in refused.stderr
         assert str(holder.pid) in refused.stderr
         assert any((wf.workdir / ".snakemake" / "locks").glob("*.lock"))  # untouched
