@@ -8,12 +8,15 @@
     python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest:
                                                      # the full suite (what CI runs)
     python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow": no
-                                                     # Snakemake run (the edit loop)
+                                                     # Snakemake run, Dask cluster or other
+                                                     # test of seconds (the edit loop)
 
 pytest runs on ``pytest-xdist`` workers (one per core, at most 4; ``-n 0`` in the arguments
 runs it in one process) with ``--dist loadgroup``: a test file, or the tests that read one of
 the session's shared studies (``tests/conftest.py``), run on one worker, which builds their
-fixtures once; the slow tests are sent first.
+fixtures once; the slow tests are sent first. The Snakemake runs' jobs run ``srbp`` forked
+from one process that imported it once (``tests/warm_jobs.py``), except where a test needs the
+console script itself.
 
 The virtual environment is ``.venv`` beside this file (``SRBP_VENV`` overrides it); it is
 created when missing and re-installed when ``pyproject.toml`` changes. Its commands are
@@ -135,7 +138,8 @@ def report(args: list[str]) -> int:
     return status
 
 
-#: the tests ``test --quick`` leaves out: the real Snakemake runs (pytest marker ``slow``)
+#: the tests ``test --quick`` leaves out (pytest marker ``slow``): the real Snakemake runs and a
+#: few tests of seconds each (Dask clusters, concurrent writers, the tslearn comparison)
 QUICK = ["-m", "not slow"]
 
 

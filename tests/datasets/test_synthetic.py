@@ -288,6 +288,7 @@ def test_class_signal(clean: list[Capture]) -> None:
         assert np.median(near) < 0.4, label
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_scale_smoke() -> None:
     cfg = syn.SyntheticSettings(n_participants=8, n_sets=50, sequences_per_class=20)
     groups = syn.groups(cfg)

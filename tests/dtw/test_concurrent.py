@@ -37,6 +37,7 @@ def _spawn(args: list[str], log: Path) -> subprocess.Popen:
                             stderr=subprocess.STDOUT)
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 @pytest.mark.parametrize("with_cache", [False, True])
 def test_two_writers_of_one_matrix_both_leave_it_complete(
     tmp_path: Path, features, with_cache: bool

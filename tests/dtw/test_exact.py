@@ -91,6 +91,7 @@ def test_matches_dtaidistance_random(d: int, lengths: tuple[int, int], window: i
     assert rel_err(upper(M), upper(dtai_matrix(seqs, window))) < RTOL
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 @pytest.mark.parametrize(("d", "lengths", "window"), CASES[::2])
 def test_matches_tslearn_random(d: int, lengths: tuple[int, int], window: int | None) -> None:
     rng = np.random.default_rng(7 + d + (window or 0))

@@ -79,6 +79,7 @@ def test_incremental_reuse_keyed_by_protocol(tmp_path: Path, data) -> None:
         compute_matrix_dataset(ids, seqs, tmp_path / "d", KEY)
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_distributed_unordered(tmp_path: Path, data) -> None:
     distributed = pytest.importorskip("distributed")
     ids, seqs = data

@@ -188,6 +188,7 @@ def test_edited_stored_matrix_is_not_reused(tmp_path: Path, data, caplog) -> Non
     assert verify_matrix(prev) == "_manifest.json records no digest of its parts (recompute)"
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_distributed_local_cluster(tmp_path: Path, data) -> None:
     distributed = pytest.importorskip("distributed")
     ids, seqs = data
@@ -246,6 +247,7 @@ def test_cli_main_dispatches_dtw(tmp_path: Path) -> None:
     assert ids == ["x", "y"] and D[0, 1] == pytest.approx(np.sqrt(8.0))  # 4 frames x 2 dims
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_concurrent_jobs_on_one_cluster_keep_their_own_tiles(tmp_path: Path, data) -> None:
     """Two ``srbp dtw`` processes at the same time on one distributed scheduler (as two
     Snakemake jobs with ``dask_scheduler`` set) must not share task keys: each writes its own
@@ -313,6 +315,7 @@ def test_auto_tiles_give_every_worker_work(tmp_path: Path, data, capsys) -> None
     assert "on local threads x2" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_scheduler_without_worker_fails_in_bounded_time(tmp_path: Path, data, monkeypatch
                                                        ) -> None:
     """A scheduler with no worker: one line naming it after SRBP_SCHEDULER_TIMEOUT, no hang."""

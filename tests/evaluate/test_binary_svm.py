@@ -57,6 +57,7 @@ def test_fast_path_gives_svc_solution_and_decisions(path):
         assert np.abs(got.dual_coef).max() <= C * (1 + 1e-12)
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_fast_path_prints_nothing():
     # LIBSVM prints its progress to C stdout unless silenced (SVC silences it before each fit);
     # C-level output is only flushed at exit, so this runs in its own process

@@ -121,6 +121,7 @@ def test_deterministic_across_runs_and_schedulers(group, tmp_path):
         assert same_data(t, tables[0])
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_distributed_local_cluster(group, tmp_path):
     distributed = pytest.importorskip("distributed")
     frames, _ = group
@@ -204,6 +205,7 @@ def test_cli_velocity_out_dir_and_spec_forms(group, tmp_path):
         assert same_data(pq.read_table(out), pq.read_table(written))
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_scheduler_without_worker_fails_in_bounded_time(group, tmp_path, monkeypatch, capsys):
     distributed = pytest.importorskip("distributed")
     frames, _ = group
