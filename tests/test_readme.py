@@ -29,11 +29,12 @@ def readme_blocks(lang: str, marked_only: bool = False) -> list[str]:
             if m["lang"] == lang and (m["mark"] or not marked_only)]
 
 
-def run_readme_examples(workdir: Path) -> dict:
-    """Run the README's Python blocks and marked shell blocks in ``workdir``; returns the
-    Python namespace (for checks on what the examples computed)."""
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}"
-                                 f"{os.environ.get('PATH', '')}"}
+def run_readme_examples(workdir: Path, env: dict[str, str] | None = None) -> dict:
+    """Run the README's Python blocks and marked shell blocks in ``workdir`` (the shell blocks
+    with ``env``, default this process's environment); returns the Python namespace (for
+    checks on what the examples computed)."""
+    base = os.environ if env is None else env
+    env = {**base, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{base.get('PATH', '')}"}
     for k, body in enumerate(readme_blocks("sh", marked_only=True)):
         res = subprocess.run(["bash", "-e", "-u", "-o", "pipefail", "-c", body], cwd=workdir,
                              capture_output=True, text=True, env=env)

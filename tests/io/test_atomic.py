@@ -127,6 +127,7 @@ def _python(code: str, *args: str, **kw) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_two_writers_of_one_folder_both_succeed_and_leave_no_old_copy(tmp_path: Path) -> None:
     """Two processes replacing one folder 300 times each: every write succeeds, a reader
     never finds the folder (or one of its files) missing once it exists, and no hidden older

@@ -104,6 +104,7 @@ def test_duplicate_keys_and_syntax_errors_still_name_the_line() -> None:
         parse_yaml("a: b: c\n", "f.yaml")
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_bomb_in_a_configfile_given_to_snakemake(tmp_path: Path) -> None:
     """The root Snakefile's check refuses a bomb of lists in ``--configfile`` in one line,
     before jsonschema (which spent minutes formatting the expanded value). A bomb of nested

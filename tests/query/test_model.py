@@ -179,6 +179,7 @@ for k in range(n):
 """
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_a_model_read_while_it_is_retrained_is_the_old_or_the_new(tmp_path):
     """A process saving two models in turn over one folder (the models retrained, 200 times)
     while this one loads it: every load gives one of the two models, whole, never "no such

@@ -15,6 +15,7 @@ import yaml
 
 from tests.studies import REPO, SMALL, Study
 from tests.test_readme import run_readme_examples
+from tests.warm_jobs import warm_srbp
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("small_study")]
 
@@ -88,12 +89,14 @@ def test_sweep_points_and_a_transformed_representation(small_study: Study) -> No
 
 
 def test_the_readme_examples_on_the_run(small_study: Study, tmp_path: Path) -> None:
-    """The README's examples (tests/test_readme.py), run in a copy of the run's folder."""
+    """The README's examples (tests/test_readme.py), run in a copy of the run's folder (their
+    srbp commands warm, tests.warm_jobs)."""
     workflow = small_study.copy(tmp_path / "work")
     res = workflow.path("results")
     # the README's examples read the default study's folder, results/default: this study's
     (res / "default").symlink_to(".", target_is_directory=True)
-    ns = run_readme_examples(workflow.workdir)
+    with warm_srbp() as env:
+        ns = run_readme_examples(workflow.workdir, env)
     assert ns["pos"].ndim == 4 and ns["pos"].shape[1:] == (2, 15, 3)
     assert ns["D"].shape == (4, 4) and not ns["nearest"].empty
     by_hand = json.loads(workflow.path("by_hand/jd.json").read_text())
