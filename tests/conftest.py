@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from tests.studies import SMALL, Study, Workflow, shared_study
+from tests.warm_jobs import stop_server
 
 REPO = Path(__file__).resolve().parents[1]
 SBU_ROOT = Path(os.environ.get("SRBP_SBU_ROOT", REPO.parent / "shared" / "data" / "sbu_clean"))
@@ -81,6 +82,11 @@ def small_study_elsewhere(tmp_path_factory: pytest.TempPathFactory) -> Study:
 
 #: fixtures whose tests run Snakemake (a whole run or a dry run)
 SNAKEMAKE_FIXTURES = frozenset({"workflow", "small_study", "small_study_elsewhere"})
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """End this process's warm srbp server (:mod:`tests.warm_jobs`), if a run started it."""
+    stop_server()
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -14,21 +14,25 @@ status from the return value or ``SystemExit``, ``atexit`` handlers run) and rep
 status; if the shim goes away (Snakemake killed the job), the handler kills the worker.
 
 The server never runs a command itself, so every job starts from the same freshly imported
-state; one server serves one Snakemake run, so jobs of different runs have different string
-hash seeds, as separate processes do. BLAS threads follow the job's ``OPENBLAS_NUM_THREADS``
-(which Snakemake sets to the job's threads). The real console script stays covered: the tests
-that check how jobs find ``srbp`` or that kill a run's process group run cold
-(``Workflow.run(warm=False)``), and ``tests/workflow/test_reproducible.py`` compares a cold run
-with a warm one byte for byte.
+state. One server serves the test process (an xdist worker) from its first warm run to its end
+(:func:`stop_server`, called at the end of the session; the server also ends with its parent).
+Its jobs share one string hash seed where separate processes each draw their own:
+``tests/workflow/test_reproducible.py`` compares a warm run with a cold one (the console script
+in every job) byte for byte, which also shows that a warm run writes what a plain one does.
+BLAS threads follow the job's ``OPENBLAS_NUM_THREADS`` (which Snakemake sets to the job's
+threads). The tests that check how jobs find ``srbp`` or that kill a run's process group run
+cold (``Workflow.run(warm=False)``).
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import importlib
 import json
 import os
 import select
+import shutil
 import signal
 import socket
 import struct
@@ -98,8 +102,6 @@ def _worker(req: dict, fds: list[int]) -> None:
         elif not isinstance(code, int):
             print(code, file=sys.stderr)
             code = 1
-        import atexit
-
         atexit._run_exitfuncs()
         sys.stdout.flush()
         sys.stderr.flush()
@@ -149,6 +151,10 @@ def _load_dtw_kernels() -> None:
 
 def serve(path: str) -> None:
     """Import :data:`PRELOAD` and srbp's stages, then fork a handler per connection."""
+    with contextlib.suppress(OSError, AttributeError):  # Linux: end with the test process
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     import matplotlib
 
     matplotlib.use("Agg")
@@ -200,39 +206,64 @@ def serve(path: str) -> None:
         os.waitpid(pid, 0)
 
 
-@contextlib.contextmanager
-def warm_srbp(env: dict[str, str] | None = None) -> Iterator[dict[str, str]]:
-    """A server for one run; yields the environment (``env``, default this process's, with
-    ``BASH_ENV`` set) under which the run's jobs use it. The server and anything it forked are
-    killed at the end."""
-    base = dict(os.environ if env is None else env)
-    with tempfile.TemporaryDirectory(prefix="srbp-warm-") as tmp:
-        sock = os.path.join(tmp, "server.sock")
-        script = str(Path(sys.executable).parent / "srbp")
-        rc = os.path.join(tmp, "bashrc")
-        with open(rc, "w") as f:
-            f.write(f"srbp() {{ {sys.executable!s} -I -S {SHIM} {sock} {script} \"$@\"; }}\n")
-        server_env = {**base, **dict.fromkeys(THREAD_VARS, "1")}
-        proc = subprocess.Popen([sys.executable, str(HERE), sock], env=server_env,
-                                stdin=subprocess.DEVNULL, start_new_session=True)
-        try:
+class _Server:
+    """The server of this process (one per test session or xdist worker), started on first
+    use and ended at exit."""
+
+    proc: subprocess.Popen | None = None
+    rc = ""
+
+    @classmethod
+    def bashrc(cls) -> str:
+        """``BASH_ENV`` file defining the ``srbp`` function (starts the server if needed)."""
+        if cls.proc is None or cls.proc.poll() is not None:
+            tmp = tempfile.mkdtemp(prefix="srbp-warm-")
+            sock = os.path.join(tmp, "server.sock")
+            script = str(Path(sys.executable).parent / "srbp")
+            cls.rc = os.path.join(tmp, "bashrc")
+            with open(cls.rc, "w") as f:
+                f.write(f"srbp() {{ {sys.executable} -I -S {SHIM} {sock} {script} \"$@\"; }}\n")
+            env = {**os.environ, **dict.fromkeys(THREAD_VARS, "1")}
+            cls.proc = subprocess.Popen([sys.executable, str(HERE), sock], env=env,
+                                        stdin=subprocess.DEVNULL, start_new_session=True)
+            atexit.register(cls.stop, cls.proc, tmp)
             deadline = time.monotonic() + 120
             while not os.path.exists(sock):
-                if proc.poll() is not None:
-                    raise RuntimeError(f"the warm srbp server ended ({proc.returncode})")
+                if cls.proc.poll() is not None:
+                    raise RuntimeError(f"the warm srbp server ended ({cls.proc.returncode})")
                 if time.monotonic() > deadline:
                     raise RuntimeError("the warm srbp server did not start in 120 s")
                 time.sleep(0.05)
-            yield {**base, "BASH_ENV": rc}
-        finally:
-            proc.terminate()  # waits for its handlers (their CPU time counts as the run's)
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGKILL)  # anything left
+        return cls.rc
+
+    @staticmethod
+    def stop(proc: subprocess.Popen, tmp: str) -> None:
+        if proc.poll() is not None:
+            return
+        proc.terminate()  # it waits for its handlers (their CPU time counts as its own)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # anything left
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def stop_server() -> None:
+    """End this process's server, if it runs (its jobs have ended with their runs)."""
+    if _Server.proc is not None:
+        _Server.stop(_Server.proc, os.path.dirname(_Server.rc))
+        _Server.proc = None
+
+
+@contextlib.contextmanager
+def warm_srbp(env: dict[str, str] | None = None) -> Iterator[dict[str, str]]:
+    """Yields the environment (``env``, default this process's, with ``BASH_ENV`` set) under
+    which a run's jobs are forked from this process's server (started on first use, ended at
+    exit)."""
+    yield {**(os.environ if env is None else env), "BASH_ENV": _Server.bashrc()}
 
 
 if __name__ == "__main__":

@@ -33,7 +33,9 @@ def _files(results: Path) -> dict[str, bytes]:
 
 
 def test_two_runs_of_one_synthetic_config_are_byte_identical(
-        small_study: Study, small_study_elsewhere: Study, tmp_path: Path) -> None:
+        small_study_elsewhere: Study, small_study: Study, tmp_path: Path) -> None:
+    # (small_study_elsewhere first: under xdist this worker builds it while another builds
+    # small_study for the tests of test_full_workflow.py)
     first, second = _files(small_study.results), _files(small_study_elsewhere.results)
     assert small_study_elsewhere.results.is_absolute() and " " in str(
         small_study_elsewhere.results)
