@@ -87,26 +87,35 @@ def _worker(req: dict, fds: list[int]) -> None:
             from threadpoolctl import threadpool_limits
 
             threadpool_limits(int(threads))
-        import srbp.cli
-
-        sys.argv = [req["script"], *req["argv"]]
-        try:
-            code = srbp.cli.main(req["argv"])
-        except SystemExit as exc:
-            code = exc.code
-        except BaseException:
-            traceback.print_exc()
-            code = 1
-        if code is None:
-            code = 0
-        elif not isinstance(code, int):
-            print(code, file=sys.stderr)
-            code = 1
-        atexit._run_exitfuncs()
-        sys.stdout.flush()
-        sys.stderr.flush()
+        code = run_cli(req["script"], req["argv"])
     finally:
         os._exit(code)
+
+
+def run_cli(script: str, argv: list[str]) -> int:
+    """``srbp ARGV`` in this process as the console script ``script`` runs it: ``sys.argv``,
+    the exit status from the return value or ``SystemExit``, a traceback and status 1 for an
+    uncaught exception, ``atexit`` handlers run and the streams flushed (the caller then
+    leaves with ``os._exit``)."""
+    import srbp.cli
+
+    sys.argv = [script, *argv]
+    try:
+        code = srbp.cli.main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):
+        print(code, file=sys.stderr)
+        code = 1
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    return code
 
 
 def _handle(conn: socket.socket) -> None:

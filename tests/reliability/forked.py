@@ -20,10 +20,15 @@ import sys
 import tempfile
 from pathlib import Path
 
-_SERVER = r"""
-import atexit, importlib, json, os, signal, sys, traceback
+REPO = Path(__file__).resolve().parents[2]
 
-for name in sys.argv[1:]:
+_SERVER = r"""
+import importlib, json, os, signal, sys
+
+sys.path.insert(0, sys.argv[1])
+from tests.warm_jobs import run_cli
+
+for name in sys.argv[2:]:
     importlib.import_module(name)
 import srbp.cli
 
@@ -37,22 +42,7 @@ def child(req):
             new = os.open(path, flags, 0o644)
             os.dup2(new, fd)
             os.close(new)
-        sys.argv = [srbp.cli.__file__, *req["argv"]]
-        try:
-            code = srbp.cli.main(req["argv"])
-        except SystemExit as exc:
-            code = exc.code
-        except BaseException:
-            traceback.print_exc()
-            code = 1
-        if code is None:
-            code = 0
-        elif not isinstance(code, int):
-            print(code, file=sys.stderr)
-            code = 1
-        atexit._run_exitfuncs()
-        sys.stdout.flush()
-        sys.stderr.flush()
+        code = run_cli(srbp.cli.__file__, req["argv"])
     finally:
         os._exit(code)
 
@@ -75,7 +65,7 @@ class ForkedCli:
     """
 
     def __init__(self, preload: tuple[str, ...] = ()) -> None:
-        self._proc = subprocess.Popen([sys.executable, "-c", _SERVER, *preload],
+        self._proc = subprocess.Popen([sys.executable, "-c", _SERVER, str(REPO), *preload],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         self._tmp = tempfile.TemporaryDirectory(prefix="srbp-forked-cli-")
 
