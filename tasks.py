@@ -139,7 +139,8 @@ def report(args: list[str]) -> int:
 
 
 #: the tests ``test --quick`` leaves out (pytest marker ``slow``): the real Snakemake runs and a
-#: few tests of seconds each (Dask clusters, concurrent writers, the tslearn comparison)
+#: few tests of seconds each (Dask clusters, concurrent writers, the tslearn comparison,
+#: large searches)
 QUICK = ["-m", "not slow"]
 
 

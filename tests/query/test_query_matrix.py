@@ -71,6 +71,7 @@ def test_neighbours_are_the_brute_force_top_k(library, sbu_root):
                                    rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_a_library_beyond_the_training_set_is_searched(library, sbu_root):
     """When the library holds sequences the model was not trained on (so without a
     matrix-code distance), the neighbours come from :func:`srbp.query.search.topk`, bounded by

@@ -101,6 +101,7 @@ def test_brute_force_is_srbp_dtw(window):
     assert np.array_equal(which, np.argmin(ref, axis=0))
 
 
+@pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_float32_library_is_exact_to_1e6_relative():
     seqs = random_library()
     q = seqs[5] + 0.05
