@@ -25,7 +25,7 @@ import pytest
 import yaml
 
 from srbp.io.lock import exclusive
-from srbp.layout import Layout
+from srbp.layout import Layout, results_folder
 from tests.warm_jobs import warm_srbp
 
 REPO = Path(__file__).resolve().parents[1]
@@ -105,9 +105,11 @@ class Workflow:
 
     @property
     def results(self) -> Path:
-        """The results folder its config names (a relative one is in the working folder)."""
+        """The results folder of its config (:func:`srbp.layout.results_folder`; a relative one
+        is in the working folder)."""
         cfg = yaml.safe_load((self.workdir / "config" / "config.yaml").read_text())
-        return self.workdir / cfg["results"]  # an absolute path replaces the working folder
+        # an absolute path replaces the working folder
+        return self.workdir / results_folder(cfg, (), self.workdir)
 
     @property
     def layout(self) -> Layout:
