@@ -5,7 +5,7 @@
                                                      # one line per finished job (srbp.progress)
     python3 tasks.py report [snakemake args...]      # Snakemake's HTML report of the run those
                                                      # arguments name, into its report folder
-    python3 tasks.py test [pytest args...]           # venv + ruff + snakefmt + lint + pytest:
+    python3 tasks.py test [pytest args...]           # venv + ruff, snakefmt, lint, docs, pytest:
                                                      # the full suite (what CI runs)
     python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow": no
                                                      # Snakemake run, Dask cluster or other
@@ -65,7 +65,7 @@ def ensure_venv() -> None:
           "fresh machine)", flush=True)
     steps = [
         [py, "-m", "pip", "install", "--progress-bar", "off", "--upgrade", "pip"],
-        [py, "-m", "pip", "install", "--progress-bar", "off", "-e", f"{ROOT}[test]"],
+        [py, "-m", "pip", "install", "--progress-bar", "off", "-e", f"{ROOT}[test,docs]"],
     ]
     t0 = time.monotonic()
     for cmd in steps:
@@ -163,8 +163,16 @@ def test(args: list[str]) -> int:
     for cmd in checks:
         if _run(cmd, env=_env()) != 0:
             return 1
+    if not quick and docs_build() != 0:
+        return 1
     return _run([str(BIN / "python"), "-m", "pytest", *_workers(args), *(QUICK if quick else []),
                  *args], env=_env())
+
+
+def docs_build() -> int:
+    """``mkdocs build --strict``: the manual under ``docs/`` into ``site/`` (a broken link, a
+    missing page or an unresolved API reference fails)."""
+    return _run([str(BIN / "mkdocs"), "build", "--strict", "--quiet"], env=_env())
 
 
 def main() -> int:

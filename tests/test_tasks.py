@@ -70,7 +70,8 @@ def test_quick_leaves_out_the_snakemake_runs_and_the_full_suite_keeps_them(
     ran.clear()
     assert tasks.test([]) == 0
     assert ran[-1][3:7] == ["-n", "2", "--dist", "loadgroup"] and "not slow" not in ran[-1]
-    assert [c[1:] for c in ran[:-1]] == [["check", "."], ["--check", "."], ["--lint"]]
+    assert [c[1:] for c in ran[:-1]] == [["check", "."], ["--check", "."], ["--lint"],
+                                         ["build", "--strict", "--quiet"]]  # + mkdocs
     ran.clear()
     assert tasks.test(["-n", "0"]) == 0  # the caller's choice of workers
     assert ran[-1][3:] == ["-n", "0"]
