@@ -3,6 +3,8 @@ site_description: Retrieval and classification of multi-person motion with Spati
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  hooks/
 theme:
   name: material
   features:
@@ -67,6 +69,8 @@ markdown_extensions:
 extra_javascript:
   - javascripts/mathjax.js
   - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+hooks:
+  - docs/hooks/benchmarks.py
 plugins:
   - search
   - mkdocstrings:
@@ -84,3 +88,8 @@ plugins:
             members_order: source
             show_if_no_docstring: false
             filters: ["!^_"]
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
