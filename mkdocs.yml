@@ -66,11 +66,9 @@ markdown_extensions:
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true
-extra_javascript:
-  - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
 hooks:
   - docs/hooks/benchmarks.py
+  - docs/hooks/mathml.py
 plugins:
   - search
   - mkdocstrings:

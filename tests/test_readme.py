@@ -111,7 +111,7 @@ def test_the_readme_and_the_manual_have_their_runnable_examples() -> None:
     for path in doc_files():
         text = path.read_text()
         for mark in (RUN_MARK, SBU_MARK):
-            for m in re.finditer(re.escape(mark), text):
+            for m in re.finditer(f"^{re.escape(mark)}$", text, re.M):
                 assert text[m.end():].startswith("\n```sh\n"), f"{path}: {mark} before no sh block"
 
 

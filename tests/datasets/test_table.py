@@ -23,9 +23,13 @@ JOINTS = TOPO.joints
 REPO = Path(__file__).resolve().parents[2]
 
 
+#: the manual's page that shows the `sbu_as_table` config
+TABLES_PAGE = REPO / "docs" / "datasets" / "tables.md"
+
+
 def readme_sbu_as_table() -> dict:
-    """The `sbu_as_table` config shown in the README ("Your own captures"), as a dict."""
-    text = (REPO / "README.md").read_text()
+    """The `sbu_as_table` config shown in the manual (docs/datasets/tables.md), as a dict."""
+    text = TABLES_PAGE.read_text()
     block = text[text.index("  sbu_as_table:\n"):]
     block = block[: block.index("```")]
     entry = yaml.safe_load("datasets:\n" + block)["datasets"]["sbu_as_table"]
@@ -34,7 +38,7 @@ def readme_sbu_as_table() -> dict:
     return entry
 
 
-#: The SBU release as a `table` dataset (the README's config).
+#: The SBU release as a `table` dataset (the manual's config).
 SBU_AS_TABLE = readme_sbu_as_table()
 
 
@@ -254,7 +258,7 @@ def test_kind_table_is_registered_validated_and_skipped_when_absent(tmp_path, sb
     from srbp.datasets.registry import DatasetSpec
     from srbp.errors import ConfigError
 
-    text = (REPO / "README.md").read_text()
+    text = TABLES_PAGE.read_text()
     block = text[text.index("  sbu_as_table:\n"):]
     entry = yaml.safe_load("datasets:\n" + block[: block.index("```")])["datasets"][
         "sbu_as_table"]

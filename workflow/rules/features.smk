@@ -1,6 +1,6 @@
 # Features: one job per (dataset, feature set) over all capture groups, writing one file per
 # group into the job's folder; Dask inside the job. A process per group would cost more than
-# the features themselves (see README, "Granularity"), so groups share a job, and a cache keyed
+# the features themselves (see docs/pipeline/index.md, "Granularity"), so groups share a job, and a cache keyed
 # by each group's frames file, the feature set and the code serves the unchanged groups: a new
 # capture group costs only its own features.
 
