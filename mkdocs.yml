@@ -7,6 +7,7 @@ exclude_docs: |
   hooks/
 theme:
   name: material
+  font: false                # the system's fonts: no request to a font service
   features:
     - navigation.sections
     - navigation.indexes

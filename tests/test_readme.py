@@ -141,6 +141,14 @@ HISTORY = re.compile(r"\bsessions?\b|\bissues? ?\d*\b|\b(?:first|second|third|fo
                      r"superseded|no longer|used to be|previous main|was detected", re.I)
 
 
+def test_the_readmes_links_lead_to_files_of_the_repository() -> None:
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", README.read_text())
+    assert any(link.startswith("docs/query/") for link in links)
+    for link in links:
+        if "://" not in link:
+            assert (REPO / link).exists(), link
+
+
 def test_the_readme_is_short_and_nothing_narrates_history() -> None:
     assert len(README.read_text().splitlines()) <= 200
     for path in doc_files():

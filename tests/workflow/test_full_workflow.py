@@ -89,8 +89,8 @@ def test_sweep_points_and_a_transformed_representation(small_study: Study) -> No
 
 
 def test_the_readme_examples_on_the_run(small_study: Study, tmp_path: Path) -> None:
-    """The README's examples (tests/test_readme.py), run in a copy of the run's folder (their
-    srbp commands warm, tests.warm_jobs)."""
+    """The examples of the README and the manual (tests/test_readme.py), run in a copy of the
+    run's folder (their srbp commands warm, tests.warm_jobs)."""
     workflow = small_study.copy(tmp_path / "work")
     res = workflow.path("results")
     # the README's examples read the default study's folder, results/default: this study's
