@@ -1,14 +1,18 @@
 """The manual's and the README's examples that need the downloaded data (``<!-- run: with sbu
 -->``), run as written from a folder laid out as the repository's: ``config/`` the repository's,
-``results/sbu/`` the small SBU library of :func:`tests.query.conftest.library`, and
-``../shared/data/`` the real SBU release and CMU takes."""
+``results/sbu/`` the small SBU library of :func:`tests.query.conftest.library` with a model
+``selected`` (people unordered, as the SBU study's), and ``../shared/data/`` the real SBU
+release and CMU takes."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
 
+from srbp.cli import main
+from tests.query.conftest import rep
 from tests.studies import REPO
 from tests.test_readme import run_sbu_examples
 
@@ -20,7 +24,19 @@ def test_the_examples_with_sbu_run_as_written(library: Path, sbu_root: Path, cmu
     work = tmp_path / "srbp"
     (work / "results").mkdir(parents=True)
     (work / "config").symlink_to(REPO / "config")
-    (work / "results" / "sbu").symlink_to(library)
+    lib = work / "results" / "sbu"  # the library's folders, and its models with `selected`
+    lib.mkdir()
+    for part in library.iterdir():
+        if part.name != "models":
+            (lib / part.name).symlink_to(part)
+    (lib / "models" / "sbu").mkdir(parents=True)
+    for model in (library / "models" / "sbu").iterdir():
+        (lib / "models" / "sbu" / model.name).symlink_to(model)
+    spec = {"dataset": "sbu", "evaluation": "selected", "people": "unordered",
+            "representations": [rep("jd", ["jd"], library / "dtw" / "sbu" / "jd.unordered")]}
+    assert main(["model", "--index", str(library / "index" / "sbu.parquet"), "--spec",
+                 json.dumps(spec), "--out", str(lib / "models" / "sbu" / "selected"),
+                 "--C-grid", "0.1", "1", "10", "--sigma-grid", "0.5", "1", "2"]) == 0
     data = tmp_path / "shared" / "data"
     data.mkdir(parents=True)
     (data / "sbu_clean").symlink_to(sbu_root)
