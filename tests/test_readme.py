@@ -39,6 +39,10 @@ def doc_files() -> list[Path]:
     return [README, *sorted(DOCS.rglob("*.md"))]
 
 
+#: what the manual includes from elsewhere (the configuration reference is config/README.md)
+INCLUDED = [REPO / "config" / "README.md"]
+
+
 def blocks(path: Path, lang: str, mark: str | None = None) -> list[str]:
     """The fenced blocks of ``lang`` in ``path`` (only those after ``mark`` if given:
     ``"by hand"`` or ``"with sbu"``)."""
@@ -151,6 +155,6 @@ def test_the_readmes_links_lead_to_files_of_the_repository() -> None:
 
 def test_the_readme_is_short_and_nothing_narrates_history() -> None:
     assert len(README.read_text().splitlines()) <= 200
-    for path in doc_files():
+    for path in [*doc_files(), *INCLUDED]:
         for n, line in enumerate(path.read_text().splitlines(), 1):
             assert not HISTORY.search(line), f"{path.relative_to(REPO)}:{n}: {line}"
