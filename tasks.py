@@ -7,7 +7,8 @@
                                                      # arguments name, into its report folder
     python3 tasks.py test [pytest args...]           # venv + ruff, snakefmt, lint, docs, pytest:
                                                      # the full suite (what CI runs)
-    python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow": no
+    python3 tasks.py test --quick [pytest args...]   # venv + ruff + pytest -m "not slow and not
+                                                     # corpus": no
                                                      # Snakemake run, Dask cluster or other
                                                      # test of seconds (the edit loop)
 
@@ -138,10 +139,10 @@ def report(args: list[str]) -> int:
     return status
 
 
-#: the tests ``test --quick`` leaves out (pytest marker ``slow``): the real Snakemake runs and a
-#: few tests of seconds each (Dask clusters, concurrent writers, the tslearn comparison,
-#: large searches)
-QUICK = ["-m", "not slow"]
+#: the tests ``test --quick`` leaves out (pytest markers ``slow``: the real Snakemake runs and a
+#: few tests of seconds each (Dask clusters, concurrent writers, the tslearn comparison, large
+#: searches); ``corpus``: the reliability corpus, every bad-input case through the command)
+QUICK = ["-m", "not slow and not corpus"]
 
 
 def _workers(args: list[str]) -> list[str]:

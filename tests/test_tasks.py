@@ -11,6 +11,9 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
+#: the marker expression of --quick
+QUICK_EXPR = "not slow and not corpus"
+
 
 @pytest.fixture
 def tasks():
@@ -65,11 +68,11 @@ def test_quick_leaves_out_the_snakemake_runs_and_the_full_suite_keeps_them(
     pytest_cmd = ran[-1]
     assert pytest_cmd[1:3] == ["-m", "pytest"] and "--quick" not in pytest_cmd
     assert pytest_cmd[3:] == ["-n", "2", "--dist", "loadgroup", "--no-loadscope-reorder", "-m",
-                              "not slow", "-x"]
+                              QUICK_EXPR, "-x"]
     assert [c[1] for c in ran[:-1]] == ["check"]  # ruff only
     ran.clear()
     assert tasks.test([]) == 0
-    assert ran[-1][3:7] == ["-n", "2", "--dist", "loadgroup"] and "not slow" not in ran[-1]
+    assert ran[-1][3:7] == ["-n", "2", "--dist", "loadgroup"] and QUICK_EXPR not in ran[-1]
     assert [c[1:] for c in ran[:-1]] == [["check", "."], ["--check", "."], ["--lint"],
                                          ["build", "--strict", "--quiet"]]  # + mkdocs
     ran.clear()

@@ -16,6 +16,9 @@ import pytest
 from tests.reliability.corpus import Case, all_cases
 from tests.reliability.forked import ForkedCli
 
+#: the reliability corpus: the full suite runs it, ``tasks.py test --quick`` does not
+pytestmark = pytest.mark.corpus
+
 CASES = all_cases()
 
 

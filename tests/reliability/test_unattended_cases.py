@@ -31,6 +31,9 @@ from srbp.study import build_plan, jobs, targets
 from tests.reliability.corpus import Case, all_cases
 from tests.study.test_not_evaluated import BASE, SBU_TABLE, config
 
+#: the reliability corpus: the full suite runs it, ``tasks.py test --quick`` does not
+pytestmark = pytest.mark.corpus
+
 #: the capture formats of the corpus (their command is ``srbp ingest`` of one group)
 CAPTURE_FORMATS = ("bvh", "sbu", "table-long", "table-wide", "table-manifest", "table-parquet",
                    "table-per-person")
@@ -116,6 +119,7 @@ def test_refused_group_names_are_quarantined_not_fatal(tmp_path: Path) -> None:
 
 FAKE_SNAKEMAKE = """#!{python}
 import json, sys
+
 with open({calls!r}, "a") as f:
     f.write(json.dumps(sys.argv[1:]) + "\\n")
 """
