@@ -547,25 +547,21 @@ def cross_distances(
         return _matrix(q, r, False, window, n_jobs, stats, perms, return_permutation, center)
     if center is not None or perms is not None:
         raise DTWInputError("prepared references hold their centre and permutations")
-    refs, perms = references, references.perms
-    if perms is None:
-        if return_permutation:
-            raise DTWInputError("return_permutation needs perms")
-        return compute_pairs(q, refs.packed, False, window, n_jobs, stats, refs=refs)
-    D, W = compute_pairs_perm(q, refs.packed, False, window, perms, n_jobs, stats, refs=refs)
-    return (D, W) if return_permutation else D
+    return _matrix(q, references.packed, False, window, n_jobs, stats, references.perms,
+                   return_permutation, refs=references)
 
 
 def _matrix(q: Packed, r: Packed, symmetric: bool, window: int | None, n_jobs: int,
             stats: DTWStats | None, perms: np.ndarray | None, return_permutation: bool,
-            center: np.ndarray | None = None) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+            center: np.ndarray | None = None, refs: References | None = None
+            ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """:func:`compute_pairs`, or with ``perms`` :func:`compute_pairs_perm` (and its winning
-    permutations when ``return_permutation``)."""
+    permutations when ``return_permutation``); ``refs``: ``r`` prepared (:class:`References`)."""
     if perms is None:
         if return_permutation:
             raise DTWInputError("return_permutation needs perms")
         return compute_pairs(q, r, symmetric=symmetric, window=window, n_jobs=n_jobs,
-                             stats=stats, center=center)
+                             stats=stats, center=center, refs=refs)
     D, W = compute_pairs_perm(q, r, symmetric, window, perms, n_jobs=n_jobs, stats=stats,
-                              center=center)
+                              center=center, refs=refs)
     return (D, W) if return_permutation else D
