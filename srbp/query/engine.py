@@ -332,15 +332,22 @@ class Engine:
         n = r.library.n
         dist = np.full(n, np.nan)
         which = np.full(n, -1, dtype=np.int64)
-        if r.training.perms is None:
-            dist[self.train_lib] = cross_distances([q], r.training, r.rep.window)[0]
-            which[self.train_lib] = 0
-            return dist, which
-        D, W = cross_distances([q], r.training, r.rep.window, return_permutation=True)
-        dist[self.train_lib] = D[0]
-        # the winner permutes the reference: the query permuted by its inverse
-        which[self.train_lib] = inverse_indices(r.perms)[W[0].astype(np.int64)]
+        self._fill(r, q, r.training, self.train_lib, dist, which)
         return dist, which
+
+    @staticmethod
+    def _fill(r: LibraryRep, q: np.ndarray, refs: References, at: np.ndarray,
+              dist: np.ndarray, which: np.ndarray) -> None:
+        """``dist[at]`` / ``which[at]``: the matrix code's distances of ``q`` to the prepared
+        library sequences ``refs`` (library indices ``at``) and the query permutation of each
+        (the winner permutes the reference: the query permuted by its inverse)."""
+        if refs.perms is None:
+            dist[at] = cross_distances([q], refs, r.rep.window)[0]
+            which[at] = 0
+            return
+        D, W = cross_distances([q], refs, r.rep.window, return_permutation=True)
+        dist[at] = D[0]
+        which[at] = inverse_indices(r.perms)[W[0].astype(np.int64)]
 
     def _nearest(self, q: np.ndarray, dist: np.ndarray, which: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
@@ -359,8 +366,8 @@ class Engine:
     def _bound(self, dist: np.ndarray) -> float | None:
         """An upper bound on the k-th distance of the search (feature units): the k-th
         smallest distance to a training sequence, widened by 1e-6 relative for the two codes'
-        rounding (the search then skips its seed step; its result is the same); None when
-        there are fewer than k training sequences."""
+        rounding (the search abandons above it from the start; its result is the same); None
+        when there are fewer than k training sequences."""
         known = dist[self.train_lib]
         if len(known) < self.k:
             return None
@@ -371,17 +378,10 @@ class Engine:
         """Fill in ``dist`` / ``which`` for the neighbours ``near`` that are not training
         sequences (the matrix code, against those sequences only)."""
         extra = np.setdiff1d(near, self.train_lib).astype(np.int64)
-        if not len(extra):
-            return
-        seqs = [r.library.sequence(int(i)) for i in extra]
-        if len(r.perms) == 1:
-            dist[extra] = cross_distances([q], seqs, r.rep.window, center=r.center)[0]
-            which[extra] = 0
-            return
-        D, W = cross_distances([q], seqs, r.rep.window, perms=r.perms, center=r.center,
-                               return_permutation=True)
-        dist[extra] = D[0]
-        which[extra] = inverse_indices(r.perms)[W[0].astype(np.int64)]
+        if len(extra):
+            refs = prepare_references([r.library.sequence(int(i)) for i in extra], r.center,
+                                      r.perms if len(r.perms) > 1 else None)
+            self._fill(r, q, refs, extra, dist, which)
 
     def _neighbour(self, rank: int, i: int, distance: float, p: int) -> dict[str, Any]:
         """The listing of library sequence ``i`` (of the first representation) at ``rank``."""

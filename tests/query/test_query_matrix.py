@@ -88,3 +88,9 @@ def test_a_library_beyond_the_training_set_is_searched(library, sbu_root):
     ref = brute_force(rep.library, a.query_seqs[0], 6, rep.rep.window, list(rep.perms))
     assert np.array_equal(near, ref.index) and np.array_equal(perm, ref.perm)
     assert list(near[:3]) == first
+    # the neighbours outside the training set get the matrix code's distances and orderings
+    which = a.orderings[0].copy()
+    which[first] = -1
+    eng._add_neighbours(rep, a.query_seqs[0], near, dist, which)
+    np.testing.assert_allclose(dist[first], a.distances[0][first], rtol=1e-12, atol=1e-12)
+    assert np.array_equal(which[first], a.orderings[0][first])
