@@ -29,9 +29,11 @@ setups 1-32 and actions 1-120.
 every file is of NTU RGB+D (actions <= 60), else also A106-A120. ``classes:`` lists others
 (codes ``A050`` or numbers).
 
-**Groups and protocols.** A group is the unit of ingest; it is chosen so that every published
-split is a split of groups: ``SsssPppp`` (one setup and performer, every camera) for
-``cross_subject`` and ``cross_setup``, ``SsssCccc`` (one setup and camera) for ``cross_view``.
+**Groups and protocols.** A group is the unit of ingest (one job); it is the coarsest unit of
+which every published split and every inner fold is made: ``Pppp`` (one performer, every
+setup and camera) for ``cross_subject``, ``Ssss`` (one setup) for ``cross_setup`` and
+``SsssCccc`` (one setup and camera) for ``cross_view``. So NTU RGB+D 120's mutual actions
+are 106 ingest jobs of about 230 files under ``cross_subject``.
 The splits (:func:`split_of`): cross-subject trains on the performers of
 :data:`CROSS_SUBJECT_TRAIN_60` (NTU RGB+D) or :data:`CROSS_SUBJECT_TRAIN_120`; cross-view
 trains on cameras 2 and 3; cross-setup (NTU RGB+D 120) trains on even setup ids. The kind
@@ -202,7 +204,9 @@ class Sample:
         """The capture group of this sample under ``protocol`` (see the module docstring)."""
         if protocol == "cross_view":
             return f"S{self.setup:03d}C{self.camera:03d}"
-        return f"S{self.setup:03d}P{self.performer:03d}"
+        if protocol == "cross_setup":
+            return f"S{self.setup:03d}"
+        return f"P{self.performer:03d}"
 
 
 def release_of(samples: Iterable[Sample]) -> int:
@@ -214,15 +218,15 @@ def release_of(samples: Iterable[Sample]) -> int:
 
 
 def split_of(group: str, protocol: str, release: int) -> str:
-    """``"train"`` or ``"test"``: the published split of a group (``SsssPppp``/``SsssCccc``)."""
-    setup = int(group[1:4])
+    """``"train"`` or ``"test"``: the published split of a group of ``protocol`` (``Pppp``,
+    ``SsssCccc`` or ``Ssss``: :meth:`Sample.group`)."""
     if protocol == "cross_subject":
         train = CROSS_SUBJECT_TRAIN_60 if release == 60 else CROSS_SUBJECT_TRAIN_120
-        return "train" if int(group[5:8]) in train else "test"
+        return "train" if int(group[1:4]) in train else "test"
     if protocol == "cross_view":
         return "train" if int(group[5:8]) in CROSS_VIEW_TRAIN_CAMERAS else "test"
     if protocol == "cross_setup":
-        return "train" if setup % 2 == 0 else "test"
+        return "train" if int(group[1:4]) % 2 == 0 else "test"
     raise ConfigError(f"unknown NTU protocol {protocol!r} (one of {', '.join(PROTOCOLS)})")
 
 
@@ -234,10 +238,10 @@ def fold_map(groups: Sequence[str], protocol: str, release: int,
     by setup (``cross_view``, ``cross_setup``): the distinct values in ascending order, one
     fold after the other, so that no performer (or setup) is in two inner folds."""
     train = [g for g in groups if split_of(g, protocol, release) == "train"]
-    key = (lambda g: g[5:8]) if protocol == "cross_subject" else (lambda g: g[1:4])
-    rank = {k: i for i, k in enumerate(sorted({key(g) for g in train}))}
+    # a group's first three digits: its performer (Pppp) or its setup (Ssss, SsssCccc)
+    rank = {k: i for i, k in enumerate(sorted({g[1:4] for g in train}))}
     out = {g: TEST_FOLD for g in groups}
-    out.update({g: 1 + rank[key(g)] % inner_folds for g in train})
+    out.update({g: 1 + rank[g[1:4]] % inner_folds for g in train})
     return out
 
 
@@ -558,8 +562,9 @@ class NTUKind(DatasetKind):
     """Kind ``ntu``: NTU RGB+D / NTU RGB+D 120 ``.skeleton`` files under ``root``."""
 
     name = "ntu"
-    description = ("NTU RGB+D (60) / NTU RGB+D 120 .skeleton files; groups = setup and "
-                   "performer (or camera); folds = the published train/test split")
+    description = ("NTU RGB+D (60) / NTU RGB+D 120 .skeleton files; groups = performer, "
+                   "setup or setup and camera (by protocol); folds = the published "
+                   "train/test split")
     settings: ClassVar[dict[str, Any]] = SETTINGS
     layout_settings = ("protocol",)
     sources = ("datasets/ntu.py", "datasets/ntu_format.py", "datasets/skeleton.py",

@@ -314,23 +314,51 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
     if ids is None:
         seen: set[str] = set()
         for f in files:
-            col = pq.read_table(f, columns=["query_id"]).column(0)
+            col = pq.read_table(f, columns=["query_id"], read_dictionary=["query_id"]).column(0)
             seen.update(pc.unique(col).to_pylist())
         ids = sorted(seen)
-    value_set = pa.array(ids, pa.string())
     D = np.full((len(ids), len(ids)), np.nan)
-    for f in files:
-        t = pq.read_table(f, schema=SCHEMA)
-        qi = pc.index_in(t.column("query_id"), value_set=value_set).fill_null(-1).to_numpy()
-        ri = pc.index_in(t.column("reference_id"), value_set=value_set).fill_null(-1).to_numpy()
-        keep = (qi >= 0) & (ri >= 0)
-        D[qi[keep], ri[keep]] = t.column("distance").to_numpy()[keep]
+    _scatter_column(files, ids, "distance", D)
     if np.isnan(D).any():
         i, j = np.argwhere(np.isnan(D))[0]
         raise DTWInputError(
             f"{path}: incomplete matrix, no distance for ({ids[i]!r}, {ids[j]!r})"
         )
     return ids, D
+
+
+#: rows of a part file decoded at a time by :func:`_scatter_column`
+READ_BATCH_ROWS = 1 << 20
+
+
+def _positions(col: pa.Array, value_set: pa.Array) -> np.ndarray:
+    """Row positions in ``value_set`` of the ids ``col`` (-1 for an id not in it). A
+    dictionary column is mapped through its dictionary: no id string is decoded per row."""
+    if pa.types.is_dictionary(col.type):
+        lookup = pc.index_in(col.dictionary, value_set=value_set).fill_null(-1).to_numpy()
+        pos = lookup[col.indices.fill_null(0).to_numpy(zero_copy_only=False)]
+        if col.null_count:
+            pos[col.is_null().to_numpy(zero_copy_only=False)] = -1
+        return pos
+    return pc.index_in(col, value_set=value_set).fill_null(-1).to_numpy()
+
+
+def _scatter_column(files: Sequence[Path], ids: Sequence[str], column: str,
+                    out: np.ndarray) -> None:
+    """``out[i, j] = column`` for every row ``(ids[i], ids[j], column)`` of ``files``, rows
+    of an id outside ``ids`` skipped. Streams :data:`READ_BATCH_ROWS` rows at a time with the
+    ids kept dictionary-encoded, so a matrix of 25 million rows (N = 5,000, one compacted
+    part) needs about ``out`` plus a few tens of MiB, not the table decoded whole."""
+    value_set = pa.array(list(ids), pa.string())
+    for f in files:
+        pf = pq.ParquetFile(f, read_dictionary=["query_id", "reference_id"])
+        for batch in pf.iter_batches(batch_size=READ_BATCH_ROWS,
+                                     columns=["query_id", "reference_id", column]):
+            qi = _positions(batch.column(0), value_set)
+            ri = _positions(batch.column(1), value_set)
+            keep = (qi >= 0) & (ri >= 0)
+            values = batch.column(2).to_numpy(zero_copy_only=False)
+            out[qi[keep], ri[keep]] = values[keep]
 
 
 def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[list[str]]]:
@@ -345,14 +373,8 @@ def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[lis
     if not people:
         raise DTWInputError(f"{path}: a matrix with people in file order has no permutations")
     ids = list(man["ids"])
-    value_set = pa.array(ids, pa.string())
     W = np.full((len(ids), len(ids)), -1, dtype=np.int16)
-    for f in part_files(path):
-        t = pq.read_table(f, schema=SCHEMA_PEOPLE)
-        qi = pc.index_in(t.column("query_id"), value_set=value_set).fill_null(-1).to_numpy()
-        ri = pc.index_in(t.column("reference_id"), value_set=value_set).fill_null(-1).to_numpy()
-        keep = (qi >= 0) & (ri >= 0)
-        W[qi[keep], ri[keep]] = t.column("permutation").to_numpy()[keep]
+    _scatter_column(part_files(path), ids, "permutation", W)
     if (W < 0).any():
         i, j = np.argwhere(W < 0)[0]
         raise DTWInputError(f"{path}: no permutation for ({ids[i]!r}, {ids[j]!r})")

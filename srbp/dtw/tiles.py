@@ -483,13 +483,19 @@ def _run_tiles(todo: list[tuple[_Tile, str]], inputs: _TileInputs, staging: Path
     """Compute the tiles ``todo`` (tile, part file name) into ``staging`` on the local
     threaded scheduler or ``client``, adding their work counts to ``result``."""
     blocks: dict[tuple[int, int], Any] = {}
+    distributed = client is not None
 
     def block(sel: np.ndarray) -> Any:
+        """One block's data, once: on a cluster scattered to the workers (a future: the
+        graph sent to the scheduler stays small whatever N), else a node of the graph."""
         k = (int(sel[0]), len(sel))
         if k not in blocks:
             data = _block_data(inputs.packed, sel, inputs.order)
-            name = "dtw-data-" + dask.base.tokenize(data)
-            blocks[k] = dask.delayed(data, name=name, traverse=False)
+            if distributed:
+                blocks[k] = client.scatter([data], hash=False)[0]
+            else:
+                name = "dtw-data-" + dask.base.tokenize(data)
+                blocks[k] = dask.delayed(data, name=name, traverse=False)
         return blocks[k]
 
     def on_tile(res: dict[str, Any]) -> None:
@@ -499,7 +505,6 @@ def _run_tiles(todo: list[tuple[_Tile, str]], inputs: _TileInputs, staging: Path
         result.tile_seconds.append(res["seconds"])
         prog.done(res["evaluations"])
 
-    distributed = client is not None
     # unique per call: jobs sharing one distributed cluster must never share a task key
     # (the scheduler would hand one job's tile to the other, whose file is never written)
     run = uuid.uuid4().hex

@@ -5,7 +5,8 @@ Every output has a stable name in the output folder: ``table1.md``, ``table1.csv
 ``confusion.csv`` and ``confusion_<dataset>_<representation>.png`` (pooled over folds),
 ``figure2.csv`` and ``figure2_accuracy_vs_step.png`` (the step sweep), ``sweeps.csv`` and
 ``sweeps.md`` (the C and window sweeps), Figure 3's files (:mod:`srbp.report.figure3`),
-``timings.csv`` (Snakemake benchmarks) and ``summary.md``, which lists them all.
+``timings.csv`` (Snakemake benchmarks of every job but the report's own) and ``summary.md``,
+which lists them all.
 """
 
 from __future__ import annotations
@@ -171,7 +172,10 @@ def build_report(r: ReportInputs, out: Path) -> list[str]:
     written += _figure_files(r, metrics, out, set_map)
     timings = None
     if r.benchmarks:
-        timings = tables.stage_timings(tables.read_benchmarks(r.benchmarks))
+        bench = tables.read_benchmarks(r.benchmarks)
+        # benchmarks/report/ holds an earlier run's report job (this one's is written when
+        # the job has ended): left out
+        timings = tables.stage_timings(bench[bench["stage"] != "report"])
         written.append(write_csv(timings, out / "timings.csv"))
     notes = Path(r.notes).read_text() if r.notes else None
     names = [p.name for p in written] + ["summary.md"]

@@ -132,18 +132,21 @@ class Evaluation:
 
 @dataclass(frozen=True)
 class Figure3:
-    """Figure 3's dataset and the representations whose similarity matrices it draws
-    (``unordered``: also under the people-unordered protocol, named ``<rep>.unordered``)."""
+    """Figure 3's dataset and the representations whose similarity matrices it draws, under
+    each person-order protocol the study runs on that dataset (``ordered``: people in file
+    order, named ``<rep>``; ``unordered``: named ``<rep>.unordered``)."""
 
     dataset: str
     representations: tuple[str, ...]
     unordered: bool = False
+    ordered: bool = True
 
     @property
     def names(self) -> tuple[str, ...]:
         """The drawn names: the representations, then their ``.unordered`` twins."""
+        own = self.representations if self.ordered else ()
         twins = tuple(r + UNORDERED for r in self.representations) if self.unordered else ()
-        return (*self.representations, *twins)
+        return (*own, *twins)
 
 
 @dataclass(frozen=True)
@@ -368,7 +371,8 @@ class Plan:
     # ------------------------------------------------------------------ Figure 3
     def figure3_entries(self) -> list[tuple[str, str, str]]:
         """(drawn name, representation, protocol) of every Figure 3 entry."""
-        out = [(r, r, "ordered") for r in self.figure3.representations]
+        out = ([(r, r, "ordered") for r in self.figure3.representations]
+               if self.figure3.ordered else [])
         if self.figure3.unordered:
             out += [(r + UNORDERED, r, "unordered") for r in self.figure3.representations]
         return out

@@ -93,42 +93,47 @@ def test_published_lists() -> None:
 
 
 def test_inner_folds_keep_performers_and_setups_apart() -> None:
-    groups = [f"S{s:03d}P{p:03d}" for s in (1, 2, 3) for p in (1, 2, 3, 4, 5, 8, 9)]
+    groups = [f"P{p:03d}" for p in (1, 2, 3, 4, 5, 8, 9)]
     folds = ntu.fold_map(groups, "cross_subject", 60)
-    assert {g: f for g, f in folds.items() if g.endswith("P003")} == {
-        "S001P003": 0, "S002P003": 0, "S003P003": 0}  # P003 is not a training performer
-    train = {g: f for g, f in folds.items() if f != 0}
-    by_performer = {}
-    for g, f in train.items():
-        by_performer.setdefault(g[5:8], set()).add(f)
-    assert by_performer == {"001": {1}, "002": {2}, "004": {3}, "005": {4}, "008": {5},
-                            "009": {1}}
-    setups = ntu.fold_map([f"S{s:03d}P001" for s in range(1, 13)], "cross_setup", 120)
-    assert [setups[f"S{s:03d}P001"] for s in range(1, 13)] == [0, 1, 0, 2, 0, 3, 0, 4, 0, 5,
-                                                               0, 1]
+    assert folds["P003"] == 0  # P003 is not a training performer
+    assert {g: f for g, f in folds.items() if f != 0} == {
+        "P001": 1, "P002": 2, "P004": 3, "P005": 4, "P008": 5, "P009": 1}
+    setups = ntu.fold_map([f"S{s:03d}" for s in range(1, 13)], "cross_setup", 120)
+    assert [setups[f"S{s:03d}"] for s in range(1, 13)] == [0, 1, 0, 2, 0, 3, 0, 4, 0, 5, 0, 1]
+    views = ntu.fold_map([f"S{s:03d}C{c:03d}" for s in (1, 2, 3) for c in (1, 2, 3)],
+                         "cross_view", 60)
+    assert views == {"S001C001": 0, "S001C002": 1, "S001C003": 1, "S002C001": 0,
+                     "S002C002": 2, "S002C003": 2, "S003C001": 0, "S003C002": 3,
+                     "S003C003": 3}  # cameras 2 and 3 train, inner folds by setup
+
+
+def test_groups_are_the_units_of_each_protocol() -> None:
+    s = ntu.Sample.parse("S017C003P040R002A058.skeleton")
+    assert (s.group("cross_subject"), s.group("cross_setup"), s.group("cross_view")) == (
+        "P040", "S017", "S017C003")
 
 
 def test_splits() -> None:
-    assert ntu.split_of("S001P001", "cross_subject", 60) == "train"
-    assert ntu.split_of("S001P003", "cross_subject", 60) == "test"
-    assert ntu.split_of("S020P045", "cross_subject", 60) == "test"
-    assert ntu.split_of("S020P045", "cross_subject", 120) == "train"
+    assert ntu.split_of("P001", "cross_subject", 60) == "train"
+    assert ntu.split_of("P003", "cross_subject", 60) == "test"
+    assert ntu.split_of("P045", "cross_subject", 60) == "test"
+    assert ntu.split_of("P045", "cross_subject", 120) == "train"
     assert ntu.split_of("S001C001", "cross_view", 60) == "test"
     assert [ntu.split_of(f"S001C00{c}", "cross_view", 60) for c in (2, 3)] == ["train"] * 2
-    assert ntu.split_of("S002P001", "cross_setup", 120) == "train"
-    assert ntu.split_of("S031P001", "cross_setup", 120) == "test"
+    assert ntu.split_of("S002", "cross_setup", 120) == "train"
+    assert ntu.split_of("S031", "cross_setup", 120) == "test"
 
 
 # --------------------------------------------------------------------------- SBU round trip
 def test_files_made_from_sbu_give_the_sbu_frames(tmp_path: Path, sbu_set) -> None:
     made = _from_sbu(tmp_path / "ntu", sbu_set)
     spec = _spec(tmp_path / "ntu", min_track_frames=1, classes=list(range(50, 58)))
-    assert spec.groups() == ["S001P001"]
-    caps = spec.read_group("S001P001")
+    assert spec.groups() == ["P001"]
+    caps = spec.read_group("P001")
     assert len(caps) == len(made) == len(sbu_set)
     for cap in caps:
         src = made[cap.sequence_id.rsplit("/", 1)[1]]
-        assert cap.sequence_id == f"ntu/S001P001/{cap.sequence_id.rsplit('/', 1)[1]}"
+        assert cap.sequence_id == f"ntu/P001/{cap.sequence_id.rsplit('/', 1)[1]}"
         np.testing.assert_array_equal(cap.positions, src.positions)
         assert cap.fps == 30.0 and cap.persons == ("A", "B")
         k = int(src.sequence_id.split("/")[2])
@@ -142,7 +147,7 @@ def test_kinect25_kept_without_map(tmp_path: Path, sbu_set) -> None:
     pos25 = gen.to_kinect25(cap.positions)
     gen.write(tmp_path / "S001C001P001R001A050.skeleton", gen.two_person_frames(pos25))
     spec = _spec(tmp_path, map_to=None, min_track_frames=1)
-    out = spec.read_group("S001P001")[0]
+    out = spec.read_group("P001")[0]
     assert out.positions.shape == (cap.n_frames, 2, 25, 3)
     np.testing.assert_array_equal(out.positions, pos25.astype(np.float32))
     assert spec.kind_impl.frames_topology(spec).name == "kinect25"
@@ -180,7 +185,7 @@ def test_two_main_bodies_id_change_noise_and_missing_frames(tmp_path: Path, sbu_
     assert f"{n} frame(s) with an extra body" in text
     assert "2 body id(s) judged noise" in text
     with caplog.at_level(logging.WARNING):
-        caps = _spec(tmp_path).read_group("S001P001")
+        caps = _spec(tmp_path).read_group("P001")
     assert len(caps) == 1 and caps[0].repairs == two.repairs
     assert "repaired: person A missing in 2 of" in caplog.text
 
@@ -211,7 +216,7 @@ def test_quarantine_keeps_the_group(tmp_path: Path, sbu_set, caplog) -> None:
     bad.write_bytes(bad.read_bytes()[:-200])
     spec = _spec(root, min_track_frames=1, max_missing_frames=5)
     with caplog.at_level(logging.WARNING):
-        caps = spec.read_group("S001P001")
+        caps = spec.read_group("P001")
     got = sorted(c.sequence_id.rsplit("/", 1)[1] for c in caps)
     assert got == [names[0], *names[2:]]
     lines = [r.getMessage() for r in caplog.records if "quarantined" in r.getMessage()]
@@ -227,9 +232,9 @@ def test_missing_list_and_empty_files(tmp_path: Path, sbu_set, caplog) -> None:
     listed = tmp_path / "missing.txt"
     listed.write_text(f"{made[0]}\n\n")
     spec = _spec(root, min_track_frames=1, missing_list=str(listed))
-    assert made[0] not in {p.stem for p in spec.group_inputs("S001P001")}
+    assert made[0] not in {p.stem for p in spec.group_inputs("P001")}
     with caplog.at_level(logging.WARNING):
-        caps = spec.read_group("S001P001")
+        caps = spec.read_group("P001")
     assert sorted(c.sequence_id.rsplit("/", 1)[1] for c in caps) == made[1:]
     assert f"quarantined: {empty}: no body in any frame" in caplog.text
     listed.write_text("S001C001P001R001A05\n")
@@ -247,11 +252,12 @@ def test_default_classes_follow_the_release(tmp_path: Path, sbu_set) -> None:
     gen.write(tmp_path / f"{_name(18, 1, 45, 1, 61)}.skeleton", pos)
     spec = _spec(tmp_path)
     assert {s.action for s, _ in spec.kind_impl._settings(spec).samples()} == {50, 60, 106}
-    assert spec.groups() == ["S001P001", "S018P045"]
+    assert spec.groups() == ["P001", "P045"]
     # both train (NTU 120's list); inner folds by performer
-    assert spec.fold_map() == {"S001P001": 1, "S018P045": 2}
+    assert spec.fold_map() == {"P001": 1, "P045": 2}
     spec = _spec(tmp_path, protocol="cross_setup")
-    assert spec.fold_map() == {"S001P001": 0, "S018P045": 1}  # odd setup: the test part
+    assert spec.groups() == ["S001", "S018"]
+    assert spec.fold_map() == {"S001": 0, "S018": 1}  # odd setup: the test part
     spec = _spec(tmp_path, protocol="cross_view", classes=["A001"])
     assert spec.groups() == ["S001C001"] and spec.fold_map() == {"S001C001": 0}
     assert spec.group_labels() == {"S001C001": frozenset({"drink_water"})}

@@ -1,8 +1,8 @@
 """Corpus cases of NTU RGB+D skeleton files (``kind: ntu``, ``srbp ingest``).
 
 The valid input is five ``.skeleton`` files generated from real SBU sequences
-(``tests/datasets/ntu_files.py``): three takes in group ``S001P001`` and two in ``S002P002``.
-Each case damages one take of ``S001P001`` in one way. A malformed take is *quarantined*: the
+(``tests/datasets/ntu_files.py``): three takes in group ``P001`` and two in ``P002``.
+Each case damages one take of ``P001`` in one way. A malformed take is *quarantined*: the
 ingest of its group still exits 0 and writes the group's other takes, and logs one line
 ``quarantined: <file>:<line>: <what>``; the other group ingests too.
 """
@@ -21,8 +21,8 @@ from tests.conftest import IN_CI, SBU_ROOT
 from tests.datasets import ntu_files as gen
 from tests.reliability.corpus import Format, Where, case, ingest_group, spec_path
 
-TAKES = {"S001P001": ("S001C001P001R001A050", "S001C001P001R001A051", "S001C001P001R001A052"),
-         "S002P002": ("S002C001P002R001A050", "S002C001P002R001A051")}
+TAKES = {"P001": ("S001C001P001R001A050", "S001C001P001R001A051", "S001C001P001R001A052"),
+         "P002": ("S002C001P002R001A050", "S002C001P002R001A051")}
 #: the take every case damages
 TAKE = "S001C001P001R001A051"
 
@@ -45,8 +45,8 @@ def build(scratch: Path) -> Path:
     return root
 
 
-NTU = Format("ntu", build, ingest_group("ntu", "S001P001"), output="S001P001.parquet",
-             other=ingest_group("ntu", "S002P002"), other_output="S002P002.parquet")
+NTU = Format("ntu", build, ingest_group("ntu", "P001"), output="P001.parquet",
+             other=ingest_group("ntu", "P002"), other_output="P002.parquet")
 
 
 def _path(root: Path) -> Path:

@@ -72,6 +72,8 @@ rule report:
         table=report_figure(LAYOUT.report("table1.csv"), "table1", "Table 1"),
     log:
         LAYOUT.log("report", "report"),
+    benchmark:
+        LAYOUT.benchmark("report", "report")
     conda:
         "../envs/srbp.yaml"
     params:
