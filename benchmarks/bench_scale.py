@@ -9,8 +9,9 @@ sweeps; ``config/README.md``) by ``snakemake --cores CORES`` in a scratch folder
 
 Measured per N: the wall time of the run; the job-seconds of each stage (the ``benchmark:``
 files of the rules, grouped by :data:`STAGES`) and its jobs; the peak resident memory of the
-largest job of each stage (``max_rss``), also as a multiple of one N x N float64 array; the
-bytes on disk of the results folder and of the input files.
+largest job of each stage (``max_rss``); the bytes on disk of the results folder and of the
+input files. Across N, per stage: how many N x N float64 arrays its peak grew by over the
+smallest N (:func:`memory_growth`; the limit is 2), and whether N = 5,000 ran in 45 min.
 
 Cost model: per stage, job-seconds ``t(N) = a * N**b`` fitted by least squares on log-log
 (the exponent ``b`` of each stage is the figure to read: 1 for the per-sequence stages, 2 for
@@ -67,6 +68,9 @@ STAGES = {"ingest": "ingest", "index": "ingest", "features": "features", "dtw": 
 #: stages spread over the cluster's workers (the others: see the module docstring)
 SPREAD = ("ingest", "features", "dtw")
 WORKERS = (2, 16, 64)
+#: the issue's limits: at most this many N x N float64 arrays in any job, and N = LIMIT_N in
+#: at most LIMIT_SECONDS on 2 cores with the large-dataset profile
+MAX_NXN, LIMIT_N, LIMIT_SECONDS = 2, 5000, 45 * 60
 
 
 def stage_of(rule: str) -> str:
@@ -84,9 +88,8 @@ def study_config(files: Path, results: Path) -> dict:
     return cfg
 
 
-def stage_figures(results: Path, n: int) -> dict[str, dict[str, float]]:
-    """Per stage: jobs, job-seconds and the peak ``max_rss`` (MiB) of its largest job (also
-    as a multiple of one N x N float64 array)."""
+def stage_figures(results: Path) -> dict[str, dict[str, float]]:
+    """Per stage: jobs, job-seconds and the peak ``max_rss`` (MiB) of its largest job."""
     out: dict[str, dict[str, float]] = {}
     for f in sorted((results / "benchmarks").rglob("*.tsv")):
         rule = f.relative_to(results / "benchmarks").parts[0]
@@ -97,10 +100,8 @@ def stage_figures(results: Path, n: int) -> dict[str, dict[str, float]]:
         s["job_seconds"] += float(row["s"])
         rss = float(row["max_rss"]) if row.get("max_rss") not in (None, "", "-") else 0.0
         s["peak_rss_mib"] = max(s["peak_rss_mib"], rss)
-    nn_mib = n * n * 8 / 2**20
     for s in out.values():
         s["job_seconds"] = round(s["job_seconds"], 2)
-        s["peak_rss_in_nxn_arrays"] = round(s["peak_rss_mib"] / nn_mib, 2)
     return dict(sorted(out.items()))
 
 
@@ -122,7 +123,7 @@ def run_one(n: int, args: argparse.Namespace) -> dict:
     print(f"N = {n}: running the study ({files})", flush=True)
     wall, res = run_snakemake(snakemake_cmd(work, args.cores, "--configfile", str(cfg)),
                               f"N = {n}")
-    stages = stage_figures(work / "results", n)
+    stages = stage_figures(work / "results")
     row = {"n": n, "wall_seconds": round(wall, 1), "generate_seconds": round(gen_s, 1),
            "jobs": sum(count_jobs(res.stdout + res.stderr).values()),
            "job_seconds_total": round(sum(s["job_seconds"] for s in stages.values()), 1),
@@ -131,8 +132,27 @@ def run_one(n: int, args: argparse.Namespace) -> dict:
     print(json.dumps({k: v for k, v in row.items() if k != "stages"}), flush=True)
     for name, s in stages.items():
         print(f"  {name:12s} {s['jobs']:3d} jobs {s['job_seconds']:9.1f} job-s "
-              f"peak {s['peak_rss_mib']:8.1f} MiB ({s['peak_rss_in_nxn_arrays']} N x N)")
+              f"peak {s['peak_rss_mib']:8.1f} MiB")
     return row
+
+
+def memory_growth(rows: list[dict]) -> dict[str, dict[str, float]]:
+    """Per stage and N above the smallest: how many N x N float64 arrays the peak of its
+    largest job grew by, ``(rss(N) - rss(N0)) / (8 (N^2 - N0^2))`` with ``N0`` the smallest N
+    (the imports and other fixed costs cancel out; linear growth, e.g. frames, counts in too,
+    so the figure is an upper bound on the N x N arrays held at once)."""
+    rows = sorted(rows, key=lambda r: r["n"])
+    if len(rows) < 2:
+        return {}
+    n0, base = rows[0]["n"], rows[0]["stages"]
+    out: dict[str, dict[str, float]] = {}
+    for r in rows[1:]:
+        for stage, s in r["stages"].items():
+            if stage in base:
+                grown = (s["peak_rss_mib"] - base[stage]["peak_rss_mib"]) * 2**20
+                out.setdefault(stage, {})[str(r["n"])] = round(
+                    grown / (8 * (r["n"] ** 2 - n0 ** 2)), 2)
+    return dict(sorted(out.items()))
 
 
 def fit(rows: list[dict], predict: int) -> dict:
@@ -226,7 +246,17 @@ def main() -> int:
     before = calibration_loop()
     rows = [run_one(n, args) for n in sorted(args.n)]
     out = {"benchmark": "bench_scale", "cores": args.cores, "profile": "main", "runs": rows,
-           "model": fit(rows, args.predict), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+           "model": fit(rows, args.predict),
+           "nxn_arrays_held": memory_growth(rows),
+           "limits": {"nxn_arrays": MAX_NXN, "n": LIMIT_N, "wall_seconds": LIMIT_SECONDS},
+           "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    for stage, by_n in out["nxn_arrays_held"].items():
+        print(f"  {stage:12s} N x N float64 arrays at peak (growth over N = {min(args.n)}): "
+              + ", ".join(f"N={n}: {v}" for n, v in by_n.items()))
+    big = [r for r in rows if r["n"] == LIMIT_N]
+    if big:
+        met = "met" if big[0]["wall_seconds"] <= LIMIT_SECONDS else "NOT met"
+        print(f"N = {LIMIT_N}: {big[0]['wall_seconds']:.0f} s (limit {LIMIT_SECONDS} s: {met})")
     if args.distributed:
         out["distributed"] = distributed_check(max(args.n), args)
         print(json.dumps(out["distributed"]))

@@ -314,6 +314,10 @@ def test_unordered_only_and_people_groups() -> None:
                for e in plan.selection_candidates_of("synthetic"))
     assert "--people A,B" in jobs.dtw_options(plan, "jd.unordered", "synthetic")
     assert plan.confusion_names("synthetic") == [e + ".unordered" for e in plan.main]
+    # Figure 3 draws the protocol run only: no file-order entry, no file-order matrix
+    assert plan.figure3.names == tuple(r + ".unordered" for r in plan.figure3.representations)
+    assert all(proto == "unordered" for _, _, proto in plan.figure3_entries())
+    assert "results/dtw/synthetic/jd" not in targets.figure3_inputs(plan)["matrices"]
 
 
 def test_people_errors() -> None:
