@@ -92,6 +92,51 @@ def _floats(path: Path, lineno: int, tok: list[str], n: int, what: str) -> list[
     return vals
 
 
+def _joints(path: Path, src: _Lines, b: int, f: int, underscore: bool = True) -> np.ndarray:
+    """The (25, 3) positions of body ``b`` of frame ``f`` (0-based), from its 25 joint lines.
+
+    Fast path: the body's lines converted at once by ``float`` (the function
+    :func:`~srbp.io.source.strict_number` applies, after a check that no token holds ``_``,
+    skipped when ``underscore`` says the file has none) and checked as an array. Anything
+    wrong, and the lines are checked one by one (:func:`_joint_line`), which raises the same
+    error, on the same line, as reading them one at a time always did (a truncation after a
+    bad line reports the bad line)."""
+    rows: list[tuple[int, list[str]]] = []
+    try:
+        for j in range(JOINTS):
+            rows.append(src.next(f"joint {j + 1} of body {b + 1} of frame {f + 1}"))
+    except CaptureError:
+        for j, (jl, jt) in enumerate(rows):
+            _joint_line(path, j, jl, jt)
+        raise
+    if all(len(t) == JOINT_VALUES for _, t in rows):
+        flat = [v for _, t in rows for v in t]
+        if not underscore or not any("_" in v for v in flat):
+            try:
+                vals = np.array(list(map(float, flat))).reshape(JOINTS, JOINT_VALUES)[:, :3]
+            except ValueError:
+                vals = None
+            if vals is not None and bool(np.all(np.abs(vals) <= MAX_METRES)):
+                return vals  # NaN and infinities fail the test above
+    out = np.empty((JOINTS, 3))
+    for j, (jl, jt) in enumerate(rows):
+        out[j] = _joint_line(path, j, jl, jt)
+    return out
+
+
+def _joint_line(path: Path, j: int, lineno: int, tok: list[str]) -> tuple[float, float, float]:
+    """``(x, y, z)`` of joint ``j`` (0-based) from its line's tokens, or the line's error."""
+    vals = _floats(path, lineno, tok, JOINT_VALUES, f"joint {j + 1} line")
+    x, y, z = vals[0], vals[1], vals[2]
+    for axis, v in zip("xyz", (x, y, z), strict=True):
+        if not math.isfinite(v):
+            raise CaptureError(path, f"joint {j + 1} {axis} is not finite ({v})", lineno)
+        if abs(v) > MAX_METRES:
+            raise CaptureError(path, f"joint {j + 1} {axis} = {v:g} m is not a "
+                                     f"position (|value| > {MAX_METRES:g} m)", lineno)
+    return x, y, z
+
+
 def _is_float(text: str) -> bool:
     try:
         strict_number(text)
@@ -121,6 +166,7 @@ def read_skeleton(path: str | Path) -> SkeletonFile:
 
 def _parse(path: Path, text: str, checksum: str) -> SkeletonFile:
     src = _Lines(path, text)
+    underscore = "_" in text
     _, n_frames = src.integer("the frame count", 0, 10**6)
     ids: list[list[int]] = []
     xyz: list[np.ndarray] = []
@@ -140,18 +186,7 @@ def _parse(path: Path, text: str, checksum: str) -> SkeletonFile:
                                    lineno) from None
             fl.append(lineno)
             src.integer(f"the joint count of body {b + 1} of frame {f + 1}", JOINTS, JOINTS)
-            for j in range(JOINTS):
-                jl, jt = src.next(f"joint {j + 1} of body {b + 1} of frame {f + 1}")
-                vals = _floats(path, jl, jt, JOINT_VALUES, f"joint {j + 1} line")
-                x, y, z = vals[0], vals[1], vals[2]
-                for axis, v in zip("xyz", (x, y, z), strict=True):
-                    if not math.isfinite(v):
-                        raise CaptureError(path, f"joint {j + 1} {axis} is not finite ({v})",
-                                           jl)
-                    if abs(v) > MAX_METRES:
-                        raise CaptureError(path, f"joint {j + 1} {axis} = {v:g} m is not a "
-                                                 f"position (|value| > {MAX_METRES:g} m)", jl)
-                fpos[b, j] = (x, y, z)
+            fpos[b] = _joints(path, src, b, f, underscore)
         ids.append(fid)
         xyz.append(fpos)
         lines.append(fl)

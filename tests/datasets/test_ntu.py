@@ -74,6 +74,28 @@ def test_a_hand_written_file_is_read_exactly(tmp_path: Path) -> None:
     assert ntu.Sample.parse("S001C002P003R002A058x.skeleton") is None
 
 
+def test_a_file_with_an_underscore_outside_the_joints_reads_the_same(tmp_path: Path) -> None:
+    """The joint lines' fast path is skipped for a file holding ``_`` somewhere (here in a
+    body line value the reader does not parse); the line-by-line path gives the same bits,
+    and an ``_`` in a joint line is still an error naming its line."""
+    a = np.arange(75, dtype=float).reshape(25, 3) / 7
+    path = gen.write(tmp_path / "S001C001P001R001A050.skeleton", [[(11, a)], [(11, a + 1)]])
+    plain = ntu.read_skeleton(path)
+    lines = path.read_text().splitlines()
+    tok = lines[2].split()
+    lines[2] = " ".join([tok[0], "0_0", *tok[2:]])  # a body line value, not read
+    path.write_text("\n".join(lines) + "\n")
+    odd = ntu.read_skeleton(path)
+    for f in range(2):
+        np.testing.assert_array_equal(odd.xyz[f], plain.xyz[f])
+    tok = lines[32].split()  # joint 1 of frame 2's body: line 33
+    lines[32] = " ".join([*tok[:5], "1_5", *tok[6:]])
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(CaptureError, match=r"joint 1 line: value '1_5' is not a number") as e:
+        ntu.read_skeleton(path)
+    assert e.value.line == 33
+
+
 def test_published_lists() -> None:
     """The class names and training subjects of the dataset's README and papers."""
     assert len(ntu.ACTIONS) == 120
