@@ -10,16 +10,19 @@ sweeps; ``config/README.md``) by ``snakemake --cores CORES`` in a scratch folder
 Measured per N: the wall time of the run; the job-seconds of each stage (the ``benchmark:``
 files of the rules, grouped by :data:`STAGES`) and its jobs; the peak resident memory of the
 largest job of each stage (``max_rss``); the bytes on disk of the results folder and of the
-input files. Across N, per stage: how many N x N float64 arrays its peak grew by over the
-smallest N (:func:`memory_growth`; the limit is 2), and whether N = 5,000 ran in 45 min.
+input files. Across N, per stage: its peak memory split into a fixed part, a part linear in N
+and a number of N x N float64 arrays (:func:`memory_growth`; the limit is 2), and whether
+N = 5,000 ran in 45 min.
 
-Cost model: per stage, job-seconds ``t(N) = a * N**b`` fitted by least squares on log-log
-(the exponent ``b`` of each stage is the figure to read: 1 for the per-sequence stages, 2 for
-DTW's pairs); the prediction at ``--predict`` sequences (default 24,000, NTU RGB+D 120's
-mutual actions) on a ``distributed`` cluster of W workers of one core each takes the stages
-that spread over the cluster (ingest, features: one job per group; DTW: the tiles of a matrix
-are Dask tasks, ``dask_scheduler``) as ``t / W``, evaluation and models as ``t / min(W, jobs)``
-(their jobs run side by side; inside one a fold's SVMs run in one process) and the report as
+Cost model (:func:`fit`): per stage, the exponent ``b`` of job-seconds ``t(N) = a * N**b``
+by least squares on log-log over every N, and the local exponent between the two largest N
+(1 for the per-sequence stages, 2 for DTW's pairs, once fixed costs no longer dominate); the
+prediction at ``--predict`` sequences (default 24,000, NTU RGB+D 120's mutual actions; from
+the largest N with the local exponent) on a ``distributed`` cluster of W workers of one core each takes the stages
+that spread over the cluster (ingest: one job per group; features: one Dask task per
+sequence and DTW: one per tile, on the ``dask_scheduler``) as ``t / W``, evaluation and
+models as ``t / min(W, jobs)`` (their jobs run side by side; inside one a fold's SVMs run in
+one process) and the report as
 ``t`` (one job). ``--distributed`` checks the DTW part at the largest N: one matrix computed
 by ``srbp dtw`` in-process (local scheduler, 2 threads) and on a real local ``dask scheduler``
 with two ``dask worker`` processes of one thread each: identical matrices, and the
@@ -137,27 +140,36 @@ def run_one(n: int, args: argparse.Namespace) -> dict:
 
 
 def memory_growth(rows: list[dict]) -> dict[str, dict[str, float]]:
-    """Per stage and N above the smallest: how many N x N float64 arrays the peak of its
-    largest job grew by, ``(rss(N) - rss(N0)) / (8 (N^2 - N0^2))`` with ``N0`` the smallest N
-    (the imports and other fixed costs cancel out; linear growth, e.g. frames, counts in too,
-    so the figure is an upper bound on the N x N arrays held at once)."""
+    """Per stage: its largest job's peak memory ``rss(N) = a + b N + c N^2`` fitted by least
+    squares over the runs (at least three N), as ``fixed_mib`` (a: imports, fixed costs),
+    ``mib_per_1000_sequences`` (b: frames, features, per-sequence tables) and
+    ``nxn_arrays`` (c / 8 bytes: the number of N x N float64 arrays held at the peak; the
+    limit is 2), and the peak itself at the largest N."""
     rows = sorted(rows, key=lambda r: r["n"])
-    if len(rows) < 2:
-        return {}
-    n0, base = rows[0]["n"], rows[0]["stages"]
     out: dict[str, dict[str, float]] = {}
-    for r in rows[1:]:
-        for stage, s in r["stages"].items():
-            if stage in base:
-                grown = (s["peak_rss_mib"] - base[stage]["peak_rss_mib"]) * 2**20
-                out.setdefault(stage, {})[str(r["n"])] = round(
-                    grown / (8 * (r["n"] ** 2 - n0 ** 2)), 2)
-    return dict(sorted(out.items()))
+    for stage in sorted({s for r in rows for s in r["stages"]}):
+        pts = [(r["n"], r["stages"][stage]["peak_rss_mib"] * 2**20) for r in rows
+               if stage in r["stages"]]
+        if len(pts) < 3:
+            continue
+        n = np.array([p[0] for p in pts], dtype=float)
+        rss = np.array([p[1] for p in pts])
+        (a, b, c), *_ = np.linalg.lstsq(np.stack([np.ones_like(n), n, n * n], axis=1), rss,
+                                        rcond=None)
+        out[stage] = {"fixed_mib": round(a / 2**20, 1),
+                      "mib_per_1000_sequences": round(b * 1000 / 2**20, 1),
+                      "nxn_arrays": round(c / 8, 2),
+                      "peak_mib_at_largest_n": round(pts[-1][1] / 2**20, 1)}
+    return out
 
 
 def fit(rows: list[dict], predict: int) -> dict:
-    """Per stage ``a, b`` of ``t = a N^b`` (log-log least squares), the prediction at
-    ``predict`` sequences, and the wall time predicted on each of :data:`WORKERS`."""
+    """Per stage: the exponent ``b`` of ``t = a N^b`` fitted by least squares on log-log over
+    every N (``exponent``), and the local one between the two largest N
+    (``exponent_largest``), which extrapolates (fixed per-job costs flatten the curve at small
+    N, so the all-N exponent underestimates the growth beyond the largest N); the job-seconds
+    predicted at ``predict`` sequences from the largest N's time and the local exponent; and
+    the wall time predicted on each of :data:`WORKERS`."""
     model: dict[str, dict] = {}
     for stage in sorted({s for r in rows for s in r["stages"]}):
         pts = [(r["n"], r["stages"][stage]["job_seconds"], r["stages"][stage]["jobs"])
@@ -165,11 +177,12 @@ def fit(rows: list[dict], predict: int) -> dict:
         if len(pts) < 2:
             continue
         n, t, _ = (np.array(v, dtype=float) for v in zip(*pts, strict=True))
-        b, log_a = np.polyfit(np.log(n), np.log(t), 1)
-        jobs = pts[-1][2]
-        model[stage] = {"a": float(np.exp(log_a)), "exponent": round(float(b), 3),
-                        "points": len(pts), "jobs_at_largest_n": jobs,
-                        "predicted_job_seconds": round(float(np.exp(log_a) * predict ** b), 1)}
+        b, _ = np.polyfit(np.log(n), np.log(t), 1)
+        local = float(np.log(t[-1] / t[-2]) / np.log(n[-1] / n[-2]))
+        model[stage] = {"exponent": round(float(b), 3), "exponent_largest": round(local, 3),
+                        "points": len(pts), "jobs_at_largest_n": pts[-1][2],
+                        "predicted_job_seconds": round(float(t[-1] * (predict / n[-1]) ** local),
+                                                       1)}
     walls = {}
     for w in WORKERS:
         total = 0.0
@@ -250,9 +263,9 @@ def main() -> int:
            "nxn_arrays_held": memory_growth(rows),
            "limits": {"nxn_arrays": MAX_NXN, "n": LIMIT_N, "wall_seconds": LIMIT_SECONDS},
            "date": time.strftime("%Y-%m-%d %H:%M:%S")}
-    for stage, by_n in out["nxn_arrays_held"].items():
-        print(f"  {stage:12s} N x N float64 arrays at peak (growth over N = {min(args.n)}): "
-              + ", ".join(f"N={n}: {v}" for n, v in by_n.items()))
+    for stage, m in out["nxn_arrays_held"].items():
+        print(f"  {stage:12s} peak memory = {m['fixed_mib']} MiB + {m['mib_per_1000_sequences']}"
+              f" MiB per 1,000 sequences + {m['nxn_arrays']} N x N float64 arrays")
     big = [r for r in rows if r["n"] == LIMIT_N]
     if big:
         met = "met" if big[0]["wall_seconds"] <= LIMIT_SECONDS else "NOT met"
