@@ -16,18 +16,19 @@ N = 5,000 ran in 45 min.
 
 Cost model (:func:`fit`): per stage, the exponent ``b`` of job-seconds ``t(N) = a * N**b``
 by least squares on log-log over every N, and the local exponent between the two largest N
-(1 for the per-sequence stages, 2 for DTW's pairs, once fixed costs no longer dominate); the
-prediction at ``--predict`` sequences (default 24,000, NTU RGB+D 120's mutual actions; from
-the largest N with the local exponent) on a ``distributed`` cluster of W workers of one core each takes the stages
-that spread over the cluster (ingest: one job per group; features: one Dask task per
-sequence and DTW: one per tile, on the ``dask_scheduler``) as ``t / W``, evaluation and
-models as ``t / min(W, jobs)`` (their jobs run side by side; inside one a fold's SVMs run in
-one process) and the report as
-``t`` (one job). ``--distributed`` checks the DTW part at the largest N: one matrix computed
-by ``srbp dtw`` in-process (local scheduler, 2 threads) and on a real local ``dask scheduler``
-with two ``dask worker`` processes of one thread each: identical matrices, and the
-throughput ratio (in-process time / distributed time; 2 single-thread workers against 2
-threads, so about 1 when the cluster costs nothing).
+(1 for the per-sequence stages, 2 for DTW's pairs, once fixed costs no longer dominate). The
+prediction at ``--predict`` sequences (default 24,000, NTU RGB+D 120's mutual actions) starts
+from the largest N with the local exponent. On a ``distributed`` cluster of W workers of one
+core each it takes the stages that spread over the cluster (ingest: one job per group;
+features: one Dask task per sequence; DTW: one per tile, on the ``dask_scheduler``) as
+``t / W``, evaluation and models as ``t / min(W, jobs)`` (their jobs run side by side; inside
+one, a fold's SVMs run in one process) and the report as ``t`` (one job).
+
+``--distributed`` checks the DTW part at the largest N: one matrix computed by ``srbp dtw``
+in-process (local scheduler, 2 threads) and on a real local ``dask scheduler`` with two
+``dask worker`` processes of one thread each: identical matrices, and the throughput ratio
+(in-process time / distributed time; 2 single-thread workers against 2 threads, so about 1
+when the cluster costs nothing).
 
 Run: ``python benchmarks/bench_scale.py [--n 500 1000 2000 5000] [--cores 2]
 [--scratch DIR] [--distributed] [--predict 24000]``; prints the figures and writes
