@@ -110,7 +110,14 @@ def stage_figures(results: Path) -> dict[str, dict[str, float]]:
 
 
 def folder_bytes(path: Path) -> int:
-    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    """Bytes on disk of the files under ``path``, each hard-linked file once (the caches hold
+    hard links of the features and matrices)."""
+    seen: dict[tuple[int, int], int] = {}
+    for p in path.rglob("*"):
+        if p.is_file() and not p.is_symlink():
+            st = p.stat()
+            seen[(st.st_dev, st.st_ino)] = st.st_size
+    return sum(seen.values())
 
 
 def run_one(n: int, args: argparse.Namespace) -> dict:
@@ -133,6 +140,9 @@ def run_one(n: int, args: argparse.Namespace) -> dict:
            "job_seconds_total": round(sum(s["job_seconds"] for s in stages.values()), 1),
            "stages": stages, "results_bytes": folder_bytes(work / "results"),
            "input_bytes": folder_bytes(files)}
+    row["wall_minutes"] = round(wall / 60, 1)
+    row["results_mib"] = round(row["results_bytes"] / 2**20)
+    row["input_mib"] = round(row["input_bytes"] / 2**20)
     print(json.dumps({k: v for k, v in row.items() if k != "stages"}), flush=True)
     for name, s in stages.items():
         print(f"  {name:12s} {s['jobs']:3d} jobs {s['job_seconds']:9.1f} job-s "
@@ -192,7 +202,8 @@ def fit(rows: list[dict], predict: int) -> dict:
             total += t / w if stage in SPREAD else (t / min(w, m["jobs_at_largest_n"])
                                                     if stage != "report" else t)
         walls[str(w)] = round(total, 1)
-    return {"predict_n": predict, "stages": model, "predicted_wall_seconds_by_workers": walls}
+    return {"predict_n": predict, "stages": model, "predicted_wall_seconds_by_workers": walls,
+            "predicted_wall_hours_by_workers": {w: round(t / 3600, 2) for w, t in walls.items()}}
 
 
 def _free_port() -> int:

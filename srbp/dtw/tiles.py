@@ -246,10 +246,18 @@ def pack_from(data: tuple[np.ndarray, np.ndarray, list[str]]) -> Packed:
 
 
 def _block_data(packed: Packed, sel: np.ndarray, ids: Sequence[str]):
+    """``(frames, offsets, ids)`` of the sequences ``sel``: a view of ``packed.frames`` when
+    ``sel`` is a run of consecutive indices (every block :func:`plan_tiles` makes), so the
+    blocks of a matrix add no copy of its frames; else a copy."""
     lengths = packed.lengths()[sel]
     offsets = np.zeros(len(sel) + 1, dtype=np.int64)
     np.cumsum(lengths, out=offsets[1:])
-    frames = np.concatenate([packed.frames[packed.offsets[s] : packed.offsets[s + 1]] for s in sel])
+    if len(sel) and np.array_equal(sel, np.arange(sel[0], sel[0] + len(sel))):
+        start = packed.offsets[sel[0]]
+        frames = packed.frames[start : start + offsets[-1]]
+    else:
+        frames = np.concatenate(
+            [packed.frames[packed.offsets[s] : packed.offsets[s + 1]] for s in sel])
     return frames, offsets, [ids[s] for s in sel]
 
 
