@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +49,7 @@ from srbp.evaluate.protocol import (
     combined_distance,
     fold_splits,
     inner_splits,
+    row_blocks,
     summarise_accuracy,
     training_widths,
 )
@@ -169,13 +170,16 @@ class Prepared:
     """Inputs of one classifier for one split, computed from training statistics only.
 
     ``Xtr`` / ``Xte``: features (svm_linear), kernel rows (svm_rbf_dtw) or distances to the
-    training sequences (nn1). ``record``: every fitted statistic and the indices it saw.
+    training sequences (nn1); ``Xte`` is ``None`` when ``make_test`` builds it on demand
+    (:meth:`test_features`; ``svm_linear``, whose (n_test, M n_train) test rows are built
+    after the fit, so they and the (n_train, n_train) Gram matrix are never held together).
+    ``record``: every fitted statistic and the indices it saw.
     """
 
     name: str
     split: Split
     Xtr: np.ndarray
-    Xte: np.ndarray
+    Xte: np.ndarray | None
     record: dict[str, Any]
     #: the SVM fitted last on these inputs (reused along an ascending C grid, see
     #: :meth:`OneVsAllSVC.fit`); not part of the record
@@ -184,18 +188,53 @@ class Prepared:
     scaler: DistanceScaler | None = field(default=None, repr=False)
     #: ``svm_rbf_dtw``: kernel widths sigma_m; ``nn1``: the widths of its combined distance
     widths: list[float] | None = field(default=None, repr=False)
+    #: builds ``Xte`` when it is not kept (each call a new array)
+    make_test: Callable[[], np.ndarray] | None = field(default=None, repr=False)
+
+    def test_features(self) -> np.ndarray:
+        """``Xte``, or a fresh one from ``make_test``."""
+        if self.Xte is not None:
+            return self.Xte
+        assert self.make_test is not None
+        return self.make_test()
 
 
 def rbf_kernel(blocks: Sequence[np.ndarray], widths: Sequence[float]) -> np.ndarray:
     """``exp(-sum_m (D_m / w_m)^2)`` of distance blocks ``D_m`` (n, n_train), one per matrix.
 
-    The one kernel of ``svm_rbf_dtw``: cross-validation and persisted models
-    (:mod:`srbp.query.model`) both call it, so their kernel values are the same numbers.
+    The one kernel of ``svm_rbf_dtw``: cross-validation (:func:`rbf_kernel_rows`, the same
+    operations on blocks cut from the matrices) and persisted models (:mod:`srbp.query.model`)
+    both compute it so, so their kernel values are the same numbers. Besides the result, one
+    (n, n_train) temporary.
     """
     sq = np.zeros(blocks[0].shape)
     for D, w in zip(blocks, widths, strict=True):
-        sq += (D / w) ** 2
-    return np.exp(-sq)
+        _add_square(sq, D, w)
+    np.negative(sq, out=sq)
+    return np.exp(sq, out=sq)
+
+
+def _add_square(sq: np.ndarray, D: np.ndarray, w: float) -> None:
+    """``sq += (D / w) ** 2`` with one temporary of ``D``'s shape (``x ** 2`` is ``x * x``)."""
+    t = np.divide(D, w)
+    np.multiply(t, t, out=t)
+    sq += t
+
+
+def rbf_kernel_rows(matrices: Sequence[np.ndarray], rows: np.ndarray, cols: np.ndarray,
+                    widths: Sequence[float]) -> np.ndarray:
+    """(len(rows), len(cols)) :func:`rbf_kernel` of the blocks ``D_m[rows][:, cols]``, built row
+    block by row block (:func:`srbp.evaluate.protocol.row_blocks`): besides the result, one
+    block temporary, never a whole (len(rows), len(cols)) block per matrix."""
+    sq = np.zeros((len(rows), len(cols)))
+    for D, w in zip(matrices, widths, strict=True):
+        for b in row_blocks(len(rows)):
+            blk = D[np.ix_(rows[b], cols)]
+            np.divide(blk, w, out=blk)
+            np.multiply(blk, blk, out=blk)
+            sq[b] += blk
+    np.negative(sq, out=sq)
+    return np.exp(sq, out=sq)
 
 
 def nn1_decision(dist: np.ndarray, ytr: np.ndarray, n_classes: int
@@ -229,14 +268,14 @@ def prepare(name: str, matrices: Sequence[np.ndarray], split: Split,
         scaler = DistanceScaler.fit(matrices, tr)
         rec = {"scaler_fitted_on": scaler.fitted_on,
                "scaler_mean_of_means": [float(m.mean()) for m in scaler.means]}
-        return Prepared(name, split, scaler.transform(matrices, tr),
-                        scaler.transform(matrices, te), rec, scaler=scaler)
+        return Prepared(name, split, scaler.transform(matrices, tr), None, rec, scaler=scaler,
+                        make_test=lambda: scaler.transform(matrices, te))
     if name == "svm_rbf_dtw":
         medians = training_widths(matrices, tr)
         widths = [float(sigma_scale) * m for m in medians]
 
         def kern(rows: np.ndarray) -> np.ndarray:
-            return rbf_kernel([D[np.ix_(rows, tr)] for D in matrices], widths)
+            return rbf_kernel_rows(matrices, rows, tr, widths)
 
         rec = {"sigma": widths, "sigma_scale": float(sigma_scale), "sigma_median": medians,
                "sigma_fitted_on": tr}
@@ -258,13 +297,13 @@ def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
     """
     ytr = codes[prep.split.train]
     if prep.name == "nn1":
-        return nn1_decision(prep.Xte, ytr, n_classes)
+        return nn1_decision(prep.test_features(), ytr, n_classes)
     kernel = "linear" if prep.name == "svm_linear" else "precomputed"
     model = OneVsAllSVC(n_classes, kernel=kernel, C=1.0 if C is None else C)
     model.fit(prep.Xtr, ytr, previous=prep.last_model)
     prep.last_model = model
     prep.record["svm_fitted_on"] = prep.split.train
-    dec = model.decision_function(prep.Xte)
+    dec = model.decision_function(prep.test_features())
     return dec, np.argmax(dec, axis=1)
 
 
@@ -344,6 +383,7 @@ def select_params(name: str, problem: Problem, train: np.ndarray, grid: Sequence
             for c in grid:
                 _, pred = decide(prep, codes, K, c)
                 per_fold[(s, c)][sp.fold] = float(np.mean(pred == codes[sp.test]))
+            del prep  # its kernels go before the next (split, s) builds its own
     scores = {k: float(np.mean(list(v.values()))) for k, v in per_fold.items()}
     s_best, c_best = best_of(scores)
     record: dict[str, Any] = {
@@ -419,6 +459,7 @@ def cross_validate(problem: Problem, name: str, C: float = 1.0,
         fold_problem = problem if fold_problems is None else fold_problems[sp.fold]
         fr = run_fold(name, fold_problem, sp, C=C, C_grid=C_grid, C_select=C_select,
                       sigma_grid=sigma_grid)
+        fr.fitted = None  # the fold's features / kernels: only a persisted model needs them
         log.info("%s fold %d: C=%s%s accuracy %.4f (%d test)", name, sp.fold, fr.C,
                  f" s={fr.record['sigma_scale']:g}" if "sigma_scale" in fr.record else "",
                  float(np.mean(fr.predicted == problem.label_codes()[sp.test])), len(sp.test))

@@ -178,11 +178,18 @@ class Target:
 def run_targets(options: Options, targets: Sequence[Target]) -> None:
     """Evaluate every target, in order, each output written atomically; a matrix that several
     targets use is read once (and kept read-only, so no evaluation changes what the next one
-    reads)."""
+    reads), and released after the last target that uses it: at any time the job holds the
+    matrices of the current target plus those a later target will use again."""
     index = pq.read_table(options.index).to_pandas()
     matrices: dict[str, tuple[list[str], np.ndarray]] = {}
+    uses: dict[str, int] = {}
+    for t in targets:
+        for p in t.matrix:
+            uses[str(p)] = uses.get(str(p), 0) + 1
 
     def read_once(path: str | Path) -> tuple[list[str], np.ndarray]:
+        if str(path) not in uses:  # not a shared matrix (a per-fold folder): not kept
+            return read_matrix(path)
         if str(path) not in matrices:
             ids, D = read_matrix(path)
             D.flags.writeable = False
@@ -191,6 +198,10 @@ def run_targets(options: Options, targets: Sequence[Target]) -> None:
 
     for t in targets:
         run_target(options, index, t, read_once)
+        for p in t.matrix:
+            uses[str(p)] -= 1
+            if uses[str(p)] == 0:
+                matrices.pop(str(p), None)
 
 
 def run_target(options: Options, index: pd.DataFrame, t: Target,

@@ -67,11 +67,28 @@ class Split:
     test: np.ndarray
 
 
+#: rows of one block of the blockwise passes over an (N, N) matrix: a block of N columns is
+#: 64 / N of the matrix (at N = 5,000, 2.6 MB against 200 MB)
+BLOCK_ROWS = 64
+
+
+def row_blocks(n_rows: int) -> list[slice]:
+    """Slices of ``range(n_rows)`` of :data:`BLOCK_ROWS` rows (the last one shorter): the row
+    blocks of the blockwise passes, a fixed fraction of an (N, N) matrix (strictly smaller
+    than it for N > BLOCK_ROWS)."""
+    return [slice(a, min(n_rows, a + BLOCK_ROWS)) for a in range(0, n_rows, BLOCK_ROWS)]
+
+
 def align_matrix(ids: Sequence[str], D: np.ndarray, order: Sequence[str]) -> np.ndarray:
     """``D`` (n, n) over ``ids`` re-ordered to ``order`` (every id of ``order`` must be there).
 
     Raises :class:`ConfigError` when the matrix misses sequences, is not square, not finite
     or not symmetric (relative tolerance 1e-9).
+
+    Memory: when ``ids`` already is ``order`` (the usual case, both sorted) the result is a
+    read-only view of ``D`` (no copy); otherwise one (len(order), len(order)) copy. The checks
+    run row block by row block (:func:`row_blocks`), so their temporaries are
+    (:data:`BLOCK_ROWS`, N) blocks, never (N, N).
     """
     D = np.asarray(D, dtype=np.float64)
     if D.ndim != 2 or D.shape[0] != D.shape[1] or D.shape[0] != len(ids):
@@ -83,10 +100,17 @@ def align_matrix(ids: Sequence[str], D: np.ndarray, order: Sequence[str]) -> np.
             f"distance matrix lacks {len(missing)} sequences of the index, e.g. {missing[:3]}"
         )
     take = np.array([pos[s] for s in order], dtype=np.int64)
-    out = D[np.ix_(take, take)]
-    if not np.all(np.isfinite(out)):
+    if len(take) == D.shape[0] and np.array_equal(take, np.arange(len(take))):
+        out = D.view()
+        out.flags.writeable = False
+    else:
+        out = D[np.ix_(take, take)]
+    n = out.shape[0]
+    blocks = row_blocks(n)
+    if not all(np.all(np.isfinite(out[b])) for b in blocks):
         raise ConfigError("distance matrix has non-finite entries")
-    if not np.allclose(out, out.T, rtol=1e-9, atol=0.0):
+    # np.allclose(out, out.T) is np.all(np.isclose(...)): the same test, block by block
+    if not all(np.all(np.isclose(out[b], out[:, b].T, rtol=1e-9, atol=0.0)) for b in blocks):
         raise ConfigError("distance matrix is not symmetric")
     return out
 
@@ -198,32 +222,68 @@ class DistanceScaler:
         train = np.asarray(train, dtype=np.int64)
         scaler = cls(train=train)
         for D in matrices:
-            block = D[np.ix_(train, train)]
-            mean = block.mean(axis=0)
-            std = block.std(axis=0)
+            mean, std = _column_mean_std(D, train)
             std[std == 0.0] = 1.0
             scaler.means.append(mean)
             scaler.stds.append(std)
         return scaler
 
     def transform(self, matrices: Sequence[np.ndarray], rows: np.ndarray) -> np.ndarray:
-        """(len(rows), M * n_train) standardised distances of ``rows`` to the training set."""
+        """(len(rows), M * n_train) standardised distances of ``rows`` to the training set.
+
+        Filled row block by row block into the preallocated result: besides it, one
+        (block rows, n_train) temporary (:func:`row_blocks`).
+        """
         rows = np.asarray(rows, dtype=np.int64)
-        blocks = [
-            (D[np.ix_(rows, self.train)] - mu) / sd
-            for D, mu, sd in zip(matrices, self.means, self.stds, strict=True)
-        ]
-        return np.hstack(blocks)
+        nt = len(self.train)
+        out = np.empty((len(rows), len(matrices) * nt))
+        for m, (D, mu, sd) in enumerate(zip(matrices, self.means, self.stds, strict=True)):
+            for b in row_blocks(len(rows)):
+                blk = D[np.ix_(rows[b], self.train)]
+                np.subtract(blk, mu, out=blk)
+                np.divide(blk, sd, out=out[b, m * nt:(m + 1) * nt])
+        return out
+
+
+def _column_mean_std(D: np.ndarray, train: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n_train,) means and standard deviations (``ddof=0``) of the columns of
+    ``D[train][:, train]``: ``block.mean(axis=0)`` and ``block.std(axis=0)`` computed on
+    column blocks of at least two columns (a reduction over axis 0 adds the rows in order
+    whatever the number of columns, so the numbers are those of the whole block), each block
+    (n_train, BLOCK_ROWS) instead of (n_train, n_train) plus std's temporary of the same
+    size."""
+    n = len(train)
+    mean = np.empty(n)
+    std = np.empty(n)
+    step = BLOCK_ROWS
+    starts = list(range(0, n, step))
+    if len(starts) > 1 and n - starts[-1] < 2:  # no one-column block (pairwise summation)
+        starts.pop()
+    for i, a in enumerate(starts):
+        z = starts[i + 1] if i + 1 < len(starts) else n
+        block = D[np.ix_(train, train[a:z])]
+        mean[a:z] = block.mean(axis=0)
+        std[a:z] = block.std(axis=0)
+    return mean, std
 
 
 def median_offdiagonal(D: np.ndarray, rows: np.ndarray) -> float:
-    """Median of ``D[rows][:, rows]`` over the off-diagonal pairs ``i < j`` (1.0 if none or 0)."""
+    """Median of ``D[rows][:, rows]`` over the off-diagonal pairs ``i < j`` (1.0 if none or 0).
+
+    The pairs are copied row by row into one preallocated (n (n - 1) / 2,) vector, in the
+    order ``block[np.triu_indices(n, 1)]`` gives, whose median is taken in place: no
+    (n, n) block and no index arrays.
+    """
     rows = np.asarray(rows, dtype=np.int64)
-    block = D[np.ix_(rows, rows)]
-    iu = np.triu_indices(len(rows), k=1)
-    if len(iu[0]) == 0:
+    n = len(rows)
+    if n < 2:
         return 1.0
-    med = float(np.median(block[iu]))
+    vec = np.empty(n * (n - 1) // 2)
+    at = 0
+    for i in range(n - 1):
+        vec[at:at + n - 1 - i] = D[rows[i], rows[i + 1:]]
+        at += n - 1 - i
+    med = float(np.median(vec, overwrite_input=True))
     return med if med > 0.0 else 1.0
 
 
@@ -235,12 +295,16 @@ def training_widths(matrices: Sequence[np.ndarray], train: np.ndarray) -> list[f
 def combined_distance(
     matrices: Sequence[np.ndarray], widths: Sequence[float], rows: np.ndarray, cols: np.ndarray
 ) -> np.ndarray:
-    """(len(rows), len(cols)) sum over matrices of ``D_m / width_m`` (one matrix: ``D / w``)."""
+    """(len(rows), len(cols)) sum over matrices of ``D_m / width_m`` (one matrix: ``D / w``);
+    besides the result, one row block temporary (:func:`row_blocks`)."""
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
     out = np.zeros((len(rows), len(cols)))
     for D, w in zip(matrices, widths, strict=True):
-        out += D[np.ix_(rows, cols)] / w
+        for b in row_blocks(len(rows)):
+            blk = D[np.ix_(rows[b], cols)]
+            np.divide(blk, w, out=blk)
+            out[b] += blk
     return out
 
 

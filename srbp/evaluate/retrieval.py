@@ -93,18 +93,36 @@ class RetrievalResult:
 
 
 def retrieval_distance(matrices: Sequence[np.ndarray]) -> np.ndarray:
-    """(N, N) distance used for ranking: the matrix itself, or the median-scaled sum."""
+    """(N, N) distance used for ranking: the matrix itself, or the median-scaled sum (a new
+    (N, N) array: :func:`evaluate_retrieval` ranks with :class:`RetrievalRows` instead)."""
     if len(matrices) == 1:
         return matrices[0]
     everyone = np.arange(matrices[0].shape[0])
     return sum(D / median_offdiagonal(D, everyone) for D in matrices)
 
 
+class RetrievalRows:
+    """The rows of :func:`retrieval_distance`, one query at a time: ``rows[q]`` is (N,) float64,
+    the same numbers as ``retrieval_distance(matrices)[q]`` without building the (N, N) sum
+    (with several matrices, only their medians and one row are computed)."""
+
+    def __init__(self, matrices: Sequence[np.ndarray]) -> None:
+        self.matrices = list(matrices)
+        everyone = np.arange(self.matrices[0].shape[0])
+        self.medians = ([] if len(self.matrices) == 1
+                        else [median_offdiagonal(D, everyone) for D in self.matrices])
+
+    def __getitem__(self, q: int) -> np.ndarray:
+        if len(self.matrices) == 1:
+            return self.matrices[0][q]
+        return sum(D[q] / med for D, med in zip(self.matrices, self.medians, strict=True))
+
+
 def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> RetrievalResult:
     """Retrieval over every sequence of ``problem`` (all folds, also those without a fold);
     under a train/test protocol (:mod:`srbp.folds`), each sequence of the test part queries
     the training part."""
-    D = retrieval_distance(problem.matrices)
+    D = RetrievalRows(problem.matrices)  # row q: retrieval_distance(problem.matrices)[q]
     ids = np.array(problem.ids, dtype=object)
     groups = problem.groups
     queries = range(problem.n)
@@ -120,7 +138,7 @@ def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> Retr
             same = (groups == groups[q]) if groups[q] != "" else (np.arange(problem.n) == q)
             same[q] = True
             cand = np.flatnonzero(~same)
-        order = cand[rank_candidates(D[q, cand], ids[cand])]
+        order = cand[rank_candidates(D[q][cand], ids[cand])]
         rel = problem.labels[order] == problem.labels[q]
         row = {"sequence_id": ids[q], "label": problem.labels[q], "group": groups[q],
                "n_candidates": len(order), "n_relevant": int(rel.sum()),

@@ -75,7 +75,8 @@ def test_svm_linear_features_are_train_standardised_distances(toy):
     block = D[np.ix_(split.train, split.train)]
     mu, sd = block.mean(0), block.std(0)
     np.testing.assert_allclose(prep.Xtr, (block - mu) / sd)
-    np.testing.assert_allclose(prep.Xte, (D[np.ix_(split.test, split.train)] - mu) / sd)
+    np.testing.assert_allclose(prep.test_features(),
+                               (D[np.ix_(split.test, split.train)] - mu) / sd)
     sc = DistanceScaler.fit(toy.matrices, split.train)
     np.testing.assert_allclose(sc.means[0], mu)
 
