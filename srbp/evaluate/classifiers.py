@@ -397,14 +397,13 @@ def select_params(name: str, problem: Problem, train: np.ndarray, grid: Sequence
     return c_best, s_best, record
 
 
-def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
-             C_grid: Sequence[float] | None = None, C_select: str = "fixed",
-             sigma_grid: Sequence[float] | None = None) -> FoldResult:
-    """Fit classifier ``name`` on ``split.train`` and predict ``split.test``.
-
-    ``sigma_grid`` (``svm_rbf_dtw``): width multipliers chosen by inner CV, jointly with C
-    (``C_select="inner_cv"``) or alone at the fixed C when it holds more than one value.
-    """
+def choose_params(name: str, problem: Problem, split: Split, C: float | None = 1.0,
+                  C_grid: Sequence[float] | None = None, C_select: str = "fixed",
+                  sigma_grid: Sequence[float] | None = None
+                  ) -> tuple[float | None, float | None, dict[str, Any]]:
+    """``(C, s, record)`` :func:`run_fold` fits ``split.train`` with: C (``None`` for nn1) and
+    the width multiplier s chosen as its docstring says; ``record`` holds ``inner_cv`` when
+    an inner CV chose them."""
     record: dict[str, Any] = {}
     sigmas = check_sigma_grid(sigma_grid)
     s: float | None = 1.0
@@ -418,10 +417,30 @@ def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
     elif name in USES_SIGMA and len(sigmas) > 1:
         _, s, record["inner_cv"] = select_params(name, problem, split.train,
                                                  [1.0 if C is None else C], sigmas)
+    return C, s, record
+
+
+def fit_fold(name: str, problem: Problem, split: Split, C: float | None, s: float | None,
+             record: dict[str, Any]) -> FoldResult:
+    """Fit classifier ``name`` on ``split.train`` at ``C`` and multiplier ``s`` (from
+    :func:`choose_params`, whose ``record`` it extends) and predict ``split.test``."""
     prep = prepare(name, problem.matrices, split, 1.0 if s is None else s)
     dec, pred = decide(prep, problem.label_codes(), len(problem.classes), C)
     record.update(prep.record)
     return FoldResult(split.fold, split.test, pred, dec, C, record, fitted=prep)
+
+
+def run_fold(name: str, problem: Problem, split: Split, C: float | None = 1.0,
+             C_grid: Sequence[float] | None = None, C_select: str = "fixed",
+             sigma_grid: Sequence[float] | None = None) -> FoldResult:
+    """Fit classifier ``name`` on ``split.train`` and predict ``split.test``.
+
+    ``sigma_grid`` (``svm_rbf_dtw``): width multipliers chosen by inner CV, jointly with C
+    (``C_select="inner_cv"``) or alone at the fixed C when it holds more than one value.
+    """
+    C, s, record = choose_params(name, problem, split, C=C, C_grid=C_grid, C_select=C_select,
+                                 sigma_grid=sigma_grid)
+    return fit_fold(name, problem, split, C, s, record)
 
 
 def check_fold_problems(problem: Problem, fold_problems: Mapping[int, Problem]) -> None:

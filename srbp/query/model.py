@@ -4,7 +4,7 @@ A model is one evaluation of a dataset (one or more DTW representations joined i
 space, as ``srbp evaluate`` joins them) with one fitted classifier per classifier name. It is
 trained exactly as one outer fold of the cross-validation trains (:func:`fit`): C and the RBF
 width multiplier are chosen by the same leave-one-training-fold-out inner CV
-(:func:`srbp.evaluate.classifiers.run_fold`), and the fitted standardiser, kernel widths and
+(:func:`srbp.evaluate.classifiers.run_fold`'s steps), and the fitted standardiser, kernel widths and
 binary SVMs are the ones the cross-validation's code produces. Deciding a new sequence from its
 DTW distances to the training sequences (:meth:`Model.decide`) goes through the same functions
 (:class:`~srbp.evaluate.classifiers.OneVsAllSVC`, :func:`~srbp.evaluate.classifiers.rbf_kernel`,
@@ -67,7 +67,13 @@ import numpy as np
 from srbp.dtw.people import PeopleSpec
 from srbp.errors import DTWInputError, SrbpError
 from srbp.evaluate.binary_svm import BinarySVM
-from srbp.evaluate.classifiers import OneVsAllSVC, nn1_decision, rbf_kernel, run_fold
+from srbp.evaluate.classifiers import (
+    OneVsAllSVC,
+    choose_params,
+    fit_fold,
+    nn1_decision,
+    rbf_kernel,
+)
 from srbp.evaluate.protocol import NO_FOLD, Split
 from srbp.features.featuresets import FeatureSpec, params_digest
 from srbp.io.atomic import atomic_dir, being_replaced
@@ -218,19 +224,31 @@ def fit(problem: Any, classifiers: Sequence[str], train: np.ndarray | None = Non
     As one outer fold of :func:`srbp.evaluate.classifiers.cross_validate` does: C (from
     ``C_grid``, else the fixed ``C``) and the RBF width multiplier (from ``sigma_grid``) by
     leave-one-training-fold-out inner CV over the folds of ``train``.
+
+    Memory (issue 22): each classifier's choice of C and s and its calibration (inner CV,
+    (n_inner_train, n_inner_train) blocks) come before its final fit, and ``svm_linear``'s
+    final fit comes after every other classifier's: its standardised training rows
+    ``xtr`` (n_train, M n_train), an array of the model, are held from then on, together
+    with their (n_train, n_train) Gram matrix only during that fit. Every other final fit
+    holds one (n_train, n_train) kernel or distance block, released once its binary SVMs
+    are extracted. The order changes no number; the result keeps ``classifiers``' order.
     """
     train = (np.flatnonzero(problem.folds != NO_FOLD) if train is None
              else np.sort(np.asarray(train, dtype=np.int64)))
     split = Split(fold=0, train=train, test=np.empty(0, dtype=np.int64))
     codes = problem.label_codes()
-    out = {}
-    for name in classifiers:
-        fr = run_fold(name, problem, split, C=C, C_grid=C_grid,
-                      C_select="inner_cv" if C_grid else "fixed", sigma_grid=sigma_grid)
-        out[name] = _fitted_from_fold(name, fr, len(problem.classes), codes[train])
-        out[name].params["calibration"] = unknown.calibrate(
-            name, problem, train, fr.C, float(fr.record.get("sigma_scale", 1.0)))
-    return out
+    done: dict[str, Fitted] = {}
+    for name in sorted(classifiers, key=lambda n: n == "svm_linear"):  # stable: linear last
+        C_n, s, record = choose_params(name, problem, split, C=C, C_grid=C_grid,
+                                       C_select="inner_cv" if C_grid else "fixed",
+                                       sigma_grid=sigma_grid)
+        sigma_scale = 1.0 if s is None else float(s)
+        calibration = unknown.calibrate(name, problem, train, C_n, sigma_scale)
+        fr = fit_fold(name, problem, split, C_n, s, record)
+        done[name] = _fitted_from_fold(name, fr, len(problem.classes), codes[train])
+        del fr  # the final kernel / distances: only the extracted arrays are kept
+        done[name].params["calibration"] = calibration
+    return {name: done[name] for name in classifiers}
 
 
 # --------------------------------------------------------------------------- the model

@@ -45,7 +45,7 @@ import numpy as np
 
 from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import decide, prepare
-from srbp.evaluate.protocol import inner_splits
+from srbp.evaluate.protocol import inner_splits, row_blocks
 
 #: default: a capture farther from the library than 99 % of the library's own sequences are
 #: from the rest of it is outside
@@ -67,17 +67,27 @@ def leave_out(problem: Any, train: np.ndarray) -> tuple[str, np.ndarray]:
 def nn_reference(matrix: np.ndarray, train: np.ndarray, units: np.ndarray) -> np.ndarray:
     """Sorted ``(n_train,)`` nearest-neighbour distances of the training sequences ``train``
     (global indices) in ``matrix`` (N, N), each to the training sequences of another unit
-    (``units`` (N,): folds or groups; a sequence alone in its unit: to every other one)."""
+    (``units`` (N,): folds or groups; a sequence alone in its unit: to every other one).
+
+    Computed row block by row block (:func:`srbp.evaluate.protocol.row_blocks`): the
+    temporaries are (block rows, n_train) blocks, never (n_train, n_train).
+    """
     train = np.asarray(train, dtype=np.int64)
-    D = np.asarray(matrix, dtype=np.float64)[np.ix_(train, train)]
-    g = np.asarray(units)[train]
-    other = g[:, None] != g[None, :]
-    alone = ~other.any(axis=1)
-    other[alone] = True
-    other[np.arange(len(train)), np.arange(len(train))] = False
     if len(train) < 2:
         raise ConfigError("the library's nearest-neighbour distances need 2 training sequences")
-    return np.sort(np.where(other, D, np.inf).min(axis=1))
+    M = np.asarray(matrix, dtype=np.float64)
+    g = np.asarray(units)[train]
+    nearest = np.empty(len(train))
+    for b in row_blocks(len(train)):
+        D = M[np.ix_(train[b], train)]
+        other = g[b, None] != g[None, :]
+        alone = ~other.any(axis=1)
+        other[alone] = True
+        rows = np.arange(b.start, b.stop)
+        other[rows - b.start, rows] = False
+        np.putmask(D, ~other, np.inf)
+        nearest[b] = D.min(axis=1)
+    return np.sort(nearest)
 
 
 def percentile(reference: np.ndarray, d: float) -> float:
@@ -136,6 +146,7 @@ def inner_cv_decisions(name: str, problem: Any, train: np.ndarray, C: float | No
     for sp in inner_splits(problem.folds, train):
         prep = prepare(name, problem.matrices, sp, sigma_scale)
         dec, _ = decide(prep, codes, len(problem.classes), C)
+        del prep  # this split's kernels go before the next split builds its own
         decs.append(dec)
         rows.append(sp.test)
     return np.vstack(decs), np.concatenate(rows)
