@@ -262,6 +262,14 @@ def prepare(name: str, matrices: Sequence[np.ndarray], split: Split,
 
     ``sigma_scale`` (``svm_rbf_dtw`` only): multiplier ``s`` of the median training distances,
     ``sigma_m = s * median_m``; a new ``s`` gives a new kernel, hence a new :class:`Prepared`.
+
+    Memory (issue 22: at most two (N, N) float64 arrays per job, the matrices included): the
+    blocks this needs, all cut from the matrices block by block (64 rows,
+    :func:`srbp.evaluate.protocol.row_blocks`) straight into them: ``svm_linear``
+    (n_train, M n_train) standardised training rows (test rows built after the fit, their
+    Gram matrix (n_train, n_train) only during it, :meth:`OneVsAllSVC.fit`); ``svm_rbf_dtw``
+    the (n_train, n_train) and (n_test, n_train) kernels; ``nn1`` the (n_test, n_train)
+    distances; the medians one (n_train (n_train - 1) / 2,) vector at a time.
     """
     tr, te = split.train, split.test
     if name == "svm_linear":

@@ -121,7 +121,8 @@ class RetrievalRows:
 def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> RetrievalResult:
     """Retrieval over every sequence of ``problem`` (all folds, also those without a fold);
     under a train/test protocol (:mod:`srbp.folds`), each sequence of the test part queries
-    the training part."""
+    the training part. Memory: the matrices, one (N,) row per query and, with several
+    matrices, one (N (N - 1) / 2,) vector while each median is taken."""
     D = RetrievalRows(problem.matrices)  # row q: retrieval_distance(problem.matrices)[q]
     ids = np.array(problem.ids, dtype=object)
     groups = problem.groups

@@ -7,10 +7,10 @@ buffer to it) while ``run_targets`` runs, above what was traced when it started.
 the job reads are its inputs: the test builds them before and the reader hands them over
 without a copy, so they are not in the peak. Everything the job allocates is: aligned
 matrices, checks, medians, features, kernels, Gram matrices, decision values, the retrieval
-and the written tables. The bound is two (N, N) float64 arrays. Today's figures (N = 1,200,
-in (N, N) float64 units): k-fold 1.40 (one matrix) and 2.00 (two: the linear SVM's
-standardised training rows, (0.8 N, 1.6 N), with their (0.8 N, 0.8 N) Gram matrix), train/test
-0.94 and 1.61; before issue 22's fix they were 11.7, >= 19, 3.77 and 8.29.
+and the written tables. The bound is two (N, N) float64 arrays. Figures at N = 1,200, in
+(N, N) float64 units: k-fold 1.34 (one matrix) and 1.98 (two: the linear SVM's standardised
+training rows, (0.8 N, 1.6 N), with their (0.8 N, 0.8 N) Gram matrix, 1.92 by themselves),
+train/test 0.94 and 1.60; before issue 22's fix 11.66, 18.91, 3.71 and 8.27.
 """
 
 from __future__ import annotations

@@ -7,8 +7,9 @@ from the matrices (:func:`srbp.evaluate.protocol.make_problem`, as ``srbp model`
 the model fitted and built, above what was traced before, less the model's own ``svm_linear``
 array ``xtr`` (the standardised training rows, (N, M N): what the model stores and ``srbp
 query`` reads; it cannot be smaller). The matrices are the inputs, built before. The bound is
-two (N, N) float64 arrays; today's figures: 1.04 for one matrix and two (xtr's Gram matrix
-during the linear SVM's fit, and O(N) records), against 5.4 and 7.1 before issue 22's fix.
+two (N, N) float64 arrays; the figures: 1.04 for one matrix and for two (xtr's (N, N) Gram
+matrix during the linear SVM's fit, and O(N) records), against 5.40 and 7.04 before issue
+22's fix.
 """
 
 from __future__ import annotations
