@@ -84,19 +84,33 @@ def _labels_of(index: pd.DataFrame, ids: Sequence[str]) -> np.ndarray:
 
 
 def _figure3_one(name: str, level: str, ids: Sequence[str], D: np.ndarray,
-                 labels: np.ndarray, out: Path, extra: Mapping[str, Any]) -> dict[str, Any]:
-    """Draw one similarity matrix (``level``: ``pose`` or ``sequence``); its ratios row."""
+                 labels: np.ndarray, out: Path, extra: Mapping[str, Any],
+                 positions: np.ndarray | None = None) -> dict[str, Any]:
+    """Draw one similarity matrix (``level``: ``pose`` or ``sequence``); its ratios row.
+
+    The items are rows ``positions`` of ``D`` (default all), ``ids[k]`` / ``labels[k]`` that
+    of ``D[positions[k]]``. Beyond ``D`` it holds one vector of the n (n - 1) / 2
+    off-diagonal distances (the medians) and O(n) per row block
+    (:func:`srbp.report.similarity.similarity_image`): the class-ordered matrix, the
+    similarities and the ranks are never held whole; above
+    :data:`~srbp.report.similarity.IMAGE_ITEMS_MAX` items the image is drawn from cell means.
+    """
     order = similarity.order_by_class(ids, labels)
-    S = similarity.similarity_from_distances(D[np.ix_(order, order)])
-    r = similarity.within_between_ratio(S, labels[order])
+    rows = order if positions is None else np.asarray(positions, dtype=np.int64)[order]
+    median_distance = similarity.median_offdiagonal(D, positions)
+    scale = similarity.median_offdiagonal(D, rows)
+    edges = similarity.image_edges(labels[order])
+    drawn = similarity.similarity_image(D, labels[order], rows, scale, edges)
+    r = drawn.ratio
     what = "representative pose" if level == "pose" else "whole sequence (DTW)"
     png = figures.plot_similarity(
-        similarity.row_rank(S), labels[order],
+        drawn.image, labels[order],
         f"{name}: {what}\nwithin/between similarity = {r.ratio:.3f}",
-        out / f"figure3_{level}_{safe_name(name)}.png", scale_label=similarity.ROW_RANK_LABEL)
+        out / f"figure3_{level}_{safe_name(name)}.png", scale_label=similarity.ROW_RANK_LABEL,
+        edges=drawn.edges)
     return {"name": name, "level": level, "n": len(ids), "mean_within": r.mean_within,
             "mean_between": r.mean_between, "ratio": r.ratio,
-            "median_distance": similarity.median_scale(D), "png": png.name, **extra}
+            "median_distance": median_distance, "png": png.name, **extra}
 
 
 def _pose_distances(name: str, path: str, inputs: Figure3Inputs
@@ -127,15 +141,18 @@ def write_figure3(index: pd.DataFrame, inputs: Figure3Inputs, out: Path) -> pd.D
         rows.append(_figure3_one(name, "pose", ids, D, _labels_of(index, ids), out,
                                  {"pose_choice": inputs.pose_choice, "n_features": len(cols),
                                   "source": recorded_one(path, [out / "x"])}))
+        del D  # freed before the next matrix is computed: one (n, n) at a time
     known = set(index["sequence_id"].astype(str))
     for name, path in inputs.matrices.items():
         ids, D = read_matrix(path)
         keep = np.array([i for i, s in enumerate(ids) if s in known], dtype=np.int64)
         ids = [ids[i] for i in keep]
-        D = D[np.ix_(keep, keep)]
+        # the sequences of the index: rows `keep` of D, read in place (no (n, n) copy)
         rows.append(_figure3_one(name, "sequence", ids, D, _labels_of(index, ids), out,
                                  {"pose_choice": None, "n_features": None,
-                                  "source": recorded_one(path, [out / "x"])}))
+                                  "source": recorded_one(path, [out / "x"])},
+                                 None if len(keep) == len(D) else keep))
+        del D  # freed before the next matrix is read
     df = pd.DataFrame(rows)
     if not df.empty:
         df["n_features"] = df["n_features"].astype("Int64")

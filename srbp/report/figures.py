@@ -5,6 +5,7 @@ Every function writes one PNG at a stable path and returns it; nothing is shown 
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -78,13 +79,31 @@ def plot_sweep(points: pd.DataFrame, path: str | Path,
 
 
 def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
-                    path: str | Path, scale_label: str = "similarity") -> Path:
+                    path: str | Path, scale_label: str = "similarity",
+                    edges: np.ndarray | None = None) -> Path:
     """Matrix of values in 0..1 (already ordered by class) with red squares around class
-    blocks and a colour bar labelled ``scale_label``."""
+    blocks and a colour bar labelled ``scale_label``.
+
+    ``S`` is (N, N), one cell per item, or with ``edges`` ((M + 1,) item boundaries,
+    :func:`srbp.report.similarity.image_edges`) (M, M) cells of consecutive items, drawn
+    over the items they cover (axes, squares and ticks in items either way) with an x label
+    saying how many items a cell holds.
+    """
     lab = list(map(str, labels_in_order))
     n = len(lab)
     fig, ax = plt.subplots(figsize=(7.0, 6.4))
-    im = ax.imshow(S, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    if edges is None:
+        im = ax.imshow(S, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    else:
+        at = np.asarray(edges, dtype=float) - 0.5
+        im = ax.pcolorfast(at, at, S, cmap="gray", vmin=0, vmax=1)
+        ax.set_xlim(-0.5, n - 0.5)
+        ax.set_ylim(n - 0.5, -0.5)
+        ax.set_aspect("equal")
+        sizes = np.diff(edges)
+        ax.set_xlabel(f"{n} items in {len(sizes)} x {len(sizes)} cells ({sizes.min()}-"
+                      f"{sizes.max()} items of one class a side): each shows its block's mean",
+                      fontsize=9)
     start = 0
     ticks, names = [], []
     for i in range(1, n + 1):
@@ -100,4 +119,9 @@ def plot_similarity(S: np.ndarray, labels_in_order: Sequence[str], title: str,
     bar.set_label(scale_label, fontsize=11)
     bar.ax.tick_params(labelsize=10)
     ax.set_title(title, fontsize=12)
-    return _save(fig, path)
+    saved = _save(fig, path)
+    # a closed figure is freed by the cycle collector: now, not while the next matrix is
+    # computed (its copies of the image would be held beside it)
+    del fig, ax, im, bar
+    gc.collect()
+    return saved

@@ -9,7 +9,13 @@ The images show each row on its own scale, the per-row rank (:func:`row_rank`): 
 sequence most similar to i is 1 and the least similar 0, so that every class's block is
 visible however far apart the classes are (one global bandwidth, the median, makes the
 closest class, hugging in SRBP, saturate black and the rest white). The ratios are computed on
-the similarities, not on the ranks.
+the similarities, not on the ranks. An image of more than :data:`IMAGE_ITEMS_MAX` items shows
+the mean rank of cells of consecutive items of one class (:func:`image_edges`).
+
+Memory: Figure 3 is computed from its one (N, N) distance matrix :data:`ROW_BLOCK` rows at a
+time (:func:`similarity_image`); the similarity and rank matrices, the class-ordered matrix
+and the masks of the ratios are never held whole, and every number is the one of the
+whole-matrix formulas (the means summed as numpy sums a whole array, :class:`PairwiseSum`).
 
 Representative pose of a sequence (``pose_choice``):
 
@@ -57,23 +63,148 @@ def order_by_class(ids: Sequence[str], labels: Sequence[str]) -> np.ndarray:
     return np.array(sorted(range(len(keys)), key=keys.__getitem__), dtype=np.int64)
 
 
-def median_scale(D: np.ndarray) -> float:
-    """Median off-diagonal (``i < j``) entry of ``D`` (1.0 when there is none or it is 0)."""
-    iu = np.triu_indices(D.shape[0], k=1)
-    if len(iu[0]) == 0:
+#: Rows of a similarity matrix computed at a time: every step of Figure 3 beyond its one
+#: N x N distance matrix holds O(ROW_BLOCK * N) values, besides one vector of the N (N - 1) / 2
+#: off-diagonal distances for the median.
+ROW_BLOCK = 32
+
+#: Values summed at a time by :class:`PairwiseSum` (numpy's pairwise summation above it).
+PAIRWISE_LEAF = 1 << 16
+
+
+def median_offdiagonal(D: np.ndarray, positions: np.ndarray | None = None) -> float:
+    """Median of the off-diagonal (``i < j``) entries of ``D[np.ix_(p, p)]`` (``p``:
+    ``positions``, default all rows of the square ``D``); 1.0 when there is none or it is not
+    positive.
+
+    The ``n (n - 1) / 2`` values are copied row by row into one vector, in the order of
+    ``np.triu_indices`` (the same values as ``np.median(D[np.ix_(p, p)][iu])``, with no
+    index arrays and no copy of the submatrix), then partitioned in place.
+    """
+    p = np.arange(D.shape[0]) if positions is None else np.asarray(positions, dtype=np.int64)
+    n = len(p)
+    if n < 2:
         return 1.0
-    m = float(np.median(D[iu]))
+    values = np.empty(n * (n - 1) // 2)
+    at = 0
+    for i in range(n - 1):
+        row = D[p[i]]
+        values[at:at + n - 1 - i] = row[p[i + 1:]]
+        at += n - 1 - i
+    m = float(np.median(values, overwrite_input=True))
     return m if m > 0 else 1.0
 
 
+def median_scale(D: np.ndarray) -> float:
+    """Median off-diagonal (``i < j``) entry of ``D`` (1.0 when there is none or it is 0)."""
+    return median_offdiagonal(D)
+
+
+def _to_similarity(block: np.ndarray, scale: float) -> np.ndarray:
+    """``exp(-(block / scale) ** 2)`` in place (the same operations, value for value, as on
+    the whole matrix); ``block``, C-contiguous float64, returned."""
+    np.divide(block, scale, out=block)
+    np.square(block, out=block)
+    np.negative(block, out=block)
+    np.exp(block, out=block)
+    return block
+
+
 def similarity_from_distances(D: np.ndarray) -> np.ndarray:
-    """(N, N) similarity ``exp(-D^2 / median^2)`` of a symmetric distance matrix ``D``."""
+    """(N, N) similarity ``exp(-D^2 / median^2)`` of a symmetric distance matrix ``D``
+    (one new (N, N) array besides ``D``)."""
     D = np.asarray(D, dtype=np.float64)
-    return np.exp(-(D / median_scale(D)) ** 2)
+    return _to_similarity(D.copy(), median_scale(D))
+
+
+def similarity_rows(D: np.ndarray, positions: np.ndarray, scale: float, start: int,
+                    stop: int) -> np.ndarray:
+    """Rows ``start:stop`` of the similarity matrix ``exp(-(D[np.ix_(p, p)] / scale) ** 2)``
+    (``p``: ``positions``), shape ``(stop - start, len(p))``, without the (N, N) submatrix."""
+    return _to_similarity(D[np.ix_(positions[start:stop], positions)], scale)
+
+
+class PairwiseSum:
+    """Sum of a float64 sequence of known length ``n`` fed in order (:meth:`add`), bit for bit
+    ``np.add.reduce`` of the whole sequence at once, holding :data:`PAIRWISE_LEAF` values.
+
+    numpy sums a contiguous float64 array pairwise: a range of more than 128 values is split
+    at ``h - h % 8`` (``h`` = half its length) and the two sums added. The same splits are
+    made here down to ranges of at most ``leaf`` values, each summed by numpy (which splits
+    it as it would inside the whole), and the sums are added back up the same tree.
+    """
+
+    def __init__(self, n: int, leaf: int = PAIRWISE_LEAF) -> None:
+        if leaf < 128:
+            raise ValueError("leaf: at least 128 values (numpy's own block)")
+        self.n = int(n)
+        self._leaf = leaf
+        self._sizes = self._leaf_sizes(self.n)
+        self._buf = np.empty(max(self._sizes, default=0))
+        self._k = 0
+        self._fill = 0
+        self._sums: list[np.float64] = []
+
+    def _leaf_sizes(self, n: int) -> list[int]:
+        if n <= self._leaf:
+            return [n]
+        h = n // 2
+        h -= h % 8
+        return self._leaf_sizes(h) + self._leaf_sizes(n - h)
+
+    def add(self, values: np.ndarray) -> None:
+        """Append ``values`` (1-D) to the sequence."""
+        pos, total = 0, len(values)
+        while pos < total:
+            if self._k >= len(self._sizes):
+                raise ValueError(f"more than the {self.n} values announced")
+            size = self._sizes[self._k]
+            take = min(size - self._fill, total - pos)
+            self._buf[self._fill:self._fill + take] = values[pos:pos + take]
+            self._fill += take
+            pos += take
+            if self._fill == size:
+                self._sums.append(np.add.reduce(self._buf[:size]))
+                self._k += 1
+                self._fill = 0
+
+    def total(self) -> np.float64:
+        """The sum (0.0 for an empty sequence); every announced value must have been added."""
+        if self.n == 0:
+            return np.float64(0.0)
+        if self._k != len(self._sizes):
+            raise ValueError(f"{self.n} values announced, fewer added")
+        sums = iter(self._sums)
+
+        def up(n: int) -> np.float64:
+            if n <= self._leaf:
+                return next(sums)
+            h = n // 2
+            h -= h % 8
+            left = up(h)
+            return left + up(n - h)
+
+        return up(self.n)
 
 
 #: Colour-bar label of the Figure 3 images.
 ROW_RANK_LABEL = "rank within the row (1 = most similar to the row's item, 0 = least)"
+
+
+def _rank_rows(block: np.ndarray, start: int) -> np.ndarray:
+    """Rows ``start : start + len(block)`` of :func:`row_rank` of a similarity matrix whose
+    rows these are: ``block`` (B, N) -> (B, N)."""
+    from scipy.stats import rankdata
+
+    b, n = block.shape
+    R = np.ones((b, n))
+    if n < 3:
+        return R
+    off = np.ones((b, n), dtype=bool)
+    off[np.arange(b), start + np.arange(b)] = False
+    vals = block[off].reshape(b, n - 1)
+    R[off] = ((rankdata(vals, axis=1) - 1.0) / (n - 2)).ravel()
+    return R
 
 
 def row_rank(S: np.ndarray) -> np.ndarray:
@@ -81,43 +212,85 @@ def row_rank(S: np.ndarray) -> np.ndarray:
 
     ``R[i, j]`` = (rank of ``S[i, j]`` among row i's off-diagonal entries, ties averaged, 0 for
     the least similar) / (N - 2). Rows are ranked separately, so ``R`` is not symmetric; it
-    depends only on the order of distances within each row (not on any bandwidth).
+    depends only on the order of distances within each row (not on any bandwidth). Ranked
+    :data:`ROW_BLOCK` rows at a time.
     """
-    from scipy.stats import rankdata
-
     S = np.asarray(S, dtype=np.float64)
     n = S.shape[0]
     R = np.ones((n, n))
-    if n < 3:
-        return R
-    off = ~np.eye(n, dtype=bool)
-    vals = S[off].reshape(n, n - 1)
-    R[off] = ((rankdata(vals, axis=1) - 1.0) / (n - 2)).ravel()
+    for a in range(0, n, ROW_BLOCK):
+        R[a:a + ROW_BLOCK] = _rank_rows(S[a:a + ROW_BLOCK], a)
     return R
 
 
 def euclidean_distances(X: np.ndarray) -> np.ndarray:
-    """(N, N) Euclidean distances between the rows of ``X`` (N, d)."""
+    """(N, N) Euclidean distances between the rows of ``X`` (N, d).
+
+    ``sqrt(max(|x_i|^2 + |x_j|^2 - 2 x_i . x_j, 0))``, the diagonal 0: the Gram matrix
+    ``X @ X.T`` is turned into the distances in place, :data:`ROW_BLOCK` rows at a time, so
+    one (N, N) array is held (plus O(ROW_BLOCK * N)).
+    """
     sq = np.sum(X * X, axis=1)
-    d2 = sq[:, None] + sq[None, :] - 2.0 * (X @ X.T)
+    d2 = X @ X.T
+    for a in range(0, len(sq), ROW_BLOCK):
+        _gram_to_squared(d2[a:a + ROW_BLOCK], sq, a)
     np.maximum(d2, 0.0, out=d2)
     np.fill_diagonal(d2, 0.0)
-    return np.sqrt(d2)
+    return np.sqrt(d2, out=d2)
+
+
+def _gram_to_squared(gram: np.ndarray, sq: np.ndarray, start: int,
+                     out: np.ndarray | None = None) -> np.ndarray:
+    """Rows ``start:`` of ``sq[:, None] + sq[None, :] - 2.0 * G`` from the rows ``gram`` of
+    ``G``, which are overwritten (into ``out``, default ``gram``)."""
+    np.multiply(gram, 2.0, out=gram)
+    d2 = sq[start:start + len(gram), None] + sq[None, :]
+    out = gram if out is None else out
+    return np.subtract(d2, gram, out=out)
 
 
 def unordered_pose_distances(X: np.ndarray, columns: Sequence[str]) -> np.ndarray:
     """(N, N) Euclidean distances between poses ``X`` (N, d) with the people unordered: the
     minimum over the permutations of the second pose's people, the columns permuted as
-    :func:`srbp.dtw.people.representation_permutations` derives from ``columns``."""
+    :func:`srbp.dtw.people.representation_permutations` derives from ``columns``.
+
+    At most two (N, N) arrays are held: the running minimum and one permutation's Gram
+    matrix ``X @ X[:, p].T``, turned into squared distances in place row block by row block;
+    the minimum with the transpose is taken tile by tile.
+    """
     perms, _, _ = representation_permutations([list(columns)])
     sq = np.sum(X * X, axis=1)
+    n = len(sq)
     best = None
     for p in perms:
-        d2 = sq[:, None] + sq[None, :] - 2.0 * (X @ X[:, p].T)
-        best = d2 if best is None else np.minimum(best, d2)
+        gram = X @ X[:, p].T
+        for a in range(0, n, ROW_BLOCK):
+            rows = gram[a:a + ROW_BLOCK]
+            if best is None:
+                _gram_to_squared(rows, sq, a)
+            else:
+                d2 = _gram_to_squared(rows, sq, a)
+                np.minimum(best[a:a + ROW_BLOCK], d2, out=best[a:a + ROW_BLOCK])
+        if best is None:
+            best = gram
+        del gram
     np.maximum(best, 0.0, out=best)
     np.fill_diagonal(best, 0.0)
-    return np.sqrt(np.minimum(best, best.T))
+    _symmetric_minimum(best)
+    return np.sqrt(best, out=best)
+
+
+def _symmetric_minimum(A: np.ndarray, tile: int = 256) -> None:
+    """``A = np.minimum(A, A.T)`` in place, tile by tile (each entry the same operation,
+    ``minimum(A[i, j], A[j, i])`` in that order)."""
+    n = A.shape[0]
+    for a in range(0, n, tile):
+        for b in range(a, n, tile):
+            upper = A[a:a + tile, b:b + tile].copy()
+            lower = A[b:b + tile, a:a + tile].copy()
+            A[a:a + tile, b:b + tile] = np.minimum(upper, lower.T)
+            if b != a:
+                A[b:b + tile, a:a + tile] = np.minimum(lower, upper.T)
 
 
 @dataclass(frozen=True)
@@ -129,17 +302,135 @@ class BlockRatio:
     ratio: float
 
 
+class _RatioSums:
+    """The sums of :func:`within_between_ratio`, fed row blocks of the similarity matrix: the
+    within-class off-diagonal values and the between-class values in row-major order (the
+    order of ``S[mask]``), summed as numpy sums them (:class:`PairwiseSum`)."""
+
+    def __init__(self, labels: Sequence[object]) -> None:
+        codes: dict[object, int] = {}
+        self.codes = np.array([codes.setdefault(x, len(codes)) for x in labels],
+                              dtype=np.int64)
+        counts = np.bincount(self.codes, minlength=len(codes)).astype(np.int64)
+        n = len(self.codes)
+        self.within = PairwiseSum(int(np.sum(counts * (counts - 1))))
+        self.between = PairwiseSum(n * n - int(np.sum(counts * counts)))
+
+    def add(self, block: np.ndarray, start: int) -> None:
+        """Rows ``start : start + len(block)`` of the similarity matrix."""
+        b = len(block)
+        same = self.codes[start:start + b, None] == self.codes[None, :]
+        self.between.add(block[~same])
+        same[np.arange(b), start + np.arange(b)] = False
+        self.within.add(block[same])
+
+    def result(self) -> BlockRatio:
+        nw, nb = self.within.n, self.between.n
+        mw = float(self.within.total() / nw) if nw else float("nan")
+        mb = float(self.between.total() / nb) if nb else float("nan")
+        ratio = mw / mb if nb and mb > 0 else float("nan")
+        return BlockRatio(mw, mb, ratio)
+
+
 def within_between_ratio(S: np.ndarray, labels: Sequence[str]) -> BlockRatio:
-    """Ratio of the mean within-class to the mean between-class similarity (off-diagonal)."""
-    lab = np.asarray(labels, dtype=object)
-    same = lab[:, None] == lab[None, :]
-    off = ~np.eye(len(lab), dtype=bool)
-    w = S[same & off]
-    b = S[~same]
-    mw = float(w.mean()) if w.size else float("nan")
-    mb = float(b.mean()) if b.size else float("nan")
-    ratio = mw / mb if b.size and mb > 0 else float("nan")
-    return BlockRatio(mw, mb, ratio)
+    """Ratio of the mean within-class to the mean between-class similarity (off-diagonal).
+
+    The means are those of ``S[same & off].mean()`` and ``S[~same].mean()`` to the last bit,
+    summed :data:`ROW_BLOCK` rows at a time (no (N, N) mask or selection).
+    """
+    sums = _RatioSums(labels)
+    for a in range(0, S.shape[0], ROW_BLOCK):
+        sums.add(S[a:a + ROW_BLOCK], a)
+    return sums.result()
+
+
+#: Figure 3 images of more items than this are drawn from block means (:func:`image_edges`);
+#: the axes are about 590 pixels wide, so up to here every item is at least one pixel.
+IMAGE_ITEMS_MAX = 500
+
+
+def image_edges(labels_in_order: Sequence[str], max_cells: int = IMAGE_ITEMS_MAX
+                ) -> np.ndarray | None:
+    """Cell boundaries of a Figure 3 image of more than ``max_cells`` items (None up to
+    ``max_cells``: every item is its own cell).
+
+    Each class's run of items (``labels_in_order`` is ordered by class) is cut into
+    ``ceil(run / g)`` cells of consecutive items as equal as possible, ``g = ceil(N /
+    max_cells)``, so that no cell straddles two classes and there are at most
+    ``max_cells`` + (number of classes) cells a side. Returns the (M + 1,) item positions
+    ``0 = e_0 < ... < e_M = N``; cell ``k`` holds items ``e_k .. e_{k+1} - 1``.
+    """
+    lab = list(map(str, labels_in_order))
+    n = len(lab)
+    if n <= max_cells:
+        return None
+    g = -(-n // max_cells)
+    edges = [0]
+    start = 0
+    for i in range(1, n + 1):
+        if i == n or lab[i] != lab[start]:
+            run = i - start
+            k = -(-run // g)
+            sizes = [run // k + (1 if c < run % k else 0) for c in range(k)]
+            for s in sizes:
+                edges.append(edges[-1] + s)
+            start = i
+    return np.array(edges, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class SimilarityImage:
+    """Figure 3's numbers for one matrix: its ratios and the image drawn.
+
+    ``ratio``: :func:`within_between_ratio` of the similarity matrix; ``image``: (M, M) in
+    0..1, the per-row ranks (:func:`row_rank`) when ``edges`` is None (M = N), else the mean
+    rank of each cell (rows ``edges[k]:edges[k+1]``, columns ``edges[l]:edges[l+1]``; the
+    diagonal's 1s included); ``edges``: (M + 1,) item boundaries of the cells, or None.
+    """
+
+    ratio: BlockRatio
+    image: np.ndarray
+    edges: np.ndarray | None
+
+
+def similarity_image(D: np.ndarray, labels_in_order: Sequence[str], positions: np.ndarray,
+                     scale: float, edges: np.ndarray | None = None) -> SimilarityImage:
+    """Ratios and image of the similarity matrix ``S = exp(-(D[np.ix_(p, p)] / scale) ** 2)``
+    (``p``: ``positions``, the items in class order; ``labels_in_order``: their labels) in one
+    pass over row blocks of ``S``, never held whole.
+
+    The same numbers as :func:`within_between_ratio` and :func:`row_rank` of ``S``; with
+    ``edges`` (:func:`image_edges`) the image is the (M, M) cell means of the ranks instead of
+    the (N, N) ranks. Memory beyond ``D``: the image and O(:data:`ROW_BLOCK` * N).
+    """
+    p = np.asarray(positions, dtype=np.int64)
+    n = len(p)
+    sums = _RatioSums(labels_in_order)
+    if edges is None:
+        image = np.ones((n, n))
+        blocks = [(a, min(a + ROW_BLOCK, n)) for a in range(0, n, ROW_BLOCK)]
+    else:
+        edges = np.asarray(edges, dtype=np.int64)
+        sizes = np.diff(edges)
+        image = np.zeros((len(sizes), len(sizes)))
+        blocks, first = [], 0
+        for k in range(1, len(edges)):  # whole cells, about ROW_BLOCK rows a block
+            if edges[k] - edges[first] >= ROW_BLOCK or k == len(edges) - 1:
+                blocks.append((first, k))
+                first = k
+    for lo, hi in blocks:
+        a, b = (lo, hi) if edges is None else (int(edges[lo]), int(edges[hi]))
+        S = similarity_rows(D, p, scale, a, b)
+        sums.add(S, a)
+        R = _rank_rows(S, a)
+        del S
+        if edges is None:
+            image[a:b] = R
+            continue
+        cols = np.add.reduceat(R, edges[:-1], axis=1)
+        cells = np.add.reduceat(cols, edges[lo:hi] - a, axis=0)
+        image[lo:hi] = cells / (sizes[lo:hi, None] * sizes[None, :])
+    return SimilarityImage(sums.result(), image, edges)
 
 
 def representative_poses(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -113,3 +115,158 @@ def test_row_rank_shows_every_row_on_its_own_scale():
     np.testing.assert_allclose(R[0], [1.0, 1.0, 0.5, 0.0])
     np.testing.assert_allclose(R[1], [1.0, 1.0, 0.0, 0.5])
     assert R.min() == 0.0 and R.max() == 1.0
+
+
+# The row-block computation against the whole-matrix formulas it replaced (bit for bit).
+
+def _naive_ratio(S, labels):
+    lab = np.asarray(labels, dtype=object)
+    same = lab[:, None] == lab[None, :]
+    off = ~np.eye(len(lab), dtype=bool)
+    w, b = S[same & off], S[~same]
+    mw = float(w.mean()) if w.size else float("nan")
+    mb = float(b.mean()) if b.size else float("nan")
+    return mw, mb, (mw / mb if b.size and mb > 0 else float("nan"))
+
+
+def _naive_rank(S):
+    from scipy.stats import rankdata
+
+    n = S.shape[0]
+    R = np.ones((n, n))
+    off = ~np.eye(n, dtype=bool)
+    R[off] = ((rankdata(S[off].reshape(n, n - 1), axis=1) - 1.0) / (n - 2)).ravel()
+    return R
+
+
+def _distances(n, seed=3):
+    rng = np.random.default_rng(seed)
+    D = rng.random((n, n)) * 5.0
+    D += D.T
+    np.fill_diagonal(D, 0.0)
+    return D
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 128, 129, 1000, 70_001, 300_017])
+@pytest.mark.parametrize("leaf", [128, 1000, 1 << 16])
+def test_pairwise_sum_is_numpys_sum_bit_for_bit(n, leaf):
+    from srbp.report.similarity import PairwiseSum
+
+    rng = np.random.default_rng(n)
+    x = rng.random(n) * rng.choice([1e-6, 1.0, 1e6], size=n)
+    acc = PairwiseSum(n, leaf)
+    cuts = np.sort(rng.integers(0, n + 1, 5)) if n else []
+    for part in np.split(x, cuts):
+        acc.add(part)
+    assert acc.total() == np.add.reduce(x)
+    assert (acc.total() / n == x.mean()) if n else acc.total() == 0.0
+
+
+def test_pairwise_sum_checks_the_count():
+    from srbp.report.similarity import PairwiseSum
+
+    acc = PairwiseSum(3)
+    acc.add(np.ones(2))
+    with pytest.raises(ValueError, match="fewer"):
+        acc.total()
+    with pytest.raises(ValueError, match="more than"):
+        acc.add(np.ones(2))
+
+
+@pytest.mark.parametrize("n", [3, 40, 301])
+def test_within_between_ratio_equals_the_masked_means(n):
+    rng = np.random.default_rng(n)
+    S = np.exp(-_distances(n) ** 2)
+    labels = [f"c{k}" for k in rng.integers(0, 5, n)]  # not in class order
+    r = within_between_ratio(S, labels)
+    assert (r.mean_within, r.mean_between, r.ratio) == _naive_ratio(S, labels)
+
+
+def test_median_offdiagonal_is_the_median_of_the_upper_triangle():
+    from srbp.report.similarity import median_offdiagonal, median_scale
+
+    D = _distances(101)
+    iu = np.triu_indices(101, k=1)
+    assert median_scale(D) == float(np.median(D[iu]))
+    p = np.random.default_rng(0).permutation(101)[:60]
+    sub = D[np.ix_(p, p)]
+    assert median_offdiagonal(D, p) == float(np.median(sub[np.triu_indices(60, k=1)]))
+    assert median_offdiagonal(D, p[:1]) == 1.0 and median_scale(np.zeros((3, 3))) == 1.0
+
+
+@pytest.mark.parametrize("n", [3, 97, 250])
+def test_similarity_image_equals_the_whole_matrix_steps(n):
+    """Ratios and ranks from row blocks of D, through positions (a subset, reordered), are
+    those of the old steps on the class-ordered submatrix, bit for bit."""
+    from srbp.report.similarity import median_offdiagonal, row_rank, similarity_image
+
+    rng = np.random.default_rng(n)
+    D = _distances(n + 5)
+    keep = np.sort(rng.permutation(n + 5)[:n])
+    labels = np.array([f"c{k}" for k in rng.integers(0, 4, n)], dtype=object)
+    ids = [f"s{i}" for i in range(n)]
+    order = order_by_class(ids, labels)
+    rows = keep[order]
+    sub = D[np.ix_(rows, rows)]
+    S = np.exp(-(sub / float(np.median(sub[np.triu_indices(n, k=1)]))) ** 2)
+    assert median_offdiagonal(D, rows) == float(np.median(sub[np.triu_indices(n, k=1)]))
+    got = similarity_image(D, labels[order], rows, median_offdiagonal(D, rows))
+    assert got.edges is None
+    assert (got.ratio.mean_within, got.ratio.mean_between,
+            got.ratio.ratio) == _naive_ratio(S, labels[order])
+    assert np.array_equal(got.image, _naive_rank(S))
+    assert np.array_equal(row_rank(S), _naive_rank(S))
+    assert np.array_equal(similarity_from_distances(sub), S)
+
+
+def test_large_images_are_cell_means_within_classes():
+    from srbp.report.similarity import (
+        IMAGE_ITEMS_MAX,
+        image_edges,
+        median_offdiagonal,
+        similarity_image,
+    )
+
+    n = 1234
+    rng = np.random.default_rng(1)
+    labels = np.array(sorted(f"c{k}" for k in rng.integers(0, 6, n)), dtype=object)
+    assert image_edges(labels[:IMAGE_ITEMS_MAX]) is None
+    edges = image_edges(labels)
+    sizes = np.diff(edges)
+    assert edges[0] == 0 and edges[-1] == n and sizes.min() >= 1
+    assert len(sizes) <= IMAGE_ITEMS_MAX + 6
+    assert sizes.max() <= -(-n // IMAGE_ITEMS_MAX)
+    for a, b in itertools.pairwise(edges):  # a cell holds one class
+        assert len(set(labels[a:b])) == 1
+    D = _distances(n)
+    p = np.arange(n)
+    got = similarity_image(D, labels, p, median_offdiagonal(D, p), edges)
+    full = similarity_image(D, labels, p, median_offdiagonal(D, p))
+    assert got.ratio == full.ratio
+    k, m = 5, len(sizes) - 1
+    block = full.image[edges[k]:edges[k + 1], edges[m]:edges[m + 1]]
+    assert got.image[k, m] == pytest.approx(block.mean(), rel=1e-12)
+    assert got.image.shape == (len(sizes), len(sizes))
+
+
+def test_pose_distances_in_place_equal_the_whole_matrix_formulas():
+    from srbp.report.similarity import unordered_pose_distances
+
+    cols = ["A.p~B.q", "A.q~B.p", "A.p~A.q", "B.p~B.q", "A.p~B.p"]
+    rng = np.random.default_rng(5)
+    X = rng.normal(size=(300, 5))
+    X[7] = X[3]  # a zero distance off the diagonal
+    sq = np.sum(X * X, axis=1)
+    d2 = sq[:, None] + sq[None, :] - 2.0 * (X @ X.T)
+    np.maximum(d2, 0.0, out=d2)
+    np.fill_diagonal(d2, 0.0)
+    assert np.array_equal(euclidean_distances(X), np.sqrt(d2))
+    best = None
+    from srbp.dtw.people import representation_permutations
+
+    for p in representation_permutations([cols])[0]:
+        d2 = sq[:, None] + sq[None, :] - 2.0 * (X @ X[:, p].T)
+        best = d2 if best is None else np.minimum(best, d2)
+    np.maximum(best, 0.0, out=best)
+    np.fill_diagonal(best, 0.0)
+    assert np.array_equal(unordered_pose_distances(X, cols), np.sqrt(np.minimum(best, best.T)))
