@@ -316,7 +316,7 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
         for f in files:
             col = pq.read_table(f, columns=["query_id"], read_dictionary=["query_id"]).column(0)
             seen.update(pc.unique(col).to_pylist())
-        ids = sorted(seen)
+        ids = sorted(seen - {None})  # a row without an id is skipped
     D = np.full((len(ids), len(ids)), np.nan)
     _scatter_column(files, ids, "distance", D)
     if np.isnan(D).any():

@@ -103,6 +103,35 @@ def test_read_matrix_and_long(dataset: tuple[Path, list[str], np.ndarray]) -> No
     assert np.array_equal(wide.loc[ids, ids].to_numpy(), D)
 
 
+def test_read_matrix_streams_batches_of_a_compacted_part(
+        tmp_path: Path, dataset, monkeypatch: pytest.MonkeyPatch) -> None:
+    """One part file of every row (a compacted matrix, dictionary-encoded ids), read 7 rows
+    at a time; plain-string ids and a null id (skipped) read the same way."""
+    import pyarrow as pa
+
+    from srbp.dtw import store
+
+    out, ids, _ = dataset
+    whole = pa.concat_tables([pq.read_table(f) for f in sorted(out.glob("*.parquet"))])
+    one = tmp_path / "one"
+    one.mkdir()
+    pq.write_table(whole, one / "all.parquet", row_group_size=50)
+    monkeypatch.setattr(store, "READ_BATCH_ROWS", 7)
+    got_ids, D = read_matrix(one)
+    assert got_ids == ids and np.array_equal(D, read_matrix(out)[1])
+    plain = whole.cast(pa.schema([("query_id", pa.string()), ("reference_id", pa.string()),
+                                  ("distance", pa.float64())]))
+    extra = pa.table({"query_id": pa.array([None], pa.string()), "reference_id": [ids[0]],
+                      "distance": [99.0]})
+    two = tmp_path / "two"
+    two.mkdir()
+    pq.write_table(pa.concat_tables([plain, extra]), two / "all.parquet",
+                   use_dictionary=False)
+    assert np.array_equal(read_matrix(two)[1], D)
+    pq.write_table(pa.concat_tables([plain, extra]), two / "all.parquet")
+    assert np.array_equal(read_matrix(two)[1], D)
+
+
 def test_schema_metadata(dataset: tuple[Path, list[str], np.ndarray]) -> None:
     out, _, _ = dataset
     files = sorted(out.glob("*.parquet"))

@@ -188,6 +188,24 @@ def test_edited_stored_matrix_is_not_reused(tmp_path: Path, data, caplog) -> Non
     assert verify_matrix(prev) == "_manifest.json records no digest of its parts (recompute)"
 
 
+def test_blocks_are_views_of_the_packed_frames(data) -> None:
+    """A tile's block of consecutive sequences shares the packed frames (no copy per matrix);
+    any other selection is a copy with the same values."""
+    from srbp.dtw.matrix import pack
+    from srbp.dtw.tiles import _block_data
+
+    ids, seqs = data
+    packed = pack(seqs)
+    frames, offsets, names = _block_data(packed, np.arange(3, 9), ids)
+    assert np.shares_memory(frames, packed.frames) and names == list(ids[3:9])
+    np.testing.assert_array_equal(frames, np.concatenate(seqs[3:9]))
+    assert offsets.tolist() == np.concatenate([[0], np.cumsum([len(s) for s in seqs[3:9]])]
+                                              ).tolist()
+    copy, _, _ = _block_data(packed, np.array([1, 4]), ids)
+    assert not np.shares_memory(copy, packed.frames)
+    np.testing.assert_array_equal(copy, np.concatenate([seqs[1], seqs[4]]))
+
+
 @pytest.mark.slow  # left out by tasks.py test --quick (seconds each)
 def test_distributed_local_cluster(tmp_path: Path, data) -> None:
     distributed = pytest.importorskip("distributed")
