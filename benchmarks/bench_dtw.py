@@ -1,7 +1,7 @@
 """DTW distance matrices: srbp.dtw against dtaidistance, and the tiled path at scale.
 
 1. SBU shape: 282 sequences, lengths 10-46 from a seeded RNG, smooth random-walk features
-   (d = 435, Joint Distance size, and d = 36). If ``results/features/sbu/jd/*.parquet`` exists,
+   (d = 435, Joint Distance size, and d = 36). If ``results/sbu/features/sbu/jd/*.parquet`` exists,
    the real Joint Distance features replace the synthetic d = 435 set (the report says which).
    Times ``srbp.dtw.distance_matrix(n_jobs=THREADS)`` (best of 2 after a warm-up) against
    ``dtaidistance.dtw_ndim.distance_matrix_fast(parallel=True)`` with OMP_NUM_THREADS=THREADS
@@ -35,7 +35,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "benchmarks" / "results"
-FEATURES = REPO / "results" / "features" / "sbu"
+FEATURES = REPO / "results" / "sbu" / "features" / "sbu"  # the README's SBU study
 
 
 def _threads_arg() -> int:

@@ -1,14 +1,14 @@
 """Cost of comparing with people unordered: matrix time against people in file order.
 
 On the real SBU feature files of a workflow run (``--features-root``, default
-``results/features/sbu``), for each representation of the default config that the study
-computes under both protocols (JD, JD velocity, SRBP limb, SRBP body, RP, the paper's RP +
-SRBP limb), loads the feature blocks as ``srbp dtw`` does and times the matrix as the DTW job
-computes it (``compute_matrix_dataset``, one thread, tile 256, written to a scratch folder):
-with people in file order and with people unordered (``--people unordered``: the minimum over
-the two person orders, the winner stored). Runs alternate between the two protocols, best of
-``--repeats``; the target is unordered / ordered <= 2.2 for two people. Also records how often
-the exchanged order wins and by how much the distances drop.
+``results/sbu/features/sbu``, the README's SBU study), for each representation of the default
+config that the study computes under both protocols (JD, JD velocity, SRBP limb, SRBP body, RP,
+the paper's RP + SRBP limb), loads the feature blocks as ``srbp dtw`` does and times the matrix
+as the DTW job computes it (``compute_matrix_dataset``, one thread, tile 256, written to a
+scratch folder): with people in file order and with people unordered (``--people unordered``:
+the minimum over the two person orders, the winner stored). Runs alternate between the two
+protocols, best of ``--repeats``; the target is unordered / ordered <= 2.2 for two people. Also
+records how often the exchanged order wins and by how much the distances drop.
 
 Prints the figures and writes ``benchmarks/results/people.json``. Run:
 ``python benchmarks/bench_people.py --features-root <results>/features/sbu``. The machine is
@@ -33,7 +33,7 @@ import benchlib
 
 REPO = benchlib.REPO
 RESULTS = benchlib.RESULTS
-FEATURES = REPO / "results" / "features" / "sbu"
+FEATURES = REPO / "results" / "sbu" / "features" / "sbu"  # the README's SBU study
 TARGET = 2.2
 #: representation -> feature sets joined (as in config/config.yaml)
 REPRESENTATIONS = {

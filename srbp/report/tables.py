@@ -169,7 +169,8 @@ def _dataset_title(ds: str, pset: str | None) -> str:
 def inbox_markdown(paths: Sequence[str | Path]) -> list[str]:
     """The summary's inbox section: per answers file of ``srbp query`` (an unlabelled
     dataset against a library), how many captures it holds and how many were new when it was
-    written, then each capture's predicted class and nearest library sequence."""
+    written, then each capture's answer (its predicted class, or ``unknown``), predicted class,
+    calibrated probability and nearest library sequence."""
     if not paths:
         return []
     lines = ["", "## Inbox: new captures answered against the library", ""]
@@ -182,13 +183,21 @@ def inbox_markdown(paths: Sequence[str | Path]) -> list[str]:
                   f"written (their DTW computed then), {meta.get('reused')} answered before, "
                   f"{meta.get('rejected')} rejected.", ""]
         first = df[df["rank"] == 1].sort_values("capture")
+        known = {"answer", "probability"} <= set(df.columns)  # files written before lack them
         lines += _md_table(
-            ["capture", "predicted", "classifier", "nearest library sequence", "its label",
+            ["capture", *(["answer"] if known else []), "predicted", "classifier",
+             *(["probability"] if known else []), "nearest library sequence", "its label",
              "distance", "person order"],
-            [[r.capture, r.predicted_label, r.classifier, r.sequence_id, r.label,
+            [[r.capture, *([r.answer] if known else []), r.predicted_label, r.classifier,
+              *([_probability(r.probability)] if known else []), r.sequence_id, r.label,
               float(r.distance), r.person_order] for r in first.itertuples()])
         lines.append("")
     return lines
+
+
+def _probability(p: Any) -> str:
+    """A calibrated probability as the inbox table shows it (``-``: no calibration)."""
+    return "-" if p is None or pd.isna(p) else f"{float(p):.2f}"
 
 
 def not_evaluated_markdown(not_evaluated: Mapping[str, str] | None) -> list[str]:

@@ -186,3 +186,31 @@ def test_timings_are_rounded(tmp_path):
         (tmp_path / "features" / f"j{k}.tsv").write_text(f"s\tmax_rss\n{s}\t100.123\n")
     st = stage_timings(read_benchmarks(tmp_path))
     assert st.loc[0, "total_s"] == 41.05 and "41.05," in st.to_csv(index=False)
+
+
+def test_inbox_table_shows_the_answer_and_probability(tmp_path) -> None:
+    """The inbox section shows each capture's answer (``unknown`` included) and calibrated
+    probability; an answers file without those columns (written before them) still reads."""
+    import pyarrow as pa
+
+    from srbp.io.parquet import with_metadata, write_atomic
+    from srbp.report.tables import inbox_markdown
+
+    rows = {"capture": ["inbox/b1", "inbox/b2"], "rank": [1, 1],
+            "predicted_label": ["hugging", "kicking"], "classifier": ["svm_linear"] * 2,
+            "sequence_id": ["sbu/s01s02/06/001", "sbu/s03s04/02/001"],
+            "label": ["hugging", "kicking"], "distance": [1.5, 9.25],
+            "person_order": ["as recorded", "A=B"]}
+    meta = {"dataset": "sbu", "model": "selected", "k": 1, "captures": 2, "new": 2,
+            "reused": 0, "rejected": 0}
+    old = write_atomic(with_metadata(pa.table(rows), meta), tmp_path / "old" / "sbu.parquet")
+    new = write_atomic(with_metadata(pa.table({**rows, "answer": ["hugging", "unknown"],
+                                               "probability": [0.91, None]}), meta),
+                       tmp_path / "new" / "sbu.parquet")
+    text = "\n".join(inbox_markdown([new]))
+    assert "| capture | answer | predicted | classifier | probability |" in text
+    assert "| inbox/b1 | hugging | hugging | svm_linear | 0.91 |" in text
+    assert "| inbox/b2 | unknown | kicking | svm_linear | - |" in text
+    text = "\n".join(inbox_markdown([old]))
+    assert "| capture | predicted | classifier | nearest library sequence |" in text
+    assert "| inbox/b2 | kicking | svm_linear | sbu/s03s04/02/001 |" in text
