@@ -42,6 +42,7 @@ import pyarrow.parquet as pq
 from srbp.datasets.classes import SBU_CLASSES
 from srbp.dtw.people import representation_permutations
 from srbp.errors import InputError
+from srbp.evaluate import protocol
 
 log = logging.getLogger(__name__)
 
@@ -75,24 +76,10 @@ PAIRWISE_LEAF = 1 << 16
 def median_offdiagonal(D: np.ndarray, positions: np.ndarray | None = None) -> float:
     """Median of the off-diagonal (``i < j``) entries of ``D[np.ix_(p, p)]`` (``p``:
     ``positions``, default all rows of the square ``D``); 1.0 when there is none or it is not
-    positive.
-
-    The ``n (n - 1) / 2`` values are copied row by row into one vector, in the order of
-    ``np.triu_indices`` (the same values as ``np.median(D[np.ix_(p, p)][iu])``, with no
-    index arrays and no copy of the submatrix), then partitioned in place.
-    """
+    positive: :func:`srbp.evaluate.protocol.median_offdiagonal` (one vector of the
+    ``n (n - 1) / 2`` values, no copy of the submatrix)."""
     p = np.arange(D.shape[0]) if positions is None else np.asarray(positions, dtype=np.int64)
-    n = len(p)
-    if n < 2:
-        return 1.0
-    values = np.empty(n * (n - 1) // 2)
-    at = 0
-    for i in range(n - 1):
-        row = D[p[i]]
-        values[at:at + n - 1 - i] = row[p[i + 1:]]
-        at += n - 1 - i
-    m = float(np.median(values, overwrite_input=True))
-    return m if m > 0 else 1.0
+    return protocol.median_offdiagonal(D, p)
 
 
 def median_scale(D: np.ndarray) -> float:
