@@ -202,9 +202,9 @@ class Prepared:
 def rbf_kernel(blocks: Sequence[np.ndarray], widths: Sequence[float]) -> np.ndarray:
     """``exp(-sum_m (D_m / w_m)^2)`` of distance blocks ``D_m`` (n, n_train), one per matrix.
 
-    The one kernel of ``svm_rbf_dtw``: cross-validation (:func:`rbf_kernel_rows`, the same
-    operations on blocks cut from the matrices) and persisted models (:mod:`srbp.query.model`)
-    both compute it so, so their kernel values are the same numbers. Besides the result, one
+    The one kernel of ``svm_rbf_dtw``: cross-validation (through :func:`rbf_kernel_rows`, on
+    row blocks cut from the matrices) and persisted models (:mod:`srbp.query.model`) both
+    call it, so their kernel values are the same numbers. Besides the result, one
     (n, n_train) temporary.
     """
     sq = np.zeros(blocks[0].shape)
@@ -223,18 +223,14 @@ def _add_square(sq: np.ndarray, D: np.ndarray, w: float) -> None:
 
 def rbf_kernel_rows(matrices: Sequence[np.ndarray], rows: np.ndarray, cols: np.ndarray,
                     widths: Sequence[float]) -> np.ndarray:
-    """(len(rows), len(cols)) :func:`rbf_kernel` of the blocks ``D_m[rows][:, cols]``, built row
-    block by row block (:func:`srbp.evaluate.protocol.row_blocks`): besides the result, one
-    block temporary, never a whole (len(rows), len(cols)) block per matrix."""
-    sq = np.zeros((len(rows), len(cols)))
-    for D, w in zip(matrices, widths, strict=True):
-        for b in row_blocks(len(rows)):
-            blk = D[np.ix_(rows[b], cols)]
-            np.divide(blk, w, out=blk)
-            np.multiply(blk, blk, out=blk)
-            sq[b] += blk
-    np.negative(sq, out=sq)
-    return np.exp(sq, out=sq)
+    """(len(rows), len(cols)) :func:`rbf_kernel` of the blocks ``D_m[rows][:, cols]``, computed
+    by it row block by row block (:func:`srbp.evaluate.protocol.row_blocks`): besides the
+    result, temporaries of one row block, never a whole (len(rows), len(cols)) block per
+    matrix."""
+    out = np.empty((len(rows), len(cols)))
+    for b in row_blocks(len(rows)):
+        out[b] = rbf_kernel([D[np.ix_(rows[b], cols)] for D in matrices], widths)
+    return out
 
 
 def nn1_decision(dist: np.ndarray, ytr: np.ndarray, n_classes: int

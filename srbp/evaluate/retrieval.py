@@ -92,19 +92,10 @@ class RetrievalResult:
         return out
 
 
-def retrieval_distance(matrices: Sequence[np.ndarray]) -> np.ndarray:
-    """(N, N) distance used for ranking: the matrix itself, or the median-scaled sum (a new
-    (N, N) array: :func:`evaluate_retrieval` ranks with :class:`RetrievalRows` instead)."""
-    if len(matrices) == 1:
-        return matrices[0]
-    everyone = np.arange(matrices[0].shape[0])
-    return sum(D / median_offdiagonal(D, everyone) for D in matrices)
-
-
 class RetrievalRows:
-    """The rows of :func:`retrieval_distance`, one query at a time: ``rows[q]`` is (N,) float64,
-    the same numbers as ``retrieval_distance(matrices)[q]`` without building the (N, N) sum
-    (with several matrices, only their medians and one row are computed)."""
+    """The distances retrieval ranks by, one query row at a time: ``rows[q]`` is (N,) float64,
+    row ``q`` of the matrix itself, or of the sum of the matrices each divided by its median
+    off-diagonal distance; the (N, N) sum is never built (only the medians and one row)."""
 
     def __init__(self, matrices: Sequence[np.ndarray]) -> None:
         self.matrices = list(matrices)
@@ -123,7 +114,7 @@ def evaluate_retrieval(problem: Problem, ks: Sequence[int] = DEFAULT_KS) -> Retr
     under a train/test protocol (:mod:`srbp.folds`), each sequence of the test part queries
     the training part. Memory: the matrices, one (N,) row per query and, with several
     matrices, one (N (N - 1) / 2,) vector while each median is taken."""
-    D = RetrievalRows(problem.matrices)  # row q: retrieval_distance(problem.matrices)[q]
+    D = RetrievalRows(problem.matrices)
     ids = np.array(problem.ids, dtype=object)
     groups = problem.groups
     queries = range(problem.n)

@@ -226,14 +226,12 @@ def euclidean_distances(X: np.ndarray) -> np.ndarray:
     return np.sqrt(d2, out=d2)
 
 
-def _gram_to_squared(gram: np.ndarray, sq: np.ndarray, start: int,
-                     out: np.ndarray | None = None) -> np.ndarray:
+def _gram_to_squared(gram: np.ndarray, sq: np.ndarray, start: int) -> np.ndarray:
     """Rows ``start:`` of ``sq[:, None] + sq[None, :] - 2.0 * G`` from the rows ``gram`` of
-    ``G``, which are overwritten (into ``out``, default ``gram``)."""
+    ``G``, which are overwritten with them (and returned)."""
     np.multiply(gram, 2.0, out=gram)
     d2 = sq[start:start + len(gram), None] + sq[None, :]
-    out = gram if out is None else out
-    return np.subtract(d2, gram, out=out)
+    return np.subtract(d2, gram, out=gram)
 
 
 def unordered_pose_distances(X: np.ndarray, columns: Sequence[str]) -> np.ndarray:
@@ -252,11 +250,8 @@ def unordered_pose_distances(X: np.ndarray, columns: Sequence[str]) -> np.ndarra
     for p in perms:
         gram = X @ X[:, p].T
         for a in range(0, n, ROW_BLOCK):
-            rows = gram[a:a + ROW_BLOCK]
-            if best is None:
-                _gram_to_squared(rows, sq, a)
-            else:
-                d2 = _gram_to_squared(rows, sq, a)
+            d2 = _gram_to_squared(gram[a:a + ROW_BLOCK], sq, a)
+            if best is not None:
                 np.minimum(best[a:a + ROW_BLOCK], d2, out=best[a:a + ROW_BLOCK])
         if best is None:
             best = gram

@@ -272,9 +272,8 @@ def _figure3(config: Mapping[str, Any], datasets: Mapping[str, sp.DatasetPlan],
         if reps[r].get("weights", "fixed") == "train":
             raise ConfigError(f"report.figure3_representations: {r!r} has per-fold matrices "
                               "(weights: train); Figure 3 needs one matrix")
-    protocols = datasets[dataset].spec.protocols
     return sp.Figure3(dataset=dataset, representations=tuple(dict.fromkeys(names)),
-                      unordered="unordered" in protocols, ordered="ordered" in protocols)
+                      protocols=tuple(datasets[dataset].spec.protocols))
 
 
 def _topology_of(d: sp.DatasetPlan) -> tuple[str, str]:

@@ -133,20 +133,25 @@ class Evaluation:
 @dataclass(frozen=True)
 class Figure3:
     """Figure 3's dataset and the representations whose similarity matrices it draws, under
-    each person-order protocol the study runs on that dataset (``ordered``: people in file
-    order, named ``<rep>``; ``unordered``: named ``<rep>.unordered``)."""
+    each person-order protocol the study runs on that dataset (``protocols``: ``ordered``,
+    people in file order, drawn as ``<rep>``; ``unordered``, drawn as ``<rep>.unordered``)."""
 
     dataset: str
     representations: tuple[str, ...]
-    unordered: bool = False
-    ordered: bool = True
+    protocols: tuple[str, ...] = ("ordered",)
+
+    @property
+    def entries(self) -> tuple[tuple[str, str, str], ...]:
+        """(drawn name, representation, protocol) of every drawing: the representations under
+        file order, then their ``.unordered`` twins."""
+        return tuple((r if p == "ordered" else r + UNORDERED, r, p)
+                     for p in PROTOCOLS if p in self.protocols
+                     for r in self.representations)
 
     @property
     def names(self) -> tuple[str, ...]:
-        """The drawn names: the representations, then their ``.unordered`` twins."""
-        own = self.representations if self.ordered else ()
-        twins = tuple(r + UNORDERED for r in self.representations) if self.unordered else ()
-        return (*own, *twins)
+        """The drawn names, in :attr:`entries` order."""
+        return tuple(name for name, _, _ in self.entries)
 
 
 @dataclass(frozen=True)
@@ -371,11 +376,7 @@ class Plan:
     # ------------------------------------------------------------------ Figure 3
     def figure3_entries(self) -> list[tuple[str, str, str]]:
         """(drawn name, representation, protocol) of every Figure 3 entry."""
-        out = ([(r, r, "ordered") for r in self.figure3.representations]
-               if self.figure3.ordered else [])
-        if self.figure3.unordered:
-            out += [(r + UNORDERED, r, "unordered") for r in self.figure3.representations]
-        return out
+        return list(self.figure3.entries)
 
 
 def unordered_twin(e: Evaluation) -> str:
