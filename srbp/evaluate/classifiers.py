@@ -190,6 +190,10 @@ class Prepared:
     widths: list[float] | None = field(default=None, repr=False)
     #: builds ``Xte`` when it is not kept (each call a new array)
     make_test: Callable[[], np.ndarray] | None = field(default=None, repr=False)
+    #: ``svm_linear`` fitted at several C on these inputs (an inner CV's grid): its Gram
+    #: matrices are computed once and kept (:meth:`linear_kernels`), not once per C
+    keep_kernels: bool = field(default=False, repr=False)
+    _kernels: list[np.ndarray] = field(default_factory=list, repr=False)
 
     def test_features(self) -> np.ndarray:
         """``Xte``, or a fresh one from ``make_test``."""
@@ -197,6 +201,23 @@ class Prepared:
             return self.Xte
         assert self.make_test is not None
         return self.make_test()
+
+    def linear_kernels(self, which: str) -> np.ndarray:
+        """``svm_linear``'s kept Gram matrices: ``"train"`` (n_train, n_train)
+        ``Xtr @ Xtr.T``, ``"test"`` (n_test, n_train) ``Xte @ Xtr.T``.
+
+        Each is computed on first use, by the product :class:`OneVsAllSVC` computes for
+        ``kernel="linear"`` (so a fit on them gives the same bits), and kept: an inner CV
+        fits every C of its grid on the same two. The test rows ``Xte`` are built for the
+        test Gram and released; it is asked for after the first fit, so the test rows are
+        never held with the training Gram's first computation.
+        """
+        k = ("train", "test").index(which)
+        while len(self._kernels) <= k:
+            rows = self.Xtr if len(self._kernels) == 0 else self.test_features()
+            self._kernels.append(np.ascontiguousarray(rows @ self.Xtr.T))
+            del rows
+        return self._kernels[k]
 
 
 def rbf_kernel(blocks: Sequence[np.ndarray], widths: Sequence[float]) -> np.ndarray:
@@ -302,11 +323,18 @@ def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
     ytr = codes[prep.split.train]
     if prep.name == "nn1":
         return nn1_decision(prep.test_features(), ytr, n_classes)
+    C = 1.0 if C is None else C
+    prep.record["svm_fitted_on"] = prep.split.train
+    if prep.name == "svm_linear" and prep.keep_kernels:
+        model = OneVsAllSVC(n_classes, kernel="precomputed", C=C)
+        model.fit(prep.linear_kernels("train"), ytr, previous=prep.last_model)
+        prep.last_model = model
+        dec = model.decision_function(prep.linear_kernels("test"))
+        return dec, np.argmax(dec, axis=1)
     kernel = "linear" if prep.name == "svm_linear" else "precomputed"
-    model = OneVsAllSVC(n_classes, kernel=kernel, C=1.0 if C is None else C)
+    model = OneVsAllSVC(n_classes, kernel=kernel, C=C)
     model.fit(prep.Xtr, ytr, previous=prep.last_model)
     prep.last_model = model
-    prep.record["svm_fitted_on"] = prep.split.train
     dec = model.decision_function(prep.test_features())
     return dec, np.argmax(dec, axis=1)
 
@@ -379,6 +407,7 @@ def select_params(name: str, problem: Problem, train: np.ndarray, grid: Sequence
             # a fresh Prepared per (inner split, s): its last_model only ever holds SVMs of
             # this kernel, reused along the ascending C grid
             prep = prepare(name, problem.matrices, sp, 1.0 if s is None else s)
+            prep.keep_kernels = len(grid) > 1  # svm_linear: one Gram for every C
             entry: dict[str, Any] = {"fold": sp.fold, "train": sp.train, "test": sp.test,
                                      "record": prep.record}
             if s is not None:
