@@ -49,6 +49,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from srbp.errors import DTWInputError
+from srbp.io import scratch
 from srbp.io.atomic import atomic_target, write_text_atomic
 from srbp.io.digest import file_sha256
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
@@ -304,7 +305,9 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
 
     Ids are in manifest order (sorted by id for matrices written by this package).  Reads one
     part file at a time; raises :class:`~srbp.errors.DTWInputError` (a ``ValueError``) naming
-    the matrix and the first missing pair if an entry is missing.
+    the matrix and the first missing pair if an entry is missing. A large D lives in a
+    memory-mapped scratch file (:mod:`srbp.io.scratch`: file-backed pages, not the job's own
+    memory); the same numbers either way.
     """
     try:
         ids = list(read_manifest(path)["ids"])
@@ -317,14 +320,30 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
             col = pq.read_table(f, columns=["query_id"], read_dictionary=["query_id"]).column(0)
             seen.update(pc.unique(col).to_pylist())
         ids = sorted(seen - {None})  # a row without an id is skipped
-    D = np.full((len(ids), len(ids)), np.nan)
+    D = scratch.full((len(ids), len(ids)), np.nan)
     _scatter_column(files, ids, "distance", D)
-    if np.isnan(D).any():
-        i, j = np.argwhere(np.isnan(D))[0]
+    missing = _first_where(D, np.isnan)
+    if missing is not None:
+        i, j = missing
         raise DTWInputError(
             f"{path}: incomplete matrix, no distance for ({ids[i]!r}, {ids[j]!r})"
         )
     return ids, D
+
+
+#: rows of a matrix checked at a time by :func:`_first_where`
+CHECK_ROWS = 256
+
+
+def _first_where(A: np.ndarray, test: Any) -> tuple[int, int] | None:
+    """The first ``(i, j)`` (row-major) where ``test(A)`` holds, or ``None``; tested
+    :data:`CHECK_ROWS` rows at a time (no (N, N) boolean array)."""
+    for a in range(0, len(A), CHECK_ROWS):
+        hit = test(A[a:a + CHECK_ROWS])
+        if hit.any():
+            i, j = np.argwhere(hit)[0]
+            return a + int(i), int(j)
+    return None
 
 
 #: rows of a part file decoded at a time by :func:`_scatter_column`
@@ -373,10 +392,11 @@ def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[lis
     if not people:
         raise DTWInputError(f"{path}: a matrix with people in file order has no permutations")
     ids = list(man["ids"])
-    W = np.full((len(ids), len(ids)), -1, dtype=np.int16)
+    W = scratch.full((len(ids), len(ids)), -1, dtype=np.int16)
     _scatter_column(part_files(path), ids, "permutation", W)
-    if (W < 0).any():
-        i, j = np.argwhere(W < 0)[0]
+    missing = _first_where(W, lambda block: block < 0)
+    if missing is not None:
+        i, j = missing
         raise DTWInputError(f"{path}: no permutation for ({ids[i]!r}, {ids[j]!r})")
     return ids, W, [list(r) for r in people["permutations"]]
 

@@ -22,6 +22,7 @@ import pandas as pd
 
 from srbp.errors import ConfigError
 from srbp.folds import NO_FOLD, TEST_FOLD, outer_folds
+from srbp.io import scratch
 
 log = logging.getLogger(__name__)
 
@@ -231,12 +232,13 @@ class DistanceScaler:
     def transform(self, matrices: Sequence[np.ndarray], rows: np.ndarray) -> np.ndarray:
         """(len(rows), M * n_train) standardised distances of ``rows`` to the training set.
 
-        Filled row block by row block into the preallocated result: besides it, one
-        (block rows, n_train) temporary (:func:`row_blocks`).
+        Filled row block by row block into the preallocated result, which lives in a
+        memory-mapped scratch file when large (:func:`srbp.io.scratch.empty`): besides it,
+        one (block rows, n_train) temporary (:func:`row_blocks`).
         """
         rows = np.asarray(rows, dtype=np.int64)
         nt = len(self.train)
-        out = np.empty((len(rows), len(matrices) * nt))
+        out = scratch.empty((len(rows), len(matrices) * nt))
         for m, (D, mu, sd) in enumerate(zip(matrices, self.means, self.stds, strict=True)):
             for b in row_blocks(len(rows)):
                 blk = D[np.ix_(rows[b], self.train)]

@@ -53,7 +53,6 @@ statistics). :func:`check_library` refuses library feature files whose digests d
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import os
 import time
@@ -77,6 +76,7 @@ from srbp.evaluate.classifiers import (
 from srbp.evaluate.protocol import NO_FOLD, Split
 from srbp.features.featuresets import FeatureSpec, params_digest
 from srbp.io.atomic import atomic_dir, being_replaced
+from srbp.io.digest import file_sha256
 from srbp.io.jsonfile import json_safe
 from srbp.query import unknown
 
@@ -382,18 +382,15 @@ def _canonical(obj: Any) -> bytes:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
 
 
-def _npy_bytes(a: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    np.save(buf, np.ascontiguousarray(a), allow_pickle=False)
-    return buf.getvalue()
-
-
 def _write_array(folder: Path, fname: str, a: np.ndarray, listing: dict[str, Any]) -> str:
-    """Write ``a`` to ``folder/arrays/fname`` and list it; returns ``fname``."""
-    data = _npy_bytes(a)
-    (folder / ARRAYS / fname).write_bytes(data)
-    listing[fname] = {"sha256": hashlib.sha256(data).hexdigest(),
-                      "shape": list(a.shape), "dtype": str(a.dtype)}
+    """Write ``a`` to ``folder/arrays/fname`` (``np.save``'s bytes, written straight to the
+    file: no copy of ``a`` in memory) and list it with the file's SHA-256; returns
+    ``fname``."""
+    path = folder / ARRAYS / fname
+    with open(path, "wb") as fh:
+        np.save(fh, np.ascontiguousarray(a), allow_pickle=False)
+    listing[fname] = {"sha256": file_sha256(path), "shape": list(a.shape),
+                      "dtype": str(a.dtype)}
     return fname
 
 
@@ -613,21 +610,31 @@ def _check_fitted(meta: Mapping[str, Any], fitted: Mapping[str, Fitted], mfile: 
                 raise ModelError(f"{where}: support_{k} outside 0..{n - 1}")
 
 
+def _read_checked(p: Path, sha256: str, mfile: Path) -> np.ndarray:
+    """The array of file ``p`` if its SHA-256 is ``sha256``: one handle (the bytes hashed are
+    the bytes loaded), hashed in 1 MiB pieces, so the file is never held twice in memory."""
+    with open(p, "rb") as fh:
+        h = hashlib.sha256()
+        while block := fh.read(1 << 20):
+            h.update(block)
+        if h.hexdigest() != sha256:
+            raise ModelError(f"{p}: SHA-256 differs from {mfile.name} (edited or truncated)")
+        fh.seek(0)
+        try:
+            return np.load(fh, allow_pickle=False)
+        except (ValueError, EOFError) as exc:
+            raise ModelError(f"{p}: not a NumPy array file ({exc})") from None
+
+
 def _load_array(p: Path, entry: Mapping[str, Any] | None, mfile: Path) -> np.ndarray:
     if entry is None:
         raise ModelError(f"{mfile}: array {p.name} is not listed")
     if not p.is_file():  # a FIFO or device is not read
         raise ModelError(f"{p}: array file missing or not a regular file")
     try:
-        data = p.read_bytes()
+        a = _read_checked(p, entry["sha256"], mfile)
     except OSError:
         raise ModelError(f"{p}: array file missing or unreadable") from None
-    if hashlib.sha256(data).hexdigest() != entry["sha256"]:
-        raise ModelError(f"{p}: SHA-256 differs from {mfile.name} (edited or truncated)")
-    try:
-        a = np.load(io.BytesIO(data), allow_pickle=False)
-    except ValueError as exc:
-        raise ModelError(f"{p}: not a NumPy array file ({exc})") from None
     if list(a.shape) != entry["shape"] or str(a.dtype) != entry["dtype"]:
         raise ModelError(f"{p}: shape {a.shape} / dtype {a.dtype} differ from {mfile.name}")
     return a

@@ -103,6 +103,28 @@ def test_read_matrix_and_long(dataset: tuple[Path, list[str], np.ndarray]) -> No
     assert np.array_equal(wide.loc[ids, ids].to_numpy(), D)
 
 
+def test_read_matrix_into_a_scratch_mapping_is_the_same(
+        dataset: tuple[Path, list[str], np.ndarray], tmp_path: Path,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Above the scratch threshold the matrix is memory-mapped (srbp.io.scratch): the same
+    ids and bits, and the missing-pair check still names the first missing pair."""
+    from srbp.dtw import store
+    from srbp.io import scratch
+
+    out, ids, _ = dataset
+    _, plain = read_matrix(out)
+    assert not scratch.is_mapped(plain)
+    monkeypatch.setenv(scratch.SCRATCH_ENV, str(tmp_path))
+    monkeypatch.setenv(scratch.MIN_BYTES_ENV, "0")
+    got_ids, D = read_matrix(out)
+    assert got_ids == ids and scratch.is_mapped(D) and np.array_equal(D, plain)
+    A = np.zeros((600, 5))
+    A[300, 2] = np.nan
+    A[450, 0] = np.nan
+    assert store._first_where(A, np.isnan) == (300, 2)
+    assert store._first_where(np.zeros((600, 5)), np.isnan) is None
+
+
 def test_read_matrix_streams_batches_of_a_compacted_part(
         tmp_path: Path, dataset, monkeypatch: pytest.MonkeyPatch) -> None:
     """One part file of every row (a compacted matrix, dictionary-encoded ids), read 7 rows

@@ -21,10 +21,7 @@ def resigned(path: Path, edit_meta: Callable[[dict], Any] | None = None,
     meta = json.loads((path / "model.json").read_text())
     meta.pop("model_digest")
     for fname, a in (arrays or {}).items():
-        data = qm._npy_bytes(a)
-        (path / "arrays" / fname).write_bytes(data)
-        meta["arrays"][fname] = {"sha256": hashlib.sha256(data).hexdigest(),
-                                 "shape": list(a.shape), "dtype": str(a.dtype)}
+        qm._write_array(path, fname, a, meta["arrays"])
     if edit_meta is not None:
         edit_meta(meta)
     meta["model_digest"] = hashlib.sha256(qm._canonical(meta)).hexdigest()
