@@ -8,11 +8,29 @@ whole workflow with ``profile: main`` (the main and pre-registered rows, people 
 sweeps; ``config/README.md``) by ``snakemake --cores CORES`` in a scratch folder.
 
 Measured per N: the wall time of the run; the job-seconds of each stage (the ``benchmark:``
-files of the rules, grouped by :data:`STAGES`) and its jobs; the peak resident memory of the
-largest job of each stage (``max_rss``); the bytes on disk of the results folder and of the
-input files. Across N, per stage: its peak memory split into a fixed part, a part linear in N
-and a number of N x N float64 arrays (:func:`memory_growth`; the limit is 2), and whether
-N = 5,000 ran in 45 min.
+files of the rules, grouped by :data:`STAGES`) and its jobs; two peak memory figures of the
+largest job of each stage; the bytes on disk of the results folder and of the input files.
+
+- ``peak_anon_mib``: the job's own memory, its peak *anonymous* resident memory (``RssAnon``
+  of ``/proc/<pid>/status``: the heap, the NumPy arrays, the interpreter), sampled every
+  ``--interval`` seconds (0.15) by :mod:`memwatch` in every ``srbp`` process of the run (a
+  process's stage: :func:`stage_of_command`; the ``index`` and ``select`` jobs, which have
+  no ``benchmark:`` file, count in their stages' peaks). The issue's limit applies to it.
+- ``peak_rss_mib``: Snakemake's ``max_rss`` of the ``benchmark:`` files (sampled every few
+  seconds), the whole resident set: the anonymous memory *and* the file-backed pages mapped
+  into the process (shared libraries, memory-mapped files it reads, and the memory-mapped
+  scratch files into which the evaluation, model and Figure 3 jobs put large input matrices
+  and training rows). File-backed pages are the kernel's page cache, which writes them back
+  and evicts them under pressure: not the job's own memory. Kept beside it for transparency.
+
+A run's ``sampled_memory`` holds, per stage, the sampled processes and their largest peaks of
+``RssAnon``, ``VmRSS`` and ``RssShmem`` (pages of tmpfs files and shared memory: memory, not
+page cache; 0 when scratch files are on a disk).
+
+Across N, per stage and per figure: the peak memory split into a fixed part, a part linear in
+N and a number of N x N float64 arrays (:func:`memory_growth`; the limit of 2 applies to the
+anonymous figure, ``nxn_arrays``; ``nxn_arrays_rss`` is max_rss's), and whether N = 5,000 ran
+in 45 min.
 
 Cost model (:func:`fit`): per stage, the exponent ``b`` of job-seconds ``t(N) = a * N**b``
 by least squares on log-log over every N, and the local exponent between the two largest N
@@ -31,9 +49,9 @@ in-process (local scheduler, 2 threads) and on a real local ``dask scheduler`` w
 when the cluster costs nothing).
 
 Run: ``python benchmarks/bench_scale.py [--n 500 1000 2000 5000] [--cores 2]
-[--scratch DIR] [--distributed] [--predict 24000]``; prints the figures and writes
-``benchmarks/results/scale.json``. Takes the machine for the whole run (N = 5,000: tens of
-minutes): time it on a quiet machine.
+[--scratch DIR] [--distributed] [--predict 24000] [--out FILE]``; prints the figures and
+writes ``FILE`` (default ``benchmarks/results/scale.json``). Takes the machine for the whole
+run (N = 5,000: tens of minutes): time it on a quiet machine.
 """
 
 from __future__ import annotations
@@ -59,9 +77,9 @@ from benchlib import (
     RESULTS,
     calibration_loop,
     count_jobs,
-    run_snakemake,
     snakemake_cmd,
 )
+from memwatch import run_watched, srbp_subcommand, stage_peaks
 from ntu_like import generate
 
 OUT = RESULTS / "scale.json"
@@ -69,6 +87,8 @@ OUT = RESULTS / "scale.json"
 STAGES = {"ingest": "ingest", "index": "ingest", "features": "features", "dtw": "dtw",
           "dtw_folds": "dtw", "model": "models", "model_selected": "models",
           "report": "report", "figure3": "report"}
+#: ``srbp`` subcommand -> the rule that runs it, where the names differ
+SUBCOMMAND_RULES = {"dtw-folds": "dtw_folds", "query": "query_inbox"}
 #: stages spread over the cluster's workers (the others: see the module docstring)
 SPREAD = ("ingest", "features", "dtw")
 WORKERS = (2, 16, 64)
@@ -82,6 +102,15 @@ def stage_of(rule: str) -> str:
     return STAGES.get(rule, "evaluation" if rule.startswith(("evaluate", "select")) else rule)
 
 
+def stage_of_command(cmdline: list[str]) -> str:
+    """The cost-model stage of an ``srbp`` process from its command line: its subcommand's
+    rule's (:data:`SUBCOMMAND_RULES`, else the subcommand itself; ``-`` as ``_``) through
+    :func:`stage_of` (``model`` -> models, ``figure3`` and ``report`` -> report, ``select``
+    -> evaluation, ``index`` -> ingest; ``summary``, run once at the end, is its own)."""
+    sub = srbp_subcommand(cmdline) or "srbp"
+    return stage_of(SUBCOMMAND_RULES.get(sub, sub.replace("-", "_")))
+
+
 def study_config(files: Path, results: Path) -> dict:
     """The configuration of one run: the repository's, with the NTU-like files as its only
     dataset and the large-dataset profile."""
@@ -92,8 +121,12 @@ def study_config(files: Path, results: Path) -> dict:
     return cfg
 
 
-def stage_figures(results: Path) -> dict[str, dict[str, float]]:
-    """Per stage: jobs, job-seconds and the peak ``max_rss`` (MiB) of its largest job."""
+def stage_figures(results: Path, sampled: dict[str, dict[str, float]] | None = None
+                  ) -> dict[str, dict[str, float]]:
+    """Per stage: jobs and job-seconds (the ``benchmark:`` files), the peak ``max_rss`` (MiB)
+    of its largest job (``peak_rss_mib``) and, given the sampled peaks of the run
+    (:func:`memwatch.stage_peaks`), its largest process's peak anonymous memory
+    (``peak_anon_mib``, MiB; 0 for a stage no sample saw)."""
     out: dict[str, dict[str, float]] = {}
     for f in sorted((results / "benchmarks").rglob("*.tsv")):
         rule = f.relative_to(results / "benchmarks").parts[0]
@@ -104,8 +137,10 @@ def stage_figures(results: Path) -> dict[str, dict[str, float]]:
         s["job_seconds"] += float(row["s"])
         rss = float(row["max_rss"]) if row.get("max_rss") not in (None, "", "-") else 0.0
         s["peak_rss_mib"] = max(s["peak_rss_mib"], rss)
-    for s in out.values():
+    for stage, s in out.items():
         s["job_seconds"] = round(s["job_seconds"], 2)
+        if sampled is not None:
+            s["peak_anon_mib"] = sampled.get(stage, {}).get("peak_anon_mib", 0.0)
     return dict(sorted(out.items()))
 
 
@@ -132,45 +167,67 @@ def run_one(n: int, args: argparse.Namespace) -> dict:
     cfg = work / "config" / "scale.yaml"
     cfg.write_text(yaml.safe_dump(study_config(files, work / "results")))
     print(f"N = {n}: running the study ({files})", flush=True)
-    wall, res = run_snakemake(snakemake_cmd(work, args.cores, "--configfile", str(cfg)),
-                              f"N = {n}")
-    stages = stage_figures(work / "results")
+    wall, res, peaks = run_watched(snakemake_cmd(work, args.cores, "--configfile", str(cfg)),
+                                   f"N = {n}", stage_of_command, args.interval)
+    sampled = stage_peaks(peaks)
+    stages = stage_figures(work / "results", sampled)
     row = {"n": n, "wall_seconds": round(wall, 1), "generate_seconds": round(gen_s, 1),
            "jobs": sum(count_jobs(res.stdout + res.stderr).values()),
            "job_seconds_total": round(sum(s["job_seconds"] for s in stages.values()), 1),
-           "stages": stages, "results_bytes": folder_bytes(work / "results"),
+           "stages": stages, "sampled_memory": sampled,
+           "results_bytes": folder_bytes(work / "results"),
            "input_bytes": folder_bytes(files)}
     row["wall_minutes"] = round(wall / 60, 1)
     row["results_mib"] = round(row["results_bytes"] / 2**20)
     row["input_mib"] = round(row["input_bytes"] / 2**20)
-    print(json.dumps({k: v for k, v in row.items() if k != "stages"}), flush=True)
+    print(json.dumps({k: v for k, v in row.items() if k not in ("stages", "sampled_memory")}),
+          flush=True)
     for name, s in stages.items():
         print(f"  {name:12s} {s['jobs']:3d} jobs {s['job_seconds']:9.1f} job-s "
-              f"peak {s['peak_rss_mib']:8.1f} MiB")
+              f"peak anonymous {s['peak_anon_mib']:8.1f} MiB, max_rss {s['peak_rss_mib']:8.1f} MiB")
     return row
 
 
-def memory_growth(rows: list[dict]) -> dict[str, dict[str, float]]:
-    """Per stage: its largest job's peak memory ``rss(N) = a + b N + c N^2`` fitted by least
-    squares over the runs (at least three N), as ``fixed_mib`` (a: imports, fixed costs),
-    ``mib_per_1000_sequences`` (b: frames, features, per-sequence tables) and
-    ``nxn_arrays`` (c / 8 bytes: the number of N x N float64 arrays held at the peak; the
-    limit is 2), and the peak itself at the largest N."""
+#: the peak memory figures of a stage (:func:`stage_figures`) that :func:`memory_growth` fits
+MEMORY_FIGURES = {"anon": "peak_anon_mib", "rss": "peak_rss_mib"}
+
+
+def quadratic_fit(points: list[tuple[int, float]]) -> dict[str, float]:
+    """``m(N) = a + b N + c N^2`` by least squares over ``points`` (N, MiB; at least three
+    N, sorted by N): ``fixed_mib`` (a: imports, fixed costs), ``mib_per_1000_sequences`` (b:
+    frames, features, per-sequence tables), ``nxn_arrays`` (c / 8 bytes: the number of N x N
+    float64 arrays held at the peak) and the peak at the largest N (``peak_mib_at_largest_n``).
+    """
+    n = np.array([p[0] for p in points], dtype=float)
+    mem = np.array([p[1] * 2**20 for p in points])
+    (a, b, c), *_ = np.linalg.lstsq(np.stack([np.ones_like(n), n, n * n], axis=1), mem,
+                                    rcond=None)
+    return {"fixed_mib": round(float(a) / 2**20, 1),
+            "mib_per_1000_sequences": round(float(b) * 1000 / 2**20, 1),
+            "nxn_arrays": round(float(c) / 8, 2),
+            "peak_mib_at_largest_n": round(points[-1][1], 1)}
+
+
+def memory_growth(rows: list[dict]) -> dict[str, dict]:
+    """Per stage: its largest job's peak memory fitted over the runs by :func:`quadratic_fit`
+    (at least three N), once per figure of :data:`MEMORY_FIGURES` that every run holds:
+    ``anon`` (the peak anonymous memory, the job's own) and ``rss`` (``max_rss``, file-backed
+    pages included; see the module docstring). ``nxn_arrays`` is the anonymous figure's
+    number of N x N float64 arrays (the limit is 2), ``nxn_arrays_rss`` max_rss's; runs
+    recorded before the anonymous memory was sampled give ``rss`` and ``nxn_arrays_rss``
+    only."""
     rows = sorted(rows, key=lambda r: r["n"])
-    out: dict[str, dict[str, float]] = {}
+    out: dict[str, dict] = {}
     for stage in sorted({s for r in rows for s in r["stages"]}):
-        pts = [(r["n"], r["stages"][stage]["peak_rss_mib"] * 2**20) for r in rows
-               if stage in r["stages"]]
-        if len(pts) < 3:
+        runs = [r for r in rows if stage in r["stages"]]
+        if len(runs) < 3:
             continue
-        n = np.array([p[0] for p in pts], dtype=float)
-        rss = np.array([p[1] for p in pts])
-        (a, b, c), *_ = np.linalg.lstsq(np.stack([np.ones_like(n), n, n * n], axis=1), rss,
-                                        rcond=None)
-        out[stage] = {"fixed_mib": round(a / 2**20, 1),
-                      "mib_per_1000_sequences": round(b * 1000 / 2**20, 1),
-                      "nxn_arrays": round(c / 8, 2),
-                      "peak_mib_at_largest_n": round(pts[-1][1] / 2**20, 1)}
+        fits = {kind: quadratic_fit([(r["n"], r["stages"][stage][key]) for r in runs])
+                for kind, key in MEMORY_FIGURES.items()
+                if all(key in r["stages"][stage] for r in runs)}
+        flat = {f"nxn_arrays{'' if kind == 'anon' else '_' + kind}": f["nxn_arrays"]
+                for kind, f in fits.items()}
+        out[stage] = {**flat, **fits}
     return out
 
 
@@ -266,6 +323,10 @@ def main() -> int:
     ap.add_argument("--scratch", type=Path, default=Path(tempfile.gettempdir()) / "srbp-scale")
     ap.add_argument("--distributed", action="store_true")
     ap.add_argument("--predict", type=int, default=24_000)
+    ap.add_argument("--interval", type=float, default=0.15,
+                    help="seconds between two samples of the jobs' memory (default 0.15)")
+    ap.add_argument("--out", type=Path, default=OUT,
+                    help=f"the results file (default {OUT.relative_to(REPO)})")
     args = ap.parse_args()
     args.scratch.mkdir(parents=True, exist_ok=True)
     before = calibration_loop()
@@ -273,11 +334,17 @@ def main() -> int:
     out = {"benchmark": "bench_scale", "cores": args.cores, "profile": "main", "runs": rows,
            "model": fit(rows, args.predict),
            "nxn_arrays_held": memory_growth(rows),
+           "memory": {"nxn_arrays": "peak anonymous memory (RssAnon, sampled every "
+                                    f"{args.interval} s): the limit's figure",
+                      "nxn_arrays_rss": "Snakemake's max_rss (file-backed pages included)"},
            "limits": {"nxn_arrays": MAX_NXN, "n": LIMIT_N, "wall_seconds": LIMIT_SECONDS},
            "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     for stage, m in out["nxn_arrays_held"].items():
-        print(f"  {stage:12s} peak memory = {m['fixed_mib']} MiB + {m['mib_per_1000_sequences']}"
-              f" MiB per 1,000 sequences + {m['nxn_arrays']} N x N float64 arrays")
+        for kind, what in (("anon", "anonymous (limit 2)"), ("rss", "max_rss")):
+            f = m[kind]  # both: every run of this process sampled the anonymous memory
+            print(f"  {stage:12s} peak {what:19s} = {f['fixed_mib']} MiB + "
+                  f"{f['mib_per_1000_sequences']} MiB per 1,000 sequences + "
+                  f"{f['nxn_arrays']} N x N float64 arrays")
     big = [r for r in rows if r["n"] == LIMIT_N]
     if big:
         met = "met" if big[0]["wall_seconds"] <= LIMIT_SECONDS else "NOT met"
@@ -289,8 +356,8 @@ def main() -> int:
                                  "what": "best of 3 runs of a fixed pure-Python loop; larger = "
                                          "the machine was slower"}
     print(json.dumps(out["model"], indent=1))
-    OUT.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {OUT}")
+    args.out.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {args.out}")
     return 0
 
 

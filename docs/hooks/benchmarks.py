@@ -3,8 +3,10 @@
 A page writes ``{{ bench FILE KEY [FORMAT] }}``, e.g. ``{{ bench query.json
 warm_answer_s_median .3f }}``: the value at ``KEY`` (dots between mapping keys and list
 indices) of ``benchmarks/results/FILE``, formatted with ``FORMAT`` (a Python format spec;
-default ``str``). A missing file or key stops the build, so a page never shows a figure the
-benchmark files do not hold.
+default ``str``). ``KEY`` may list alternatives, ``A|B|"TEXT"``: the first key the file holds,
+else the quoted text verbatim (a figure that older results files lack, e.g. ``"—"``). A
+missing file, or a key with no alternative the file holds, stops the build, so a page never
+shows a figure the benchmark files do not hold.
 """
 
 from __future__ import annotations
@@ -18,12 +20,29 @@ RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
 _BENCH = re.compile(r"\{\{\s*bench\s+(?P<file>\S+)\s+(?P<key>\S+)(?:\s+(?P<fmt>\S+))?\s*\}\}")
 
 
-def bench_value(file: str, key: str, fmt: str | None = None) -> str:
-    """The formatted value at ``key`` of ``benchmarks/results/<file>``."""
-    value: Any = json.loads((RESULTS / file).read_text())
+def _lookup(data: Any, key: str) -> Any:
+    """The value at the dotted ``key`` of ``data`` (KeyError or IndexError if absent)."""
     for part in key.split("."):
-        value = value[int(part)] if isinstance(value, list) else value[part]
-    return format(value, fmt) if fmt else str(value)
+        data = data[int(part)] if isinstance(data, list) else data[part]
+    return data
+
+
+def bench_value(file: str, key: str, fmt: str | None = None) -> str:
+    """The formatted value at ``key`` of ``benchmarks/results/<file>`` (``key``'s
+    alternatives: see the module docstring)."""
+    data: Any = json.loads((RESULTS / file).read_text())
+    alternatives = key.split("|")
+    for i, alt in enumerate(alternatives):
+        if len(alt) >= 2 and alt[0] == alt[-1] == '"':
+            return alt[1:-1]
+        try:
+            value = _lookup(data, alt)
+        except (KeyError, IndexError):
+            if i == len(alternatives) - 1:
+                raise
+            continue
+        return format(value, fmt) if fmt else str(value)
+    raise KeyError(key)  # not reached: the last alternative returns or raises
 
 
 def on_page_markdown(markdown: str, page: Any, **kwargs: Any) -> str:

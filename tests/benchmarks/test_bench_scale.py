@@ -1,0 +1,78 @@
+"""``benchmarks/bench_scale.py``'s pure parts: the stage of an ``srbp`` process, the per-stage
+figures of a run's ``benchmark:`` files with the sampled anonymous peaks, and the N x N
+arrays fitted from both memory figures (and from results recorded with max_rss alone)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from benchmarks.bench_scale import memory_growth, stage_figures, stage_of, stage_of_command
+
+
+@pytest.mark.parametrize(("sub", "stage"), [
+    ("ingest", "ingest"), ("index", "ingest"), ("features", "features"), ("dtw", "dtw"),
+    ("dtw-folds", "dtw"), ("evaluate", "evaluation"), ("select", "evaluation"),
+    ("model", "models"), ("figure3", "report"), ("report", "report"),
+    ("query", "query_inbox"), ("summary", "summary"),
+])
+def test_an_srbp_process_is_in_its_rules_stage(sub: str, stage: str) -> None:
+    assert stage_of_command(["/venv/bin/python", "/venv/bin/srbp", sub, "--out", "x"]) == stage
+    assert stage_of_command(["python", "-m", "srbp", sub]) == stage
+
+
+def test_the_subcommands_stages_are_their_rules() -> None:
+    """The rules of the workflow that run each subcommand (``workflow/rules/*.smk``)."""
+    for rule, sub in [("ingest", "ingest"), ("index", "index"), ("dtw_folds", "dtw-folds"),
+                      ("evaluate_representations", "evaluate"), ("select_preregistered", "select"),
+                      ("model_selected", "model"), ("figure3", "figure3"),
+                      ("query_inbox", "query")]:
+        assert stage_of(rule) == stage_of_command(["srbp", sub]), rule
+
+
+def _tsv(path: Path, seconds: float, max_rss: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"s\th:m:s\tmax_rss\tmax_vms\n{seconds}\t0:00:01\t{max_rss}\t1\n")
+
+
+def test_stage_figures_join_the_benchmark_files_and_the_sampled_peaks(tmp_path: Path) -> None:
+    bench = tmp_path / "benchmarks"
+    _tsv(bench / "dtw" / "ntu" / "jd.tsv", 2.5, "300.5")
+    _tsv(bench / "dtw_folds" / "ntu" / "srbp.tsv", 1.25, "410.0")
+    _tsv(bench / "models" / "ntu" / "jd.tsv", 3.0, "-")
+    sampled = {"dtw": {"processes": 2, "peak_anon_mib": 250.0},
+               "summary": {"processes": 1, "peak_anon_mib": 50.0}}
+    assert stage_figures(tmp_path, sampled) == {
+        "dtw": {"jobs": 2, "job_seconds": 3.75, "peak_rss_mib": 410.0, "peak_anon_mib": 250.0},
+        "models": {"jobs": 1, "job_seconds": 3.0, "peak_rss_mib": 0.0, "peak_anon_mib": 0.0}}
+    assert "peak_anon_mib" not in stage_figures(tmp_path)["dtw"]
+
+
+def _rows(anon: bool) -> list[dict]:
+    """Exact quadratics in MiB: anonymous 100 + 0.05 N + 2 N x N float64 arrays, max_rss
+    200 + 0.1 N + 5 arrays."""
+    nxn = 8 / 2**20  # MiB of one N x N float64 array, per N^2
+    rows = []
+    for n in (200, 300, 400, 600):
+        s = {"peak_rss_mib": 200 + 0.1 * n + 5 * nxn * n * n}
+        if anon:
+            s["peak_anon_mib"] = 100 + 0.05 * n + 2 * nxn * n * n
+        rows.append({"n": n, "stages": {"evaluation": s}})
+    return rows
+
+
+def test_memory_growth_fits_the_anonymous_and_the_rss_figures() -> None:
+    m = memory_growth(_rows(anon=True))["evaluation"]
+    assert (m["nxn_arrays"], m["nxn_arrays_rss"]) == (2.0, 5.0)
+    assert m["anon"]["nxn_arrays"] == 2.0 and m["rss"]["nxn_arrays"] == 5.0
+    assert m["anon"]["fixed_mib"] == 100.0 and m["rss"]["fixed_mib"] == 200.0
+    assert m["anon"]["mib_per_1000_sequences"] == 50.0
+    assert m["rss"]["mib_per_1000_sequences"] == 100.0
+    assert m["anon"]["peak_mib_at_largest_n"] == round(100 + 30 + 2 * 8 * 600**2 / 2**20, 1)
+
+
+def test_memory_growth_of_runs_without_the_anonymous_figure_is_max_rss_only() -> None:
+    m = memory_growth(_rows(anon=False))["evaluation"]
+    assert set(m) == {"nxn_arrays_rss", "rss"} and m["nxn_arrays_rss"] == 5.0
+    assert memory_growth(_rows(anon=True)[:2]) == {}  # fewer than three N: no fit
