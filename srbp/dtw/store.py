@@ -53,6 +53,7 @@ from srbp.io import scratch
 from srbp.io.atomic import atomic_target, write_text_atomic
 from srbp.io.digest import file_sha256
 from srbp.io.parquet import METADATA_KEY, with_metadata, write_atomic
+from srbp.memory import release_free_memory
 
 if TYPE_CHECKING:
     import pandas
@@ -322,6 +323,7 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
         ids = sorted(seen - {None})  # a row without an id is skipped
     D = scratch.full((len(ids), len(ids)), np.nan)
     _scatter_column(files, ids, "distance", D)
+    release_free_memory()  # the decoded batches
     missing = _first_where(D, np.isnan)
     if missing is not None:
         i, j = missing

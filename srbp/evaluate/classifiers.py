@@ -53,6 +53,7 @@ from srbp.evaluate.protocol import (
     summarise_accuracy,
     training_widths,
 )
+from srbp.memory import release_free_memory
 
 log = logging.getLogger(__name__)
 
@@ -140,6 +141,7 @@ class OneVsAllSVC:
                 self.reused += 1
                 continue
             self.models.append(fit_binary(K, yk, self.C))
+        release_free_memory()  # the binary fits' kernel caches: freed, now returned
         return self
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
@@ -417,6 +419,7 @@ def select_params(name: str, problem: Problem, train: np.ndarray, grid: Sequence
                 _, pred = decide(prep, codes, K, c)
                 per_fold[(s, c)][sp.fold] = float(np.mean(pred == codes[sp.test]))
             del prep  # its kernels go before the next (split, s) builds its own
+            release_free_memory()
     scores = {k: float(np.mean(list(v.values()))) for k, v in per_fold.items()}
     s_best, c_best = best_of(scores)
     record: dict[str, Any] = {

@@ -78,6 +78,7 @@ from srbp.features.featuresets import FeatureSpec, params_digest
 from srbp.io.atomic import atomic_dir, being_replaced
 from srbp.io.digest import file_sha256
 from srbp.io.jsonfile import json_safe
+from srbp.memory import release_free_memory
 from srbp.query import unknown
 
 FORMAT = "srbp-model/2"
@@ -247,6 +248,7 @@ def fit(problem: Any, classifiers: Sequence[str], train: np.ndarray | None = Non
         fr = fit_fold(name, problem, split, C_n, s, record)
         done[name] = _fitted_from_fold(name, fr, len(problem.classes), codes[train])
         del fr  # the final kernel / distances: only the extracted arrays are kept
+        release_free_memory()
         done[name].params["calibration"] = calibration
     return {name: done[name] for name in classifiers}
 

@@ -46,6 +46,7 @@ import numpy as np
 from srbp.errors import ConfigError
 from srbp.evaluate.classifiers import decide, prepare
 from srbp.evaluate.protocol import inner_splits, row_blocks
+from srbp.memory import release_free_memory
 
 #: default: a capture farther from the library than 99 % of the library's own sequences are
 #: from the rest of it is outside
@@ -147,6 +148,7 @@ def inner_cv_decisions(name: str, problem: Any, train: np.ndarray, C: float | No
         prep = prepare(name, problem.matrices, sp, sigma_scale)
         dec, _ = decide(prep, codes, len(problem.classes), C)
         del prep  # this split's kernels go before the next split builds its own
+        release_free_memory()
         decs.append(dec)
         rows.append(sp.test)
     return np.vstack(decs), np.concatenate(rows)

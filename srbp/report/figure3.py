@@ -26,6 +26,7 @@ from srbp.dtw.store import read_matrix
 from srbp.errors import ConfigError
 from srbp.io.atomic import write_text_atomic
 from srbp.io.paths import recorded_one
+from srbp.memory import release_free_memory
 from srbp.report import figures, similarity
 
 
@@ -142,6 +143,7 @@ def write_figure3(index: pd.DataFrame, inputs: Figure3Inputs, out: Path) -> pd.D
                                  {"pose_choice": inputs.pose_choice, "n_features": len(cols),
                                   "source": recorded_one(path, [out / "x"])}))
         del D  # freed before the next matrix is computed: one (n, n) at a time
+        release_free_memory()
     known = set(index["sequence_id"].astype(str))
     for name, path in inputs.matrices.items():
         ids, D = read_matrix(path)
@@ -153,6 +155,7 @@ def write_figure3(index: pd.DataFrame, inputs: Figure3Inputs, out: Path) -> pd.D
                                   "source": recorded_one(path, [out / "x"])},
                                  None if len(keep) == len(D) else keep))
         del D  # freed before the next matrix is read
+        release_free_memory()
     df = pd.DataFrame(rows)
     if not df.empty:
         df["n_features"] = df["n_features"].astype("Int64")
