@@ -68,6 +68,8 @@ def order_by_class(ids: Sequence[str], labels: Sequence[str]) -> np.ndarray:
 #: N x N distance matrix holds O(ROW_BLOCK * N) values, besides one vector of the N (N - 1) / 2
 #: off-diagonal distances for the median.
 ROW_BLOCK = 32
+#: rows of a Gram-matrix panel of :func:`unordered_pose_distances`
+GRAM_ROWS = 1024
 
 #: Values summed at a time by :class:`PairwiseSum` (numpy's pairwise summation above it).
 PAIRWISE_LEAF = 1 << 16
@@ -239,23 +241,27 @@ def unordered_pose_distances(X: np.ndarray, columns: Sequence[str]) -> np.ndarra
     minimum over the permutations of the second pose's people, the columns permuted as
     :func:`srbp.dtw.people.representation_permutations` derives from ``columns``.
 
-    At most two (N, N) arrays are held: the running minimum and one permutation's Gram
-    matrix ``X @ X[:, p].T``, turned into squared distances in place row block by row block;
-    the minimum with the transpose is taken tile by tile.
+    One (N, N) array is held, the running minimum, with one panel of :data:`GRAM_ROWS` rows
+    of a permutation's Gram matrix ``X @ X[:, p].T`` at a time (turned into squared
+    distances in place, :data:`ROW_BLOCK` rows at a time); the minimum with the transpose is
+    taken tile by tile. Up to :data:`GRAM_ROWS` poses the panel is the whole Gram matrix.
     """
     perms, _, _ = representation_permutations([list(columns)])
     sq = np.sum(X * X, axis=1)
     n = len(sq)
-    best = None
-    for p in perms:
-        gram = X @ X[:, p].T
-        for a in range(0, n, ROW_BLOCK):
-            d2 = _gram_to_squared(gram[a:a + ROW_BLOCK], sq, a)
-            if best is not None:
-                np.minimum(best[a:a + ROW_BLOCK], d2, out=best[a:a + ROW_BLOCK])
-        if best is None:
-            best = gram
-        del gram
+    best = np.empty((n, n))
+    for a in range(0, n, GRAM_ROWS):
+        panel = X[a:a + GRAM_ROWS]
+        out = best[a:a + GRAM_ROWS]
+        for k, p in enumerate(perms):
+            gram = panel @ X[:, p].T
+            for b in range(0, len(gram), ROW_BLOCK):
+                _gram_to_squared(gram[b:b + ROW_BLOCK], sq, a + b)
+            if k == 0:
+                out[...] = gram
+            else:
+                np.minimum(out, gram, out=out)
+            del gram
     np.maximum(best, 0.0, out=best)
     np.fill_diagonal(best, 0.0)
     _symmetric_minimum(best)

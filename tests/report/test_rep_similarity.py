@@ -270,3 +270,19 @@ def test_pose_distances_in_place_equal_the_whole_matrix_formulas():
     np.maximum(best, 0.0, out=best)
     np.fill_diagonal(best, 0.0)
     assert np.array_equal(unordered_pose_distances(X, cols), np.sqrt(np.minimum(best, best.T)))
+
+
+def test_pose_distances_by_gram_panels(monkeypatch):
+    """Above GRAM_ROWS poses the Gram matrix is computed panel by panel: each panel's entries
+    are those of the whole product (to the last bits BLAS may round differently), and at most
+    GRAM_ROWS poses the panel is the whole matrix (the exact formula above)."""
+    from srbp.report import similarity
+    from srbp.report.similarity import unordered_pose_distances
+
+    cols = ["A.p~B.q", "A.q~B.p", "A.p~A.q", "B.p~B.q", "A.p~B.p"]
+    X = np.random.default_rng(6).normal(size=(203, 5))
+    whole = unordered_pose_distances(X, cols)
+    monkeypatch.setattr(similarity, "GRAM_ROWS", 37)  # 6 panels, the last one short
+    panels = unordered_pose_distances(X, cols)
+    np.testing.assert_allclose(panels, whole, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(panels, panels.T) and np.all(np.diag(panels) == 0.0)
