@@ -34,3 +34,25 @@ def test_freed_small_blocks_are_returned():
     assert release_free_memory()
     assert anonymous_mib() < held - 60.0
     assert all(float(b[0]) == 1.0 for b in blocks)  # what is still held is untouched
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or not STATUS.exists(),
+                    reason="RssAnon is Linux's")
+def test_arrow_pool_pages_are_returned(tmp_path):
+    """Batches decoded from a Parquet file, as a matrix read decodes them, and dropped: Arrow's
+    pool keeps their pages until it is told to release them."""
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    n = 1 << 22
+    path = tmp_path / "rows.parquet"
+    pq.write_table(pa.table({"i": np.arange(n, dtype=np.int64) % 5000,
+                             "d": np.linspace(0.0, 1.0, n)}), path, row_group_size=1 << 16)
+    release_free_memory()
+    for batch in pq.ParquetFile(path).iter_batches(batch_size=1 << 20):
+        assert batch.num_rows > 0
+    del batch
+    held = anonymous_mib()
+    assert anonymous_mib() > held - 5.0  # not released on its own
+    release_free_memory()
+    assert anonymous_mib() < held - 30.0
