@@ -396,6 +396,7 @@ def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[lis
     ids = list(man["ids"])
     W = scratch.full((len(ids), len(ids)), -1, dtype=np.int16)
     _scatter_column(part_files(path), ids, "permutation", W)
+    release_free_memory()  # the decoded batches
     missing = _first_where(W, lambda block: block < 0)
     if missing is not None:
         i, j = missing

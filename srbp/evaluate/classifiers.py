@@ -193,9 +193,11 @@ class Prepared:
     #: builds ``Xte`` when it is not kept (each call a new array)
     make_test: Callable[[], np.ndarray] | None = field(default=None, repr=False)
     #: ``svm_linear`` fitted at several C on these inputs (an inner CV's grid): its Gram
-    #: matrices are computed once and kept (:meth:`linear_kernels`), not once per C
+    #: matrices are computed once and kept (:meth:`train_gram`, :meth:`test_gram`), not
+    #: once per C
     keep_kernels: bool = field(default=False, repr=False)
-    _kernels: list[np.ndarray] = field(default_factory=list, repr=False)
+    _train_gram: np.ndarray | None = field(default=None, repr=False)
+    _test_gram: np.ndarray | None = field(default=None, repr=False)
 
     def test_features(self) -> np.ndarray:
         """``Xte``, or a fresh one from ``make_test``."""
@@ -204,23 +206,21 @@ class Prepared:
         assert self.make_test is not None
         return self.make_test()
 
-    def linear_kernels(self, which: str) -> np.ndarray:
-        """``svm_linear``'s kept Gram matrices: ``"train"`` (n_train, n_train)
-        ``Xtr @ Xtr.T``, ``"test"`` (n_test, n_train) ``Xte @ Xtr.T``.
+    def train_gram(self) -> np.ndarray:
+        """``svm_linear``'s kept (n_train, n_train) Gram matrix ``Xtr @ Xtr.T``, computed on
+        first use by the product :class:`OneVsAllSVC` computes for ``kernel="linear"`` (so a
+        fit on it gives the same bits): an inner CV fits every C of its grid on it."""
+        if self._train_gram is None:
+            self._train_gram = np.ascontiguousarray(self.Xtr @ self.Xtr.T)
+        return self._train_gram
 
-        Each is computed on first use, by the product :class:`OneVsAllSVC` computes for
-        ``kernel="linear"`` (so a fit on them gives the same bits), and kept: an inner CV
-        fits every C of its grid on the same two. The test rows ``Xte`` are built for the
-        test Gram and released; it is asked for after the first fit, so the test rows are
-        never held with the training Gram's first computation.
-        """
-        k = ("train", "test").index(which)
-        while len(self._kernels) <= k:
-            rows = self.Xtr if len(self._kernels) == 0 else self.test_features()
-            self._kernels.append(np.ascontiguousarray(rows @ self.Xtr.T))
-            del rows
-        return self._kernels[k]
-
+    def test_gram(self) -> np.ndarray:
+        """``svm_linear``'s kept (n_test, n_train) test kernel ``Xte @ Xtr.T``, computed on
+        first use (after the first fit, so the test rows, built for it and released, are
+        never held with the training Gram's first computation)."""
+        if self._test_gram is None:
+            self._test_gram = np.ascontiguousarray(self.test_features() @ self.Xtr.T)
+        return self._test_gram
 
 def rbf_kernel(blocks: Sequence[np.ndarray], widths: Sequence[float]) -> np.ndarray:
     """``exp(-sum_m (D_m / w_m)^2)`` of distance blocks ``D_m`` (n, n_train), one per matrix.
@@ -329,9 +329,9 @@ def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
     prep.record["svm_fitted_on"] = prep.split.train
     if prep.name == "svm_linear" and prep.keep_kernels:
         model = OneVsAllSVC(n_classes, kernel="precomputed", C=C)
-        model.fit(prep.linear_kernels("train"), ytr, previous=prep.last_model)
+        model.fit(prep.train_gram(), ytr, previous=prep.last_model)
         prep.last_model = model
-        dec = model.decision_function(prep.linear_kernels("test"))
+        dec = model.decision_function(prep.test_gram())
         return dec, np.argmax(dec, axis=1)
     kernel = "linear" if prep.name == "svm_linear" else "precomputed"
     model = OneVsAllSVC(n_classes, kernel=kernel, C=C)
