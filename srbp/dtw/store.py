@@ -367,19 +367,23 @@ def _positions(col: pa.Array, value_set: pa.Array) -> np.ndarray:
 def _scatter_column(files: Sequence[Path], ids: Sequence[str], column: str,
                     out: np.ndarray) -> None:
     """``out[i, j] = column`` for every row ``(ids[i], ids[j], column)`` of ``files``, rows
-    of an id outside ``ids`` skipped. Streams :data:`READ_BATCH_ROWS` rows at a time with the
-    ids kept dictionary-encoded, so a matrix of 25 million rows (N = 5,000, one compacted
-    part) needs about ``out`` plus a few tens of MiB, not the table decoded whole."""
+    of an id outside ``ids`` skipped. Streams one row group (at most :data:`READ_BATCH_ROWS`
+    rows) at a time with the ids kept dictionary-encoded and without pre-buffering (which
+    would read every column chunk of the file into memory first), so a matrix of 25 million
+    rows (N = 5,000, one compacted part) needs about ``out`` plus a few tens of MiB, not the
+    table decoded whole."""
     value_set = pa.array(list(ids), pa.string())
     for f in files:
-        pf = pq.ParquetFile(f, read_dictionary=["query_id", "reference_id"])
-        for batch in pf.iter_batches(batch_size=READ_BATCH_ROWS,
-                                     columns=["query_id", "reference_id", column]):
-            qi = _positions(batch.column(0), value_set)
-            ri = _positions(batch.column(1), value_set)
-            keep = (qi >= 0) & (ri >= 0)
-            values = batch.column(2).to_numpy(zero_copy_only=False)
-            out[qi[keep], ri[keep]] = values[keep]
+        with pq.ParquetFile(f, read_dictionary=["query_id", "reference_id"],
+                            pre_buffer=False) as pf:
+            for group in range(pf.num_row_groups):
+                for batch in pf.iter_batches(batch_size=READ_BATCH_ROWS, row_groups=[group],
+                                             columns=["query_id", "reference_id", column]):
+                    qi = _positions(batch.column(0), value_set)
+                    ri = _positions(batch.column(1), value_set)
+                    keep = (qi >= 0) & (ri >= 0)
+                    values = batch.column(2).to_numpy(zero_copy_only=False)
+                    out[qi[keep], ri[keep]] = values[keep]
 
 
 def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[list[str]]]:

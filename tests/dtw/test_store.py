@@ -194,3 +194,40 @@ def test_incomplete_matrix_detected(tmp_path: Path, dataset) -> None:
     with pytest.raises(ValueError, match=r"part \S+ listed in _manifest.json is missing"):
         read_matrix(broken)
     assert "is missing" in verify_matrix(broken) and verify_matrix(out) is None
+
+
+def test_read_matrix_holds_one_row_group_not_the_file(tmp_path: Path) -> None:
+    """A part file of many row groups is scattered a row group at a time, without the file's
+    column chunks pre-buffered: Arrow's peak allocation while reading stays far below the
+    file's size (with pyarrow's default pre-buffering it is about the file's size). Measured
+    in a fresh interpreter, whose pool peak is this read's alone; read_matrix gives the
+    values written."""
+    import subprocess
+    import sys
+
+    import pyarrow as pa
+
+    n = 400
+    ids = [f"s{i:04d}" for i in range(n)]
+    q, r = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    values = np.random.default_rng(0).random(n * n)
+    table = pa.table({
+        "query_id": pa.DictionaryArray.from_arrays(pa.array(q.ravel(), pa.int32()), ids),
+        "reference_id": pa.DictionaryArray.from_arrays(pa.array(r.ravel(), pa.int32()), ids),
+        "distance": values})
+    (tmp_path / "m").mkdir()
+    part = tmp_path / "m" / "all.parquet"
+    pq.write_table(table, part, row_group_size=4096)
+    probe = ("import sys, numpy as np, pyarrow as pa\n"
+             "from srbp.dtw.store import _scatter_column\n"
+             "D = np.full((400, 400), np.nan)\n"
+             "ids = [f's{i:04d}' for i in range(400)]\n"
+             "_scatter_column([sys.argv[1]], ids, 'distance', D)\n"
+             "assert not np.isnan(D).any()\n"
+             "print(pa.default_memory_pool().max_memory())\n")
+    done = subprocess.run([sys.executable, "-c", probe, str(part)], check=True,
+                          capture_output=True, text=True, cwd=Path(__file__).parents[2])
+    peak = int(done.stdout.split()[-1])
+    assert peak < part.stat().st_size / 4, (peak, part.stat().st_size)
+    _, D = read_matrix(tmp_path / "m")
+    assert np.array_equal(D.ravel(), values)
