@@ -40,7 +40,10 @@ from the largest N with the local exponent. On a ``distributed`` cluster of W wo
 core each it takes the stages that spread over the cluster (ingest: one job per group;
 features: one Dask task per sequence; DTW: one per tile, on the ``dask_scheduler``) as
 ``t / W``, evaluation and models as ``t / min(W, jobs)`` (their jobs run side by side; inside
-one, a fold's SVMs run in one process) and the report as ``t`` (one job).
+one, a fold's SVMs run in one process) and the report as ``t`` (one job). With it: the wall
+time for W = 2, 16 and 64, the ``floor_seconds`` no number of workers goes below (evaluation
+and models at one worker per job, the report), and ``workers_for_target``, the fewest workers
+predicted to finish within ``target_seconds`` (one hour; ``null`` when the floor is above).
 
 ``--distributed`` checks the DTW part at the largest N: one matrix computed by ``srbp dtw``
 in-process (local scheduler, 2 threads) and on a real local ``dask scheduler`` with two
@@ -51,7 +54,8 @@ when the cluster costs nothing).
 Run: ``python benchmarks/bench_scale.py [--n 500 1000 2000 5000] [--cores 2]
 [--scratch DIR] [--distributed] [--predict 24000] [--out FILE]``; prints the figures and
 writes ``FILE`` (default ``benchmarks/results/scale.json``). Takes the machine for the whole
-run (N = 5,000: tens of minutes): time it on a quiet machine.
+run (N = 5,000: tens of minutes): time it on a quiet machine. ``--refit FILE [--predict N]
+[--out FILE]`` runs nothing: it recomputes the cost model from the runs recorded in ``FILE``.
 """
 
 from __future__ import annotations
@@ -92,6 +96,8 @@ SUBCOMMAND_RULES = {"dtw-folds": "dtw_folds", "query": "query_inbox"}
 #: stages spread over the cluster's workers (the others: see the module docstring)
 SPREAD = ("ingest", "features", "dtw")
 WORKERS = (2, 16, 64)
+#: the wall time the prediction's ``workers_for_target`` is found for (one hour), seconds
+TARGET_SECONDS = 3600
 #: the issue's limits: at most this many N x N float64 arrays in any job, and N = LIMIT_N in
 #: at most LIMIT_SECONDS on 2 cores with the large-dataset profile
 MAX_NXN, LIMIT_N, LIMIT_SECONDS = 2, 5000, 45 * 60
@@ -251,16 +257,36 @@ def fit(rows: list[dict], predict: int) -> dict:
                         "points": len(pts), "jobs_at_largest_n": pts[-1][2],
                         "predicted_job_seconds": round(float(t[-1] * (predict / n[-1]) ** local),
                                                        1)}
-    walls = {}
-    for w in WORKERS:
-        total = 0.0
-        for stage, m in model.items():
-            t = m["predicted_job_seconds"]
-            total += t / w if stage in SPREAD else (t / min(w, m["jobs_at_largest_n"])
-                                                    if stage != "report" else t)
-        walls[str(w)] = round(total, 1)
+    walls = {str(w): round(predicted_wall(model, w), 1) for w in WORKERS}
+    floor = predicted_wall(model, None)
     return {"predict_n": predict, "stages": model, "predicted_wall_seconds_by_workers": walls,
-            "predicted_wall_hours_by_workers": {w: round(t / 3600, 2) for w, t in walls.items()}}
+            "predicted_wall_hours_by_workers": {w: round(t / 3600, 2) for w, t in walls.items()},
+            "floor_seconds": round(floor, 1), "target_seconds": TARGET_SECONDS,
+            "workers_for_target": workers_for(model, TARGET_SECONDS)}
+
+
+def predicted_wall(model: dict[str, dict], workers: int | None) -> float:
+    """Predicted wall seconds on ``workers`` one-core workers (``None``: as many as help):
+    the :data:`SPREAD` stages' job-seconds / W, evaluation's and models' / min(W, their jobs),
+    the report's whole (one job)."""
+    total = 0.0
+    for stage, m in model.items():
+        t, jobs = m["predicted_job_seconds"], m["jobs_at_largest_n"]
+        if stage == "report":
+            total += t
+        elif stage in SPREAD:
+            total += 0.0 if workers is None else t / workers
+        else:
+            total += t / (jobs if workers is None else min(workers, jobs))
+    return total
+
+
+def workers_for(model: dict[str, dict], target: float, most: int = 100_000) -> int | None:
+    """The fewest workers whose :func:`predicted_wall` is at most ``target`` seconds; ``None``
+    when no number of workers (up to ``most``) brings it there."""
+    if predicted_wall(model, None) > target:
+        return None
+    return next((w for w in range(1, most + 1) if predicted_wall(model, w) <= target), None)
 
 
 def _free_port() -> int:
@@ -316,6 +342,17 @@ def distributed_check(n: int, args: argparse.Namespace) -> dict:
             "identical_to_workflow": bool(ids_a == ids_w and np.array_equal(a, w))}
 
 
+def refit(path: Path, predict: int, out: Path) -> int:
+    """Recompute ``model`` of the results file ``path`` from its ``runs`` (nothing rerun: the
+    measured figures stay as recorded) and write the file to ``out``."""
+    results = json.loads(path.read_text())
+    results["model"] = fit(results["runs"], predict)
+    print(json.dumps(results["model"], indent=1))
+    out.write_text(json.dumps(results, indent=1) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, nargs="+", default=[500, 1000, 2000, 5000])
@@ -327,7 +364,12 @@ def main() -> int:
                     help="seconds between two samples of the jobs' memory (default 0.15)")
     ap.add_argument("--out", type=Path, default=OUT,
                     help=f"the results file (default {OUT.relative_to(REPO)})")
+    ap.add_argument("--refit", type=Path, metavar="FILE",
+                    help="run nothing: recompute the cost model of results file FILE from its "
+                         "measured runs (with --predict) and write it to --out")
     args = ap.parse_args()
+    if args.refit is not None:
+        return refit(args.refit, args.predict, args.out)
     args.scratch.mkdir(parents=True, exist_ok=True)
     before = calibration_loop()
     rows = [run_one(n, args) for n in sorted(args.n)]

@@ -1,14 +1,25 @@
 """``benchmarks/bench_scale.py``'s pure parts: the stage of an ``srbp`` process, the per-stage
 figures of a run's ``benchmark:`` files with the sampled anonymous peaks, and the N x N
-arrays fitted from both memory figures (and from results recorded with max_rss alone)."""
+arrays fitted from both memory figures (and from results recorded with max_rss alone), and
+the cost model's prediction (the wall time on W workers, the workers for an hour, --refit)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
 
-from benchmarks.bench_scale import memory_growth, stage_figures, stage_of, stage_of_command
+from benchmarks.bench_scale import (
+    fit,
+    memory_growth,
+    predicted_wall,
+    refit,
+    stage_figures,
+    stage_of,
+    stage_of_command,
+    workers_for,
+)
 
 
 @pytest.mark.parametrize(("sub", "stage"), [
@@ -76,3 +87,38 @@ def test_memory_growth_of_runs_without_the_anonymous_figure_is_max_rss_only() ->
     m = memory_growth(_rows(anon=False))["evaluation"]
     assert set(m) == {"nxn_arrays_rss", "rss"} and m["nxn_arrays_rss"] == 5.0
     assert memory_growth(_rows(anon=True)[:2]) == {}  # fewer than three N: no fit
+
+
+def _stage(t: float, jobs: int) -> dict:
+    return {"predicted_job_seconds": t, "jobs_at_largest_n": jobs}
+
+
+def test_the_prediction_spreads_the_stages_and_finds_the_workers_for_an_hour() -> None:
+    """DTW / W, the models over their 4 jobs, the report whole; the floor is what no number
+    of workers removes, and the fewest workers under the target are found exactly."""
+    model = {"dtw": _stage(36_000.0, 3), "models": _stage(4_000.0, 4),
+             "report": _stage(100.0, 2)}
+    assert predicted_wall(model, 2) == 18_000.0 + 2_000.0 + 100.0
+    assert predicted_wall(model, 16) == 2_250.0 + 1_000.0 + 100.0
+    assert predicted_wall(model, None) == 1_100.0
+    # 36,000 / W + 1,100 <= 3,600  <=>  W >= 14.4
+    assert workers_for(model, 3_600) == 15
+    assert workers_for(model, 1_000) is None
+
+
+def test_refit_recomputes_the_model_from_the_recorded_runs(tmp_path: Path) -> None:
+    runs = [{"n": n, "stages": {"dtw": {"job_seconds": 1e-4 * n * n, "jobs": 3},
+                                "report": {"job_seconds": 10.0, "jobs": 2}}}
+            for n in (500, 1000, 2000)]
+    src = tmp_path / "scale.json"
+    src.write_text(json.dumps({"runs": runs, "model": {"stale": True}, "date": "d"}))
+    out = tmp_path / "refit.json"
+    assert refit(src, 8000, out) == 0
+    got = json.loads(out.read_text())
+    assert got["runs"] == runs and got["date"] == "d"
+    assert got["model"] == fit(runs, 8000)
+    dtw = got["model"]["stages"]["dtw"]
+    assert dtw["exponent_largest"] == 2.0 and dtw["predicted_job_seconds"] == 6400.0
+    assert got["model"]["floor_seconds"] == 10.0
+    # 6,400 / W + 10 <= 3,600 from W = 2
+    assert got["model"]["workers_for_target"] == 2
