@@ -191,8 +191,10 @@ def extract_groups(
     Dask graph.
 
     The sequences of all groups are one pool of tasks, so the workers stay busy across group
-    boundaries (a small group alone leaves a worker idle at its end); each group's file is
-    written once its sequences are done.
+    boundaries (a small group alone leaves a worker idle at its end); the groups' files are
+    written when every sequence is done, so the job holds every sequence's positions and
+    features until then (memory linear in the frames: about 150 MiB per 1,000 NTU-like
+    sequences, ``benchmarks/bench_scale.py``).
 
     Parameters
     ----------
