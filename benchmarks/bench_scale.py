@@ -39,11 +39,13 @@ prediction at ``--predict`` sequences (default 24,000, NTU RGB+D 120's mutual ac
 from the largest N with the local exponent. On a ``distributed`` cluster of W workers of one
 core each it takes the stages that spread over the cluster (ingest: one job per group;
 features: one Dask task per sequence; DTW: one per tile, on the ``dask_scheduler``) as
-``t / W``, evaluation and models as ``t / min(W, jobs)`` (their jobs run side by side; inside
-one, a fold's SVMs run in one process) and the report as ``t`` (one job). With it: the wall
-time for W = 2, 16 and 64, the ``floor_seconds`` no number of workers goes below (evaluation
-and models at one worker per job, the report), and ``workers_for_target``, the fewest workers
-predicted to finish within ``target_seconds`` (one hour; ``null`` when the floor is above).
+``t / W``, evaluation and models as ``t / min(W, jobs)`` but at least their longest job (their
+jobs run side by side; inside one, a fold's SVMs run in one process; the longest job keeps
+its share of the stage measured at the largest N) and the report as ``t`` (its jobs run one
+after the other). With it: the wall time for W = 2, 16 and 64, the ``floor_seconds`` no
+number of workers goes below (the longest evaluation and model jobs, the report), and
+``workers_for_target``, the fewest workers predicted to finish within ``target_seconds`` (one
+hour; ``null`` when the floor is above; ``workers_for_target_text`` says it in words).
 
 ``--distributed`` checks the DTW part at the largest N: one matrix computed by ``srbp dtw``
 in-process (local scheduler, 2 threads) and on a real local ``dask scheduler`` with two
@@ -129,8 +131,9 @@ def study_config(files: Path, results: Path) -> dict:
 
 def stage_figures(results: Path, sampled: dict[str, dict[str, float]] | None = None
                   ) -> dict[str, dict[str, float]]:
-    """Per stage: jobs and job-seconds (the ``benchmark:`` files), the peak ``max_rss`` (MiB)
-    of its largest job (``peak_rss_mib``) and, given the sampled peaks of the run
+    """Per stage: jobs, job-seconds and the longest job's seconds (``longest_job_seconds``) of
+    the ``benchmark:`` files, the peak ``max_rss`` (MiB) of its largest job
+    (``peak_rss_mib``) and, given the sampled peaks of the run
     (:func:`memwatch.stage_peaks`), its largest process's peak anonymous memory
     (``peak_anon_mib``, MiB; 0 for a stage no sample saw)."""
     out: dict[str, dict[str, float]] = {}
@@ -138,9 +141,11 @@ def stage_figures(results: Path, sampled: dict[str, dict[str, float]] | None = N
         rule = f.relative_to(results / "benchmarks").parts[0]
         with f.open() as fh:
             row = next(csv.DictReader(fh, delimiter="\t"))
-        s = out.setdefault(stage_of(rule), {"jobs": 0, "job_seconds": 0.0, "peak_rss_mib": 0.0})
+        s = out.setdefault(stage_of(rule), {"jobs": 0, "job_seconds": 0.0,
+                                            "longest_job_seconds": 0.0, "peak_rss_mib": 0.0})
         s["jobs"] += 1
         s["job_seconds"] += float(row["s"])
+        s["longest_job_seconds"] = max(s["longest_job_seconds"], float(row["s"]))
         rss = float(row["max_rss"]) if row.get("max_rss") not in (None, "", "-") else 0.0
         s["peak_rss_mib"] = max(s["peak_rss_mib"], rss)
     for stage, s in out.items():
@@ -253,22 +258,31 @@ def fit(rows: list[dict], predict: int) -> dict:
         n, t, _ = (np.array(v, dtype=float) for v in zip(*pts, strict=True))
         b, _ = np.polyfit(np.log(n), np.log(t), 1)
         local = float(np.log(t[-1] / t[-2]) / np.log(n[-1] / n[-2]))
+        last = next(r for r in reversed(rows) if r["n"] == n[-1])["stages"][stage]
+        share = last.get("longest_job_seconds", last["job_seconds"] / last["jobs"]) / t[-1]
+        predicted = float(t[-1] * (predict / n[-1]) ** local)
         model[stage] = {"exponent": round(float(b), 3), "exponent_largest": round(local, 3),
                         "points": len(pts), "jobs_at_largest_n": pts[-1][2],
-                        "predicted_job_seconds": round(float(t[-1] * (predict / n[-1]) ** local),
-                                                       1)}
+                        "longest_job_share": round(share, 3),
+                        "predicted_job_seconds": round(predicted, 1),
+                        "predicted_longest_job_seconds": round(predicted * share, 1)}
     walls = {str(w): round(predicted_wall(model, w), 1) for w in WORKERS}
     floor = predicted_wall(model, None)
+    enough = workers_for(model, TARGET_SECONDS)
     return {"predict_n": predict, "stages": model, "predicted_wall_seconds_by_workers": walls,
             "predicted_wall_hours_by_workers": {w: round(t / 3600, 2) for w, t in walls.items()},
-            "floor_seconds": round(floor, 1), "target_seconds": TARGET_SECONDS,
-            "workers_for_target": workers_for(model, TARGET_SECONDS)}
+            "floor_seconds": round(floor, 1), "floor_hours": round(floor / 3600, 2),
+            "target_seconds": TARGET_SECONDS, "workers_for_target": enough,
+            "workers_for_target_text": (f"{enough} workers" if enough is not None else
+                                        f"none: the floor is above {TARGET_SECONDS / 3600:g} h")}
 
 
 def predicted_wall(model: dict[str, dict], workers: int | None) -> float:
     """Predicted wall seconds on ``workers`` one-core workers (``None``: as many as help):
-    the :data:`SPREAD` stages' job-seconds / W, evaluation's and models' / min(W, their jobs),
-    the report's whole (one job)."""
+    the :data:`SPREAD` stages' job-seconds / W; evaluation's and models' job-seconds /
+    min(W, their jobs), but never less than their longest job (the job-seconds times the
+    longest job's share at the largest N: the jobs differ, a combination's model is the
+    largest); the report's whole (its jobs run one after the other)."""
     total = 0.0
     for stage, m in model.items():
         t, jobs = m["predicted_job_seconds"], m["jobs_at_largest_n"]
@@ -277,7 +291,8 @@ def predicted_wall(model: dict[str, dict], workers: int | None) -> float:
         elif stage in SPREAD:
             total += 0.0 if workers is None else t / workers
         else:
-            total += t / (jobs if workers is None else min(workers, jobs))
+            longest = m.get("predicted_longest_job_seconds", t / jobs)
+            total += max(longest, t / (jobs if workers is None else min(workers, jobs)))
     return total
 
 

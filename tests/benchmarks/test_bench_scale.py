@@ -55,8 +55,10 @@ def test_stage_figures_join_the_benchmark_files_and_the_sampled_peaks(tmp_path: 
     sampled = {"dtw": {"processes": 2, "peak_anon_mib": 250.0},
                "summary": {"processes": 1, "peak_anon_mib": 50.0}}
     assert stage_figures(tmp_path, sampled) == {
-        "dtw": {"jobs": 2, "job_seconds": 3.75, "peak_rss_mib": 410.0, "peak_anon_mib": 250.0},
-        "models": {"jobs": 1, "job_seconds": 3.0, "peak_rss_mib": 0.0, "peak_anon_mib": 0.0}}
+        "dtw": {"jobs": 2, "job_seconds": 3.75, "longest_job_seconds": 2.5,
+                "peak_rss_mib": 410.0, "peak_anon_mib": 250.0},
+        "models": {"jobs": 1, "job_seconds": 3.0, "longest_job_seconds": 3.0,
+                   "peak_rss_mib": 0.0, "peak_anon_mib": 0.0}}
     assert "peak_anon_mib" not in stage_figures(tmp_path)["dtw"]
 
 
@@ -89,8 +91,9 @@ def test_memory_growth_of_runs_without_the_anonymous_figure_is_max_rss_only() ->
     assert memory_growth(_rows(anon=True)[:2]) == {}  # fewer than three N: no fit
 
 
-def _stage(t: float, jobs: int) -> dict:
-    return {"predicted_job_seconds": t, "jobs_at_largest_n": jobs}
+def _stage(t: float, jobs: int, longest: float | None = None) -> dict:
+    out = {"predicted_job_seconds": t, "jobs_at_largest_n": jobs}
+    return out if longest is None else {**out, "predicted_longest_job_seconds": longest}
 
 
 def test_the_prediction_spreads_the_stages_and_finds_the_workers_for_an_hour() -> None:
@@ -104,6 +107,29 @@ def test_the_prediction_spreads_the_stages_and_finds_the_workers_for_an_hour() -
     # 36,000 / W + 1,100 <= 3,600  <=>  W >= 14.4
     assert workers_for(model, 3_600) == 15
     assert workers_for(model, 1_000) is None
+    # a models job of 1,600 s out of 4,000: the floor is it, not 4,000 / 4
+    model["models"] = _stage(4_000.0, 4, longest=1_600.0)
+    assert predicted_wall(model, None) == 1_700.0
+    assert predicted_wall(model, 2) == 18_000.0 + 2_000.0 + 100.0
+    assert predicted_wall(model, 3) == 12_000.0 + 1_600.0 + 100.0  # 1,600 > 4,000 / 3
+    assert predicted_wall(model, 16) == 2_250.0 + 1_600.0 + 100.0
+    # 36,000 / W + 1,700 <= 3,600  <=>  W >= 18.9
+    assert workers_for(model, 3_600) == 19
+
+
+def test_the_longest_job_keeps_its_share_of_the_stage() -> None:
+    """The longest job's share at the largest N scales with the stage; runs recorded without
+    it count the jobs as equal."""
+    runs = [{"n": n, "stages": {"models": {"job_seconds": 4e-4 * n * n, "jobs": 4,
+                                           "longest_job_seconds": 2e-4 * n * n}}}
+            for n in (500, 1000)]
+    m = fit(runs, 2000)["stages"]["models"]
+    assert m["longest_job_share"] == 0.5
+    assert m["predicted_job_seconds"] == 1600.0 and m["predicted_longest_job_seconds"] == 800.0
+    for r in runs:
+        del r["stages"]["models"]["longest_job_seconds"]
+    m = fit(runs, 2000)["stages"]["models"]
+    assert m["longest_job_share"] == 0.25 and m["predicted_longest_job_seconds"] == 400.0
 
 
 def test_refit_recomputes_the_model_from_the_recorded_runs(tmp_path: Path) -> None:
@@ -122,3 +148,9 @@ def test_refit_recomputes_the_model_from_the_recorded_runs(tmp_path: Path) -> No
     assert got["model"]["floor_seconds"] == 10.0
     # 6,400 / W + 10 <= 3,600 from W = 2
     assert got["model"]["workers_for_target"] == 2
+    assert got["model"]["workers_for_target_text"] == "2 workers"
+    for r in runs:  # one model job of 1e-4 N^2 s: 6,400 s at N = 8,000, on any cluster
+        r["stages"]["models"] = {"job_seconds": 1e-4 * r["n"] ** 2, "jobs": 1}
+    late = fit(runs, 8000)
+    assert late["floor_seconds"] == 6410.0 and late["workers_for_target"] is None
+    assert late["workers_for_target_text"] == "none: the floor is above 1 h"
