@@ -251,18 +251,19 @@ def fit(rows: list[dict], predict: int) -> dict:
     the wall time predicted on each of :data:`WORKERS`."""
     model: dict[str, dict] = {}
     for stage in sorted({s for r in rows for s in r["stages"]}):
-        pts = [(r["n"], r["stages"][stage]["job_seconds"], r["stages"][stage]["jobs"])
-               for r in rows if stage in r["stages"] and r["stages"][stage]["job_seconds"] > 0]
-        if len(pts) < 2:
+        runs = [(r["n"], r["stages"][stage]) for r in rows
+                if stage in r["stages"] and r["stages"][stage]["job_seconds"] > 0]
+        if len(runs) < 2:
             continue
-        n, t, _ = (np.array(v, dtype=float) for v in zip(*pts, strict=True))
+        n = np.array([k for k, _ in runs], dtype=float)
+        t = np.array([f["job_seconds"] for _, f in runs], dtype=float)
         b, _ = np.polyfit(np.log(n), np.log(t), 1)
         local = float(np.log(t[-1] / t[-2]) / np.log(n[-1] / n[-2]))
-        last = next(r for r in reversed(rows) if r["n"] == n[-1])["stages"][stage]
+        last = runs[-1][1]
         share = last.get("longest_job_seconds", last["job_seconds"] / last["jobs"]) / t[-1]
         predicted = float(t[-1] * (predict / n[-1]) ** local)
         model[stage] = {"exponent": round(float(b), 3), "exponent_largest": round(local, 3),
-                        "points": len(pts), "jobs_at_largest_n": pts[-1][2],
+                        "points": len(runs), "jobs_at_largest_n": last["jobs"],
                         "longest_job_share": round(share, 3),
                         "predicted_job_seconds": round(predicted, 1),
                         "predicted_longest_job_seconds": round(predicted * share, 1)}
@@ -362,6 +363,11 @@ def refit(path: Path, predict: int, out: Path) -> int:
     measured figures stay as recorded) and write the file to ``out``."""
     results = json.loads(path.read_text())
     results["model"] = fit(results["runs"], predict)
+    return write_results(results, out)
+
+
+def write_results(results: dict, out: Path) -> int:
+    """Print the cost model of ``results`` and write ``results`` to ``out``; 0."""
     print(json.dumps(results["model"], indent=1))
     out.write_text(json.dumps(results, indent=1) + "\n")
     print(f"wrote {out}")
@@ -412,10 +418,7 @@ def main() -> int:
     out["calibration_loop_s"] = {"before": before, "after": calibration_loop(),
                                  "what": "best of 3 runs of a fixed pure-Python loop; larger = "
                                          "the machine was slower"}
-    print(json.dumps(out["model"], indent=1))
-    args.out.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {args.out}")
-    return 0
+    return write_results(out, args.out)
 
 
 if __name__ == "__main__":

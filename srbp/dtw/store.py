@@ -321,16 +321,24 @@ def read_matrix(path: str | Path) -> tuple[list[str], np.ndarray]:
             col = pq.read_table(f, columns=["query_id"], read_dictionary=["query_id"]).column(0)
             seen.update(pc.unique(col).to_pylist())
         ids = sorted(seen - {None})  # a row without an id is skipped
-    D = scratch.full((len(ids), len(ids)), np.nan)
-    _scatter_column(files, ids, "distance", D)
-    release_free_memory()  # the decoded batches
-    missing = _first_where(D, np.isnan)
+    D, missing = _read_square(files, ids, "distance", np.nan, np.float64, np.isnan)
     if missing is not None:
         i, j = missing
         raise DTWInputError(
             f"{path}: incomplete matrix, no distance for ({ids[i]!r}, {ids[j]!r})"
         )
     return ids, D
+
+
+def _read_square(files: Sequence[Path], ids: Sequence[str], column: str, fill: float | int,
+                 dtype: type, missing: Any) -> tuple[np.ndarray, tuple[int, int] | None]:
+    """The (N, N) array of ``column`` over ``ids`` x ``ids`` (:func:`_scatter_column`, into
+    a scratch array filled with ``fill``) and its first entry where ``missing`` holds
+    (:func:`_first_where`), ``None`` if none."""
+    A = scratch.full((len(ids), len(ids)), fill, dtype=dtype)
+    _scatter_column(files, ids, column, A)
+    release_free_memory()  # the decoded batches
+    return A, _first_where(A, missing)
 
 
 #: rows of a matrix checked at a time by :func:`_first_where`
@@ -398,10 +406,8 @@ def read_permutations(path: str | Path) -> tuple[list[str], np.ndarray, list[lis
     if not people:
         raise DTWInputError(f"{path}: a matrix with people in file order has no permutations")
     ids = list(man["ids"])
-    W = scratch.full((len(ids), len(ids)), -1, dtype=np.int16)
-    _scatter_column(part_files(path), ids, "permutation", W)
-    release_free_memory()  # the decoded batches
-    missing = _first_where(W, lambda block: block < 0)
+    W, missing = _read_square(part_files(path), ids, "permutation", -1, np.int16,
+                              lambda block: block < 0)
     if missing is not None:
         i, j = missing
         raise DTWInputError(f"{path}: no permutation for ({ids[i]!r}, {ids[j]!r})")

@@ -222,6 +222,7 @@ class Prepared:
             self._test_gram = np.ascontiguousarray(self.test_features() @ self.Xtr.T)
         return self._test_gram
 
+
 def rbf_kernel(blocks: Sequence[np.ndarray], widths: Sequence[float]) -> np.ndarray:
     """``exp(-sum_m (D_m / w_m)^2)`` of distance blocks ``D_m`` (n, n_train), one per matrix.
 
@@ -327,17 +328,15 @@ def decide(prep: Prepared, codes: np.ndarray, n_classes: int, C: float | None
         return nn1_decision(prep.test_features(), ytr, n_classes)
     C = 1.0 if C is None else C
     prep.record["svm_fitted_on"] = prep.split.train
-    if prep.name == "svm_linear" and prep.keep_kernels:
-        model = OneVsAllSVC(n_classes, kernel="precomputed", C=C)
-        model.fit(prep.train_gram(), ytr, previous=prep.last_model)
-        prep.last_model = model
-        dec = model.decision_function(prep.test_gram())
-        return dec, np.argmax(dec, axis=1)
-    kernel = "linear" if prep.name == "svm_linear" else "precomputed"
+    if prep.name == "svm_linear" and prep.keep_kernels:  # the kept Gram matrices
+        kernel, train, test = "precomputed", prep.train_gram, prep.test_gram
+    else:
+        kernel = "linear" if prep.name == "svm_linear" else "precomputed"
+        train, test = (lambda: prep.Xtr), prep.test_features
     model = OneVsAllSVC(n_classes, kernel=kernel, C=C)
-    model.fit(prep.Xtr, ytr, previous=prep.last_model)
+    model.fit(train(), ytr, previous=prep.last_model)
     prep.last_model = model
-    dec = model.decision_function(prep.test_features())
+    dec = model.decision_function(test())  # built after the fit (test_gram's docstring)
     return dec, np.argmax(dec, axis=1)
 
 

@@ -76,7 +76,7 @@ from srbp.evaluate.classifiers import (
 from srbp.evaluate.protocol import NO_FOLD, Split
 from srbp.features.featuresets import FeatureSpec, params_digest
 from srbp.io.atomic import atomic_dir, being_replaced
-from srbp.io.digest import file_sha256
+from srbp.io.digest import file_sha256, stream_sha256
 from srbp.io.jsonfile import json_safe
 from srbp.memory import release_free_memory
 from srbp.query import unknown
@@ -616,10 +616,7 @@ def _read_checked(p: Path, sha256: str, mfile: Path) -> np.ndarray:
     """The array of file ``p`` if its SHA-256 is ``sha256``: one handle (the bytes hashed are
     the bytes loaded), hashed in 1 MiB pieces, so the file is never held twice in memory."""
     with open(p, "rb") as fh:
-        h = hashlib.sha256()
-        while block := fh.read(1 << 20):
-            h.update(block)
-        if h.hexdigest() != sha256:
+        if stream_sha256(fh) != sha256:
             raise ModelError(f"{p}: SHA-256 differs from {mfile.name} (edited or truncated)")
         fh.seek(0)
         try:

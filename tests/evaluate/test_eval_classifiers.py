@@ -276,3 +276,21 @@ def test_bad_sigma_grid_is_a_config_error(toy):
         with pytest.raises(ConfigError, match="sigma grid"):
             run_fold("svm_rbf_dtw", toy, split, sigma_grid=bad)
     assert check_sigma_grid([2, 1, 2]) == [1.0, 2.0]
+
+
+def test_kept_gram_matrices_give_the_bits_of_the_linear_kernel(toy):
+    """svm_linear on the kept Gram matrices (an inner CV's grid, ``keep_kernels``) decides
+    bit for bit as on the standardised rows, C after C along the grid (each fit reusing the
+    previous C's SVMs), and computes each Gram matrix once."""
+    split = fold_splits(toy.folds)[1]
+    codes = toy.label_codes()
+    kept = prepare("svm_linear", toy.matrices, split)
+    kept.keep_kernels = True
+    plain = prepare("svm_linear", toy.matrices, split)
+    for c in (0.01, 1.0, 100.0):
+        dec_k, pred_k = decide(kept, codes, len(toy.classes), c)
+        dec_p, pred_p = decide(plain, codes, len(toy.classes), c)
+        assert np.array_equal(dec_k, dec_p) and np.array_equal(pred_k, pred_p)
+        gram = kept.train_gram()
+        assert kept.train_gram() is gram and kept.test_gram() is kept.test_gram()
+    assert plain._train_gram is None and plain._test_gram is None
